@@ -6,7 +6,7 @@ import casadi as ca
 import numpy as np
 
 from ..spec.expr import resolve_all
-from . import dh
+from . import dh, screw_jacobian
 from .geometric_errors import DH_FIELDS, ErrorSymbols, error_names
 from .kinematic_model import KinematicModel, loop_residual
 
@@ -25,15 +25,21 @@ def build(problem, with_errors: bool = False) -> KinematicModel:
     resolve_all(problem.parameters, env)
     err = ErrorSymbols(error_names(problem), with_errors)
 
-    compact = {}
+    compact, field_jacobians = {}, {}
+    unknowns = ca.vertcat(theta, q)
     for name, m in mech.matrices.items():
-        compact[name] = dh.dh_compact(*(getattr(m, f).build(env) + err.get(f"{name}.{f}") for f in DH_FIELDS))
+        fields = [getattr(m, f).build(env) + err.get(f"{name}.{f}") for f in DH_FIELDS]
+        compact[name] = dh.dh_compact(*fields)
+        field_jacobians[name] = ca.jacobian(ca.vertcat(*fields), unknowns)
 
-    residuals, products = [], []
+    residuals, products, chains = [], [], []
     for loop in mech.loops:
-        c = dh.chain_compact([compact[m] for m in loop])
+        c, twists = screw_jacobian.loop_twists([compact[m] for m in loop])  # the chain_compact product
+        chains.append((loop, (c, twists)))
         residuals.append(loop_residual(c))
         products.append(dh.to_full(c))
+    # dF/d(theta, q) by screw theory from the chain's partial products (see screw_jacobian)
+    f_unknowns = screw_jacobian.closure_jacobian(chains, field_jacobians, unknowns.numel())
 
     def frame(fp):
         return dh.chain_compact([compact[m] for m in mech.loops[fp.loop][: fp.index]])
@@ -59,6 +65,7 @@ def build(problem, with_errors: bool = False) -> KinematicModel:
         q=q,
         p=p_ext,
         closure=ca.vertcat(*residuals),
+        closure_jacobian=(f_unknowns[:, : theta.numel()], f_unknowns[:, theta.numel() :]),
         loop_products=tuple(products),
         platform_point=point,
         platform_rotation=rot,

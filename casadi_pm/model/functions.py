@@ -22,6 +22,11 @@ from .kinematic_model import KinematicModel, loop_residual
 from .rotations import euler_angles
 
 FK_NEWTON_STEPS = 4
+# fk_newton is flattened into one SX graph (see _flattened) up to this many instructions:
+# measured in batches of 1000 poses as generated C (-O1), the hexapod's (3.8k) went from 1.77
+# to 1.29 us per pose, while the paper's DH FK (55k before the screw Jacobian, 25.5k after) ran
+# 14.55 -> 17.16 us: past the instruction cache, the straight line loses to the calls.
+FLATTEN_MAX_INSTRUCTIONS = 10_000
 NAMES_IN = ["theta", "q", "p"]
 # the Functions evaluated at every Newton step, pose and iteration: worth generated C
 HOT = (
@@ -41,7 +46,9 @@ class ModelFunctions:
     def __init__(self, model: KinematicModel):
         self.model = model
         m = model
-        self._f_theta = ca.jacobian(m.closure, m.theta)
+        given = m.closure_jacobian
+        self._f_theta = given[0] if given else ca.jacobian(m.closure, m.theta)
+        self._f_q = given[1] if given else ca.jacobian(m.closure, m.q)
         self._euler = euler_angles(m.platform_rotation, m.euler)
 
     def __getitem__(self, name: str) -> ca.Function:
@@ -86,7 +93,7 @@ class ModelFunctions:
         return ca.Function(
             "jacobian_parts",
             [m.theta, m.q, m.p],
-            [self._f_theta, ca.jacobian(m.closure, m.q), ca.jacobian(out6, m.theta), ca.jacobian(out6, m.q)],
+            [self._f_theta, self._f_q, ca.jacobian(out6, m.theta), ca.jacobian(out6, m.q)],
             NAMES_IN,
             ["F_theta", "F_q", "G_theta", "G_q"],
         )
@@ -121,9 +128,8 @@ class ModelFunctions:
         th, q, p = self._mx_inputs()
         a, b, g_th, g_q = self.jacobian_parts(th, q, p)
         dth = self.closure_sensitivity(block_solve.nonzeros(a), block_solve.nonzeros(b))
-        return ca.Function(
-            "platform_jacobian", [th, q, p], [g_q + ca.mtimes(g_th, dth), dth], NAMES_IN, ["J", "dtheta_dq"]
-        )
+        jac = g_q + ca.mtimes(g_th, dth)
+        return _flattened(ca.Function("platform_jacobian", [th, q, p], [jac, dth], NAMES_IN, ["J", "dtheta_dq"]))
 
     def newton_steps(self, theta0, q, p, steps: int):
         """``steps`` plain Newton steps on the closure from ``theta0`` (MX expressions)."""
@@ -138,7 +144,8 @@ class ModelFunctions:
         """Fixed-iteration Newton from a nearby configuration: code-generatable, unlike rootfinder."""
         th, q, p = self._mx_inputs()
         x, residual = self.newton_steps(th, q, p, FK_NEWTON_STEPS)
-        return ca.Function("fk_newton", [th, q, p], [x, residual], ["theta0", "q", "p"], ["theta", "residual"])
+        fk = ca.Function("fk_newton", [th, q, p], [x, residual], ["theta0", "q", "p"], ["theta", "residual"])
+        return _flattened(fk, FLATTEN_MAX_INSTRUCTIONS)
 
     @cached_property
     def inverse_kinematics_newton(self) -> ca.Function:
@@ -154,6 +161,20 @@ class ModelFunctions:
             ["theta_q", "p", "point", "rotation"],
             ["G", "G_z"],
         )
+
+
+def _flattened(fn: ca.Function, max_instructions=None) -> ca.Function:
+    """``fn`` (MX calling SX Functions) as one SX Function, freed of common subexpressions:
+    what depends on p alone (the hexapod's joint centres, their sines and cosines) is
+    computed once instead of at every Newton step, and the calls' copies of inputs and
+    outputs go.  Same name, inputs and outputs.  Larger than ``max_instructions``: ``fn``.
+    Measured as generated C in batches of 1000 poses: the platform Jacobian 0.80 -> 0.64 us
+    (hexapod) and 6.22 -> 5.34 us (paper DH) per pose."""
+    flat = fn.expand()
+    if max_instructions is not None and flat.n_instructions() > max_instructions:
+        return fn
+    sx = flat.sx_in()
+    return ca.Function(fn.name(), sx, ca.cse(flat.call(sx)), fn.name_in(), fn.name_out())
 
 
 def pose_residual(point, rotation, target_point, target_rotation):

@@ -35,6 +35,9 @@ class KinematicModel:
     euler: str  # convention of the orientation angles
     sample_ranges: Optional[tuple] = None  # (lo, hi) per unknown for multi-start; None: angles in [-pi, pi]
     periodic: Optional[tuple] = None  # per unknown: an angle (may be wrapped to (-pi, pi]); None: all are
+    # (dF/dtheta, dF/dq) when the front end builds them cheaper than ca.jacobian (DH loops: by
+    # screw theory, model/screw_jacobian.py); None: differentiated by CasADi
+    closure_jacobian: Optional[tuple] = None
 
     @property
     def n_unknowns(self) -> int:
