@@ -149,12 +149,16 @@ def _backend_or_none():
     return cc
 
 
-def cache_key(functions, compiler, flags=FLAGS, kind="library"):
-    """Hex SHA-256 of everything the compiled bytes depend on."""
+def cache_key(functions, compiler, flags=FLAGS, kind="library", texts=()):
+    """Hex SHA-256 of everything the compiled bytes depend on: the Functions (or, for
+    :func:`compile_derived`, the Functions they are derived from and the source ``texts``
+    of the code that derives them), the compiler, the flags and the CasADi version."""
     h = hashlib.sha256(repr((CACHE_FORMAT, kind, tuple(compiler), tuple(flags), ca.__version__)).encode())
     for f in functions:
         h.update(f.name().encode() + b"\0")
         h.update(f.serialize().encode() + b"\0")
+    for text in texts:
+        h.update(text.encode() + b"\0")
     return h.hexdigest()
 
 
@@ -423,12 +427,12 @@ def _build(folder, name, key, write_source, cc, flags, label):
         shutil.rmtree(build, ignore_errors=True)
 
 
-def _library(kind, functions, flags, write_source, label):
+def _library(kind, functions, flags, write_source, label, texts=()):
     """(key, verified library path) for ``functions``, built on a miss; None without a compiler."""
     cc = _backend_or_none()
     if cc is None:
         return None
-    key = cache_key(functions, cc, flags, kind)
+    key = cache_key(functions, cc, flags, kind, texts)
     hit = _recall(("path", key))
     if hit:
         return key, hit
@@ -514,13 +518,35 @@ def compile_library(functions, stem=None, flags=FLAGS):
 def compile_functions(functions, stem=None, flags=FLAGS):
     """Compiled replacements {name: Function} for ``functions``, or None (virtual machine)."""
     found = _library("library", functions, flags, _source_of(functions), stem)
-    if found is None:
-        return None
-    key, lib = found
+    return None if found is None else _load(*found, [f.name() for f in functions])
+
+
+def compile_derived(names, sources, texts, derive, stem=None, flags=FLAGS):
+    """Compiled {name: Function} for the Functions ``derive()`` returns (named ``names``), or
+    None (virtual machine), without calling ``derive`` when the library is cached.
+
+    The key hashes ``sources``, the Functions they are derived from, and ``texts``, the
+    source code that derives them, instead of the derived Functions themselves: building
+    those can cost more than loading the library (the paper's hot kinematics: 0.24 s of
+    symbolic work on every run, against a few ms to serialize what they come from)."""
+
+    def write(build, base):
+        functions = derive()
+        got = [f.name() for f in functions]
+        if got != list(names):
+            raise CompilerError(f"derived Functions {got} are not the {list(names)} asked for")
+        return _source_of(functions)(build, base)
+
+    found = _library("derived", sources, flags, write, stem, texts)
+    return None if found is None else _load(*found, names)
+
+
+def _load(key, lib, names):
+    """{name: Function} of the verified library ``lib`` (loaded once per process)."""
     loaded = _recall(("functions", key))
     if loaded is None or _memo[("functions", key)][1] != lib:
         # drop our handles first: while a Function from a library at this path is alive,
         # dlopen hands back that old mapping instead of reading the (rebuilt) file
         loaded = _memo.pop(("functions", key), None)
-        loaded = _remember(("functions", key), lib, {f.name(): ca.external(f.name(), str(lib)) for f in functions})
+        loaded = _remember(("functions", key), lib, {n: ca.external(n, str(lib)) for n in names})
     return dict(loaded)

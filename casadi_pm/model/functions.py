@@ -13,7 +13,9 @@ Functions that follow the loop structure of dF/dtheta where it has one
 
 from __future__ import annotations
 
+import sys
 from functools import cached_property
+from pathlib import Path
 
 import casadi as ca
 
@@ -56,6 +58,15 @@ class ModelFunctions:
 
     def hot(self) -> list:
         return [self[k] for k in HOT]
+
+    def hot_recipe(self) -> tuple:
+        """(Functions, source texts) the :data:`HOT` Functions are derived from: the model's
+        SX Functions and the code of this module and of :mod:`.block_solve`, which build the
+        rest from them (the compile cache's key for them, see
+        :func:`~casadi_pm.codegen.cache.compile_derived`)."""
+        base = [self.closure, self.closure_newton, self.loop_products, self.platform_pose, self.jacobian_parts]
+        texts = [Path(mod.__file__).read_text() for mod in (sys.modules[__name__], block_solve)]
+        return base, texts
 
     @cached_property
     def closure(self) -> ca.Function:

@@ -13,9 +13,9 @@ from functools import cached_property
 
 import numpy as np
 
-from ..codegen.cache import compile_functions, describe_backend
+from ..codegen.cache import compile_derived, describe_backend
 from ..errors import AssemblyError, SingularPoseError
-from ..model.functions import FK_NEWTON_STEPS, ModelFunctions
+from ..model.functions import FK_NEWTON_STEPS, HOT, ModelFunctions
 from ..model.statics import driving_forces
 from .evaluate import NumericFunction
 
@@ -66,11 +66,11 @@ class Kinematics:
     def _compiled(self) -> tuple:
         """({name: Function} of the hot Functions, backend description): compiled C where
         possible, else CasADi's virtual machine."""
-        hot = self.functions.hot()
-        compiled = compile_functions(hot) if self.codegen else None
+        fns = self.functions
+        compiled = compile_derived(HOT, *fns.hot_recipe(), fns.hot) if self.codegen else None
         if compiled:
             return compiled, describe_backend()
-        return {f.name(): f for f in hot}, "CasADi virtual machine"
+        return {f.name(): f for f in fns.hot()}, "CasADi virtual machine"
 
     @property
     def evaluators(self) -> dict:

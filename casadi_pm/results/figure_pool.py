@@ -33,9 +33,19 @@ ENV = "CASADI_PM_FIGURE_WORKERS"
 def _worker_start() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     # the import is the point: done while the main process still solves
+    import io
+
     import matplotlib.backends.backend_agg
-    import matplotlib.figure  # noqa: F401
+    import matplotlib.figure
     import mpl_toolkits.mplot3d.art3d  # noqa: F401
+
+    # and a first drawing: the font files, the 3D axes and the PNG writer load on first use
+    # (measured on the paper's example: both PNGs written 0.38 s after they were asked for
+    # without it, ~0.2 s with it)
+    fig = matplotlib.figure.Figure(figsize=(1, 1))
+    matplotlib.backends.backend_agg.FigureCanvasAgg(fig)
+    fig.add_subplot(projection="3d").set_title("warm-up", fontsize=8)
+    fig.savefig(io.BytesIO(), format="png", dpi=20)
 
 
 def _warm() -> int:

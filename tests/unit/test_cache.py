@@ -147,6 +147,44 @@ def test_a_changed_constant_builds_a_second_library(home):
     assert not np.allclose(np.asarray(c1["f"]([1, 2, 3])[0]), np.asarray(c2["f"]([1, 2, 3])[0]))
 
 
+def _derived_from(base, scale):
+    """A Function derived from ``base`` (its Jacobian, scaled): what compile_derived builds on a miss."""
+    x = ca.SX.sym("x", 3)
+    dy = scale * ca.jacobian(base(x)[0], x)
+    return ca.Function("g", [x], [dy, ca.sum2(dy)], ["x"], ["dy", "row_sums"])
+
+
+@needs_cc
+def test_derived_functions_are_built_on_a_miss_only(home, loads):
+    """compile_derived keys by the base Functions and the deriving code's text: a hit loads
+    the library without deriving anything; a changed text or base builds another one."""
+    f = make_f()
+    calls = []
+
+    def derive(scale=2.0):
+        calls.append(scale)
+        return [_derived_from(f, scale)]
+
+    first = cache.compile_derived(["g"], [f], ["recipe v1"], derive)
+    assert calls == [2.0] and len(libs(home)) == 1
+    assert_equals_vm(first["g"], _derived_from(f, 2.0))
+    del first
+    new_process()
+    again = cache.compile_derived(["g"], [make_f()], ["recipe v1"], derive)
+    assert calls == [2.0] and len(libs(home)) == 1  # found by its recipe: derive() not called
+    assert_equals_vm(again["g"], _derived_from(f, 2.0))
+    cache.compile_derived(["g"], [f], ["recipe v2"], lambda: derive(3.0))  # the deriving code changed
+    cache.compile_derived(["g"], [make_f(5.0)], ["recipe v1"], derive)  # what it derives from changed
+    assert calls == [2.0, 3.0, 2.0] and len(libs(home)) == 3
+
+
+@needs_cc
+def test_derived_functions_with_other_names_are_refused(home, isolated):
+    with pytest.raises(CompilerError, match="not the"):
+        cache.compile_derived(["h"], [make_f()], ["recipe"], lambda: [_derived_from(make_f(), 1.0)])
+    assert libs(home) == [] and leftovers(*isolated) == []
+
+
 @needs_cc
 def test_two_stems_with_identical_functions_share_one_library(home):
     lib_a = cache.compile_library([make_f()], "problem_a")
