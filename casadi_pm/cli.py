@@ -375,6 +375,17 @@ def exit_code(exc: BaseException) -> int:
     return EXIT_INTERNAL
 
 
+def single_threaded_blas() -> None:
+    """One BLAS thread for IPOPT unless the environment says otherwise.
+
+    The OpenBLAS inside the casadi wheel (under MUMPS) reads its thread count when the IPOPT
+    plugin loads, at the first solve, and otherwise starts a thread per core.  Measured on
+    the 1000-pose workspace (2 cores): 9.7 s of CPU for 6.1 s of wall with the default, 6.1 s
+    for the same wall on one thread; beside another run or Dask worker the spinning threads
+    take its core.  numpy's own BLAS is loaded already and keeps its setting."""
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+
 def main(argv=None) -> int:
     return run_guarded("pm-optimize", run, _parser().parse_args(argv), "problem file", "the problem file")
 
@@ -382,6 +393,7 @@ def main(argv=None) -> int:
 def run_guarded(prog, run_fn, args, input_kind, report_with) -> int:
     """``run_fn(args)`` with every failure turned into one line on stderr and its exit code
     (the table in README.md); shared by ``pm-optimize`` and ``pm-calibrate``."""
+    single_threaded_blas()
     try:
         return run_fn(args)
     except StdoutError as exc:  # the results were written; only the summary was lost

@@ -1,6 +1,7 @@
 """The command line: exit codes, printed summaries, and outputs written (or not)."""
 
 import json
+import os
 import re
 import subprocess
 import sys
@@ -86,3 +87,14 @@ def test_module_entry_point_runs(tmp_path):
     )
     assert run.returncode == 0, run.stderr
     assert (tmp_path / "result.json").exists()
+
+
+def test_blas_threads_default_to_one_and_a_user_setting_is_kept(monkeypatch):
+    from casadi_pm import cli
+
+    monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
+    cli.single_threaded_blas()
+    assert os.environ["OPENBLAS_NUM_THREADS"] == "1"
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "2")
+    cli.single_threaded_blas()
+    assert os.environ["OPENBLAS_NUM_THREADS"] == "2"
