@@ -8,6 +8,9 @@ named, how it is built and when it may be trusted.  After PyBaMM's
   library they make, the compiler (path and
   ``--version``), the flags and the CasADi version; the file is ``lib-<24 hex>.so``, so two
   problems with identical Functions share one library and any change makes a new one.
+  Derived Functions (:func:`compile_derived`: the kinematics' Newton FK and platform
+  Jacobian) are keyed by what they are derived from and the text of the code deriving
+  them, so a hit needs none of them built.
   An in-process memo means one process hashes and loads a given library once.
 * **Verified before every load.**  A library is executed code.  Each build writes a JSON
   manifest next to it (SHA-256 of the ``.so``, key, compiler, flags, CasADi version, build

@@ -14,7 +14,7 @@ block too large to compile quickly, on CasADi's virtual machine (said once).
 
 With few poses (:data:`EXPAND_MAX_POSES`) the NLP is instead one expanded SX graph whose
 derivatives nlpsol builds itself: for the paper's example (one pose of 219 variables,
-a block Hessian of 618k instructions) that is faster than deriving, compiling or even
+a block Hessian of 302k instructions) that is faster than deriving, compiling or even
 evaluating the block separately (benchmarks/run.py).
 """
 
@@ -40,8 +40,8 @@ MUMPS_PIVOT_ORDER = 6
 # Up to this many poses: one expanded SX NLP, derived by nlpsol (see the module docstring).
 EXPAND_MAX_POSES = 4
 # Pose blocks whose derivative Functions exceed this many SX instructions run on the VM:
-# gcc needs minutes for the ~20 MB of C of the paper example's block (808k instructions),
-# seconds for the hexapod's (70k).
+# the paper example's block (436k instructions, 10 MB of C) compiles in 20 s at -O0 but gcc
+# then needs 1.4 GB; the hexapod's (70k) in seconds.
 COMPILE_MAX_INSTRUCTIONS = 250_000
 # Threads for the mapped per-pose derivative blocks (CasADi's "thread" map).  One: IPOPT on
 # the 1000-pose workspace with two threads against one measured 12.29 vs 12.69 s in one run and
