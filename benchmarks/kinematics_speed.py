@@ -70,6 +70,28 @@ def dense_functions(functions, steps=None):
     return fk, jac
 
 
+def previous_functions(functions):
+    """The previous main's construction (e5c3ac2): dF/dtheta by differentiating the chain
+    with ca.jacobian (no screw-theory closure Jacobian) and the FK and platform Jacobian not
+    flattened into one SX graph.  (fk_newton, platform_jacobian) under distinct names."""
+    import dataclasses
+
+    import casadi_pm.model.functions as fmod
+
+    model = dataclasses.replace(functions.model, closure_jacobian=None)
+    flatten = fmod._flattened
+    fmod._flattened = lambda fn, max_instructions=None: fn
+    try:
+        old = fmod.ModelFunctions(model)
+        fk, jac = old.fk_newton, old.platform_jacobian
+    finally:
+        fmod._flattened = flatten
+    th, q, p = old._mx_inputs()
+    fk_prev = ca.Function("fk_newton_previous", [th, q, p], fk(th, q, p), fk.name_in(), fk.name_out())
+    jac_prev = ca.Function("platform_jacobian_previous", [th, q, p], jac(th, q, p), jac.name_in(), jac.name_out())
+    return fk_prev, jac_prev
+
+
 def floor_functions(functions, steps=None):
     """The same closure evaluations as (fk_newton, platform_jacobian) without any linear solve:
     FK_NEWTON_STEPS closure_newton calls and one closure call; jacobian_parts.  What the
@@ -114,20 +136,28 @@ def measure(problem_file, quick=False):
     kin = an.kin
     fk_d, jac_d = dense_functions(fns)
     fk_f, jac_f = floor_functions(fns)
-    dense_c = compile_functions([fk_d, jac_d, fk_f, jac_f]) or {}
+    fk_p, jac_p = previous_functions(fns)
+    dense_c = compile_functions([fk_d, jac_d, fk_f, jac_f, fk_p, jac_p]) or {}
     compiled = kin.backend.startswith("generated C")
     paths = {
         "generated C, structured": (
             kin.evaluators["fk_newton"] if compiled else None,
             kin.evaluators["platform_jacobian"] if compiled else None,
         ),
-        "generated C, dense QR (previous)": (dense_c.get("fk_newton_dense"), dense_c.get("platform_jacobian_dense")),
+        "generated C, previous main's construction (chain differentiated by ca.jacobian, not flattened)": (
+            dense_c.get("fk_newton_previous"),
+            dense_c.get("platform_jacobian_previous"),
+        ),
+        "generated C, dense QR (no loop structure)": (
+            dense_c.get("fk_newton_dense"),
+            dense_c.get("platform_jacobian_dense"),
+        ),
         "generated C, evaluations alone (no linear solve: the floor)": (
             dense_c.get("fk_floor"),
             dense_c.get("jacobian_floor"),
         ),
         "CasADi VM, structured": (fns.fk_newton, fns.platform_jacobian),
-        "CasADi VM, dense QR (previous)": (fk_d, jac_d),
+        "CasADi VM, dense QR (no loop structure)": (fk_d, jac_d),
     }
     paths = {k: v for k, v in paths.items() if v[0] is not None}
     vm_batch = max(batch // 10, 20)  # the VM is ~10x slower: fewer poses keep the run short
@@ -153,7 +183,7 @@ def measure(problem_file, quick=False):
         out[tag] = tuple(statistics.median(v) / nb for v in (*walls[tag], *cpus[tag]))
     # agreement of the structured and the dense construction on the same poses
     s_tag = "generated C, structured" if compiled else "CasADi VM, structured"
-    d_tag = "generated C, dense QR (previous)" if dense_c else "CasADi VM, dense QR (previous)"
+    d_tag = "generated C, dense QR (no loop structure)" if dense_c else "CasADi VM, dense QR (no loop structure)"
     s_calls, d_calls = calls[s_tag], calls[d_tag]
     n = min(s_calls[4], d_calls[4])
     th_s, th_d = s_calls[5][:, :n], d_calls[5][:, :n]

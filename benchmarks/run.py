@@ -81,9 +81,9 @@ def main():
     ap.add_argument("--quick", action="store_true", help="fewer repeats, poses up to 10")
     ap.add_argument(
         "--previous",
-        default="05961bd",
+        default="e5c3ac2",
         metavar="REF",
-        help="git ref of the previous main, measured side by side (default: 05961bd, before this work; '' = none)",
+        help="git ref of the previous main, measured side by side (default: e5c3ac2, before this work; '' = none)",
     )
     args = ap.parse_args()
     load_start = os.getloadavg()  # said in the header: other work on the cores shifts absolute times
@@ -100,7 +100,8 @@ def main():
     sections.append(
         table(
             "Kinematics per pose, batch of 1000 via Function.map (CPU-time medians; structured = the loop-structured "
-            "Newton step and sensitivity of model/block_solve.py, dense = the previous ca.solve(J, F, 'qr'))",
+            "Newton step and sensitivity of model/block_solve.py, dense = ca.solve(J, F, 'qr') without the loop "
+            "structure; previous main = e5c3ac2's construction)",
             ["path", "FK per pose", "Jacobian per pose", "notes"],
             kinematics_rows(args.quick),
         )
