@@ -28,22 +28,38 @@ class Record:
 
     def to_dict(self) -> dict:
         out = {}
-        for f in fields(self):  # type: ignore[arg-type]  # every subclass is a dataclass
-            value = getattr(self, f.name)
-            if value is None and f.metadata.get("omit_none"):
+        for name, key, omit_none in _layout(type(self)):
+            value = getattr(self, name)
+            if value is None and omit_none:
                 continue
-            out[f.metadata.get("key", f.name)] = to_plain(value)
+            out[key] = to_plain(value)
         return out
+
+
+_LAYOUTS: dict = {}
+
+
+def _layout(cls) -> list:
+    """(field name, JSON key, omitted when None) of a Record class, read once per class: a
+    10,000-pose result has 230k Records, and dataclasses.fields() per Record cost seconds."""
+    if cls not in _LAYOUTS:
+        _LAYOUTS[cls] = [
+            (f.name, f.metadata.get("key", f.name), bool(f.metadata.get("omit_none")))
+            for f in fields(cls)  # every subclass of Record is a dataclass
+        ]
+    return _LAYOUTS[cls]
 
 
 def to_plain(x):
     """JSON-ready value: Records to dicts, arrays to lists, non-finite floats to strings."""
+    if type(x) is float:  # the common leaf first (a workspace result holds millions)
+        return x if math.isfinite(x) else str(x)
     if isinstance(x, Record):
         return x.to_dict()
     if isinstance(x, dict):
         return {str(k): to_plain(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
-        return [to_plain(v) for v in x]
+        return [v if type(v) is float and math.isfinite(v) else to_plain(v) for v in x]
     if isinstance(x, np.ndarray):
         if x.dtype.kind in "fiub" and np.isfinite(x).all():
             return x.tolist()  # already plain Python numbers: no walk element by element
