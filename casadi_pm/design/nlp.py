@@ -23,12 +23,14 @@ from __future__ import annotations
 import sys
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
-from ..codegen.cache import BLOCK_FLAGS, compile_functions, describe_backend
+from ..codegen.cache import BLOCK_FLAGS, compile_derived, describe_backend
 from ..model.rotations import rotation_from_euler
+from . import pose_block
 from .epigraph import Epigraph
 from .objectives import objective_entries, pose_entry_labels
 from .pose_block import PoseBlock
@@ -48,6 +50,16 @@ COMPILE_MAX_INSTRUCTIONS = 250_000
 # 13.81 vs 11.32 s in another (benchmarks/run.py, "Pose-block derivatives on one thread against
 # two"): IPOPT's own linear algebra dominates there, and the threads do not pay for themselves.
 _THREADS = {"max_num_threads": 1}
+
+
+BLOCK_FUNCTIONS = ("pose_block", "pose_block_jacobian", "pose_block_hessian")
+_POSE_BLOCK_CODE = Path(pose_block.__file__).read_text()  # derives the block's Jacobian and Hessian
+
+
+class _TooLarge(Exception):
+    def __init__(self, size):
+        super().__init__(size)
+        self.size = size
 
 
 def _mapped(fn, name, n, reduce_out):
@@ -116,22 +128,35 @@ class DesignNLP:
 
     def _evaluators(self, codegen):
         """The pose block's Functions as generated C where worth it, else the VM's; and a
-        description of which."""
+        description of which.  The library is keyed by the block's constraints and the code
+        of :mod:`.pose_block` that derives the rest, so a warm run differentiates nothing
+        (the hexapod block's Jacobian and Hessian: ~0.1 s of symbolic work)."""
         block = self.block
-        fns = [block.constraints, block.jacobian, block.hessian]
-        size = sum(f.n_instructions() for f in fns)
+
+        def derive():
+            fns = [block.constraints, block.jacobian, block.hessian]
+            size = sum(f.n_instructions() for f in fns)
+            if size > COMPILE_MAX_INSTRUCTIONS:
+                raise _TooLarge(size)
+            return fns
+
         compiled = None
-        if codegen and size <= COMPILE_MAX_INSTRUCTIONS:
-            compiled = compile_functions(fns, flags=BLOCK_FLAGS)
-        elif codegen and "large" not in _said:
-            _said.add("large")
-            print(
-                f"casadi_pm: the NLP's pose block has {size} instructions (more than {COMPILE_MAX_INSTRUCTIONS}); "
-                f"its derivatives run on CasADi's virtual machine instead of being compiled",
-                file=sys.stderr,
-            )
+        if codegen:
+            try:
+                sources, code = [block.constraints], [_POSE_BLOCK_CODE]
+                compiled = compile_derived(BLOCK_FUNCTIONS, sources, code, derive, flags=BLOCK_FLAGS)
+            except _TooLarge as big:
+                if "large" not in _said:
+                    _said.add("large")
+                    print(
+                        f"casadi_pm: the NLP's pose block has {big.size} instructions (more than "
+                        f"{COMPILE_MAX_INSTRUCTIONS}); its derivatives run on CasADi's virtual machine instead of "
+                        f"being compiled",
+                        file=sys.stderr,
+                    )
         how = describe_backend(BLOCK_FLAGS) if compiled else "CasADi virtual machine"
-        return compiled or {f.name(): f for f in fns}, f"{how} (exact Hessian assembled from one pose block)"
+        fns = compiled or {f.name(): f for f in (block.constraints, block.jacobian, block.hessian)}
+        return fns, f"{how} (exact Hessian assembled from one pose block)"
 
     def _target_vectors(self):
         if not self.problem.platform_poses:

@@ -8,6 +8,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from casadi_pm.codegen import cache
 from casadi_pm.codegen.cache import find_compiler
 from casadi_pm.design import nlp as nlp_module
 from casadi_pm.numeric.analysis import Analyzer
@@ -86,3 +87,23 @@ def test_compiled_and_vm_blocks_give_the_same_iterates(workspace6):
     assert a.iterations == b.iterations and a.status == b.status
     assert np.allclose(a.history["obj"], b.history["obj"], rtol=1e-10, atol=1e-12)
     assert np.allclose(a.x, b.x, atol=1e-10)
+
+
+@pytest.mark.skipif(find_compiler() is None, reason="no C compiler on this machine")
+def test_a_warm_build_differentiates_nothing(workspace6, monkeypatch):
+    """Once the pose block's library is cached, building the NLP again finds it by the
+    block's constraints: its Jacobian and Hessian are never built symbolically."""
+    first, x0 = make_nlp(workspace6, codegen=True)
+    assert first.backend.startswith("generated C")
+
+    def refuse(self):
+        raise AssertionError("the pose block was differentiated although its library is cached")
+
+    monkeypatch.setattr(nlp_module.PoseBlock, "jacobian", property(refuse))
+    monkeypatch.setattr(nlp_module.PoseBlock, "hessian", property(refuse))
+    monkeypatch.setattr(cache, "_memo", {})  # a later run: found on disk
+    again, _ = make_nlp(workspace6, codegen=True)
+    assert again.backend == first.backend
+    assert np.array_equal(
+        np.asarray(again.jac_g(x0, np.zeros(0))[1].nonzeros()), first.jac_g(x0, np.zeros(0))[1].nonzeros()
+    )
