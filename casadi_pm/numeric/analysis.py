@@ -341,14 +341,25 @@ class Analyzer:
     def _analyze_platform_poses(self, p, tracked, record=False):
         out = []
         na = self.model.n_actuators
-        for k, pose in enumerate(self.problem.poses):
-            rot = rotation_from_euler(pose.euler, self.model.euler)
-            if tracked is not None:
-                theta0, q0 = tracked[k]
-            else:
-                theta0, q0 = initial_guess(self.problem, pose.point, rot), np.zeros(na)
+        poses = self.problem.poses
+        rots = [rotation_from_euler(pose.euler, self.model.euler) for pose in poses]
+        if tracked is not None:
+            starts = [(np.asarray(th, float), np.asarray(q, float)) for th, q in tracked]
+        else:
+            starts = [(initial_guess(self.problem, pose.point, rot), np.zeros(na)) for pose, rot in zip(poses, rots)]
+        # every pose in one batch; a pose it does not answer (or a singular one) goes the per-pose way
+        batch = self.kin.solve_ik_batch(
+            [pose.point for pose in poses], rots, p, [s[0] for s in starts], [s[1] for s in starts]
+        )
+        for k, pose in enumerate(poses):
+            rot = rots[k]
+            theta0, q0 = starts[k]
             try:
-                conf = self.kin.solve_ik(pose.point, rot, p, theta0, q0)
+                ready = batch[k]
+                if ready is not None and ready.condition < self.kin.max_condition:
+                    conf = ready
+                else:
+                    conf = self.kin.solve_ik(pose.point, rot, p, theta0, q0)
             except SingularPoseError as exc:
                 info = self._singular_info(k, pose, exc, (pose.point, rot, p, theta0, q0), reached=record)
                 if not record:

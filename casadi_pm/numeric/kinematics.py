@@ -303,6 +303,112 @@ class Kinematics:
 
     # ------------------------------------------------------------------ inverse kinematics
 
+    def solve_ik_batch(self, points, rotations, p, theta0s, q0s, tol=1e-12, max_iter=20) -> list:
+        """:meth:`solve_ik` for many poses at once: one mapped evaluation per Newton step.
+
+        A pose is answered (a checked :class:`Configuration`, regular or not) only where
+        every full Newton step met the sufficient decrease that :meth:`solve_ik` asks of
+        its first, undamped trial: there both take the same steps to the same solution.
+        Elsewhere (a damped step was needed, no convergence, a non-square system) the
+        entry is None and the caller solves that pose by :meth:`solve_ik`.  On a 10,000-pose
+        workspace the per-pose Python loop cost ~2 s per analysis."""
+        n, na = self.model.n_unknowns, self.model.n_actuators
+        k = len(points)
+        ik = self.functions.inverse_kinematics_newton
+        if k == 0 or ik.size1_out(0) != n + na:
+            return [None] * k
+        fun = self._ik_map(k)
+        z = np.vstack([np.asarray(theta0s, float).reshape(k, n).T, np.asarray(q0s, float).reshape(k, na).T])
+        pts = np.asarray(points, float).reshape(k, 3).T
+        rots = np.concatenate([np.asarray(r, float).reshape(3, 3) for r in rotations], axis=1)
+        pp = np.tile(np.asarray(p, float).reshape(-1, 1), (1, k))
+        g, gz = fun(z, pp, pts, rots)
+        norm = np.linalg.norm(g, axis=0)
+        ok = np.isfinite(norm)
+        done = ok & (np.max(np.abs(g), axis=0, initial=0) < tol)
+        steps = np.zeros(k, int)
+        for _ in range(max_iter):
+            todo = ok & ~done
+            if not todo.any():
+                break
+            steps[todo] += 1
+            jac = gz.reshape(n + na, k, n + na).transpose(1, 0, 2)[todo]
+            try:
+                step = np.linalg.solve(jac, -g[:, todo].T[..., None])[..., 0].T
+            except np.linalg.LinAlgError:  # one singular system: leave the lot to solve_ik
+                ok &= done
+                break
+            cand = z.copy()
+            cand[:, todo] += step
+            gc, gzc = fun(cand, pp, pts, rots)
+            nc = np.linalg.norm(gc, axis=0)
+            reached = np.max(np.abs(gc), axis=0, initial=0) < tol
+            good = todo & np.isfinite(nc) & ((nc < (1 - 1e-4) * norm) | reached)
+            ok &= ~todo | good
+            z, g, gz, norm = cand, gc, gzc, nc  # rejected columns are no longer ok: their values do not matter
+            done |= good & reached
+        out: list = [None] * k
+        idx = np.where(ok & done)[0]
+        if idx.size:
+            confs = self._check_batch(z[:n, idx], z[n:, idx], p, steps[idx])
+            pose_pts, pose_rots = self._pose_batch(z[:n, idx], z[n:, idx], p)
+            for j, i in enumerate(idx):
+                off_rot = np.max(np.abs(pose_rots[j] - rots[:, 3 * i : 3 * i + 3]))
+                err = max(np.max(np.abs(pose_pts[j] - pts[:, i])), off_rot)
+                c = confs[j]
+                if c.residual <= 1e-9 and c.loop_error <= 1e-8 and err <= 1e-8:
+                    out[i] = c
+        return out
+
+    def _ik_map(self, k):
+        key = ("ik", k)
+        if key not in self._newton_maps:
+            self._newton_maps[key] = NumericFunction(self.functions.inverse_kinematics_newton.map(k))
+        return self._newton_maps[key]
+
+    def _mapped_evaluator(self, name, k):
+        key = (name, k)
+        if key not in self._newton_maps:
+            self._newton_maps[key] = NumericFunction(self.evaluators[name].map(k))
+        return self._newton_maps[key]
+
+    def _check_batch(self, thetas, qs, p, iterations) -> list:
+        """:meth:`check` of the columns of ``thetas``, ``qs`` (one mapped call per Function)."""
+        k = thetas.shape[1]
+        pp = np.tile(np.asarray(p, float).reshape(-1, 1), (1, k))
+        f, jac = self._mapped_evaluator("closure_newton", k)(thetas, qs, pp)
+        n = thetas.shape[0]
+        jacs = jac.reshape(n, k, n).transpose(1, 0, 2)
+        sv = np.linalg.svd(jacs, compute_uv=False)
+        prods = self._mapped_evaluator("loop_products", k)(thetas, qs, pp)[0] if self.model.loop_products else None
+        out = []
+        for j in range(k):
+            if prods is None:
+                loop_error = 0.0
+            else:
+                pj = prods[:, 4 * j : 4 * j + 4]
+                loop_error = float(np.max(np.abs(pj - np.tile(np.eye(4), (pj.shape[0] // 4, 1))), initial=0.0))
+            s = sv[j]
+            out.append(
+                Configuration(
+                    theta=thetas[:, j].copy(),
+                    q=qs[:, j].copy(),
+                    residual=float(np.max(np.abs(f[:, j]))),
+                    loop_error=loop_error,
+                    sigma_min=float(s[-1]),
+                    condition=float(s[0] / s[-1]) if s[-1] > 0 else float("inf"),
+                    iterations=int(iterations[j]),
+                )
+            )
+        return out
+
+    def _pose_batch(self, thetas, qs, p):
+        """Platform points (k, 3) and rotations (k, 3, 3) of the columns of ``thetas``, ``qs``."""
+        k = thetas.shape[1]
+        pp = np.tile(np.asarray(p, float).reshape(-1, 1), (1, k))
+        point, rot = self._mapped_evaluator("platform_pose", k)(thetas, qs, pp)[:2]
+        return point.T, rot.reshape(3, k, 3).transpose(1, 0, 2)
+
     def solve_ik(self, point, rotation, p, theta0, q0, tol=1e-12, max_iter=60):
         """Solve closure + pose (eqs. 1, 2, 5) for all joint variables, actuators included."""
         fun = self._ik
