@@ -10,16 +10,17 @@ from __future__ import annotations
 
 import json
 import os
-import resource
 import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 WORKSPACE = ROOT / "benchmarks" / "workspace_base.yaml"  # fixed: the previous main must accept it
+PAPER_RUNS = 5
 
 
 def grid_problem(folder: Path, n: tuple) -> Path:
@@ -34,19 +35,35 @@ def grid_problem(folder: Path, n: tuple) -> Path:
 
 
 def run_cli(code_root: Path, problem: Path, outdir: Path, cache: Path, extra=(), timeout=1800):
-    """(wall s, peak RSS MB, result.json or None, return code) of one CLI run."""
+    """(wall s, peak RSS MB, result.json or None, return code) of one CLI run.  The peak
+    is this child's own (os.wait4), its figure workers not included."""
     env = dict(os.environ, PYTHONPATH=str(code_root), CASADI_PM_CACHE=str(cache))
     cmd = [sys.executable, "-m", "casadi_pm.cli", str(problem), "-o", str(outdir), "--quiet", *extra]
-    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     t0 = time.perf_counter()
-    proc = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=timeout, cwd=code_root)
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=code_root)
+    killer = threading.Timer(timeout, proc.kill)
+    killer.start()
+    try:
+        _, status, usage = os.wait4(proc.pid, 0)
+    finally:
+        killer.cancel()
     wall = time.perf_counter() - t0
-    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    # ru_maxrss of children is the largest so far: a smaller child after a larger one reads as the larger
-    rss = peak / 1024 if peak > before else float("nan")
+    proc.returncode = os.waitstatus_to_exitcode(status)
     result = outdir / "result.json"
     data = json.loads(result.read_text()) if result.exists() else None
-    return wall, rss, data, proc.returncode
+    return wall, usage.ru_maxrss / 1024, data, proc.returncode
+
+
+def median_run(runs):
+    """The run of median wall time among ``runs`` (each a run_cli tuple)."""
+    return sorted(runs, key=lambda r: r[0])[len(runs) // 2]
+
+
+def compile_bytecode(code_root: Path) -> None:
+    """Byte-compile ``code_root``'s package, as ``pip install`` does: with
+    PYTHONDONTWRITEBYTECODE set, a PYTHONPATH checkout would otherwise compile ~60 modules
+    from source on every run (~0.1 s)."""
+    subprocess.run([sys.executable, "-m", "compileall", "-q", str(code_root / "casadi_pm")], check=False)
 
 
 def previous_worktree(ref: str, folder: Path):
@@ -95,15 +112,21 @@ def end_to_end(previous_ref: str, quick: bool) -> list:
         try:
             cache_now, cache_prev = tmp / "cache_now", tmp / "cache_prev"
             paper = ROOT / "problems" / "paper_example.yaml"
-            # warm the caches (kinematics libraries), then measure the warm runs
+            # warm the caches (kinematics libraries), then measure the warm runs, alternated
             for root, cache in ((ROOT, cache_now), (prev, cache_prev)):
                 if root is not None:
+                    compile_bytecode(root)
                     run_cli(root, paper, tmp / "warm", cache)
+            now_runs, prev_runs = [], []
+            for _ in range(PAPER_RUNS):
+                now_runs.append(run_cli(ROOT, paper, tmp / "p_now", cache_now))
+                if prev is not None:
+                    prev_runs.append(run_cli(prev, paper, tmp / "p_prev", cache_prev))
             rows += rows_for(
-                "paper example, pm-optimize, default outputs (PNGs)",
+                f"paper example, pm-optimize, default outputs (PNGs); median of {PAPER_RUNS} runs",
                 "end to end, warm cache",
-                run_cli(ROOT, paper, tmp / "p_now", cache_now),
-                prev and run_cli(prev, paper, tmp / "p_prev", cache_prev),
+                median_run(now_runs),
+                median_run(prev_runs) if prev_runs else None,
             )
             sizes = [(10, 10, 10)] if quick else [(10, 10, 10), (25, 20, 20)]
             for n in sizes:
