@@ -26,8 +26,9 @@ from .rotations import euler_angles
 FK_NEWTON_STEPS = 4
 # fk_newton is flattened into one SX graph (see _flattened) up to this many instructions:
 # measured in batches of 1000 poses as generated C (-O1), the hexapod's (3.8k) went from 1.77
-# to 1.29 us per pose, while the paper's DH FK (55k before the screw Jacobian, 25.5k after) ran
-# 14.55 -> 17.16 us: past the instruction cache, the straight line loses to the calls.
+# to 1.29 us per pose, while the paper's DH FK flattened ran 14.55 -> 17.16 us with the chain
+# differentiated (55k instructions) and 11.99 -> 11.90 us with the screw Jacobian (25.5k):
+# past the instruction cache, the straight line gains nothing over the calls.
 FLATTEN_MAX_INSTRUCTIONS = 10_000
 NAMES_IN = ["theta", "q", "p"]
 # the Functions evaluated at every Newton step, pose and iteration: worth generated C
