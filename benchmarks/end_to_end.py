@@ -36,19 +36,25 @@ def grid_problem(folder: Path, n: tuple) -> Path:
 
 def run_cli(code_root: Path, problem: Path, outdir: Path, cache: Path, extra=(), timeout=1800):
     """(wall s, peak RSS MB, result.json or None, return code) of one CLI run.  The peak
-    is this child's own (os.wait4), its figure workers not included."""
+    is this child's (os.wait4): the largest of it and the processes it waited for (figure
+    workers, the compiler).  A failed run's stderr is printed."""
     env = dict(os.environ, PYTHONPATH=str(code_root), CASADI_PM_CACHE=str(cache))
     cmd = [sys.executable, "-m", "casadi_pm.cli", str(problem), "-o", str(outdir), "--quiet", *extra]
-    t0 = time.perf_counter()
-    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=code_root)
-    killer = threading.Timer(timeout, proc.kill)
-    killer.start()
-    try:
-        _, status, usage = os.wait4(proc.pid, 0)
-    finally:
-        killer.cancel()
-    wall = time.perf_counter() - t0
-    proc.returncode = os.waitstatus_to_exitcode(status)
+    with tempfile.TemporaryFile() as err:
+        t0 = time.perf_counter()
+        proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=err, cwd=code_root)
+        killer = threading.Timer(timeout, proc.kill)
+        killer.start()
+        try:
+            _, status, usage = os.wait4(proc.pid, 0)
+        finally:
+            killer.cancel()
+        wall = time.perf_counter() - t0
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        if proc.returncode not in (0, 1):
+            err.seek(0)
+            tail = err.read().decode(errors="replace")[-2000:]
+            print(f"{' '.join(cmd)}: exit {proc.returncode}\n{tail}", file=sys.stderr)
     result = outdir / "result.json"
     data = json.loads(result.read_text()) if result.exists() else None
     return wall, usage.ru_maxrss / 1024, data, proc.returncode

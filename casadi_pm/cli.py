@@ -382,7 +382,9 @@ def single_threaded_blas() -> None:
     plugin loads, at the first solve, and otherwise starts a thread per core.  Measured on
     the 1000-pose workspace (2 cores): 9.7 s of CPU for 6.1 s of wall with the default, 6.1 s
     for the same wall on one thread; beside another run or Dask worker the spinning threads
-    take its core.  numpy's own BLAS is loaded already and keeps its setting."""
+    take its core.  numpy's BLAS in this process is loaded already and keeps its setting;
+    child processes (the search's Dask workers, figure workers) inherit the variable, so
+    their numpy runs single-threaded too, one process per core."""
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 

@@ -161,7 +161,7 @@ def cache_key(functions, compiler, flags=FLAGS, kind="library", texts=()):
         h.update(f.name().encode() + b"\0")
         h.update(f.serialize().encode() + b"\0")
     for text in texts:
-        h.update(text.encode() + b"\0")
+        h.update((text if isinstance(text, bytes) else text.encode()) + b"\0")
     return h.hexdigest()
 
 
@@ -430,8 +430,9 @@ def _build(folder, name, key, write_source, cc, flags, label):
         shutil.rmtree(build, ignore_errors=True)
 
 
-def _library(kind, functions, flags, write_source, label, texts=()):
-    """(key, verified library path) for ``functions``, built on a miss; None without a compiler."""
+def _library(kind, functions, flags, write_source, label, texts=(), build=True):
+    """(key, verified library path) for ``functions``, built on a miss (unless not ``build``:
+    then None); None without a compiler."""
     cc = _backend_or_none()
     if cc is None:
         return None
@@ -447,6 +448,8 @@ def _library(kind, functions, flags, write_source, label, texts=()):
         lib = folder / f"{name}.so"
         if _rejection(lib, key) is None:
             return key, _remember(("path", key), lib, lib)
+    if not build:
+        return None
     with _folder_lock(None if problem else home):
         for folder in folders:  # again: another process may have built it while we waited
             lib = folder / f"{name}.so"
@@ -522,6 +525,13 @@ def compile_functions(functions, stem=None, flags=FLAGS):
     """Compiled replacements {name: Function} for ``functions``, or None (virtual machine)."""
     found = _library("library", functions, flags, _source_of(functions), stem)
     return None if found is None else _load(*found, [f.name() for f in functions])
+
+
+def cached_derived(names, sources, texts, flags=FLAGS):
+    """What :func:`compile_derived` would load, if it is cached already; else None (nothing is
+    derived or built, no lock is taken)."""
+    found = _library("derived", sources, flags, None, None, texts, build=False)
+    return None if found is None else _load(*found, names)
 
 
 def compile_derived(names, sources, texts, derive, stem=None, flags=FLAGS):

@@ -23,12 +23,12 @@ from __future__ import annotations
 import sys
 import time
 from dataclasses import dataclass
-from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
-from ..codegen.cache import BLOCK_FLAGS, compile_derived, describe_backend
+from ..codegen.cache import BLOCK_FLAGS, cached_derived, compile_derived, describe_backend
+from ..model.functions import source_bytes
 from ..model.rotations import rotation_from_euler
 from . import pose_block
 from .epigraph import Epigraph
@@ -53,13 +53,6 @@ _THREADS = {"max_num_threads": 1}
 
 
 BLOCK_FUNCTIONS = ("pose_block", "pose_block_jacobian", "pose_block_hessian")
-_POSE_BLOCK_CODE = Path(pose_block.__file__).read_text()  # derives the block's Jacobian and Hessian
-
-
-class _TooLarge(Exception):
-    def __init__(self, size):
-        super().__init__(size)
-        self.size = size
 
 
 def _mapped(fn, name, n, reduce_out):
@@ -132,31 +125,25 @@ class DesignNLP:
         of :mod:`.pose_block` that derives the rest, so a warm run differentiates nothing
         (the hexapod block's Jacobian and Hessian: ~0.1 s of symbolic work)."""
         block = self.block
-
-        def derive():
+        sources, code = [block.constraints], [source_bytes(pose_block)]
+        compiled = cached_derived(BLOCK_FUNCTIONS, sources, code, flags=BLOCK_FLAGS) if codegen else None
+        fns = None
+        if codegen and compiled is None:  # derived here, outside the cache's lock, and measured
             fns = [block.constraints, block.jacobian, block.hessian]
             size = sum(f.n_instructions() for f in fns)
-            if size > COMPILE_MAX_INSTRUCTIONS:
-                raise _TooLarge(size)
-            return fns
-
-        compiled = None
-        if codegen:
-            try:
-                sources, code = [block.constraints], [_POSE_BLOCK_CODE]
-                compiled = compile_derived(BLOCK_FUNCTIONS, sources, code, derive, flags=BLOCK_FLAGS)
-            except _TooLarge as big:
-                if "large" not in _said:
-                    _said.add("large")
-                    print(
-                        f"casadi_pm: the NLP's pose block has {big.size} instructions (more than "
-                        f"{COMPILE_MAX_INSTRUCTIONS}); its derivatives run on CasADi's virtual machine instead of "
-                        f"being compiled",
-                        file=sys.stderr,
-                    )
+            if size <= COMPILE_MAX_INSTRUCTIONS:
+                compiled = compile_derived(BLOCK_FUNCTIONS, sources, code, lambda: fns, flags=BLOCK_FLAGS)
+            elif "large" not in _said:
+                _said.add("large")
+                print(
+                    f"casadi_pm: the NLP's pose block has {size} instructions (more than {COMPILE_MAX_INSTRUCTIONS}); "
+                    f"its derivatives run on CasADi's virtual machine instead of being compiled",
+                    file=sys.stderr,
+                )
         how = describe_backend(BLOCK_FLAGS) if compiled else "CasADi virtual machine"
-        fns = compiled or {f.name(): f for f in (block.constraints, block.jacobian, block.hessian)}
-        return fns, f"{how} (exact Hessian assembled from one pose block)"
+        if not compiled:
+            fns = fns or [block.constraints, block.jacobian, block.hessian]
+        return compiled or {f.name(): f for f in fns}, f"{how} (exact Hessian assembled from one pose block)"
 
     def _target_vectors(self):
         if not self.problem.platform_poses:

@@ -28,7 +28,9 @@ FK_NEWTON_STEPS = 4
 # measured in batches of 1000 poses as generated C (-O1), the hexapod's (3.8k) went from 1.77
 # to 1.29 us per pose, while the paper's DH FK flattened ran 14.55 -> 17.16 us with the chain
 # differentiated (55k instructions) and 11.99 -> 11.90 us with the screw Jacobian (25.5k):
-# past the instruction cache, the straight line gains nothing over the calls.
+# past the instruction cache, the straight line gains nothing over the calls.  (Counted after
+# expansion, before cse: 3.8k and 28.3k.)  The platform Jacobian, one solve instead of four,
+# is flattened whatever its size: measured faster so for both (paper 6.22 -> 5.34 us).
 FLATTEN_MAX_INSTRUCTIONS = 10_000
 NAMES_IN = ["theta", "q", "p"]
 # the Functions evaluated at every Newton step, pose and iteration: worth generated C
@@ -66,8 +68,7 @@ class ModelFunctions:
         rest from them (the compile cache's key for them, see
         :func:`~casadi_pm.codegen.cache.compile_derived`)."""
         base = [self.closure, self.closure_newton, self.loop_products, self.platform_pose, self.jacobian_parts]
-        texts = [Path(mod.__file__).read_text() for mod in (sys.modules[__name__], block_solve)]
-        return base, texts
+        return base, [source_bytes(sys.modules[__name__]), source_bytes(block_solve)]
 
     @cached_property
     def closure(self) -> ca.Function:
@@ -175,6 +176,20 @@ class ModelFunctions:
         )
 
 
+def source_bytes(module) -> bytes:
+    """The source of ``module`` for a compile-cache key (the code that derives Functions);
+    where the file cannot be read (a zipped install) the package's version stands in."""
+    try:
+        return Path(module.__file__).read_bytes()
+    except (OSError, TypeError):
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            return f"{module.__name__} of casadi_pm {version('casadi_pm')}".encode()
+        except PackageNotFoundError:
+            return f"{module.__name__} (no source, no version)".encode()
+
+
 def _flattened(fn: ca.Function, max_instructions=None) -> ca.Function:
     """``fn`` (MX calling SX Functions) as one SX Function, freed of common subexpressions:
     what depends on p alone (the hexapod's joint centres, their sines and cosines) is
@@ -182,8 +197,11 @@ def _flattened(fn: ca.Function, max_instructions=None) -> ca.Function:
     outputs go.  Same name, inputs and outputs.  Larger than ``max_instructions``: ``fn``.
     Measured as generated C in batches of 1000 poses: the platform Jacobian 0.80 -> 0.64 us
     (hexapod) and 6.22 -> 5.34 us (paper DH) per pose."""
-    flat = fn.expand()
-    if max_instructions is not None and flat.n_instructions() > max_instructions:
+    try:
+        flat = fn.expand()
+    except RuntimeError:  # a node with no SX form (the dense QR solve of block_solve): keep the calls
+        return fn
+    if max_instructions is not None and flat.n_instructions() > max_instructions:  # counted before cse
         return fn
     sx = flat.sx_in()
     return ca.Function(fn.name(), sx, ca.cse(flat.call(sx)), fn.name_in(), fn.name_out())

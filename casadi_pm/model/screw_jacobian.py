@@ -14,10 +14,10 @@ dR = [u]x R; a translation along u by dt = u.  The closure rows of the loop are
 ``(t, g(R))`` (:func:`~.kinematic_model.loop_residual`, g the Gibbs vector), so their
 derivative along a twist is ``(dt, M(R) u)`` with the 3x3 ``M = dg(exp([w]x) R)/dw`` at
 w = 0, built once per loop.  Each column then costs a cross product and a 3x3 product:
-forward differentiation of the chain repeats the chain's products for every joint (the
-paper's 30 x 30 dF/dtheta: 10.8k instructions by ``ca.jacobian``, see the tests for the
-count this gives).  The chain rule through the fields (``theta = q_1 + pi/2``,
-``a = 2 * r``) is applied with the fields' own Jacobian.
+differentiating the chain repeats the chain's products for every joint (the paper's F
+and 30 x 30 dF/dtheta: 12.8k SX instructions by ``ca.jacobian``, 3.8k this way).  The
+chain rule through the fields (``theta = q_1 + pi/2``, ``a = 2 * r``) is applied with the
+fields' own Jacobian.
 """
 
 from __future__ import annotations

@@ -355,11 +355,7 @@ class Analyzer:
             rot = rots[k]
             theta0, q0 = starts[k]
             try:
-                ready = batch[k]
-                if ready is not None and ready.condition < self.kin.max_condition:
-                    conf = ready
-                else:
-                    conf = self.kin.solve_ik(pose.point, rot, p, theta0, q0)
+                conf = batch[k] or self.kin.solve_ik(pose.point, rot, p, theta0, q0)
             except SingularPoseError as exc:
                 info = self._singular_info(k, pose, exc, (pose.point, rot, p, theta0, q0), reached=record)
                 if not record:

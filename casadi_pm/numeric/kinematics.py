@@ -61,6 +61,7 @@ class Kinematics:
         self.max_condition = max_condition
         self.codegen = codegen  # run the hot Functions as generated C where a compiler is found
         self._newton_maps = {}
+        self._batch_maps: dict = {}  # name -> (batch size, mapped NumericFunction), see _batch_map
 
     @cached_property
     def _compiled(self) -> tuple:
@@ -306,16 +307,17 @@ class Kinematics:
     def solve_ik_batch(self, points, rotations, p, theta0s, q0s, tol=1e-12, max_iter=20) -> list:
         """:meth:`solve_ik` for many poses at once: one mapped evaluation per Newton step.
 
-        A pose is answered (a checked :class:`Configuration`, regular or not) only where
-        every full Newton step met the sufficient decrease that :meth:`solve_ik` asks of
-        its first, undamped trial: there both take the same steps to the same solution.
-        Elsewhere (a damped step was needed, no convergence, a non-square system) the
-        entry is None and the caller solves that pose by :meth:`solve_ik`.  On a 10,000-pose
+        A pose is answered (a checked, regular :class:`Configuration`: one :meth:`solve_ik`
+        would return) only where every full Newton step met the sufficient decrease that
+        :meth:`solve_ik` asks of its first, undamped trial: there both take the same steps
+        to the same solution.  Elsewhere (a damped step was needed, no convergence, a
+        singular pose, a non-square system) the entry is None and the caller solves that
+        pose by :meth:`solve_ik`, which also reports what went wrong.  On a 10,000-pose
         workspace the per-pose Python loop cost ~2 s per analysis."""
         n, na = self.model.n_unknowns, self.model.n_actuators
         k = len(points)
         ik = self.functions.inverse_kinematics_newton
-        if k == 0 or ik.size1_out(0) != n + na:
+        if k == 0 or ik.size1_out(0) != n + na or self.model.closure.numel() != n:
             return [None] * k
         fun = self._ik_map(k)
         z = np.vstack([np.asarray(theta0s, float).reshape(k, n).T, np.asarray(q0s, float).reshape(k, na).T])
@@ -356,21 +358,23 @@ class Kinematics:
                 off_rot = np.max(np.abs(pose_rots[j] - rots[:, 3 * i : 3 * i + 3]))
                 err = max(np.max(np.abs(pose_pts[j] - pts[:, i])), off_rot)
                 c = confs[j]
-                if c.residual <= 1e-9 and c.loop_error <= 1e-8 and err <= 1e-8:
+                if c.residual <= 1e-9 and c.loop_error <= 1e-8 and err <= 1e-8 and c.condition < self.max_condition:
                     out[i] = c
         return out
 
     def _ik_map(self, k):
-        key = ("ik", k)
-        if key not in self._newton_maps:
-            self._newton_maps[key] = NumericFunction(self.functions.inverse_kinematics_newton.map(k))
-        return self._newton_maps[key]
+        return self._batch_map("inverse_kinematics_newton", self.functions.inverse_kinematics_newton, k)
 
     def _mapped_evaluator(self, name, k):
-        key = (name, k)
-        if key not in self._newton_maps:
-            self._newton_maps[key] = NumericFunction(self.evaluators[name].map(k))
-        return self._newton_maps[key]
+        return self._batch_map(name, self.evaluators[name], k)
+
+    def _batch_map(self, name, fn, k):
+        """``fn`` mapped over k poses, kept for the last k asked per Function only (the batch
+        sizes vary: a map with its buffers per size would grow without bound)."""
+        kept = self._batch_maps.get(name)
+        if kept is None or kept[0] != k:
+            kept = self._batch_maps[name] = (k, NumericFunction(fn.map(k)))
+        return kept[1]
 
     def _check_batch(self, thetas, qs, p, iterations) -> list:
         """:meth:`check` of the columns of ``thetas``, ``qs`` (one mapped call per Function)."""
@@ -378,7 +382,7 @@ class Kinematics:
         pp = np.tile(np.asarray(p, float).reshape(-1, 1), (1, k))
         f, jac = self._mapped_evaluator("closure_newton", k)(thetas, qs, pp)
         n = thetas.shape[0]
-        jacs = jac.reshape(n, k, n).transpose(1, 0, 2)
+        jacs = jac.reshape(f.shape[0], k, n).transpose(1, 0, 2)
         sv = np.linalg.svd(jacs, compute_uv=False)
         prods = self._mapped_evaluator("loop_products", k)(thetas, qs, pp)[0] if self.model.loop_products else None
         out = []

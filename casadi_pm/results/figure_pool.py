@@ -42,10 +42,13 @@ def _worker_start() -> None:
     # and a first drawing: the font files, the 3D axes and the PNG writer load on first use
     # (measured on the paper's example: both PNGs written 0.38 s after they were asked for
     # without it, ~0.2 s with it)
-    fig = matplotlib.figure.Figure(figsize=(1, 1))
-    matplotlib.backends.backend_agg.FigureCanvasAgg(fig)
-    fig.add_subplot(projection="3d").set_title("warm-up", fontsize=8)
-    fig.savefig(io.BytesIO(), format="png", dpi=20)
+    try:  # only saves time: a failure here must not take the worker down
+        fig = matplotlib.figure.Figure(figsize=(1, 1))
+        matplotlib.backends.backend_agg.FigureCanvasAgg(fig)
+        fig.add_subplot(projection="3d").set_title("warm-up", fontsize=8)
+        fig.savefig(io.BytesIO(), format="png", dpi=20)
+    except Exception:  # the real drawing reports its own errors
+        pass
 
 
 def _warm() -> int:

@@ -179,6 +179,17 @@ def test_derived_functions_are_built_on_a_miss_only(home, loads):
 
 
 @needs_cc
+def test_looking_up_derived_functions_builds_nothing(home, isolated):
+    f = make_f()
+    assert cache.cached_derived(["g"], [f], ["recipe"]) is None  # a miss: no library, no lock, no build
+    assert libs(home) == [] and leftovers(*isolated) == []
+    cache.compile_derived(["g"], [f], ["recipe"], lambda: [_derived_from(f, 2.0)])
+    new_process()
+    found = cache.cached_derived(["g"], [make_f()], ["recipe"])
+    assert_equals_vm(found["g"], _derived_from(f, 2.0))
+
+
+@needs_cc
 def test_derived_functions_with_other_names_are_refused(home, isolated):
     with pytest.raises(CompilerError, match="not the"):
         cache.compile_derived(["h"], [make_f()], ["recipe"], lambda: [_derived_from(make_f(), 1.0)])
