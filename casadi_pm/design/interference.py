@@ -108,3 +108,39 @@ def paper_rule(b1, c1, b2, c2):
         for i in range(3)
     )
     return float(d), bool(inside)
+
+
+def paper_rule_batch(b1, c1, b2, c2):
+    """:func:`paper_rule` for arrays of pairs, (k, 3) each: (d (k,), applies (k,) bool).
+
+    The same formulas, vectorised over the rows (a 10,000-pose workspace checks 60,000 pairs
+    per design); rows whose axes are parallel (sin of the angle below 1e-12) go through
+    :func:`paper_rule` itself."""
+    b1, c1, b2, c2 = (np.asarray(v, float).reshape(-1, 3) for v in (b1, c1, b2, c2))
+    with np.errstate(divide="ignore", invalid="ignore"):  # a leg of zero length gives nan, not a crash
+        e1 = b1 - c1
+        e1 = e1 / np.linalg.norm(e1, axis=1, keepdims=True)
+        e2 = b2 - c2
+        e2 = e2 / np.linalg.norm(e2, axis=1, keepdims=True)
+        n = np.cross(e1, e2)
+        sin_angle = np.linalg.norm(n, axis=1)  # the three 2x2 minors of (e1, e2) are n up to sign and order
+        parallel = sin_angle < 1e-12
+        r = b2 - b1
+        d = np.abs(np.einsum("ij,ij->i", b1 - b2, n)) / sin_angle
+        e2n = np.cross(e2, n)
+        det = np.einsum("ij,ij->i", e1, e2n)
+        t1 = np.einsum("ij,ij->i", r, e2n) / det
+        t2 = -np.einsum("ij,ij->i", e1, np.cross(r, n)) / det
+        foot_r = b1 + t1[:, None] * e1
+        foot_q = b2 + t2[:, None] * e2
+    tol = 1e-12
+    inside = np.all(
+        (np.minimum(b1, c1) - tol <= foot_r)
+        & (foot_r <= np.maximum(b1, c1) + tol)
+        & (np.minimum(b2, c2) - tol <= foot_q)
+        & (foot_q <= np.maximum(b2, c2) + tol),
+        axis=1,
+    )
+    for i in np.where(parallel)[0]:
+        d[i], inside[i] = paper_rule(b1[i], c1[i], b2[i], c2[i])
+    return d, inside

@@ -22,7 +22,7 @@ import numpy as np
 
 from ..design import clearance as _clearance
 from ..design import joint_cones as _cones
-from ..design.interference import paper_rule
+from ..design.interference import paper_rule_batch
 from ..design.objectives import objective_entries
 from ..spec.schema import default_pairs
 from . import types as T
@@ -64,7 +64,16 @@ def assembly_class(base, plat, point) -> tuple:
     if u.shape[0] != 6 or not np.all(length > 0):  # not six legs, or a leg of zero length: no such class
         return None, None
     u /= length
-    rows = np.hstack([u, np.cross(np.asarray(plat, float) - np.asarray(point, float), u)])
+    c = np.asarray(plat, float) - np.asarray(point, float)
+    # c x u written out: np.cross costs ~50 us a call, and this runs for every pose
+    moment = np.column_stack(
+        (
+            c[:, 1] * u[:, 2] - c[:, 2] * u[:, 1],
+            c[:, 2] * u[:, 0] - c[:, 0] * u[:, 2],
+            c[:, 0] * u[:, 1] - c[:, 1] * u[:, 0],
+        )
+    )
+    rows = np.hstack([u, moment])
     if not np.all(np.isfinite(rows)):
         return None, None
     sv = np.linalg.svd(rows, compute_uv=False)
@@ -153,10 +162,12 @@ def _constraint_records(problem, kin, per_design) -> T.Constraints:
 
 def _checks(problem, kin, poses, p) -> list:
     d_min = _interference_settings(problem)[0]
-    out = []
-    for pa in poses:
-        c = _centres(kin, pa, p)
-        out.append([] if c is None else interference_checks(problem, c[0], c[1], d_min))
+    centres = [_centres(kin, pa, p) for pa in poses]
+    reached = [k for k, c in enumerate(centres) if c is not None]
+    found = interference_checks_for(problem, [centres[k][0] for k in reached], [centres[k][1] for k in reached], d_min)
+    out: list = [[] for _ in poses]
+    for k, checks in zip(reached, found):
+        out[k] = checks
     return out
 
 
@@ -455,22 +466,34 @@ def _analysis(problem, analyzer, poses, design) -> T.Result:
 
 
 def interference_checks(problem, base, plat, d_min) -> list:
-    """Per pair: the paper's rule evaluated independently in NumPy."""
-    n = len(base)
+    """Per pair: the paper's rule evaluated independently in NumPy (one pose)."""
+    return interference_checks_for(problem, [base], [plat], d_min)[0]
+
+
+def interference_checks_for(problem, bases, plats, d_min) -> list:
+    """:func:`interference_checks` of many poses (joint centres ``bases[k]``, ``plats[k]``),
+    each pair evaluated for all poses at once (:func:`~..design.interference.paper_rule_batch`)."""
+    if not bases:
+        return []
+    base, plat = np.asarray(bases, float), np.asarray(plats, float)  # (poses, legs, 3)
     inter = problem.constraints.interference
-    pairs = inter.pairs if inter else default_pairs(n)  # never a leg with itself (issue 8)
+    pairs = inter.pairs if inter else default_pairs(base.shape[1])  # never a leg with itself (issue 8)
+    rules = [paper_rule_batch(base[:, a], plat[:, a], base[:, b], plat[:, b]) for a, b in pairs]
     out = []
-    for a, b in pairs:
-        d, applies = paper_rule(base[a], plat[a], base[b], plat[b])
-        out.append(
-            T.InterferenceCheck(
-                pair=[a + 1, b + 1],
-                distance=d,
-                rule_applies=applies,
-                d_min=d_min,
-                satisfied=(not applies) or d_min is None or d >= d_min - 1e-9,
+    for k in range(base.shape[0]):
+        checks = []
+        for (a, b), (d, applies) in zip(pairs, rules):
+            dk, ak = float(d[k]), bool(applies[k])
+            checks.append(
+                T.InterferenceCheck(
+                    pair=[a + 1, b + 1],
+                    distance=dk,
+                    rule_applies=ak,
+                    d_min=d_min,
+                    satisfied=(not ak) or d_min is None or dk >= d_min - 1e-9,
+                )
             )
-        )
+        out.append(checks)
     return out
 
 

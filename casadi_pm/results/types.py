@@ -32,7 +32,7 @@ class Record:
             value = getattr(self, name)
             if value is None and omit_none:
                 continue
-            out[key] = to_plain(value)
+            out[key] = value if type(value) is float and math.isfinite(value) else to_plain(value)
         return out
 
 
@@ -57,7 +57,7 @@ def to_plain(x):
     if isinstance(x, Record):
         return x.to_dict()
     if isinstance(x, dict):
-        return {str(k): to_plain(v) for k, v in x.items()}
+        return {str(k): v if type(v) is float and math.isfinite(v) else to_plain(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
         return [v if type(v) is float and math.isfinite(v) else to_plain(v) for v in x]
     if isinstance(x, np.ndarray):
