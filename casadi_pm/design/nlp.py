@@ -140,10 +140,11 @@ class DesignNLP:
                     f"its derivatives run on CasADi's virtual machine instead of being compiled",
                     file=sys.stderr,
                 )
-        how = describe_backend(BLOCK_FLAGS) if compiled else "CasADi virtual machine"
-        if not compiled:
-            fns = fns or [block.constraints, block.jacobian, block.hessian]
-        return compiled or {f.name(): f for f in fns}, f"{how} (exact Hessian assembled from one pose block)"
+        what = "(exact Hessian assembled from one pose block)"
+        if compiled:
+            return compiled, f"{describe_backend(BLOCK_FLAGS)} {what}"
+        fns = fns or [block.constraints, block.jacobian, block.hessian]
+        return {f.name(): f for f in fns}, f"CasADi virtual machine {what}"
 
     def _target_vectors(self):
         if not self.problem.platform_poses:

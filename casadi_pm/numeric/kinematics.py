@@ -33,6 +33,21 @@ class Configuration:
     iterations: int
 
 
+def _vouched(theta, q, f, sv, prods, iterations) -> Configuration:
+    """The :class:`Configuration` of (theta, q) from its closure residual ``f``, the singular
+    values ``sv`` of dF/dtheta and the 4x4 loop products ``prods`` (stacked; may be empty)."""
+    eye = np.tile(np.eye(4), (prods.shape[0] // 4, 1)) if prods.size else prods
+    return Configuration(
+        theta=np.asarray(theta, float).ravel(),
+        q=np.asarray(q, float).ravel(),
+        residual=float(np.max(np.abs(f))),
+        loop_error=float(np.max(np.abs(prods - eye), initial=0.0)),
+        sigma_min=float(sv[-1]),
+        condition=float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf"),
+        iterations=int(iterations),
+    )
+
+
 def wrap(angles, periodic=None):
     """Angles wrapped to [-pi, pi); entries not marked ``periodic`` are left alone."""
     a = np.asarray(angles, float)
@@ -118,17 +133,7 @@ class Kinematics:
     def check(self, theta, q, p, iterations=0):
         f, jac = self.closure_and_jacobian(theta, q, p)
         sv = np.linalg.svd(jac, compute_uv=False)
-        prods = self.loop_products(theta, q, p)
-        eye = np.tile(np.eye(4), (prods.shape[0] // 4, 1)) if prods.size else prods
-        return Configuration(
-            theta=np.asarray(theta, float).ravel(),
-            q=np.asarray(q, float).ravel(),
-            residual=float(np.max(np.abs(f))),
-            loop_error=float(np.max(np.abs(prods - eye), initial=0.0)),
-            sigma_min=float(sv[-1]),
-            condition=float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf"),
-            iterations=iterations,
-        )
+        return _vouched(theta, q, f, sv, self.loop_products(theta, q, p), iterations)
 
     def _require_regular(self, conf, what):
         if not (conf.condition < self.max_condition):
@@ -352,8 +357,8 @@ class Kinematics:
         out: list = [None] * k
         idx = np.where(ok & done)[0]
         if idx.size:
-            confs = self._check_batch(z[:n, idx], z[n:, idx], p, steps[idx])
-            pose_pts, pose_rots = self._pose_batch(z[:n, idx], z[n:, idx], p)
+            confs = self._check_batch(z[:n, idx], z[n:, idx], pp[:, idx], steps[idx])
+            pose_pts, pose_rots = self._pose_batch(z[:n, idx], z[n:, idx], pp[:, idx])
             for j, i in enumerate(idx):
                 off_rot = np.max(np.abs(pose_rots[j] - rots[:, 3 * i : 3 * i + 3]))
                 err = max(np.max(np.abs(pose_pts[j] - pts[:, i])), off_rot)
@@ -376,40 +381,22 @@ class Kinematics:
             kept = self._batch_maps[name] = (k, NumericFunction(fn.map(k)))
         return kept[1]
 
-    def _check_batch(self, thetas, qs, p, iterations) -> list:
-        """:meth:`check` of the columns of ``thetas``, ``qs`` (one mapped call per Function)."""
-        k = thetas.shape[1]
-        pp = np.tile(np.asarray(p, float).reshape(-1, 1), (1, k))
+    def _check_batch(self, thetas, qs, pp, iterations) -> list:
+        """:meth:`check` of the columns of ``thetas``, ``qs`` (design columns ``pp``), with one
+        mapped call per Function."""
+        k, n = thetas.shape[1], thetas.shape[0]
         f, jac = self._mapped_evaluator("closure_newton", k)(thetas, qs, pp)
-        n = thetas.shape[0]
-        jacs = jac.reshape(f.shape[0], k, n).transpose(1, 0, 2)
-        sv = np.linalg.svd(jacs, compute_uv=False)
-        prods = self._mapped_evaluator("loop_products", k)(thetas, qs, pp)[0] if self.model.loop_products else None
-        out = []
-        for j in range(k):
-            if prods is None:
-                loop_error = 0.0
-            else:
-                pj = prods[:, 4 * j : 4 * j + 4]
-                loop_error = float(np.max(np.abs(pj - np.tile(np.eye(4), (pj.shape[0] // 4, 1))), initial=0.0))
-            s = sv[j]
-            out.append(
-                Configuration(
-                    theta=thetas[:, j].copy(),
-                    q=qs[:, j].copy(),
-                    residual=float(np.max(np.abs(f[:, j]))),
-                    loop_error=loop_error,
-                    sigma_min=float(s[-1]),
-                    condition=float(s[0] / s[-1]) if s[-1] > 0 else float("inf"),
-                    iterations=int(iterations[j]),
-                )
-            )
-        return out
+        sv = np.linalg.svd(jac.reshape(f.shape[0], k, n).transpose(1, 0, 2), compute_uv=False)
+        if self.model.loop_products:
+            prods = self._mapped_evaluator("loop_products", k)(thetas, qs, pp)[0]
+            per_pose = [prods[:, 4 * j : 4 * j + 4] for j in range(k)]
+        else:
+            per_pose = [np.zeros((0, 4))] * k
+        return [_vouched(thetas[:, j], qs[:, j], f[:, j], sv[j], per_pose[j], iterations[j]) for j in range(k)]
 
-    def _pose_batch(self, thetas, qs, p):
+    def _pose_batch(self, thetas, qs, pp):
         """Platform points (k, 3) and rotations (k, 3, 3) of the columns of ``thetas``, ``qs``."""
         k = thetas.shape[1]
-        pp = np.tile(np.asarray(p, float).reshape(-1, 1), (1, k))
         point, rot = self._mapped_evaluator("platform_pose", k)(thetas, qs, pp)[:2]
         return point.T, rot.reshape(3, k, 3).transpose(1, 0, 2)
 
