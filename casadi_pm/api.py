@@ -28,12 +28,33 @@ from .errors import OutputError, ProblemError
 from .numeric.analysis import Analyzer
 from .results import build
 from .results.io import write_json
-from .results.outputs import check_target, output_set
+from .results.outputs import check_ownership, check_target, output_set
 from .results.types import Result
 from .spec import load_problem as _load
 from .spec.schema import ActuatorPose, PlatformPose, Problem
 
 DEFAULT_OUTPUT_ROOT = Path("pm_results")
+FORCE_OPTION = "--force (force=True)"
+
+
+def result_file_names(plots=True, optimization=True, search=False, workspace=True) -> tuple:
+    """Names (glob patterns) of the files a run may write into its output folder: what
+    :func:`check_outdir` looks for before any work (:func:`_write_output_files` writes them)."""
+    names = ["result.json", "report.md"] + (["search.md"] if search else [])
+    if plots:
+        names += ["designs.png", "view.html", "precision.png"]
+        names += (["history.png"] if optimization else []) + (["accuracy_*.png"] if workspace else [])
+        names += ["search.png"] if search else []
+    return tuple(names)
+
+
+def check_outdir(outdir, problem: Problem, *, force=False, **kinds) -> Path:
+    """Before any work: ``outdir`` is writable and holds no file of the same name as one of
+    the run's (``kinds``: :func:`result_file_names`) that casadi_pm did not write, unless
+    ``force`` (then those are replaced)."""
+    check_writable(outdir)
+    names = result_file_names(workspace=bool(problem.platform_poses), **kinds)
+    return check_ownership(outdir, "results", names, force=force, option=FORCE_OPTION)
 
 
 def load_problem(path_or_dict, *, name: Optional[str] = None) -> Problem:
@@ -83,9 +104,10 @@ def analyze(problem, outdir=None, export_dir=None, design=None, plots=True, forc
     recorded in the result (named by its pose), the others are analysed."""
     problem = _problem(problem)
     p = np.asarray(problem.design_vector(design), float)
-    for folder in (outdir, export_dir):
-        if folder is not None:
-            check_writable(folder)
+    if outdir is not None:
+        check_outdir(outdir, problem, force=force, plots=plots, optimization=False)
+    if export_dir is not None:
+        check_writable(export_dir)
     _check_export_dir(export_dir, force)
     with _figure_pool(outdir, plots) as pool:
         analyzer = Analyzer(problem)
@@ -94,7 +116,7 @@ def analyze(problem, outdir=None, export_dir=None, design=None, plots=True, forc
         if export_dir is not None:
             _export(problem, analyzer, p, poses[0].configuration, export_dir, force)
         if outdir is not None:
-            write_outputs(result, problem, Path(outdir), plots=plots, pool=pool)
+            write_outputs(result, problem, Path(outdir), plots=plots, pool=pool, force=force)
     return result
 
 
@@ -109,9 +131,10 @@ def optimize(problem, outdir=None, quiet=False, max_iter=None, plots=True, expor
 
     problem = _problem(problem)
     max_iter = _int_option(max_iter, "max_iter")
-    for folder in (outdir, export_dir):
-        if folder is not None:
-            check_writable(folder)
+    if outdir is not None:
+        check_outdir(outdir, problem, force=force, plots=plots)
+    if export_dir is not None:
+        check_writable(export_dir)
     _check_export_dir(export_dir, force)
     with _figure_pool(outdir, plots) as pool:
         t0 = time.perf_counter()
@@ -127,7 +150,7 @@ def optimize(problem, outdir=None, quiet=False, max_iter=None, plots=True, expor
             design = outcome.design if outcome.final_poses else np.asarray(problem.design_initial, float)
             _export(problem, analyzer, design, poses[0].configuration, export_dir, force)
         if outdir is not None:
-            write_outputs(result, problem, Path(outdir), plots=plots, pool=pool)
+            write_outputs(result, problem, Path(outdir), plots=plots, pool=pool, force=force)
     return result
 
 
@@ -163,24 +186,28 @@ def _sigint_noted():
         signal.signal(signal.SIGINT, previous)
 
 
-def write_outputs(result: Result, problem: Problem, outdir: Path, plots: bool = True, pool=None) -> list:
+def write_outputs(
+    result: Result, problem: Problem, outdir: Path, plots: bool = True, pool=None, force: bool = False
+) -> list:
     """result.json, report.md and (with ``plots``) designs.png, view.html (interactive 3D),
     history.png (an optimisation) and the accuracy maps (a workspace) of ``result``, an
-    analysis or an optimisation.  Returns the names of the figures written.
+    analysis or an optimisation; a search's result also search.md and (with ``plots``)
+    search.png.  Returns the names of the figures written.
 
     The files are one output set (:mod:`casadi_pm.results.outputs`): staged, then moved
-    in together, so ``outdir`` never holds a mix of two runs; other files there are kept.
-    The PNGs are drawn in the worker processes of ``pool`` (a
+    in together, so ``outdir`` never holds a mix of two runs; other files there are kept,
+    and one of the same name casadi_pm did not write is refused (OutputError) unless
+    ``force``.  The PNGs are drawn in the worker processes of ``pool`` (a
     :class:`~.results.figure_pool.FigurePool`; one is made here if None)."""
     if not plots:
-        with output_set(outdir) as staging:
+        with output_set(outdir, force=force, option=FORCE_OPTION) as staging:
             return _write_output_files(result, problem, staging, None)
     from .results.figure_pool import FigurePool
 
     with contextlib.ExitStack() as stack:
         if pool is None:
             pool = stack.enter_context(FigurePool())
-        with output_set(outdir) as staging:
+        with output_set(outdir, force=force, option=FORCE_OPTION) as staging:
             return _write_output_files(result, problem, staging, pool)
 
 
@@ -215,6 +242,10 @@ def _write_output_files(result: Result, problem: Problem, outdir: Path, pool) ->
             write_view(outdir / "view.html", result)
         _write(write_json, outdir / "result.json", result)
         _write(write_atomic, outdir / "report.md", report.render(result, names))
+        if result.search is not None:  # search.md, search.png: files of the same set
+            from .search import write_search_files
+
+            write_search_files(result, problem, outdir, plots=pool is not None)
         done = True
     finally:
         if pool is not None:
@@ -243,7 +274,7 @@ def _export(problem, analyzer, design, conf, outdir, force=False):
 
     _check_export_dir(outdir, force)
     try:
-        with output_set(outdir, kind="c-export", derived=BUILD_PRODUCTS) as staging:
+        with output_set(outdir, kind="c-export", derived=BUILD_PRODUCTS, force=force, option=FORCE_OPTION) as staging:
             export_c(analyzer.functions, problem, design, (conf.q, conf.theta), staging)
     except OutputError:
         raise
@@ -265,6 +296,7 @@ def search(
     plots=True,
     progress=None,
     way_in=False,
+    force=False,
 ) -> Result:
     """Global design search (:mod:`casadi_pm.search`): ``starts`` start designs (0: the file's
     initial design, then scrambled Sobol points, ``seed``), every assembly mode at the first
@@ -276,13 +308,13 @@ def search(
     ``progress``: a callable given one line per finished task.  ``way_in``: a start without
     assembly also runs the NLP from its least-squares configuration (``result.search.way_in``
     records whether that reached a design that assembles).  Dask starts its local workers
-    by spawn: a script calling this with more than one worker needs ``if __name__ == "__main__":``."""
+    by spawn: a script calling this with more than one worker needs ``if __name__ == "__main__":``.
+    ``force``: replace files of the same name in ``outdir`` that casadi_pm did not write."""
     from .search import search as _search
-    from .search import write_search_files
 
     problem = _problem(problem)
     if outdir is not None:
-        check_writable(outdir)
+        check_outdir(outdir, problem, force=force, plots=plots, search=True)
     result = _search(
         problem,
         starts=starts,
@@ -296,11 +328,7 @@ def search(
         way_in=way_in,
     )
     if outdir is not None:
-        write_outputs(result, problem, Path(outdir), plots=plots)
-        try:
-            write_search_files(result, problem, Path(outdir), plots=plots)
-        except OSError as exc:
-            raise OutputError(f"cannot write the search outputs to {str(outdir)!r}: {exc.strerror or exc}") from None
+        write_outputs(result, problem, Path(outdir), plots=plots, force=force)
     return result
 
 
@@ -417,7 +445,7 @@ def calibrate(problem, measurements, outdir=None, parameters=None, threshold=Non
     the calibrated problem mapping (when the problem's file or mapping is known); with
     ``outdir``, writes calibration.json, calibration.md and calibrated.yaml there."""
     from .precision import calibration as cal
-    from .results.calibration_outputs import raw_mapping, write_calibration
+    from .results.calibration_outputs import CALIBRATION_FILES, raw_mapping, write_calibration
     from .spec.measurements import Measurements, read_measurements
 
     loaded = _problem(problem)  # validated first: a bad file is reported as pm-optimize would
@@ -426,6 +454,7 @@ def calibrate(problem, measurements, outdir=None, parameters=None, threshold=Non
     cal.check_supported(problem)
     if outdir is not None:
         check_writable(outdir)
+        check_ownership(outdir, "calibration", CALIBRATION_FILES, option=None)
     if not isinstance(measurements, Measurements):
         if not isinstance(measurements, (str, os.PathLike)):
             raise ProblemError("measurements", f"expected a CSV file path, found {type(measurements).__name__}")
@@ -452,12 +481,13 @@ def select_calibration_poses(problem, n, kind="pose", outdir=None, parameters=No
     ``kind``: ``pose`` (full poses measured) or ``point``.  With ``outdir``, writes
     calibration_poses.csv (a measurement file to fill in) and calibration_poses.md."""
     from .precision import calibration as cal
-    from .results.calibration_outputs import write_selection
+    from .results.calibration_outputs import SELECTION_FILES, write_selection
 
     problem = _problem(problem)
     n = _int_option(n, "n")
     if outdir is not None:
         check_writable(outdir)
+        check_ownership(outdir, "calibration-poses", SELECTION_FILES, option=None)
     if isinstance(parameters, str):
         parameters = [p.strip() for p in parameters.split(",") if p.strip()]
     selection = cal.select_poses(problem, n or 0, kind=kind, parameters=parameters)

@@ -123,9 +123,10 @@ def _parser():
     ap.add_argument(
         "--force",
         action="store_true",
-        help="let --export-c write into a non-empty folder casadi_pm did not write (files of the "
-        "same name, e.g. Makefile, are replaced; nothing else is touched), and --export-mjcf replace "
-        "a file casadi_pm did not write",
+        help="replace files casadi_pm did not write: those of the same name in the output folder "
+        "(e.g. your own report.md, refused otherwise with exit 4), let --export-c write into a non-empty "
+        "folder (files of the same name, e.g. Makefile, are replaced; nothing else is touched), and "
+        "--export-mjcf replace its file",
     )
     ap.add_argument(
         "--export-c",
@@ -305,6 +306,7 @@ def run(args, out=None) -> int:
             plots=not args.no_plots,
             progress=None if args.quiet else progress_printer(),
             way_in=args.way_in,
+            force=args.force,
         )
         for line in summary_lines(result.search):
             print(line, file=out)

@@ -7,16 +7,27 @@ folder ``.<folder>.tmp-XXXXXXXX/`` and moves them into place only when all are w
 
 * a folder that is new, empty or holds only our files is swapped whole: an atomic
   exchange of the two folders (Linux ``renameat2``), else two renames (for a moment
-  there is no folder, never a mixed one); the old folder is then removed;
-* a folder that holds anything else (the user's notes, a subfolder, a symlinked or
-  current folder) is never swapped and nothing of the user's is deleted: our files are
-  replaced one by one (each atomically), files of ours the new set no longer has are
-  removed, and the manifest says ``complete: false`` until the last file is in.
+  there is no folder, never a mixed one; a run killed then leaves the old folder in
+  ``.<folder>.tmp-old-*/old``, which :func:`recover` puts back); the old folder is then
+  removed;
+* a folder that holds anything else (the user's notes, a subfolder, a current folder)
+  is never swapped and nothing of the user's is deleted: the staged files are moved into
+  ``<folder>/.casadi_pm_commit/``, then the manifest is rewritten with a ``pending``
+  record (the commit point: one atomic rename), then our files are moved in one by one,
+  those of ours the new set no longer has removed, and the manifest rewritten without
+  ``pending``.  A run killed (even by SIGKILL) anywhere in this leaves either no record
+  (the old set is intact; the journal folder is removed) or a record that
+  :func:`recover`, called by the next run into the folder, completes: the folder then
+  holds the whole old set or the whole new one, never a mix.
 
+A symlinked folder is resolved: the files go into its target, under the same rules.
 Which files are ours is recorded in ``.casadi_pm_outputs.json`` (per kind of output:
-``results``, ``c-export``), written with every set.  A staging folder that cannot be
-made beside the folder (read-only parent) is made inside it.  On any error the staged
-files are removed and the folder is as it was.
+``results``, ``c-export``, ...), written with every set.  A file of the same name as one
+of the new set that the manifest does not list as ours (the user's own report.md) is
+never replaced unless ``force``: :func:`check_ownership` refuses it before any work and
+the commit refuses it again.  A staging folder that cannot be made beside the folder
+(read-only parent) is made inside it.  On any error the staged files are removed and the
+folder is as it was.
 
 :func:`check_target` refuses, before any work, a non-empty folder we did not write for
 outputs that must not mix with the user's files (the C export's Makefile and example.c),
@@ -35,12 +46,18 @@ import stat
 import tempfile
 import time
 from datetime import datetime, timezone
-from fnmatch import fnmatch
+from fnmatch import fnmatchcase
 from pathlib import Path
+
+try:
+    import fcntl
+except ImportError:  # not POSIX: no lock between concurrent runs into one folder
+    fcntl = None  # type: ignore[assignment]
 
 from ..errors import OutputError
 
 MANIFEST = ".casadi_pm_outputs.json"
+JOURNAL = ".casadi_pm_commit"  # inside the folder: the new files while a commit moves them in
 STAGING_MARK = ".tmp-"
 STALE_STAGING_S = 3600.0  # a staging folder this old is debris of a killed run
 
@@ -55,25 +72,162 @@ def _plain_name(name: str) -> bool:
     return bool(name) and name not in (".", "..") and "/" not in name and "\0" not in name and os.sep not in name
 
 
-def read_manifest(folder: Path) -> dict:
-    """kind -> list of file names we wrote into ``folder`` (empty if none or unreadable)."""
+def _manifest_data(folder: Path) -> dict:
     try:
         data = json.loads((folder / MANIFEST).read_text(encoding="utf-8"))
-        kinds = data.get("kinds", {})
-        # plain names only: a manifest must never make us replace or delete anything outside the folder
-        return {
-            str(k): [n for n in v if isinstance(n, str) and _plain_name(n)]
-            for k, v in kinds.items()
-            if isinstance(v, list)
-        }
-    except (OSError, ValueError, AttributeError, TypeError):
+    except (OSError, ValueError):
         return {}
+    return data if isinstance(data, dict) else {}
+
+
+def _plain_names(value) -> list:
+    return [n for n in value if isinstance(n, str) and _plain_name(n)] if isinstance(value, list) else []
+
+
+def read_manifest(folder: Path) -> dict:
+    """kind -> list of file names we wrote into ``folder`` (empty if none or unreadable).
+    While a commit is pending both its old and its new files are listed."""
+    kinds = _manifest_data(Path(folder)).get("kinds", {})
+    # plain names only: a manifest must never make us replace or delete anything outside the folder
+    return {str(k): _plain_names(v) for k, v in kinds.items() if isinstance(v, list)} if isinstance(kinds, dict) else {}
+
+
+def _pending(folder: Path):
+    """The commit record of a move under way (kind, files to move in, files to remove), or None."""
+    record = _manifest_data(folder).get("pending")
+    if not isinstance(record, dict) or not isinstance(record.get("kind"), str):
+        return None
+    return record["kind"], _plain_names(record.get("files")), _plain_names(record.get("remove"))
+
+
+@contextlib.contextmanager
+def _locked(folder: Path):
+    """An exclusive lock on ``folder`` (flock on the folder itself: no file added) so that
+    a second run's recovery never undoes a commit still being made; a kill releases it."""
+    fd = os.open(folder, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    try:
+        if fcntl is not None:
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)
+
+
+def recover(folder) -> None:
+    """Finish or undo what a run killed while moving its outputs into ``folder`` left:
+    a pending commit is completed (the new set), a journal without a record removed (the
+    old set stays), an old folder left aside by the two-rename swap put back."""
+    folder = Path(os.path.realpath(folder))
+    try:
+        _restore_retired(folder)
+        if not folder.is_dir():
+            return
+        if _pending(folder) is None and not os.path.lexists(folder / JOURNAL) and not _manifest_debris(folder):
+            return
+        with _locked(folder):
+            pending = _pending(folder)
+            if pending is not None:
+                _roll_forward(folder, *pending)
+            else:
+                _remove_journal(folder)
+            for name in _manifest_debris(folder):  # a manifest killed before its rename
+                os.unlink(folder / name)
+    except OSError as exc:
+        raise OutputError(
+            f"cannot complete the interrupted write of the outputs in {str(folder)!r}: {exc.strerror or exc}"
+        ) from None
+
+
+def _manifest_debris(folder: Path) -> list:
+    """Temporary manifests (:func:`_write_manifest`) a kill left before their rename."""
+    return [n for n in os.listdir(folder) if n.startswith(f"{MANIFEST}.") and n.endswith(".tmp")]
+
+
+def _remove_journal(folder: Path) -> None:
+    journal = folder / JOURNAL
+    if journal.is_symlink() or journal.is_file():
+        journal.unlink()
+    elif journal.is_dir():
+        shutil.rmtree(journal)
+
+
+def _restore_retired(folder: Path) -> None:
+    """The two-rename swap killed between its renames: no folder, the old one set aside."""
+    if os.path.lexists(folder) or not folder.parent.is_dir():
+        return
+    prefix = f".{folder.name}{STAGING_MARK}old-"
+    aside = [e.path for e in os.scandir(folder.parent) if e.name.startswith(prefix) and e.is_dir(follow_symlinks=False)]
+    for retired in sorted(aside, key=os.path.getmtime, reverse=True):
+        if os.path.isdir(os.path.join(retired, "old")):
+            os.rename(os.path.join(retired, "old"), folder)
+            shutil.rmtree(retired, ignore_errors=True)
+            return
+
+
+def _roll_forward(folder: Path, kind: str, files: list, remove: list) -> None:
+    """Complete a committed move (idempotent: a kill during this is completed by the next call)."""
+    journal = folder / JOURNAL
+    staged = journal.is_dir() and not journal.is_symlink()
+    missing = []
+    for name in files:
+        if staged and os.path.lexists(journal / name):
+            os.replace(journal / name, folder / name)
+        elif not (folder / name).is_file():
+            missing.append(name)
+    for name in remove:
+        target = folder / name
+        if target.is_file() and not target.is_symlink():
+            target.unlink()
+    manifest = read_manifest(folder)
+    manifest[kind] = [n for n in files if n not in missing]
+    _write_manifest(folder, manifest, complete=not missing)
+    _remove_journal(folder)
+    if missing:
+        raise OutputError(
+            f"the outputs moved into {str(folder)!r} lack {', '.join(missing)} (removed while being moved in); "
+            "run again to write a whole set"
+        )
+
+
+def would_overwrite(folder, kind: str, names) -> list:
+    """Entries of ``folder`` that a ``kind`` set (file names or glob patterns ``names``)
+    would replace although casadi_pm did not write them as that kind."""
+    folder = Path(os.path.realpath(folder))
+    if not folder.is_dir():
+        return []
+    recover(folder)
+    mine = set(read_manifest(folder).get(kind, []))
+    entries = sorted(os.listdir(folder))
+    return [n for n in entries if n not in mine and any(fnmatchcase(n, pat) for pat in names)]
+
+
+def check_ownership(folder, kind: str, names, *, force=False, option="--force") -> Path:
+    """Before any work: refuse (OutputError) a folder where this set would replace files
+    casadi_pm did not write (the user's own report.md), unless ``force``."""
+    if not force:
+        _refuse_overwrite(Path(folder), would_overwrite(folder, kind, names), option)
+    return Path(folder)
+
+
+def _refuse_overwrite(folder: Path, clash: list, option: str) -> None:
+    if not clash:
+        return
+    shown = ", ".join(clash[:5]) + (f", ... ({len(clash)} in all)" if len(clash) > 5 else "")
+    how = "choose another output folder, move those files away" + (
+        f", or pass {option} to replace them" if option else ""
+    )
+    raise OutputError(
+        f"refusing to write the outputs into {str(folder)!r}: it holds {shown}, which casadi_pm did not write "
+        f"(not listed in its {MANIFEST}) and would replace; {how}"
+    )
 
 
 def foreign_entries(folder, derived=()) -> list:
     """Entries of ``folder`` that casadi_pm did not write (``derived``: glob patterns of
     files made from ours, e.g. the export's build products)."""
     folder = Path(folder)
+    if folder.is_dir():
+        recover(folder)
     try:
         entries = sorted(os.listdir(folder))
     except FileNotFoundError:
@@ -81,7 +235,7 @@ def foreign_entries(folder, derived=()) -> list:
     ours = {n for files in read_manifest(folder).values() for n in files} | {MANIFEST}
     out = []
     for name in entries:
-        if name in ours or any(fnmatch(name, pat) for pat in derived):
+        if name in ours or any(fnmatchcase(name, pat) for pat in derived):
             continue
         out.append(name)
     return out
@@ -116,25 +270,8 @@ def _renameat2_exchange(a: Path, b: Path) -> bool:
     return fn(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), rename_exchange) == 0
 
 
-def _move_file(src: Path, dst: Path) -> None:
-    """Replace ``dst`` by ``src`` atomically, across file systems by a copy next to dst."""
-    try:
-        os.replace(src, dst)
-    except OSError as exc:
-        if exc.errno != errno.EXDEV:
-            raise
-        fd, tmp = tempfile.mkstemp(prefix=f".{dst.name}.", suffix=".tmp", dir=dst.parent)
-        os.close(fd)
-        try:
-            shutil.copy2(src, tmp)
-            os.replace(tmp, dst)
-        except BaseException:
-            with contextlib.suppress(OSError):
-                os.unlink(tmp)
-            raise
-
-
-def _write_manifest(folder: Path, manifest: dict, complete: bool) -> None:
+def _write_manifest(folder: Path, manifest: dict, complete: bool, pending=None) -> None:
+    """The manifest, atomically; with ``pending`` it is the commit record of a move."""
     data = {
         "tool": "casadi_pm",
         "about": "files casadi_pm wrote here, by kind; it replaces or removes only these",
@@ -142,6 +279,8 @@ def _write_manifest(folder: Path, manifest: dict, complete: bool) -> None:
         "written": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "kinds": {k: sorted(v) for k, v in sorted(manifest.items())},
     }
+    if pending is not None:
+        data["pending"] = pending
     fd, tmp = tempfile.mkstemp(prefix=f"{MANIFEST}.", suffix=".tmp", dir=folder)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
@@ -180,7 +319,7 @@ def _swappable(folder: Path, kind: str, manifest: dict, derived) -> bool:
     mine = set(manifest.get(kind, [])) | {MANIFEST}
     for entry in os.scandir(folder):
         if entry.name in mine or (
-            entry.is_file(follow_symlinks=False) and any(fnmatch(entry.name, p) for p in derived)
+            entry.is_file(follow_symlinks=False) and any(fnmatchcase(entry.name, p) for p in derived)
         ):
             if entry.is_dir(follow_symlinks=False):
                 return False
@@ -190,16 +329,20 @@ def _swappable(folder: Path, kind: str, manifest: dict, derived) -> bool:
 
 
 @contextlib.contextmanager
-def output_set(folder, kind: str = "results", derived=()):
+def output_set(folder, kind: str = "results", derived=(), force=False, option=None):
     """Stage the files of one run; yields the staging folder to write them into.
 
     On success they replace the ``kind`` files of the last run in ``folder`` (see the
-    module docstring); on any exception nothing in ``folder`` changes."""
-    folder = Path(os.path.abspath(folder))
+    module docstring); on any exception nothing in ``folder`` changes.  A staged file
+    whose name is taken by one casadi_pm did not write is refused unless ``force``."""
+    folder = Path(os.path.realpath(folder))  # a symlinked folder: its target, same rules
     parent = folder.parent
     try:
         parent.mkdir(parents=True, exist_ok=True)
+        recover(folder)  # before the sweep: it may put back an old folder set aside in the parent
         _sweep_stale(parent, folder.name)
+        if folder.is_dir():
+            _sweep_stale(folder, "casadi_pm")  # staging a killed run made inside the folder
         try:
             staging = Path(tempfile.mkdtemp(prefix=f".{folder.name}{STAGING_MARK}", dir=parent))
             sibling = True
@@ -220,7 +363,9 @@ def output_set(folder, kind: str = "results", derived=()):
             name = folder / Path(os.fsdecode(exc.filename)).name
             raise OutputError(f"cannot write {str(name)!r}: {exc.strerror or exc}") from None
         try:
-            _commit(staging, folder, kind, derived, sibling)
+            _commit(staging, folder, kind, derived, sibling, force, option)
+        except OutputError:
+            raise
         except OSError as exc:
             raise OutputError(
                 f"cannot move the outputs into {str(folder)!r}: {exc.strerror or exc}; the previous ones are kept"
@@ -229,7 +374,7 @@ def output_set(folder, kind: str = "results", derived=()):
         shutil.rmtree(staging, ignore_errors=True)
 
 
-def _commit(staging: Path, folder: Path, kind: str, derived, sibling: bool) -> None:
+def _commit(staging: Path, folder: Path, kind: str, derived, sibling: bool, force: bool, option: str) -> None:
     new = sorted(e.name for e in os.scandir(staging) if e.is_file(follow_symlinks=False) and e.name != MANIFEST)
     old = read_manifest(folder) if folder.is_dir() else {}
     if sibling and (not folder.exists() or _swappable(folder, kind, old, derived)):
@@ -252,18 +397,48 @@ def _commit(staging: Path, folder: Path, kind: str, derived, sibling: bool) -> N
             raise
         shutil.rmtree(retired, ignore_errors=True)
         return
-    # a folder with files that are not ours: replace ours one by one, delete nothing else
+    # a folder with files that are not ours: replace ours (journalled, see the module
+    # docstring), delete nothing else
     folder.mkdir(parents=True, exist_ok=True)
-    before = set(old.get(kind, []))
-    manifest = dict(old)
-    manifest[kind] = sorted(before | set(new))  # while files move, both sets count as ours
-    _write_manifest(folder, manifest, complete=False)
+    with _locked(folder):
+        pending = _pending(folder)  # a run killed since this one's check: finish its move first
+        if pending is not None:
+            _roll_forward(folder, *pending)
+        _remove_journal(folder)
+        old = read_manifest(folder)
+        before = set(old.get(kind, []))
+        _check_targets(folder, new, before, force, option)
+        _stage_journal(staging, folder)
+        manifest = dict(old)
+        manifest[kind] = sorted(before | set(new))  # while files move, both sets count as ours
+        remove = sorted(before - set(new))
+        _write_manifest(folder, manifest, complete=False, pending={"kind": kind, "files": new, "remove": remove})
+        try:  # committed: from here on the new set is what the folder will hold
+            _roll_forward(folder, kind, new, remove)
+        except OSError as exc:
+            raise OutputError(
+                f"cannot finish moving the outputs into {str(folder)!r}: {exc.strerror or exc}; "
+                "the next run into this folder completes the move"
+            ) from None
+
+
+def _check_targets(folder: Path, new: list, mine: set, force: bool, option: str) -> None:
+    """Nothing of the user's is replaced unasked, and no folder is in a file's way (found
+    now, before the commit record, so that the move cannot fail half-way on it)."""
     for name in new:
-        _move_file(staging / name, folder / name)
-    for name in sorted(before - set(new)):
         target = folder / name
-        if target.is_file() and not target.is_symlink():
-            with contextlib.suppress(OSError):
-                target.unlink()
-    manifest[kind] = new
-    _write_manifest(folder, manifest, complete=True)
+        if target.is_dir() and not target.is_symlink():
+            raise OutputError(f"cannot write {str(target)!r}: a folder of that name is in the way")
+    if not force:
+        _refuse_overwrite(folder, [n for n in new if os.path.lexists(folder / n) and n not in mine], option)
+
+
+def _stage_journal(staging: Path, folder: Path) -> None:
+    """The staged files into the folder's journal (one rename; a copy across file systems)."""
+    journal = folder / JOURNAL
+    try:
+        os.rename(staging, journal)
+    except OSError as exc:
+        if exc.errno != errno.EXDEV:
+            raise
+        shutil.copytree(staging, journal)

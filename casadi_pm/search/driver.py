@@ -3,7 +3,8 @@ then the best task's solve re-run in this process (same start design, same mode,
 IPOPT options: the same iterates) to give the run's final design the full analysis of a
 usual optimisation Result, with ``result.search`` set.  Writing is the API's business
 (:func:`casadi_pm.api.search`: the usual outputs, plus ``search.md`` and ``search.png``
-from :func:`write_search_files`); this layer sits below the API and never imports it."""
+from :func:`write_search_files`, all one output set); this layer sits below the API and
+never imports it."""
 
 from __future__ import annotations
 
@@ -166,7 +167,9 @@ def search(
 
 
 def write_search_files(result, problem, outdir: Path, plots=True) -> list:
-    """search.md and (with ``plots``) search.png next to the usual outputs; their names."""
+    """search.md and (with ``plots``) search.png into ``outdir`` (the staging folder of the
+    run's output set, :func:`casadi_pm.api.write_outputs`, so they are listed as ours and
+    replaced or removed with the rest); their names."""
     from ..atomic import write_atomic
 
     write_atomic(outdir / "search.md", aggregate.render_markdown(result.search, problem.name))
