@@ -209,6 +209,12 @@ def check_ownership(folder, kind: str, names, *, force=False, option="--force") 
     return Path(folder)
 
 
+def _shown(folder: Path) -> str:
+    """The folder as given, and where it leads when that is another path (a symlink)."""
+    real = os.path.realpath(folder)
+    return repr(str(folder)) + ("" if real == os.path.abspath(folder) else f" (a link to {real!r})")
+
+
 def _refuse_overwrite(folder: Path, clash: list, option: str) -> None:
     if not clash:
         return
@@ -217,7 +223,7 @@ def _refuse_overwrite(folder: Path, clash: list, option: str) -> None:
         f", or pass {option} to replace them" if option else ""
     )
     raise OutputError(
-        f"refusing to write the outputs into {str(folder)!r}: it holds {shown}, which casadi_pm did not write "
+        f"refusing to write the outputs into {_shown(folder)}: it holds {shown}, which casadi_pm did not write "
         f"(not listed in its {MANIFEST}) and would replace; {how}"
     )
 

@@ -117,11 +117,11 @@ def test_a_users_file_that_appears_during_the_run_is_not_replaced(tmp_path):
     folder = tmp_path / "out"
     write_set(folder, OLD)
     (folder / "notes.txt").write_bytes(b"mine")
-    with pytest.raises(outputs.OutputError, match=r"search\.md.*did not write.*--force"):
-        with output_set(folder, option="--force") as staging:
-            for name, data in NEW.items():
-                (staging / name).write_bytes(data)
-            (folder / "search.md").write_bytes(b"the user's own search notes")
+    refused = pytest.raises(outputs.OutputError, match=r"search\.md.*did not write.*--force")
+    with refused, output_set(folder, option="--force") as staging:
+        for name, data in NEW.items():
+            (staging / name).write_bytes(data)
+        (folder / "search.md").write_bytes(b"the user's own search notes")
     assert ours(folder, {"notes.txt": 1, "search.md": 1}) == OLD
     assert (folder / "search.md").read_bytes() == b"the user's own search notes"
     assert (folder / "notes.txt").read_bytes() == b"mine"
