@@ -82,8 +82,8 @@ def assert_one_whole_set(folder: Path, user: dict) -> dict:
 
 @pytest.mark.parametrize(
     "user, atomic_exchange",
-    [(USER, True), ({}, False)],
-    ids=["folder-with-a-user-file", "only-ours-swapped-by-two-renames"],
+    [(USER, True), ({}, True), ({}, False)],
+    ids=["folder-with-a-user-file", "only-ours-swapped-atomically", "only-ours-swapped-by-two-renames"],
 )
 def test_a_kill_at_any_step_leaves_the_old_or_the_new_set(tmp_path, user, atomic_exchange):
     outcomes = []
