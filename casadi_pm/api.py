@@ -377,7 +377,7 @@ def _as_pose(problem: Problem, pose):
     if isinstance(pose, dict):
         from .spec import workspace
 
-        return workspace.poses([pose], len(problem.actuators), problem.model)[0]
+        return workspace.poses([pose], len(problem.actuators), problem.model, problem.units)[0]
     raise ProblemError(
         "pose",
         f"expected a pose index, a mapping {{q: [...]}} or {{point: [...], euler: [...]}}, found {type(pose).__name__}",

@@ -125,9 +125,10 @@ def _orient_accuracy(result) -> None:
                 w.euler = rec.selected.euler
 
 
-def _units(problem) -> str:
-    # the problem file has no length-unit key yet: label lengths "problem units" until it has one
-    return getattr(problem, "units", None) or "problem units"
+def _units(problem) -> dict:
+    """The Result's unit fields from the problem's ``units:`` (spec/units.py)."""
+    u = problem.units
+    return {"units": u.length, "angle_units": u.angle, "units_note": u.describe()}
 
 
 def _interference_settings(problem):
@@ -461,7 +462,7 @@ def _analysis(problem, analyzer, poses, design) -> T.Result:
         ),
         objective=objective,
         poses=[T.Pose(pa.q, rec) for pa, rec in zip(poses, records)],
-        units=_units(problem),
+        **_units(problem),
     )
 
 

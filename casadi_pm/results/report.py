@@ -349,6 +349,8 @@ def render(result: Result, plots=()) -> str:
     o, s = result.objective, result.solver
     kind = "optimisation report" if result.optimized else "analysis report (initial design, not optimised)"
     lines = [f"# {result.problem}: {kind}", ""]
+    if result.units_note:
+        lines += [f"Units: {result.units_note}; result.json holds angles in radians.", ""]
     warn = warnings(result)
     lines += ["## Warnings and diagnostics", ""]
     lines += warn or [

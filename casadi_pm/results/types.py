@@ -447,7 +447,9 @@ class Result(Record):
     precision: Optional[Dict[str, Precision]] = _omit_none()  # per design, with tolerances
     diagnostics: Optional[Diagnostics] = _omit_none()
     search: Optional[Record] = _omit_none()  # casadi_pm.search.aggregate.SearchSummary of a global search
-    units: str = "problem units"  # the length unit of the problem file, for axis labels
+    units: str = "m"  # the length unit of the problem file (``units.length``), for every label
+    angle_units: str = "rad"  # how the file wrote its angles (``units.angle``); result.json holds radians
+    units_note: str = ""  # "lengths in mm, angles in deg (units: in the problem file)" for the report
     schema_version: int = SCHEMA_VERSION
 
     def to_dict(self) -> dict:

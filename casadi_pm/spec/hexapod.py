@@ -6,6 +6,7 @@ from __future__ import annotations
 from ..errors import ProblemError
 from .checks import expression, mapping, show, vector
 from .schema import LEG_TYPES, CartesianPoint, CirclePoint, Hexapod, HexapodLeg
+from .units import RADIAN_METRES, Units, angle_expression
 
 REQUIRED = ("hexapod",)
 
@@ -23,7 +24,7 @@ SEMI_REGULAR = (
 )
 
 
-def mechanism(node, allowed_names) -> Hexapod:
+def mechanism(node, allowed_names, unit: Units = RADIAN_METRES) -> Hexapod:
     mapping(node, "hexapod", (), ("legs", "layout", "leg_type", "signs", "offsets"))
     if ("legs" in node) == ("layout" in node):
         raise ProblemError("hexapod", "give exactly one of legs (six explicit legs) or layout (semi_regular)")
@@ -68,7 +69,9 @@ def mechanism(node, allowed_names) -> Hexapod:
         lay = mapping(node["layout"], "hexapod.layout", ("kind",) + keys)
         if lay["kind"] != "semi_regular":
             raise ProblemError("hexapod.layout.kind", f"expected semi_regular, found {show(lay['kind'])}")
-        v = {k: expression(lay[k], f"hexapod.layout.{k}", allowed_names) for k in keys}
+        angles = ("base_spacing", "platform_spacing")  # in radians inside; in the file's angle unit
+        written = {k: angle_expression(lay[k], unit) if k in angles else lay[k] for k in keys}
+        v = {k: expression(written[k], f"hexapod.layout.{k}", allowed_names) for k in keys}
         for i, ((b_deg, b_side), (c_deg, c_side)) in enumerate(SEMI_REGULAR):
             legs.append(
                 HexapodLeg(

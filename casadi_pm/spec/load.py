@@ -14,7 +14,7 @@ from pathlib import Path
 import yaml
 
 from ..errors import ProblemError
-from . import dh_loops, hexapod, sections, tolerances, workspace
+from . import dh_loops, hexapod, sections, tolerances, units, workspace
 from .checks import found, identifier, mapping, show, type_name, vector
 from .schema import EULER_CONVENTIONS, Hexapod, Platform, Problem
 
@@ -35,6 +35,7 @@ COMMON_OPTIONAL = (
     "accuracy",
     "search",
     "tolerances",
+    "units",
 )
 FRONT_ENDS = {
     "dh_loops": (dh_loops.REQUIRED + ("poses",), COMMON_OPTIONAL),
@@ -225,17 +226,18 @@ def problem_from_dict(data, source=None, default_name="problem") -> Problem:
             owners[n] = section
     sections.check_parameter_names(params, set(owners), dnames)
 
+    unit = units.units(data.get("units"), model)
     if model == "hexapod":
         platform = _platform(data.get("platform", {}) or {}, ())
-        mech = hexapod.mechanism(data["hexapod"], dnames | set(params))
+        mech = hexapod.mechanism(data["hexapod"], dnames | set(params), unit)
     else:
         platform = _platform(data["platform"], ("frame",))
         mech = dh_loops.mechanism(data, owners, joints, actuators)
-    poses = workspace.poses(data["poses"], len(actuators), model)
+    poses = workspace.poses(data["poses"], len(actuators), model, unit)
     if data.get("workspace") is not None:
         if poses:
             raise ProblemError("workspace", "a workspace (platform poses) cannot be combined with poses")
-        poses = workspace.workspace(data["workspace"], model)
+        poses = workspace.workspace(data["workspace"], model, unit)
     if not poses:
         raise ProblemError("poses", "no poses: give poses (q or platform poses) or a workspace")
     constraints = sections.constraints(data.get("constraints", {}) or {}, len(actuators), joints)
@@ -264,6 +266,7 @@ def problem_from_dict(data, source=None, default_name="problem") -> Problem:
         tolerances=tolerances.tolerances(
             data.get("tolerances"), mech, len(poses), (data.get("objective") or {}).get("kind", "precision")
         ),
+        units=unit,
         description=description,
         source=source,
     )

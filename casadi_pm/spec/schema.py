@@ -17,6 +17,7 @@ from ..errors import ProblemError
 from .checks import number, show
 from .expr import Expr
 from .tolerances import Tolerances
+from .units import Units
 
 # Rows of the platform Jacobian: position of P, then the Euler angles in the paper's order
 OUTPUT_ROWS = ("X", "Y", "Z", "phi", "psi", "theta")
@@ -304,6 +305,7 @@ class Problem:
     accuracy: Optional[Accuracy] = None
     search: Optional[Search] = None
     tolerances: Optional[Tolerances] = None  # geometric tolerances (spec/tolerances.py)
+    units: Units = field(default_factory=Units)  # what the file's lengths and angles are written in
     description: str = ""
     source: Optional[str] = None
 

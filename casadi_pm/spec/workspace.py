@@ -9,11 +9,12 @@ from __future__ import annotations
 from ..errors import ProblemError
 from .checks import mapping, number, show, type_name, vector
 from .schema import ActuatorPose, PlatformPose
+from .units import RADIAN_METRES, Units, euler_angles
 
 MAX_POSES = 20_000  # the NLP assembled from pose blocks solves 10,000 poses in minutes (benchmarks)
 
 
-def poses(node, n_act, model) -> tuple:
+def poses(node, n_act, model, unit: Units = RADIAN_METRES) -> tuple:
     """``poses:`` either actuator values ``{q: [...]}`` or platform poses ``{point, euler}``."""
     if node == [] or node is None:
         return ()
@@ -31,7 +32,8 @@ def poses(node, n_act, model) -> tuple:
             mapping(pose, path, ("point",), ("euler",))
             out.append(
                 PlatformPose(
-                    vector(pose["point"], f"{path}.point", 3), vector(pose.get("euler", [0, 0, 0]), f"{path}.euler", 3)
+                    vector(pose["point"], f"{path}.point", 3),
+                    euler_angles(vector(pose.get("euler", [0, 0, 0]), f"{path}.euler", 3), f"{path}.euler", unit),
                 )
             )
         if type(out[-1]) is not type(out[0]):
@@ -46,7 +48,7 @@ def poses(node, n_act, model) -> tuple:
     return tuple(out)
 
 
-def workspace(node, model) -> tuple:
+def workspace(node, model, unit: Units = RADIAN_METRES) -> tuple:
     """Platform poses of a workspace: a grid of points times a list of orientations, or a
     trajectory through waypoints (pose = point + Euler angles, linearly interpolated)."""
     mapping(node, "workspace", (), ("grid", "euler", "orientations", "trajectory"))
@@ -55,11 +57,11 @@ def workspace(node, model) -> tuple:
     if ("grid" in node) == ("trajectory" in node):
         raise ProblemError("workspace", "give exactly one of grid or trajectory")
     if "trajectory" in node:
-        return _trajectory(node["trajectory"])
-    return _grid(node)
+        return _trajectory(node["trajectory"], unit)
+    return _grid(node, unit)
 
 
-def _trajectory(node) -> tuple:
+def _trajectory(node, unit) -> tuple:
     tr = mapping(node, "workspace.trajectory", ("points", "samples"), ("euler",))
     pts = tr["points"]
     if not isinstance(pts, list) or len(pts) < 2 or len(pts) > MAX_POSES:
@@ -73,7 +75,10 @@ def _trajectory(node) -> tuple:
             "workspace.trajectory.euler",
             f"expected one [phi, psi, theta] per waypoint ({len(pts)}), found {show(eul)}",
         )
-    eul = [vector(v, f"workspace.trajectory.euler[{i}]", 3) for i, v in enumerate(eul)]
+    eul = [
+        euler_angles(vector(v, f"workspace.trajectory.euler[{i}]", 3), f"workspace.trajectory.euler[{i}]", unit)
+        for i, v in enumerate(eul)
+    ]
     n = number(tr["samples"], "workspace.trajectory.samples", positive=True, integer=True)
     if n < 2 or n > MAX_POSES:
         raise ProblemError("workspace.trajectory.samples", f"expected 2..{MAX_POSES} samples, found {n}")
@@ -92,7 +97,7 @@ def _trajectory(node) -> tuple:
     return tuple(out)
 
 
-def _grid(node) -> tuple:
+def _grid(node, unit) -> tuple:
     if "euler" in node and "orientations" in node:
         raise ProblemError("workspace", "give euler (one orientation) or orientations (a list), not both")
     grid = mapping(node["grid"], "workspace.grid", ("x", "y", "z"))
@@ -112,9 +117,12 @@ def _grid(node) -> tuple:
             raise ProblemError(
                 "workspace.orientations", f"expected a list of 1..{MAX_POSES} [phi, psi, theta], found {show(ors)}"
             )
-        eulers = [vector(v, f"workspace.orientations[{i}]", 3) for i, v in enumerate(ors)]
+        eulers = [
+            euler_angles(vector(v, f"workspace.orientations[{i}]", 3), f"workspace.orientations[{i}]", unit)
+            for i, v in enumerate(ors)
+        ]
     else:
-        eulers = [vector(node.get("euler", [0, 0, 0]), "workspace.euler", 3)]
+        eulers = [euler_angles(vector(node.get("euler", [0, 0, 0]), "workspace.euler", 3), "workspace.euler", unit)]
     count = len(eulers) * ranges[0][2] * ranges[1][2] * ranges[2][2]
     if count > MAX_POSES:  # counted before a single pose is built
         raise ProblemError("workspace.grid", f"{count} poses; at most {MAX_POSES} are supported")

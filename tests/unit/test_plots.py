@@ -25,6 +25,7 @@ def workspace_problem():
                 "orientations": ORIENTATIONS,
             },
             accuracy={"actuator_resolution": 1e-5},
+            units={"length": "dm"},  # a label only: every length axis must say it
         )
     )
 
@@ -74,8 +75,8 @@ def test_accuracy_figure_says_worst_and_labels_units(workspace_result):
     title = fig._suptitle.get_text()
     assert "WORST over all z and all orientations" in title and "3 orientation(s)" in title and "2 levels" in title
     labels = [ax.get_ylabel() for ax in fig.axes]
-    assert "max(error bound X, Y, Z) [problem units]" in labels and "log10 cond(J) [-]" in labels  # colour bars
-    assert fig.axes[0].get_xlabel() == "X [problem units]" and fig.axes[0].get_ylabel() == "Y [problem units]"
+    assert "max(error bound X, Y, Z) [dm]" in labels and "log10 cond(J) [-]" in labels  # colour bars
+    assert fig.axes[0].get_xlabel() == "X [dm]" and fig.axes[0].get_ylabel() == "Y [dm]"
 
 
 def test_history_objective_on_log_axis_with_labels():
@@ -111,7 +112,7 @@ def test_design_figure_base_and_platform_distinct_with_units(workspace_result):
     polys = {c.get_label(): c for c in ax.collections if isinstance(c, Poly3DCollection)}
     assert set(polys) == {"base (filled)", "platform (filled)"}
     assert not np.allclose(polys["base (filled)"].get_facecolor(), polys["platform (filled)"].get_facecolor())
-    assert [ax.get_xlabel(), ax.get_ylabel(), ax.get_zlabel()] == [f"{a} [problem units]" for a in "XYZ"]
+    assert [ax.get_xlabel(), ax.get_ylabel(), ax.get_zlabel()] == [f"{a} [dm]" for a in "XYZ"]
     assert len(ax.get_xticks()) <= 6  # MaxNLocator(4): no overlapping tick labels
 
 

@@ -38,6 +38,7 @@ def workspace_result():
                 {"point": [0.1, -0.05, 1.2], "euler": [0.2, 0.1, 0]},
                 {"point": [-0.1, 0.1, 1.0]},
             ],
+            units={"length": "dm"},  # a label only: every length axis must say it
         )
     )
     an = Analyzer(problem, codegen=False)
@@ -64,7 +65,7 @@ def test_every_pose_has_base_and_platform_traces_at_the_joint_centres(workspace_
         assert np.allclose([point["x"][0], point["y"][0], point["z"][0]], m.platform_point, atol=1e-12)
         title = frame["layout"]["annotations"][0]["text"]
         assert f"pose {k + 1}" in title and "Euler zyx" in title
-    assert fig["layout"]["scene"]["xaxis"]["title"]["text"] == "X [problem units]"
+    assert fig["layout"]["scene"]["xaxis"]["title"]["text"] == "X [dm]"
     legend = {t["name"] for t in fig["data"] if t["showlegend"]}
     assert {"base (initial)", "platform (initial)", "legs (initial)", "P (initial)"} <= legend
 
@@ -78,7 +79,7 @@ def test_optimised_view_draws_initial_and_final_design(paper_run):
         base = _trace(frame, f"base ({tag})")
         assert base["scene"] == scene and _same_points(_mesh_vertices(base), m.joint_centres.base)
         assert _same_points(_mesh_vertices(_trace(frame, f"platform ({tag})")), m.joint_centres.platform)
-    assert fig["layout"]["scene2"]["zaxis"]["title"]["text"] == "Z [problem units]"
+    assert fig["layout"]["scene2"]["zaxis"]["title"]["text"] == "Z [m]"  # the paper file: default metres
     assert "sliders" not in fig["layout"]  # one pose: nothing to slide
 
 

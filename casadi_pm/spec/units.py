@@ -1,0 +1,107 @@
+"""``units:`` of a problem file: the length unit every length is written in, and whether
+angles are written in radians or degrees.
+
+    units: {length: mm, angle: deg}
+
+The length unit is a label: casadi_pm computes in the file's own numbers (the design NLP
+is scale-free, so a problem in mm and the same in m give the same design, scaled) and
+every table, figure axis, the 3D view and result.json say it.  The angle unit is applied
+when the file is read: angles written in degrees are turned into radians there, so the
+model, the solvers and result.json hold radians (the report shows Euler angles in
+degrees, as it always has).  Where ``angle: deg`` applies is listed in
+:data:`DEGREE_FIELDS`; the DH loops' ``theta`` and ``alpha`` fields stay in radians
+(their expressions are written with ``pi``), so a DH problem refuses ``angle: deg``.
+
+In a radian file an Euler angle beyond 2 pi in magnitude is refused: it is almost surely
+a degree value (``[10, 0, 0]`` meant 10 deg), and a radian-valued workspace of several
+turns has no use.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ..errors import ProblemError
+from .checks import mapping, show
+
+# metres per unit: the labels a designer writes; only the name is used for computing
+LENGTH_UNITS = {"m": 1.0, "dm": 0.1, "cm": 0.01, "mm": 1e-3, "um": 1e-6, "in": 0.0254, "ft": 0.3048}
+ANGLE_UNITS = ("rad", "deg")
+DEGREE_FIELDS = (
+    "poses[].euler",
+    "workspace.euler",
+    "workspace.orientations",
+    "workspace.trajectory.euler",
+    "hexapod.layout.base_spacing",
+    "hexapod.layout.platform_spacing",
+)
+MAX_RADIAN_EULER = 2 * math.pi
+
+
+@dataclass(frozen=True)
+class Units:
+    """The units a problem file is written in (``units:``; default metres and radians)."""
+
+    length: str = "m"
+    angle: str = "rad"
+    given: bool = False  # False: the defaults, not written in the file (the report says so)
+
+    @property
+    def degrees(self) -> bool:
+        return self.angle == "deg"
+
+    def describe(self) -> str:
+        """``lengths in mm, angles in deg (units: in the problem file)``."""
+        where = "units: in the problem file" if self.given else "the defaults; set units: in the problem file"
+        return f"lengths in {self.length}, angles in {self.angle} ({where})"
+
+
+RADIAN_METRES = Units()  # the defaults, for readers called without a problem's units
+
+
+def units(node, model: str) -> Units:
+    """Read ``units: {length, angle}``; both optional."""
+    if node is None:
+        return Units()
+    mapping(node, "units", (), ("length", "angle"))
+    length = node.get("length", "m")
+    if not isinstance(length, str) or length not in LENGTH_UNITS:
+        raise ProblemError("units.length", f"expected one of {', '.join(LENGTH_UNITS)}, found {show(length)}")
+    angle = node.get("angle", "rad")
+    if not isinstance(angle, str) or angle not in ANGLE_UNITS:
+        raise ProblemError("units.angle", f"expected rad or deg, found {show(angle)}")
+    if angle == "deg" and model != "hexapod":
+        raise ProblemError(
+            "units.angle",
+            "angle: deg applies to platform poses and the hexapod layout; the DH loops' theta and alpha "
+            "fields are in radians (write them with pi), so a dh_loops problem keeps angle: rad",
+        )
+    return Units(length, angle, given=True)
+
+
+def euler_angles(values: tuple, path: str, unit: Units) -> tuple:
+    """Euler angles as written at ``path``, in radians: converted from degrees where the file
+    says so; in a radian file an angle beyond 2 pi is refused as a likely degree value."""
+    if unit.degrees:
+        return tuple(math.radians(v) for v in values)
+    for i, v in enumerate(values):
+        if abs(v) > MAX_RADIAN_EULER:
+            raise ProblemError(
+                f"{path}[{i}]",
+                f"Euler angle {v:g} rad is beyond 2 pi ({MAX_RADIAN_EULER:.4f}); it looks like degrees: "
+                f"write it in radians ({math.radians(v):.6g}) or declare units: {{angle: deg}}",
+            )
+    return values
+
+
+def angle_expression(text, unit: Units):
+    """A layout angle as written (a number or an expression string), in radians: degrees are
+    converted by wrapping the expression, so design variables keep the file's unit."""
+    if not unit.degrees:
+        return text
+    if isinstance(text, (int, float)) and not isinstance(text, bool):
+        return math.radians(text)
+    if isinstance(text, str):
+        return f"({text})*pi/180"
+    return text  # not a number nor an expression: the reader's own check reports it

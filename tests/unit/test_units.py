@@ -1,0 +1,123 @@
+"""``units:`` (spec/units.py): degrees are converted where the file says so and give the same
+poses and joint centres as the radian file; a radian file with degree-looking Euler angles is
+refused before any numerics; the length unit labels report.md and result.json."""
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import yaml
+
+from casadi_pm.errors import ProblemError
+from casadi_pm.numeric.analysis import Analyzer
+from casadi_pm.results import build, report
+from casadi_pm.spec import problem_from_dict
+from support import semi_regular_hexapod
+
+DEG_ORIENTATIONS = [[10, 0, 0], [0, -5, 7.5], [0, 0, 0]]
+
+
+def _workspace(orientations, **extra):
+    return semi_regular_hexapod(
+        workspace={"grid": {"x": [-0.1, 0.1, 2], "y": [0, 0, 1], "z": [1.1, 1.1, 1]}, "orientations": orientations},
+        **extra,
+    )
+
+
+def test_degree_orientations_are_the_radian_ones():
+    rad = problem_from_dict(_workspace([[math.radians(a) for a in e] for e in DEG_ORIENTATIONS]))
+    deg = problem_from_dict(_workspace(DEG_ORIENTATIONS, units={"angle": "deg"}))
+    assert len(rad.poses) == len(deg.poses) == 6
+    for a, b in zip(rad.poses, deg.poses):
+        assert a.point == b.point
+        np.testing.assert_allclose(a.euler, b.euler, rtol=0, atol=1e-15)
+
+
+def test_degree_layout_spacing_gives_the_radian_joint_centres():
+    """base_spacing 0.3 rad written as 17.188... deg, and a platform spacing expression in deg."""
+    rad = semi_regular_hexapod(poses=[{"point": [0, 0, 1.1], "euler": [0.1, 0, 0]}])
+    deg = semi_regular_hexapod(poses=[{"point": [0, 0, 1.1], "euler": [math.degrees(0.1), 0, 0]}])
+    deg["units"] = {"angle": "deg", "length": "m"}
+    deg["hexapod"]["layout"]["base_spacing"] = math.degrees(0.3)
+    deg["hexapod"]["layout"]["platform_spacing"] = "0.3*180/pi"
+    results = []
+    for data in (rad, deg):
+        problem = problem_from_dict(data)
+        an = Analyzer(problem, codegen=False)
+        p = np.asarray(problem.design_initial)
+        results.append(build.analysis_result(problem, an, an.analyze_design(p), p))
+    a, b = (r.poses[0].initial.selected for r in results)
+    np.testing.assert_allclose(a.joint_centres.base, b.joint_centres.base, atol=1e-14)
+    np.testing.assert_allclose(a.joint_centres.platform, b.joint_centres.platform, atol=1e-14)
+    np.testing.assert_allclose(results[0].poses[0].q, results[1].poses[0].q, atol=1e-13)
+    assert results[1].angle_units == "deg" and results[0].angle_units == "rad"
+
+
+@pytest.mark.parametrize(
+    "where, data",
+    [
+        ("workspace.orientations[0][0]", _workspace(DEG_ORIENTATIONS)),
+        (
+            "poses[1].euler[2]",
+            semi_regular_hexapod(poses=[{"point": [0, 0, 1]}, {"point": [0, 0, 1], "euler": [0, 0, 9]}]),
+        ),
+        (
+            "workspace.trajectory.euler[1][1]",
+            semi_regular_hexapod(
+                workspace={
+                    "trajectory": {"points": [[0, 0, 1], [0, 0, 1.2]], "euler": [[0, 0, 0], [0, 15, 0]], "samples": 3}
+                }
+            ),
+        ),
+    ],
+)
+def test_degree_looking_angles_in_a_radian_file_are_refused(where, data):
+    with pytest.raises(ProblemError) as err:
+        problem_from_dict(data)
+    assert err.value.path == where
+    assert "looks like degrees" in err.value.message and "units: {angle: deg}" in err.value.message
+
+
+def test_bad_units_are_refused_with_their_key():
+    with pytest.raises(ProblemError) as err:
+        problem_from_dict(_workspace([[0, 0, 0]], units={"length": "furlong"}))
+    assert err.value.path == "units.length" and "mm" in err.value.message
+    with pytest.raises(ProblemError) as err:
+        problem_from_dict(_workspace([[0, 0, 0]], units={"angle": "grad"}))
+    assert err.value.path == "units.angle"
+    with open("problems/paper_example.yaml") as fh:
+        paper = yaml.safe_load(fh)
+    paper["units"] = {"angle": "deg"}
+    with pytest.raises(ProblemError) as err:
+        problem_from_dict(paper)
+    assert err.value.path == "units.angle" and "radians" in err.value.message
+
+
+def test_length_unit_labels_report_and_result():
+    problem = problem_from_dict(
+        semi_regular_hexapod(poses=[{"point": [0, 0, 1.1]}], units={"length": "mm", "angle": "deg"})
+    )
+    an = Analyzer(problem, codegen=False)
+    p = np.asarray(problem.design_initial)
+    result = build.analysis_result(problem, an, an.analyze_design(p), p)
+    plain = result.to_dict()
+    assert plain["units"] == "mm" and plain["angle_units"] == "deg"
+    assert "Units: lengths in mm, angles in deg (units: in the problem file)" in report.render(result)
+    default = problem_from_dict(semi_regular_hexapod(poses=[{"point": [0, 0, 1.1]}]))
+    assert default.units.describe().startswith("lengths in m, angles in rad (the defaults")
+
+
+def test_cli_refuses_degrees_before_any_numerics(tmp_path):
+    path = tmp_path / "deg.yaml"
+    path.write_text(yaml.safe_dump(_workspace(DEG_ORIENTATIONS)))
+    run = subprocess.run(
+        [sys.executable, "-m", "casadi_pm.cli", str(path), "-o", str(tmp_path / "out"), "--quiet"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert run.returncode == 2, run.stderr
+    assert "workspace.orientations[0][0]" in run.stderr and "looks like degrees" in run.stderr
+    assert not (tmp_path / "out" / "result.json").exists()
