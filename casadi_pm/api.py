@@ -25,6 +25,7 @@ import numpy as np
 
 from .atomic import write_atomic
 from .errors import OutputError, ProblemError
+from .notices import notice
 from .numeric.analysis import Analyzer
 from .results import build
 from .results.io import write_json
@@ -106,6 +107,7 @@ def optimize(problem, outdir=None, quiet=False, max_iter=None, plots=True, expor
     last iterate and its constraint violation.
     """
     from .design.optimize import optimize_design
+    from .design.reachability import check_reachable
 
     problem = _problem(problem)
     max_iter = _int_option(max_iter, "max_iter")
@@ -113,10 +115,16 @@ def optimize(problem, outdir=None, quiet=False, max_iter=None, plots=True, expor
         if folder is not None:
             check_writable(folder)
     _check_export_dir(export_dir, force)
+    if problem.design:  # before anything is compiled: a workspace the strokes cannot reach is refused here
+        reach = check_reachable(problem)
+        if not reach.ok:
+            notice(*reach.lines())
     with _figure_pool(outdir, plots) as pool:
         t0 = time.perf_counter()
         analyzer = Analyzer(problem)
         initial = analyzer.analyze_design(np.asarray(problem.design_initial, float))
+        if problem.design:
+            _notice_start_violations(problem, analyzer, initial)
         with _sigint_noted() as interrupted:
             outcome = optimize_design(problem, analyzer, initial, quiet=quiet, max_iter=max_iter)
         if interrupted or outcome.solution.status == "User_Requested_Stop":  # Ctrl-C inside IPOPT: stop here
@@ -129,6 +137,15 @@ def optimize(problem, outdir=None, quiet=False, max_iter=None, plots=True, expor
         if outdir is not None:
             write_outputs(result, problem, Path(outdir), plots=plots, pool=pool)
     return result
+
+
+def _notice_start_violations(problem, analyzer, initial) -> None:
+    """Every constraint the start violates, said before the solve (also under --quiet)."""
+    from .results.start_check import start_violation_lines
+
+    lines = start_violation_lines(problem, analyzer, initial, np.asarray(problem.design_initial, float))
+    if lines:
+        notice(*lines)
 
 
 def _figure_pool(outdir, plots):

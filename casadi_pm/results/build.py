@@ -142,7 +142,7 @@ def _centres(kin, pa, p):
     return None if frames is None else frames[1:]
 
 
-def _constraint_records(problem, kin, per_design) -> T.Constraints:
+def constraint_records(problem, kin, per_design) -> T.Constraints:
     """The constraint checks of each analysed design in ``per_design`` ((tag, poses, p),
     initial first): the paper's interference rule, the strokes, joint cones and clearance."""
     d_min, smoothing = _interference_settings(problem)
@@ -433,7 +433,7 @@ def analysis_result(problem, analyzer, poses, design=None) -> T.Result:
     result.precision = precision_section(problem, analyzer.kin, [("initial", poses, p)])
     apply_robust_objective(problem, result)
     _orient_accuracy(result)
-    result.constraints = _constraint_records(problem, analyzer.kin, [("initial", poses, p)])
+    result.constraints = constraint_records(problem, analyzer.kin, [("initial", poses, p)])
     result.objective.worst_pose = {"initial": _worst_pose([r.initial for r in result.poses])}
     result.diagnostics = _diagnostics(problem, result)
     return result
@@ -699,7 +699,7 @@ def optimization_result(problem, analyzer, initial_poses, outcome, total_wall_s)
     per_design = [("initial", initial_poses, p0)]
     if outcome.final_poses is not None:
         per_design.append(("final", outcome.final_poses, design))
-    result.constraints = _constraint_records(problem, kin, per_design)
+    result.constraints = constraint_records(problem, kin, per_design)
     result.evaluation.nlp = outcome.nlp.backend + " (exact Hessian)"
     result.solver = T.Solver(
         name="ipopt",

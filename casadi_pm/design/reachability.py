@@ -1,0 +1,178 @@
+"""Before any solve: can the strokes reach the workspace at all?
+
+A hexapod's actuator values at a platform pose are closed-form (leg length
+``|t + R c_k - b_k| = sign_k (q_k + offset_k)``), so the strokes can be checked at every
+pose for many designs in milliseconds, long before the NLP is built.  A workspace 50 mm
+too high for the strokes otherwise costs a full IPOPT run (minutes) before
+``Infeasible_Problem_Detected``.
+
+The designs checked: the start, the corners of the design box (every corner up to
+:data:`MAX_CORNER_DIMS` design variables, else :data:`SAMPLED_CORNERS` seeded random
+corners) and :data:`INTERIOR_POINTS` seeded uniform points inside it (not scipy's Sobol: importing
+scipy.stats costs seconds, more than the whole check) (a dimension with an
+infinite bound keeps its initial value).  When the start keeps every leg in its stroke
+nothing is said.  Otherwise:
+
+* some checked design does: the start's violations are reported (the caller prints them
+  before the solve) with that design, and IPOPT starts from the file's design all the same;
+* none does: :func:`check_reachable` raises a ProblemError (exit 2) naming each leg that
+  cannot reach, the actuator range the poses need against its stroke, and the poses.  It
+  is a refusal on evidence, not a proof: it says how many designs were checked, and a
+  designer who knows better widens the box or the strokes.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+from typing import List, Optional
+
+import casadi as ca
+import numpy as np
+
+from ..errors import ProblemError
+from ..model.hexapod import joint_point
+from ..model.rotations import rotation_from_euler
+from ..spec.expr import resolve_all
+
+MAX_CORNER_DIMS = 8  # 256 corners
+SAMPLED_CORNERS = 256
+INTERIOR_POINTS = 64
+MAX_EVALUATIONS = 4_000_000  # designs x poses; fewer interior points beyond it (10,000 poses: ~300 designs)
+TOLERANCE = 1e-9  # relative to the stroke's width
+
+
+@dataclass
+class LegShortfall:
+    """One leg at the start: the range of actuator values the poses need against its stroke."""
+
+    actuator: str
+    needed: tuple  # (min, max) of q over the poses
+    stroke: tuple
+    poses: List[int]  # 1-based poses outside the stroke
+
+    def text(self) -> str:
+        shown = ", ".join(map(str, self.poses[:8])) + (", ..." if len(self.poses) > 8 else "")
+        lo, hi = self.stroke
+        return (
+            f"{self.actuator} needs {self.needed[0]:.6g} .. {self.needed[1]:.6g} over the poses, stroke "
+            f"[{lo:.6g}, {hi:.6g}]: {len(self.poses)} pose(s) outside ({shown})"
+        )
+
+
+@dataclass
+class Reachability:
+    """What the check found; ``ok`` when the start keeps every leg in its stroke."""
+
+    designs_checked: int
+    shortfalls: List[LegShortfall] = field(default_factory=list)  # at the start
+    feasible_design: Optional[dict] = None  # a checked design keeping every leg in its stroke
+
+    @property
+    def ok(self) -> bool:
+        return not self.shortfalls
+
+    def lines(self) -> list:
+        """The notice printed before the solve when the start is outside the strokes but a
+        checked design is not (the start's violations themselves are listed with the others)."""
+        if self.ok or self.feasible_design is None:
+            return []
+        values = ", ".join(f"{k} = {v:.6g}" for k, v in self.feasible_design.items())
+        return [
+            f"the start puts {len(self.shortfalls)} leg(s) outside their strokes; a design of the box keeps every "
+            f"leg in its stroke at every pose ({values}); IPOPT starts from the file's design all the same"
+        ]
+
+
+def leg_actuators(problem) -> ca.Function:
+    """``leg_actuators(p, point, rotation) -> q``: the actuator values placing the platform
+    point at ``point`` with ``rotation`` (3 x 3, column-major), for design ``p``."""
+    p = ca.SX.sym("p", len(problem.design))
+    point = ca.SX.sym("point", 3)
+    r9 = ca.SX.sym("rotation", 9)
+    rot = ca.reshape(r9, 3, 3)
+    env = {n: p[i] for i, n in enumerate(problem.design_names)}
+    resolve_all(problem.parameters, env)
+    origin = point - ca.mtimes(rot, ca.DM(problem.platform.point))
+    q = []
+    for leg in problem.mechanism.legs:
+        c = origin + ca.mtimes(rot, joint_point(leg.platform, env))
+        q.append(ca.norm_2(c - joint_point(leg.base, env)) * leg.sign - leg.offset)
+    return ca.Function("leg_actuators", [p, point, r9], [ca.vertcat(*q)], ["p", "point", "rotation"], ["q"])
+
+
+def candidate_designs(problem, n_poses: int) -> np.ndarray:
+    """The start, the box corners and seeded points inside the box (one design per row)."""
+    start = np.asarray(problem.design_initial, float)
+    lo = np.array([d.lower for d in problem.design], float)
+    hi = np.array([d.upper for d in problem.design], float)
+    finite = np.isfinite(lo) & np.isfinite(hi) & (hi > lo)
+    rows = [start]
+    dims = np.flatnonzero(finite)
+    if dims.size:
+        if dims.size <= MAX_CORNER_DIMS:
+            pattern = np.array(list(itertools.product((0, 1), repeat=dims.size)), float)
+        else:
+            pattern = np.random.default_rng(0).integers(0, 2, (SAMPLED_CORNERS, dims.size)).astype(float)
+        budget = max(0, min(INTERIOR_POINTS, MAX_EVALUATIONS // max(n_poses, 1) - len(pattern) - 1))
+        if budget:
+            inside = np.random.default_rng(1).random((budget, dims.size))
+            pattern = np.vstack([pattern, inside])
+        for u in pattern:
+            d = start.copy()
+            d[dims] = lo[dims] + u * (hi[dims] - lo[dims])
+            rows.append(d)
+    return np.asarray(rows)
+
+
+def check_reachable(problem) -> Reachability:
+    """The strokes at every platform pose for the candidate designs (module docstring);
+    raises a ProblemError when no checked design keeps every leg in its stroke."""
+    stroke = problem.constraints.stroke
+    if stroke is None or not problem.platform_poses or problem.model != "hexapod":
+        return Reachability(0)
+    n = problem.n_poses
+    points = np.array([pose.point for pose in problem.poses], float).T
+    rots = np.array(
+        [rotation_from_euler(pose.euler, problem.platform.euler).ravel(order="F") for pose in problem.poses]
+    ).T
+    designs = candidate_designs(problem, n)
+    lo = np.array([s[0] for s in stroke])[:, None]
+    hi = np.array([s[1] for s in stroke])[:, None]
+    tol = TOLERANCE * np.maximum(hi - lo, 1e-300)
+    fn = leg_actuators(problem).map(n)
+    feasible = None
+    start_q = None
+    for i, d in enumerate(designs):
+        q = np.asarray(fn(d, points, rots), float)
+        outside = (q < lo - tol) | (q > hi + tol) | ~np.isfinite(q)
+        if i == 0:
+            start_q, start_outside = q, outside
+            if not outside.any():
+                return Reachability(len(designs))
+        elif not outside.any():
+            feasible = d
+            break
+    shortfalls = [
+        LegShortfall(
+            problem.actuators[k],
+            (float(np.nanmin(start_q[k])), float(np.nanmax(start_q[k]))),
+            tuple(stroke[k]),
+            [int(j) + 1 for j in np.flatnonzero(start_outside[k])],
+        )
+        for k in range(len(stroke))
+        if start_outside[k].any()
+    ]
+    report = Reachability(
+        len(designs), shortfalls, None if feasible is None else dict(zip(problem.design_names, feasible.tolist()))
+    )
+    if feasible is None:
+        raise ProblemError(
+            "constraints.stroke",
+            "no design reaches the workspace within the strokes: at the start "
+            + "; ".join(s.text() for s in shortfalls)
+            + f"; none of the {len(designs)} designs checked (the start, the design box's corners and random points "
+            "inside it) keeps every leg in its stroke at every pose. Lower or shrink the workspace, or widen "
+            "constraints.stroke or the design bounds",
+        )
+    return report

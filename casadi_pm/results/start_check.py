@@ -1,0 +1,37 @@
+"""The start design's violations, before the solve: the same checks report.md makes of the
+initial design (:func:`~.build.design_violations`: strokes, joint limits, the paper's
+interference rule, joint cones, leg clearance), said in a few lines while there is still
+time to stop a run that starts outside its constraints."""
+
+from __future__ import annotations
+
+from collections import Counter
+
+from . import build
+
+SHOWN = 6
+
+
+def start_violations(problem, analyzer, poses, p) -> list:
+    """Violations (typed records) of design ``p`` at its analysed ``poses``."""
+    kin = analyzer.kin
+    records = [build.pose_design(problem, kin, pa, p) for pa in poses]
+    constraints = build.constraint_records(problem, kin, [("initial", poses, p)])
+    cones = constraints.joint_cones.initial if constraints.joint_cones is not None else None
+    clearance = constraints.leg_clearance.initial if constraints.leg_clearance is not None else None
+    return build.design_violations(problem, records, constraints.interference.initial, cones, clearance)
+
+
+def start_violation_lines(problem, analyzer, poses, p) -> list:
+    """The notice: counts per kind with their poses, then the first few violations."""
+    found = start_violations(problem, analyzer, poses, p)
+    if not found:
+        return []
+    kinds = Counter(v.kind for v in found)
+    poses_of = {k: sorted({v.pose for v in found if v.kind == k}) for k in kinds}
+    summary = "; ".join(f"{n} {k} at {len(poses_of[k])} pose(s)" for k, n in kinds.most_common())
+    lines = [f"the start design violates {len(found)} constraint(s) before the solve: {summary}"]
+    lines += [f"  {v.message}" for v in found[:SHOWN]]
+    if len(found) > SHOWN:
+        lines.append(f"  ... and {len(found) - SHOWN} more (report.md lists them after the run)")
+    return lines
