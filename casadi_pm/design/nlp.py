@@ -30,8 +30,10 @@ import numpy as np
 from ..codegen.cache import BLOCK_FLAGS, cached_derived, compile_derived, describe_backend
 from ..model.functions import source_bytes
 from ..model.rotations import rotation_from_euler
+from ..notices import notice
 from . import pose_block
 from .epigraph import Epigraph
+from .heartbeat import Heartbeat
 from .objectives import objective_entries, pose_entry_labels
 from .pose_block import PoseBlock
 
@@ -264,6 +266,13 @@ class DesignNLP:
             )
         if getattr(s, "max_wall_time", None):
             opts["ipopt.max_wall_time"] = s.max_wall_time
+        heartbeat = Heartbeat(self.x.numel(), self.g.numel(), self.lbg, self.ubg, self.problem.name)
+        opts["iteration_callback"] = heartbeat  # a progress line a minute, also under --quiet
+        if not quiet:
+            notice(
+                f"{self.problem.name}: solving the design NLP with IPOPT: {self.x.numel()} variables, "
+                f"{self.g.numel()} constraints, {self.K} pose(s)"
+            )
         solver = ca.nlpsol(solver_name, "ipopt", {"x": self.x, "f": self.t, "g": self.g}, opts)
         tic = time.perf_counter()
         res = solver(x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)

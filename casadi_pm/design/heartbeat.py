@@ -1,0 +1,93 @@
+"""A line of progress from inside IPOPT: nobody waits a minute without one.
+
+IPOPT runs inside one C call; its iteration callback sees every iterate, so the line can
+say where the solve is, not only that it still runs (a timer thread could tick, CasADi
+releases the GIL during the call, measured, but knows nothing of the iterate).
+:class:`Heartbeat` is that callback (a CasADi ``Callback``
+named ``iteration_heartbeat``, given to ``nlpsol`` as ``iteration_callback``): at most one
+line per :data:`INTERVAL_S` (default 60 s; ``CASADI_PM_PROGRESS_INTERVAL`` overrides it,
+for tests and impatient designers) with the iteration, the elapsed time, the epigraph
+objective t and the iterate's largest constraint violation, on stderr even under
+``--quiet``.  A short solve prints nothing.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+import casadi as ca
+import numpy as np
+
+from ..notices import notice
+
+INTERVAL_S = 60.0
+
+
+def interval_s() -> float:
+    """The heartbeat's period: ``CASADI_PM_PROGRESS_INTERVAL`` seconds if set and valid, else 60."""
+    text = os.environ.get("CASADI_PM_PROGRESS_INTERVAL", "")
+    try:
+        value = float(text)
+    except ValueError:
+        return INTERVAL_S
+    return value if 0 <= value < 1e9 else INTERVAL_S
+
+
+def elapsed_text(seconds: float) -> str:
+    """``45 s``, ``3 min 05 s``."""
+    if seconds < 60:
+        return f"{seconds:.0f} s"
+    return f"{int(seconds // 60)} min {int(seconds % 60):02d} s"
+
+
+class Heartbeat(ca.Callback):
+    """IPOPT's iteration callback printing a progress line at most every ``interval`` seconds."""
+
+    def __init__(self, nx: int, ng: int, lbg, ubg, label: str, interval: float | None = None):
+        ca.Callback.__init__(self)
+        self.nx, self.ng = nx, ng
+        self.lbg, self.ubg = np.asarray(lbg, float), np.asarray(ubg, float)
+        self.label = label
+        self.interval = interval_s() if interval is None else interval
+        self.start = self.last = time.monotonic()
+        self.iteration = -1
+        self.lines = 0
+        self.construct("iteration_heartbeat", {})
+
+    def get_n_in(self):
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):
+        return 1
+
+    def get_name_in(self, i):
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i):
+        return "ret"
+
+    def get_sparsity_in(self, i):
+        name = ca.nlpsol_out(i)
+        if name == "f":
+            return ca.Sparsity.scalar()
+        if name in ("x", "lam_x"):
+            return ca.Sparsity.dense(self.nx)
+        if name in ("g", "lam_g"):
+            return ca.Sparsity.dense(self.ng)
+        return ca.Sparsity(0, 0)
+
+    def eval(self, arg):
+        self.iteration += 1
+        now = time.monotonic()
+        if now - self.last >= self.interval:
+            self.last = now
+            g = np.asarray(arg[ca.nlpsol_out().index("g")], float).ravel()
+            viol = max(float(np.max(self.lbg - g, initial=0)), float(np.max(g - self.ubg, initial=0)))
+            t = float(arg[ca.nlpsol_out().index("f")])
+            self.lines += 1
+            notice(
+                f"{self.label}: IPOPT iteration {self.iteration}, {elapsed_text(now - self.start)}, "
+                f"objective (epigraph t) {t:.7g}, max constraint violation {viol:.2e}"
+            )
+        return [0]
