@@ -9,7 +9,7 @@ from casadi_pm.cli import main
 BAD = Path(__file__).resolve().parents[1] / "bad_inputs"
 ALLOWED_TOP = (
     "accuracy, actuators, assembly, constraints, description, design, joints, legs, load, loops, "
-    "matrices, model, name, objective, parameters, platform, poses, search, solver, tolerances, workspace"
+    "matrices, model, name, objective, parameters, platform, poses, search, solver, tolerances, units, workspace"
 )
 
 CASES = {

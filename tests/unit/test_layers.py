@@ -12,6 +12,7 @@ PKG = Path(__file__).resolve().parents[2] / "casadi_pm"
 RANK = {
     "errors": 0,
     "atomic": 0,
+    "notices": 0,  # lines on stderr: any layer may speak
     "data": 0,
     "spec": 1,
     "model": 2,
