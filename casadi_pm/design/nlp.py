@@ -41,6 +41,7 @@ from .pose_block import PoseBlock
 # the 1000-pose workspace, its symbolic factorisation took 0.67 s against 6.95 s with the
 # default (benchmarks/run.py, "MUMPS ordering").
 MUMPS_PIVOT_ORDER = 6
+MU_EPIGRAPH_SHARE = 0.1  # the epigraph barrier's offset of t at the start, a share of t0 (DesignNLP.mu_init)
 # Up to this many poses: one expanded SX NLP, derived by nlpsol (see the module docstring).
 EXPAND_MAX_POSES = 4
 # Pose blocks whose derivative Functions exceed this many SX instructions run on the VM:
@@ -235,6 +236,19 @@ class DesignNLP:
             off += self.nz
         return design, thetas, qs, float(x[-1])
 
+    def mu_init(self, t0: float) -> float:
+        """IPOPT's first barrier parameter, so that the epigraph's own barrier does not lift t.
+
+        On the central path the 2 N epigraph rows t -+ e_j >= 0 hold t where
+        1 = mu sum_j 1/(t -+ e_j), about t = max|e| + 2 N mu: with IPOPT's default mu = 0.1
+        and a 729-pose orientation workspace (N = 13,122 entries) t rose from 1.25 to 2557
+        and stayed there for 20 iterations before mu fell (the reported "wandering"); 27
+        poses: 80 iterations, 28 with this rule, the same optimum.  So mu starts at
+        MU_EPIGRAPH_SHARE t0 / (2 N), the offset a tenth of the start's t, never above
+        IPOPT's default."""
+        rows = 2 * self.block.n_entries * self.K
+        return float(min(0.1, max(MU_EPIGRAPH_SHARE * max(t0, 0.0) / max(rows, 1), 1e-9)))
+
     def solve(self, x0, quiet=False, max_iter=None, solver_name="design_nlp"):
         s = self.problem.solver
         opts = {
@@ -246,6 +260,7 @@ class DesignNLP:
             "ipopt.constr_viol_tol": 1e-12,
             "ipopt.acceptable_iter": 0,
             "ipopt.mumps_pivot_order": MUMPS_PIVOT_ORDER,
+            "ipopt.mu_init": self.mu_init(float(np.asarray(x0, float).ravel()[-1])),
         }
         if self.assembled:  # every derivative IPOPT asks for is given: nothing is derived from the graph
             # dense on purpose: CasADi 3.8.2 misplaces the nonzero of a sparse user grad_f (measured:
