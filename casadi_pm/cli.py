@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from . import api
-from .errors import KinematicsError, PMError, ProblemError, SetupError
+from .errors import KinematicsError, PMError, ProblemError, SetupError, printable
 from .results.types import PoseDesign, Result, SingularPose
 
 EXIT_SOLVED, EXIT_NOT_CONVERGED, EXIT_BAD_INPUT, EXIT_KINEMATICS, EXIT_ENVIRONMENT = 0, 1, 2, 3, 4
@@ -396,36 +396,38 @@ def run_guarded(prog, run_fn, args, input_kind, report_with) -> int:
     """``run_fn(args)`` with every failure turned into one line on stderr and its exit code
     (the table in README.md); shared by ``pm-optimize`` and ``pm-calibrate``."""
     single_threaded_blas()
+
+    def say(text):  # a file or key name from the input must not reach the terminal raw
+        print(printable(text), file=sys.stderr)
+
     try:
         return run_fn(args)
     except StdoutError as exc:  # the results were written; only the summary was lost
         _silence_stdout()
         where = getattr(args, "outdir_used", None)
-        print(
+        say(
             f"{prog}: error: cannot write to standard output: {exc.strerror or exc}"
-            + (f" (the results were written to {where})" if where else ""),
-            file=sys.stderr,
+            + (f" (the results were written to {where})" if where else "")
         )
         return EXIT_ENVIRONMENT
     except ProblemError as exc:
         text = str(exc) if exc.source else f"{args.problem}: {exc}"  # errors found after loading name the file too
-        print(f"{prog}: error in {input_kind}: {text}", file=sys.stderr)
+        say(f"{prog}: error in {input_kind}: {text}")
         return EXIT_BAD_INPUT
     except PMError as exc:
-        print(f"{prog}: error: {exc}", file=sys.stderr)
+        say(f"{prog}: error: {exc}")
         return exit_code(exc)
     except OSError as exc:  # a full disk, a folder that vanished, ...
-        print(f"{prog}: error: cannot write {exc.filename or 'the output'}: {exc.strerror or exc}", file=sys.stderr)
+        say(f"{prog}: error: cannot write {exc.filename or 'the output'}: {exc.strerror or exc}")
         return EXIT_ENVIRONMENT
     except KeyboardInterrupt as exc:
         detail = f" ({exc})" if str(exc) else ""
-        print(f"{prog}: interrupted{detail}", file=sys.stderr)
+        say(f"{prog}: interrupted{detail}")
         return EXIT_INTERRUPTED
     except Exception as exc:  # a bug: one line, the traceback only on request
-        print(
+        say(
             f"{prog}: internal error ({type(exc).__name__}: {exc}); this is a bug in casadi_pm, please "
-            f"report it with {report_with} (CASADI_PM_DEBUG=1 shows the traceback)",
-            file=sys.stderr,
+            f"report it with {report_with} (CASADI_PM_DEBUG=1 shows the traceback)"
         )
         if os.environ.get("CASADI_PM_DEBUG"):
             traceback.print_exc()

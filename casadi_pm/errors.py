@@ -8,8 +8,22 @@ machine), in the spirit of python-control's ``control/exception.py``.
 """
 
 
+def printable(text, keep="\n\t") -> str:
+    """``text`` with every non-printable character (ESC, CR, NUL, bidi overrides, ...) but
+    those in ``keep`` shown as its Python escape (``\\x1b``), so that a key name or a file
+    name from a problem file cannot move the cursor, recolour or rewrite the terminal."""
+    text = str(text)
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() or c in keep else repr(c)[1:-1] for c in text)
+
+
 class PMError(Exception):
-    """Base class of every casadi_pm error."""
+    """Base class of every casadi_pm error; its text never holds a control character
+    (:func:`printable`): newlines and tabs of a multi-line message (a compiler's output) stay."""
+
+    def __str__(self):
+        return printable(super().__str__())
 
 
 class ProblemError(PMError, ValueError):
@@ -19,10 +33,10 @@ class ProblemError(PMError, ValueError):
     """
 
     def __init__(self, path, message, source=None):
-        self.path = path or "<top level>"
+        self.path = printable(path or "<top level>", keep="")  # a key path is one line
         self.message = message
         self.source = source
-        where = f"{source}: " if source else ""
+        where = f"{printable(source, keep='')}: " if source else ""
         super().__init__(f"{where}{self.path}: {message}")
 
 

@@ -181,12 +181,31 @@ def _owner_problem(st):
     return None
 
 
+def _make_private_folders(folder):
+    """``folder`` and every missing parent, each created 0700.
+
+    ``Path.mkdir(parents=True)`` gives the parents the umask's default mode (0777 under umask
+    000): a world-writable parent lets anyone rename the cache away and plant their own."""
+    missing = []
+    for p in (folder, *folder.parents):
+        if p.is_dir():
+            break
+        missing.append(p)
+    for p in reversed(missing):
+        try:
+            os.mkdir(p, 0o700)
+        except FileExistsError:
+            if not p.is_dir():
+                raise
+
+
 def _folder_problem(folder):
-    """(reason, advice) if ``folder`` cannot hold trusted libraries, else None; creates it 0700."""
+    """(reason, advice) if ``folder`` cannot hold trusted libraries, else None; creates it
+    and its missing parents 0700."""
     try:
         if folder.exists() and not folder.is_dir():
             return "is not a folder", "remove that file or set CASADI_PM_CACHE to a folder"
-        folder.mkdir(mode=0o700, parents=True, exist_ok=True)
+        _make_private_folders(folder)
         st = folder.stat()
     except OSError as e:
         return f"cannot be created ({e.strerror})", "set CASADI_PM_CACHE to a folder you can write"

@@ -9,6 +9,7 @@ Expressions are parsed by :mod:`casadi_pm.spec.expr`, never evaluated by Python.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import yaml
@@ -40,6 +41,8 @@ FRONT_ENDS = {
     "dh_loops": (dh_loops.REQUIRED + ("poses",), COMMON_OPTIONAL),
     "hexapod": (hexapod.REQUIRED + ("poses",), COMMON_OPTIONAL + ("platform",)),
 }
+# every top-level key some problem file may hold (an extended file is checked against it)
+SECTIONS = frozenset(k for keys in FRONT_ENDS.values() for group in keys for k in group) | {"extends"}
 
 
 MAX_NESTING = 32  # a problem file nests 5 levels
@@ -141,6 +144,10 @@ def _read_yaml(path: Path, key: str = ""):
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        if key:  # an extended file may be anything (/etc/shadow): PyYAML's problem quotes its text
+            raise ProblemError(
+                key, f"{what} is not valid YAML{where}; expected a problem file (run pm-optimize on it to see why)"
+            ) from None
         problem = getattr(exc, "problem", None) or str(exc)
         raise ProblemError(key, f"invalid YAML{where}: {problem}") from None
     except RecursionError:
@@ -177,17 +184,47 @@ def _resolve_extends(data, path, chain):
     ref = data["extends"]
     if not isinstance(ref, str) or not ref or "\0" in ref:
         raise ProblemError("extends", f"expected a file name, found {found(ref)}")
-    parent = (path.parent / ref).resolve()
+    try:
+        parent = (path.parent / ref).resolve()
+    except (RuntimeError, OSError):  # a symbolic link loop (RuntimeError before Python 3.13)
+        raise ProblemError("extends", f"{_link_loop(path.parent / ref)}; expected a problem file") from None
     if parent in chain:
         raise ProblemError("extends", f"{show(ref)} extends itself through {' -> '.join(str(c) for c in chain)}")
     if len(chain) > MAX_EXTENDS_DEPTH:
         raise ProblemError("extends", f"more than {MAX_EXTENDS_DEPTH} files extend each other")
-    base = _resolve_extends(_read_yaml(parent, "extends"), parent, chain + (parent,))
-    if not isinstance(base, dict):
-        raise ProblemError("extends", f"{str(parent)!r} does not hold a problem mapping")
+    base = _read_yaml(parent, "extends")
+    _check_problem_sections(base, parent)
+    base = _resolve_extends(base, parent, chain + (parent,))
     merged = dict(base)
     merged.update({k: v for k, v in data.items() if k != "extends"})
     return merged
+
+
+def _check_problem_sections(data, path) -> None:
+    """An extended file is a mapping of problem sections; anything else (``extends:
+    /etc/shadow``) is refused by its name and what was expected, never by quoting it."""
+    if isinstance(data, dict) and all(isinstance(k, str) and k in SECTIONS for k in data):
+        return
+    found_ = "a mapping with keys that are not problem sections" if isinstance(data, dict) else type_name(data)
+    raise ProblemError(
+        "extends",
+        f"{str(path)!r} is not a problem file: expected a mapping of problem sections "
+        f"({', '.join(sorted(SECTIONS))}), found {found_}",
+    )
+
+
+def _link_loop(path: Path) -> str:
+    """``'a.yaml' -> 'b.yaml' -> 'a.yaml' is a loop of symbolic links`` (the links followed
+    from ``path`` until one repeats), for the message."""
+    seen: list = []
+    p = Path(os.path.abspath(path))
+    while p not in seen and len(seen) <= MAX_EXTENDS_DEPTH * 4:
+        seen.append(p)
+        try:
+            p = Path(os.path.abspath(p.parent / os.readlink(p)))
+        except OSError:  # not a link: the loop is further up, in a folder of the path
+            return f"{str(path)!r} cannot be resolved: its path runs through a loop of symbolic links"
+    return " -> ".join(repr(str(x)) for x in seen + [p]) + " is a loop of symbolic links"
 
 
 def problem_from_dict(data, source=None, default_name="problem") -> Problem:

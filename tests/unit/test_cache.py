@@ -498,3 +498,20 @@ def test_codegen_disabled_means_none_said_once(monkeypatch, capsys):
     assert cache.compile_functions([make_f()]) is None
     assert cache.compile_functions([make_f()]) is None
     assert _said(capsys.readouterr().err, "CASADI_PM_CODEGEN=0") == 1
+
+
+@needs_cc
+def test_missing_parents_of_the_cache_are_created_private_under_umask_000(tmp_path, isolated, monkeypatch):
+    """Issue 20: Path.mkdir(parents=True) made the parents 0777 under umask 000; anyone could
+    then rename the cache folder away and plant one of their own."""
+    home = tmp_path / "a" / "b" / "cache"
+    monkeypatch.setenv("CASADI_PM_CACHE", str(home))
+    old = os.umask(0)
+    try:
+        f = make_f()
+        assert_equals_vm(cache.compile_functions([f])["f"], f)
+    finally:
+        os.umask(old)
+    modes = {p.name: stat.S_IMODE(p.stat().st_mode) for p in (home, home.parent, home.parent.parent)}
+    assert modes == {"cache": 0o700, "b": 0o700, "a": 0o700}
+    assert len(libs(home)) == 1
