@@ -6,6 +6,7 @@ import casadi as ca
 import numpy as np
 
 from ..spec.expr import resolve_all
+from ..spec.magnitudes import dh_chain_size
 from . import dh, screw_jacobian
 from .geometric_errors import DH_FIELDS, ErrorSymbols, error_names
 from .kinematic_model import KinematicModel, loop_residual
@@ -78,13 +79,6 @@ def build(problem, with_errors: bool = False) -> KinematicModel:
 
 
 def _chain_size(problem) -> float:
-    """Sum of |s| + |a| over all matrices at the initial design and the largest |q|."""
-    mech = problem.mechanism
-    env = dict(zip(problem.design_names, problem.design_initial))
-    for n in mech.joints:
-        env[n] = 0.0
-    qmax = max(abs(v) for pose in problem.poses for v in pose.q)
-    for n in mech.actuators:
-        env[n] = qmax
-    resolve_all(problem.parameters, env)
-    return sum(abs(float(getattr(m, f).build(env))) for m in mech.matrices.values() for f in ("s", "a")) or 1.0
+    """Sum of |s| + |a| over all matrices at the initial design and the largest |q|
+    (:func:`casadi_pm.spec.magnitudes.dh_chain_size`, which also sizes the tolerances)."""
+    return dh_chain_size(problem)

@@ -27,7 +27,7 @@ from ..design.objectives import objective_entries
 from ..spec.schema import default_pairs
 from . import types as T
 from .accuracy import accuracy_section
-from .precision import apply_robust_objective, precision_section
+from .precision import MC_FAILED_WARN, apply_robust_objective, mc_lost_most, precision_section
 
 INTERFERENCE_FORMULATION = "C2: d^2 - d_min^2 (2W - 1) >= 0, W = w(s)w(1-s)w(u)w(1-u), w = smootherstep((x+eps)/eps)"
 
@@ -406,9 +406,18 @@ def precision_warnings(precision) -> list:
                 f"{tag} design: no geometric constant has a non-zero tolerance; the budget is the actuators' only"
             )
         for mc in pr.monte_carlo:
-            if mc.failed:
+            drawn = mc.samples + mc.failed  # mc.samples counts the machines that assembled
+            lost = mc_lost_most(mc)
+            if lost:
                 out.append(
-                    f"{tag} design, pose {mc.pose}: {mc.failed} of {mc.samples} Monte Carlo machines did not assemble "
+                    f"{tag} design, pose {mc.pose}: {mc.failed} of {drawn} Monte Carlo machines "
+                    f"({100 * mc.failed / drawn:.3g} %, more than {100 * MC_FAILED_WARN:g} %) did not assemble near "
+                    f"the nominal configuration: the Monte Carlo figures are over the {mc.samples} that did only and "
+                    f"describe neither the built machines nor the budget; tighten the tolerances"
+                )
+            elif mc.failed:
+                out.append(
+                    f"{tag} design, pose {mc.pose}: {mc.failed} of {drawn} Monte Carlo machines did not assemble "
                     f"near the nominal configuration: the tolerances are too large for a first-order budget"
                 )
             bad = {ax: v for ax, v in mc.nonlinearity.items() if np.isfinite(v) and v > NONLINEARITY_WARN}
@@ -416,10 +425,14 @@ def precision_warnings(precision) -> list:
             if bad or broken:
                 worst = max(bad, key=bad.get) if bad else broken[0]
                 size = f"{100 * bad[worst]:.3g} %" if bad else "not finite"
+                advice = (
+                    "tighten the tolerances (the Monte Carlo lost too many machines to be trusted either)"
+                    if lost
+                    else "trust the Monte Carlo figures, not the worst case and 3 sigma, or tighten the tolerances"
+                )
                 out.append(
                     f"{tag} design, pose {mc.pose}: the first-order budget is off by {size} on {worst} "
-                    f"(nonlinearity above {100 * NONLINEARITY_WARN:g} %); trust the Monte Carlo figures, "
-                    f"not the worst case and 3 sigma, or tighten the tolerances"
+                    f"(nonlinearity above {100 * NONLINEARITY_WARN:g} %); {advice}"
                 )
     return out
 

@@ -92,6 +92,17 @@ def precision_report(problem, budget, mc, kin, poses, design):
     )
 
 
+# A Monte Carlo whose perturbed machines failed to assemble more often than this describes
+# only the survivors (a biased sample): reported as such, never as figures to trust.
+MC_FAILED_WARN = 0.10
+
+
+def mc_lost_most(mc) -> bool:
+    """More than :data:`MC_FAILED_WARN` of a Monte Carlo record's machines did not assemble."""
+    drawn = mc.samples + mc.failed
+    return drawn > 0 and mc.failed > MC_FAILED_WARN * drawn
+
+
 def precision_section(problem, kin, designs):
     """``{tag: Precision}`` for (tag, poses, design) triples, or None without ``tolerances:``."""
     if problem.tolerances is None:
@@ -106,6 +117,15 @@ def precision_section(problem, kin, designs):
 
 def _g(v) -> str:
     return f"{v:.3g}"
+
+
+def _lost_note(mc) -> str:
+    if not mc_lost_most(mc):
+        return ""
+    return (
+        f" (more than {100 * MC_FAILED_WARN:g} %: every figure below is over the {mc.samples} machines that "
+        f"assembled only, a biased sample; see the warnings)"
+    )
 
 
 def report_lines(result) -> list:
@@ -144,7 +164,7 @@ def report_lines(result) -> list:
         for mc in pr.monte_carlo:
             lines += [
                 f"Monte Carlo, {tag} design, pose {mc.pose}: {mc.samples} seeded samples (seed {mc.seed}) of the "
-                f"exact kinematics" + (f", {mc.failed} did not assemble" if mc.failed else "") + ":",
+                f"exact kinematics" + (f", {mc.failed} did not assemble" if mc.failed else "") + _lost_note(mc) + ":",
                 "",
                 "| axis | MC std | linear sigma | std / sigma - 1 | nonlinearity | MC max abs | worst case | "
                 "exact at worst vertex / worst case - 1 |",

@@ -4,6 +4,7 @@ semi-regular 6-6 layout -> :class:`~casadi_pm.spec.schema.Hexapod`."""
 from __future__ import annotations
 
 from ..errors import ProblemError
+from . import magnitudes
 from .checks import expression, mapping, show, vector
 from .schema import LEG_TYPES, CartesianPoint, CirclePoint, Hexapod, HexapodLeg
 
@@ -36,7 +37,7 @@ def mechanism(node, allowed_names) -> Hexapod:
             raise ProblemError(f"hexapod.signs[{i}]", f"expected 1 or -1, found {v}")
     # leg length = sign_k (q_k + offset_k): a built machine's actuator zero is seldom at zero
     # length (the convention of the leg_offset_<q> deviation; pm-calibrate writes them here)
-    offsets = vector(node.get("offsets", [0] * 6), "hexapod.offsets", 6)
+    offsets = magnitudes.lengths(vector(node.get("offsets", [0] * 6), "hexapod.offsets", 6), "hexapod.offsets")
 
     def coords(x, path):
         if not isinstance(x, list) or len(x) != 3:

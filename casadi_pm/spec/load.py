@@ -15,7 +15,7 @@ from pathlib import Path
 import yaml
 
 from ..errors import ProblemError
-from . import dh_loops, hexapod, sections, tolerances, workspace
+from . import dh_loops, hexapod, magnitudes, sections, tolerances, workspace
 from .checks import found, identifier, mapping, show, type_name, vector
 from .schema import EULER_CONVENTIONS, Hexapod, Platform, Problem
 
@@ -284,7 +284,7 @@ def problem_from_dict(data, source=None, default_name="problem") -> Problem:
                         f"poses[{k}].q[{i}]",
                         f"actuator value {v} is outside its stroke [{lo}, {hi}] (constraints.stroke[{i}])",
                     )
-    return Problem(
+    problem = Problem(
         name=name,
         mechanism=mech,
         poses=poses,
@@ -304,12 +304,14 @@ def problem_from_dict(data, source=None, default_name="problem") -> Problem:
         description=description,
         source=source,
     )
+    magnitudes.check(problem)  # 1e300 in a length or an angle: refused here, before any numerics
+    return problem
 
 
 def _platform(node, front_end_keys) -> Platform:
     """``platform.point`` and ``platform.euler``; ``frame`` belongs to the DH front end."""
     mapping(node, "platform", front_end_keys, ("point", "euler"))
-    point = vector(node.get("point", [0, 0, 0]), "platform.point", 3)
+    point = magnitudes.lengths(vector(node.get("point", [0, 0, 0]), "platform.point", 3), "platform.point")
     euler = node.get("euler", "zyx")
     if euler not in EULER_CONVENTIONS:
         raise ProblemError("platform.euler", f"expected one of {', '.join(EULER_CONVENTIONS)}, found {show(euler)}")

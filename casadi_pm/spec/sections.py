@@ -6,6 +6,7 @@ import math
 
 from ..errors import ProblemError
 from . import expr as _expr
+from . import magnitudes
 from .checks import identifier, interval, mapping, number, show, type_name, vector
 from .schema import (
     OUTPUT_ROWS,
@@ -37,6 +38,9 @@ def design(node) -> tuple:
         init = number(spec["initial"], f"{path}.initial")
         lo = number(spec["lower"], f"{path}.lower") if "lower" in spec else -math.inf
         hi = number(spec["upper"], f"{path}.upper") if "upper" in spec else math.inf
+        for key, v in (("initial", init), ("lower", lo), ("upper", hi)):
+            if math.isfinite(v):  # a design variable is a length or an angle: at most the larger limit
+                magnitudes.length(v, f"{path}.{key}")
         if lo > hi:
             raise ProblemError(path, f"lower bound {lo} is above upper bound {hi}")
         if not lo <= init <= hi:
@@ -97,7 +101,9 @@ def assembly(node) -> Assembly:
         if kw["starts"] > 100_000:
             raise ProblemError("assembly.starts", f"expected at most 100000 starts, found {kw['starts']}")
     if "platform_point" in node:
-        kw["platform_point"] = vector(node["platform_point"], "assembly.platform_point", 3)
+        kw["platform_point"] = magnitudes.lengths(
+            vector(node["platform_point"], "assembly.platform_point", 3), "assembly.platform_point"
+        )
     if "max_condition" in node:
         kw["max_condition"] = number(node["max_condition"], "assembly.max_condition", positive=True)
     return Assembly(**kw)
@@ -158,11 +164,15 @@ def _cone(node, path, side, leg) -> JointCone:
         return JointCone(side, leg, math.radians(deg))
     if not isinstance(axis, list):
         raise ProblemError(f"{path}.axis", f"expected normal or a direction [x, y, z], found {show(axis)}")
-    v = vector(axis, f"{path}.axis", 3)
-    norm = math.sqrt(sum(x * x for x in v))
-    if not norm > 0:
+    v = vector(axis, f"{path}.axis", 3)  # finite numbers
+    biggest = max(abs(x) for x in v)
+    if not biggest > 0:
         raise ProblemError(f"{path}.axis", f"expected a non-zero direction, found {show(axis)}")
-    unit = (v[0] / norm, v[1] / norm, v[2] / norm)
+    # scaled by the largest component first: the norm of [1e200, 0, 0] would overflow to inf
+    # (and [1e-200, 0, 0] underflow to 0), leaving an axis [0, 0, 0] that no leg can violate
+    scaled = [x / biggest for x in v]
+    norm = math.hypot(*scaled)
+    unit = (scaled[0] / norm, scaled[1] / norm, scaled[2] / norm)
     return JointCone(side, leg, math.radians(deg), unit, False)
 
 

@@ -122,8 +122,10 @@ def _monte_carlo(node, n_poses) -> MonteCarlo:
         return MonteCarlo(samples=0)
     mapping(node, path, (), ("samples", "seed", "poses"))
     samples = number(node.get("samples", DEFAULT_SAMPLES), f"{path}.samples", integer=True)
-    if not 0 <= samples <= MAX_SAMPLES:
-        raise ProblemError(f"{path}.samples", f"expected 0..{MAX_SAMPLES} (0: no Monte Carlo), found {samples}")
+    if not (samples == 0 or 2 <= samples <= MAX_SAMPLES):  # one sample has no standard deviation
+        raise ProblemError(
+            f"{path}.samples", f"expected 0 (no Monte Carlo) or 2..{MAX_SAMPLES} samples, found {samples}"
+        )
     seed = number(node.get("seed", 0), f"{path}.seed", integer=True)
     if not 0 <= seed < 2**32:
         raise ProblemError(f"{path}.seed", f"expected a non-negative integer below 2**32, found {seed}")

@@ -8,9 +8,20 @@ from __future__ import annotations
 
 from ..errors import ProblemError
 from .checks import mapping, number, show, type_name, vector
+from .magnitudes import angles, lengths
 from .schema import ActuatorPose, PlatformPose
 
 MAX_POSES = 20_000  # the NLP assembled from pose blocks solves 10,000 poses in minutes (benchmarks)
+
+
+def _point(x, path) -> tuple:
+    """A position [x, y, z]: three numbers, each a length within the magnitude limits."""
+    return lengths(vector(x, path, 3), path)
+
+
+def _euler(x, path) -> tuple:
+    """Euler angles [phi, psi, theta] (rad) within the magnitude limits."""
+    return angles(vector(x, path, 3), path)
 
 
 def poses(node, n_act, model) -> tuple:
@@ -31,7 +42,7 @@ def poses(node, n_act, model) -> tuple:
             mapping(pose, path, ("point",), ("euler",))
             out.append(
                 PlatformPose(
-                    vector(pose["point"], f"{path}.point", 3), vector(pose.get("euler", [0, 0, 0]), f"{path}.euler", 3)
+                    _point(pose["point"], f"{path}.point"), _euler(pose.get("euler", [0, 0, 0]), f"{path}.euler")
                 )
             )
         if type(out[-1]) is not type(out[0]):
@@ -66,14 +77,14 @@ def _trajectory(node) -> tuple:
         raise ProblemError(
             "workspace.trajectory.points", f"expected 2..{MAX_POSES} waypoints [x, y, z], found {show(pts)}"
         )
-    pts = [vector(v, f"workspace.trajectory.points[{i}]", 3) for i, v in enumerate(pts)]
+    pts = [_point(v, f"workspace.trajectory.points[{i}]") for i, v in enumerate(pts)]
     eul = tr.get("euler", [[0, 0, 0]] * len(pts))
     if not isinstance(eul, list) or len(eul) != len(pts):
         raise ProblemError(
             "workspace.trajectory.euler",
             f"expected one [phi, psi, theta] per waypoint ({len(pts)}), found {show(eul)}",
         )
-    eul = [vector(v, f"workspace.trajectory.euler[{i}]", 3) for i, v in enumerate(eul)]
+    eul = [_euler(v, f"workspace.trajectory.euler[{i}]") for i, v in enumerate(eul)]
     n = number(tr["samples"], "workspace.trajectory.samples", positive=True, integer=True)
     if n < 2 or n > MAX_POSES:
         raise ProblemError("workspace.trajectory.samples", f"expected 2..{MAX_POSES} samples, found {n}")
@@ -99,6 +110,7 @@ def _grid(node) -> tuple:
     ranges = []
     for k in ("x", "y", "z"):
         lo, hi, n = vector(grid[k], f"workspace.grid.{k}", 3)
+        lengths((lo, hi), f"workspace.grid.{k}")
         if not float(n).is_integer() or n < 1 or n > 1000:
             raise ProblemError(
                 f"workspace.grid.{k}", f"expected [lo, hi, n] with 1 <= n <= 1000, found {show(grid[k])}"
@@ -112,9 +124,9 @@ def _grid(node) -> tuple:
             raise ProblemError(
                 "workspace.orientations", f"expected a list of 1..{MAX_POSES} [phi, psi, theta], found {show(ors)}"
             )
-        eulers = [vector(v, f"workspace.orientations[{i}]", 3) for i, v in enumerate(ors)]
+        eulers = [_euler(v, f"workspace.orientations[{i}]") for i, v in enumerate(ors)]
     else:
-        eulers = [vector(node.get("euler", [0, 0, 0]), "workspace.euler", 3)]
+        eulers = [_euler(node.get("euler", [0, 0, 0]), "workspace.euler")]
     count = len(eulers) * ranges[0][2] * ranges[1][2] * ranges[2][2]
     if count > MAX_POSES:  # counted before a single pose is built
         raise ProblemError("workspace.grid", f"{count} poses; at most {MAX_POSES} are supported")
