@@ -39,6 +39,9 @@ CASES = {
     "hexapod_offsets_length": "hexapod.offsets: expected a list of 6 numbers, found list [0.01, 0.02, 0.0]",
     "joint_cone_angle": "constraints.joint_cones.base.max_angle_deg: expected a cone half-angle in (0, 180) degrees, "
     "found 200",
+    "huge_angle_parameter": "matrices.A1.theta: 't1 + u' is 1e+300 with u = 1e+300 (parameters.u), out of any "
+    "meaningful range for an angle (rad); every length of the geometry must be at most 1e+09 and every angle at "
+    "most 1000 rad in magnitude (expressions at the initial design and at each design bound, joint variables at 0)",
     "rank_deficient": "joints: the closure is rank-deficient: generic rank 5 for 6 unknowns; "
     "joints t7, t5, t3 cannot be determined independently",
 }
