@@ -117,15 +117,21 @@ def check(problem) -> None:
     against :data:`RULE`; a ProblemError naming the key otherwise."""
     mech = problem.mechanism
     joint_vars = dict.fromkeys((*mech.joints, *mech.actuators), 0.0)
+    variables = set(joint_vars)
     for env, where in _design_points(problem):
         try:
             env = resolve_all(problem.parameters, dict(env))
-            values = [(path, e, kind, float(e.build({**env, **joint_vars}))) for path, e, kind in _fields(problem)]
         except ExpressionError:
             if not where:
                 raise  # undefined at the initial design: the model could not be built either
             continue  # undefined at a bound (1/d at d = 0) is the model's business: the optimiser stays inside
-        for path, e, kind, v in values:
+        for path, e, kind in _fields(problem):
+            try:
+                v = float(e.build({**env, **joint_vars}))
+            except ExpressionError:
+                if where or e.names & variables:
+                    continue  # at a bound, or a value of the configuration (1/t1 at t1 = 0): not a constant
+                raise
             limit = MAX_ANGLE if kind == "angle" else MAX_LENGTH
             if not abs(v) <= limit:
                 kind_ = "an angle (rad)" if kind == "angle" else "a length"

@@ -99,6 +99,8 @@ def test_the_limits_themselves_are_accepted():
     data = tiny(platform={"frame": {"loop": 1, "after": "A4"}, "point": [1e9, -1e9, 0]})
     data["matrices"]["A3"]["alpha"] = 1e3
     casadi_pm.load_problem(data)
+    data["matrices"]["A1"]["theta"] = "0.1 + 0*1/t1"  # undefined at t1 = 0, a configuration value: not checked
+    casadi_pm.load_problem(data)
     data["matrices"]["A3"]["alpha"] = 1.000001e3
     refused(data, r"matrices\.A3\.alpha: '1000\.001' is 1e\+03, out of .* an angle")
 
