@@ -162,9 +162,10 @@ def report_lines(result) -> list:
     lines.append("")
     for tag, pr in result.precision.items():
         for mc in pr.monte_carlo:
+            lost = (f", {mc.failed} did not assemble" if mc.failed else "") + _lost_note(mc)
             lines += [
-                f"Monte Carlo, {tag} design, pose {mc.pose}: {mc.samples} seeded samples (seed {mc.seed}) of the "
-                f"exact kinematics" + (f", {mc.failed} did not assemble" if mc.failed else "") + _lost_note(mc) + ":",
+                f"Monte Carlo, {tag} design, pose {mc.pose}: {mc.samples + mc.failed} seeded samples "
+                f"(seed {mc.seed}) of the exact kinematics{lost}:",
                 "",
                 "| axis | MC std | linear sigma | std / sigma - 1 | nonlinearity | MC max abs | worst case | "
                 "exact at worst vertex / worst case - 1 |",

@@ -215,6 +215,9 @@ def test_a_monte_carlo_that_lost_most_machines_says_so(tmp_path):
     js = json.loads((tmp_path / "result.json").read_text())
     assert any(lost in line for line in js["diagnostics"]["precision_warnings"])
     report = (tmp_path / "report.md").read_text()
+    assert (
+        f"100 seeded samples (seed 0) of the exact kinematics, {mc.failed} did not assemble (more than 10 %" in report
+    )
     assert f"every figure below is over the {mc.samples} machines that assembled only" in report
 
 
