@@ -8,10 +8,22 @@ from __future__ import annotations
 
 from ..errors import ProblemError
 from .checks import mapping, number, show, type_name, vector
+from .magnitudes import angles, lengths
 from .schema import ActuatorPose, PlatformPose
 from .units import RADIAN_METRES, Units, euler_angles
 
 MAX_POSES = 20_000  # the NLP assembled from pose blocks solves 10,000 poses in minutes (benchmarks)
+
+
+def _point(x, path) -> tuple:
+    """A position [x, y, z]: three numbers, each a length within the magnitude limits."""
+    return lengths(vector(x, path, 3), path)
+
+
+def _euler(x, path, unit: Units) -> tuple:
+    """Euler angles [phi, psi, theta] as written (within the magnitude limits), in radians
+    (spec/units.py: degrees converted, degree-looking radians refused)."""
+    return euler_angles(angles(vector(x, path, 3), path), path, unit)
 
 
 def poses(node, n_act, model, unit: Units = RADIAN_METRES) -> tuple:
@@ -32,8 +44,7 @@ def poses(node, n_act, model, unit: Units = RADIAN_METRES) -> tuple:
             mapping(pose, path, ("point",), ("euler",))
             out.append(
                 PlatformPose(
-                    vector(pose["point"], f"{path}.point", 3),
-                    euler_angles(vector(pose.get("euler", [0, 0, 0]), f"{path}.euler", 3), f"{path}.euler", unit),
+                    _point(pose["point"], f"{path}.point"), _euler(pose.get("euler", [0, 0, 0]), f"{path}.euler", unit)
                 )
             )
         if type(out[-1]) is not type(out[0]):
@@ -68,17 +79,14 @@ def _trajectory(node, unit) -> tuple:
         raise ProblemError(
             "workspace.trajectory.points", f"expected 2..{MAX_POSES} waypoints [x, y, z], found {show(pts)}"
         )
-    pts = [vector(v, f"workspace.trajectory.points[{i}]", 3) for i, v in enumerate(pts)]
+    pts = [_point(v, f"workspace.trajectory.points[{i}]") for i, v in enumerate(pts)]
     eul = tr.get("euler", [[0, 0, 0]] * len(pts))
     if not isinstance(eul, list) or len(eul) != len(pts):
         raise ProblemError(
             "workspace.trajectory.euler",
             f"expected one [phi, psi, theta] per waypoint ({len(pts)}), found {show(eul)}",
         )
-    eul = [
-        euler_angles(vector(v, f"workspace.trajectory.euler[{i}]", 3), f"workspace.trajectory.euler[{i}]", unit)
-        for i, v in enumerate(eul)
-    ]
+    eul = [_euler(v, f"workspace.trajectory.euler[{i}]", unit) for i, v in enumerate(eul)]
     n = number(tr["samples"], "workspace.trajectory.samples", positive=True, integer=True)
     if n < 2 or n > MAX_POSES:
         raise ProblemError("workspace.trajectory.samples", f"expected 2..{MAX_POSES} samples, found {n}")
@@ -104,6 +112,7 @@ def _grid(node, unit) -> tuple:
     ranges = []
     for k in ("x", "y", "z"):
         lo, hi, n = vector(grid[k], f"workspace.grid.{k}", 3)
+        lengths((lo, hi), f"workspace.grid.{k}")
         if not float(n).is_integer() or n < 1 or n > 1000:
             raise ProblemError(
                 f"workspace.grid.{k}", f"expected [lo, hi, n] with 1 <= n <= 1000, found {show(grid[k])}"
@@ -117,12 +126,9 @@ def _grid(node, unit) -> tuple:
             raise ProblemError(
                 "workspace.orientations", f"expected a list of 1..{MAX_POSES} [phi, psi, theta], found {show(ors)}"
             )
-        eulers = [
-            euler_angles(vector(v, f"workspace.orientations[{i}]", 3), f"workspace.orientations[{i}]", unit)
-            for i, v in enumerate(ors)
-        ]
+        eulers = [_euler(v, f"workspace.orientations[{i}]", unit) for i, v in enumerate(ors)]
     else:
-        eulers = [euler_angles(vector(node.get("euler", [0, 0, 0]), "workspace.euler", 3), "workspace.euler", unit)]
+        eulers = [_euler(node.get("euler", [0, 0, 0]), "workspace.euler", unit)]
     count = len(eulers) * ranges[0][2] * ranges[1][2] * ranges[2][2]
     if count > MAX_POSES:  # counted before a single pose is built
         raise ProblemError("workspace.grid", f"{count} poses; at most {MAX_POSES} are supported")
