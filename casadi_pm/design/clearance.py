@@ -11,15 +11,42 @@ of the other, for every listed pair (default: all pairs, not only consecutive le
 Segment-segment distance, smoothed for IPOPT (documented bound).  With the segments
 P(s) = p0 + s d1, Q(t) = q0 + t d2, s, t in [0, 1], the exact closest points are
     s1 = clamp(s_line),  t1 = clamp((b s1 + f)/e),  s2 = clamp((b t1 - c)/a)
-(a = d1.d1, b = d1.d2, e = d2.d2, c = d1.(p0 - q0), f = d2.(p0 - q0), s_line the
-closest point of the infinite lines; exact whenever a, e > 0, the usual closed form).
-Each clamp(x, 0, 1) = (|x| - |x - 1| + 1)/2 is smoothed by |y| -> sqrt(y^2 + eps^2):
-C-infinity and branch-free (a piecewise-polynomial C2 clamp measured twice the Hessian
-instructions), slope in (0, 1), at most eps/2 from the clamp.  With eps = (3/8) delta /
-|segment|, delta the ``smoothing`` length, each clamp moves its point by at most
-3 delta/16 and, the clamps being 1-Lipschitz, the three errors add up to at most
-15 delta/16 on the distance (the error is largest near a segment end and decays like
-eps^2 away from it).  The NLP row is made conservative by that bound:
+(a = d1.d1, b = d1.d2, e = d2.d2, c = d1.(p0 - q0), f = d2.(p0 - q0), s_line =
+(b f - c e)/(a e - b^2) the closest point of the infinite lines; exact whenever a, e > 0,
+the usual closed form).  Each clamp(x, 0, 1) = (|x| - |x - 1| + 1)/2 is smoothed by
+|y| -> sqrt(y^2 + eps^2): C-infinity and branch-free (a piecewise-polynomial C2 clamp
+measured twice the Hessian instructions), slope in (0, 1), at most eps/2 from the clamp;
+eps = (3/8) delta / |segment|, delta the ``smoothing`` length, so each clamp moves its point
+by at most 3 delta/16.
+
+Parallel segments.  s_line is 0/0 there and jumps from one end to the other as a leg tilts
+through parallelism (the lines cross at +-infinity); dividing by a e - b^2 + 1e-12 a e gave
+the right value but derivatives ~1/1e-12 (gradient 5e5, Hessian 3e21 at two exactly
+parallel legs: IPOPT stopped in Error_In_Step_Computation).  s_line is the minimiser of the
+squared point-line distance G(s) (curvature (a e - b^2)/e); adding mu/e (s - 1/2)^2 gives
+    s_reg = (b f - c e + mu/2)/(a e - b^2 + mu) = w s_line + (1 - w)/2,
+    mu = (3 delta/2)^2 e,  w = sin^2(th)/(sin^2(th) + kappa),  kappa = (3 delta/2)^2/a,
+th the angle of the legs: a rational function with denominator >= mu > 0, so value and
+derivatives are smooth and bounded through th = 0, where s_reg = 1/2 (the middle of P)
+and the two further clamps give the point-segment answer (exact: for parallel segments
+any s1 in [0, 1] does).  a e - b^2 = |d1 x d2|^2 and b f - c e = (d1 x d2).(d2 x (p0 - q0))
+are computed as such (no cancellation near parallelism).  Its cost: |clamp(s_reg) -
+clamp(s_line)| <= (1 - w)/2 (s_reg lies between s_line and 1/2), and the distance reached
+from a start s, A(s) = dist(pi_Q(P(s)), P) (pi_Q the closest point of segment Q), is
+Lipschitz in s with constant |d1| sin(th) cos(th) (derivation: write the lines X + sigma u,
+X + h n + tau (cos th u + sin th v); where pi_Q is unclamped its image moves along Q at
+cos th per unit sigma, and the gradient of dist(., P) is normal to u, or, when the
+back-projection sigma cos^2 th falls before P's near end sigma_0, has u-part (sigma cos^2 th
+- sigma_0) against a v-part sigma cos th sin th, both giving |dA/dsigma| <= sin th cos th),
+so the start error costs at most |d1| sin(th) (1 - w)/2 <= |d1| sqrt(kappa)/4 = 3 delta/8.
+Error bound: d_s = |P(s2) - Q(t1)| is at most 3 delta/16 (last clamp) above the distance
+from Q(t1) to P, Q(t1) is at most 3 delta/16 (middle clamp) from pi_Q(P(s1)), and A(s1)
+exceeds A(clamp(s_reg)) by at most 3 delta/16 (first clamp, |d1| eps/2) and that A(exact
+start) = d by at most 3 delta/8: all 1-Lipschitz steps, d <= d_s <= d + 15 delta/16 (d_s
+is a distance of points of the two segments, the smooth clamps staying in (0, 1)).  The
+error is largest near a segment end or at legs ~sqrt(kappa) from parallel, and decays like
+eps^2 away from the ends.
+The NLP row is made conservative by that bound:
     1 - exp(1 - D / (R + delta)) >= 0,   D = sqrt(d_smooth^2 + (delta/16)^2),
 with |D - d| <= delta (the delta/16 keeps the sqrt smooth where two axes cross), so
 every accepted design keeps the true surface gap >= clearance, and the gap of an active
@@ -31,8 +58,6 @@ problems/hexapod_workspace.yaml with joint cones, the unsaturated D/(R + delta) 
 the design towards spread legs and stall at the iteration limit (objective 3.26 at 45/35
 deg cones); saturated, it converges in 41 iterations to the optimum of the cones alone
 (1.16283).  The squared distance d^2/(R + delta)^2 - 1 failed the same way without cones.
-The line solution s_line divides by a e - b^2, regularised by 1e-12 a e (parallel legs:
-s_line = 0, and the second and third clamps keep the distance exact).
 
 :func:`segment_distance` is the independent NumPy check used by the report: the minimum
 of the convex distance over the (s, t) square as the smaller of the interior critical
@@ -47,7 +72,8 @@ import numpy as np
 
 FORMULATION = (
     "1 - exp(1 - D/(R + delta)) >= 0, D = sqrt(d_s^2 + (delta/16)^2), R = r_i + r_j + clearance, delta = smoothing; "
-    "d_s = segment distance with clamps smoothed by |y| -> sqrt(y^2 + eps^2), |D - d| <= delta"
+    "d_s = segment distance with clamps smoothed by |y| -> sqrt(y^2 + eps^2) and the line solution "
+    "regularised towards the segment middle (smooth through parallel legs), |D - d| <= delta"
 )
 
 
@@ -84,7 +110,13 @@ def smooth_distance2(p0, p1, q0, q1, delta):
     c, f = ca.dot(d1, r), ca.dot(d2, r)
     # eps = (3/8) delta / |segment|: each clamp moves its point by at most 3/16 delta
     es, et = (3 * delta / 8) ** 2 / a, (3 * delta / 8) ** 2 / e
-    s = _smooth_clamp((b * f - c * e) / (a * e - b * b + 1e-12 * a * e), es)
+    # the line solution pulled towards the middle of P by mu: smooth through parallel legs,
+    # at most 3/8 delta on the distance (module docstring); Lagrange identities for
+    # a e - b^2 and b f - c e avoid their cancellation near parallelism
+    normal = ca.cross(d1, d2)
+    mu = (3 * delta / 2) ** 2 * e
+    s_reg = (ca.dot(normal, ca.cross(d2, r)) + mu / 2) / (ca.dot(normal, normal) + mu)
+    s = _smooth_clamp(s_reg, es)
     t = _smooth_clamp((b * s + f) / e, et)
     s = _smooth_clamp((b * t - c) / a, es)
     w = r + s * d1 - t * d2

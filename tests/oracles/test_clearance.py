@@ -276,3 +276,101 @@ def test_last_iterate_names_cone_and_clearance_violations():
         u = plat[leg] - base[leg]
         assert v.value == pytest.approx(np.degrees(np.arccos(u[2] / np.linalg.norm(u))), abs=1e-9)
         assert v.value > 20
+
+
+PARALLEL = TESTS / "problems" / "clearance_parallel_legs.yaml"
+
+
+def _tilted_pair_row(axis):
+    """The clearance row of two exactly parallel legs 0.3 m apart (1.51 long, offset normal to
+    them) as a CasADi function of the tilt phi of leg 2 about its base joint, around ``axis``;
+    and the exact row (NumPy distance) of the same geometry."""
+    lc = LegClearance(0.01, ((0, 1),), 0.001, radius=0.025)
+    base = np.array([[0.0, 0, 0], [0, 0.3, 0]])
+    u = np.array([0.2, 0, 1.5])
+    k = np.asarray(axis, float) / np.linalg.norm(axis)
+    phi = ca.SX.sym("phi")
+    tilted = u * ca.cos(phi) + ca.DM(np.cross(k, u)) * ca.sin(phi) + k * (k @ u) * (1 - ca.cos(phi))  # Rodrigues
+    plat = ca.vertcat(ca.DM(base[0] + u).T, (ca.DM(base[1]) + tilted).T)
+    (row,), _ = C.clearance_rows(lc, ca.DM(base), plat)
+    f = ca.Function("row", [phi], [row, ca.gradient(row, phi), ca.hessian(row, phi)[0]])
+    need = 2 * lc.radius + lc.clearance + C.margin(lc)
+
+    def exact(x):
+        t = u * np.cos(x) + np.cross(k, u) * np.sin(x) + k * (k @ u) * (1 - np.cos(x))
+        d = float(C.segment_distance(base[0], base[0] + u, base[1], base[1] + t))
+        return 1 - np.exp(1 - np.sqrt(d * d + (lc.smoothing / 16) ** 2) / need), d
+
+    def smooth(x):
+        return tuple(float(v) for v in f(x))
+
+    return smooth, exact, lc
+
+
+@pytest.mark.parametrize("axis", [[0, 1, 0], [1, 0, 0], [0, 0, 1]], ids=["sideways", "towards", "twist"])
+def test_row_derivatives_bounded_through_parallel_legs(axis):
+    """Exactly parallel legs (issue 20): the old line solution (b f - c e)/(a e - b^2 + 1e-12 a e)
+    gave the right row value but a gradient ~1e5-1e6 and a Hessian ~1e19-1e21 w.r.t. a tilt of one
+    leg.  Now the row's gradient and Hessian at phi = 0 match central differences of the row
+    itself, equal those 1e-10 rad off parallel on either side (continuous), and away from
+    parallelism the gradient is that of the exact distance (NumPy, finite differences)."""
+    smooth, exact, lc = _tilted_pair_row(axis)
+    g0, grad0, hess0 = smooth(0.0)
+    assert np.isfinite([g0, grad0, hess0]).all()
+    h = 1e-8
+    assert grad0 == pytest.approx((smooth(h)[0] - smooth(-h)[0]) / (2 * h), rel=1e-3, abs=1e-6)
+    assert hess0 == pytest.approx((smooth(h)[1] - smooth(-h)[1]) / (2 * h), rel=1e-3, abs=1e-3)
+    for x in (1e-10, -1e-10):  # continuity through parallelism
+        _, grad, hess = smooth(x)
+        assert grad == pytest.approx(grad0, rel=1e-3, abs=1e-7)
+        assert hess == pytest.approx(hess0, rel=1e-3, abs=1e-3)
+    # the value keeps its documented bound at and near parallel
+    need = 2 * lc.radius + lc.clearance + C.margin(lc)
+    for x in (0.0, 1e-6, -1e-6, 1e-3, -1e-3):
+        dist_smooth = (1 - np.log(1 - smooth(x)[0])) * need
+        assert abs(dist_smooth - exact(x)[1]) <= lc.smoothing
+    # outside the smoothing band the slope is the exact distance's (central differences), up to
+    # the smoothing's own 1e-5 (the exact row's slopes here are 0 or ~0.5)
+    for x in (3e-3, -3e-3):
+        fd = (exact(x + 1e-6)[0] - exact(x - 1e-6)[0]) / 2e-6
+        assert smooth(x)[1] == pytest.approx(fd, rel=1e-3, abs=1e-4)
+
+
+def test_towards_tilt_smooths_the_kink_of_parallel_legs():
+    """Tilting leg 2 towards leg 1 moves the closest points from the base ends (phi < 0, distance
+    0.3) to the platform ends (phi > 0, distance 0.3 - 1.51 sin(phi)...): the exact row has a kink
+    at parallel.  The smoothed slope at phi = 0 lies between the two one-sided exact slopes, and
+    across the band the gradient changes by the exact slope jump."""
+    smooth, exact, _ = _tilted_pair_row([1, 0, 0])
+    h = 1e-7
+    left = (exact(0.0)[0] - exact(-h)[0]) / h
+    right = (exact(h)[0] - exact(0.0)[0]) / h
+    assert abs(left) < 1e-6 and right < -0.4  # the kink
+    grad0 = smooth(0.0)[1]
+    assert right < grad0 < left
+    jump = smooth(2e-3)[1] - smooth(-2e-3)[1]
+    exact_jump = (exact(2e-3 + h)[0] - exact(2e-3 - h)[0] - exact(-2e-3 + h)[0] + exact(-2e-3 - h)[0]) / (2 * h)
+    assert jump == pytest.approx(exact_jump, rel=0.01)
+
+
+def test_parallel_legs_design_converges():
+    """problems/clearance_parallel_legs.yaml: legs 1-2, 3-4, 5-6 are parallel at every pose for
+    every design (checked at the optimum from the joint centres), the clearance has 0.24 m of
+    margin; the old row stopped IPOPT at its iteration limit (300).  Now IPOPT succeeds, at the
+    design and objective of the same problem without leg_clearance, every gap >= clearance."""
+    problem = load_problem(PARALLEL)
+    res, outcome = solve(problem)
+    assert res.solver.status == "Solve_Succeeded" and res.converged
+    free = dataclasses.replace(problem, constraints=dataclasses.replace(problem.constraints, leg_clearance=None))
+    res_free, _ = solve(free)
+    assert res_free.converged
+    assert res.design.final["platform_spacing"] == pytest.approx(res_free.design.final["platform_spacing"], abs=1e-8)
+    assert res.objective.final == pytest.approx(res_free.objective.final, rel=1e-9)
+    recs = [r.final.selected for r in res.poses]
+    base = np.array([m.joint_centres.base for m in recs])
+    plat = np.array([m.joint_centres.platform for m in recs])
+    legs = plat - base
+    for k in (0, 2, 4):
+        assert np.abs(legs[:, k] - legs[:, k + 1]).max() < 1e-12  # parallel and equal
+    gap, _ = _gaps(problem, res, "final")
+    assert np.all(gap >= problem.constraints.leg_clearance.clearance + 0.2)
