@@ -29,16 +29,21 @@ squared point-line distance G(s) (curvature (a e - b^2)/e); adding mu/e (s - 1/2
 th the angle of the legs: a rational function with denominator >= mu > 0, so value and
 derivatives are smooth and bounded through th = 0, where s_reg = 1/2 (the middle of P)
 and the two further clamps give the point-segment answer (exact: for parallel segments
-any s1 in [0, 1] does).  a e - b^2 = |d1 x d2|^2 and b f - c e = (d1 x d2).(d2 x (p0 - q0))
-are computed as such (no cancellation near parallelism).  Its cost: |clamp(s_reg) -
-clamp(s_line)| <= (1 - w)/2 (s_reg lies between s_line and 1/2), and the distance reached
-from a start s, A(s) = dist(pi_Q(P(s)), P) (pi_Q the closest point of segment Q), is
-Lipschitz in s with constant |d1| sin(th) cos(th) (derivation: write the lines X + sigma u,
+any s1 in [0, 1] does).  mu/(a e) = kappa dwarfs the rounding of a e - b^2 for any delta
+above 1e-7 |d1|.  Its cost: |clamp(s_reg) - clamp(s_line)| <= (1 - w)/2 (s_reg lies
+between s_line and 1/2), and the distance reached from a start s,
+A(s) = dist(pi_Q(P(s)), P) (pi_Q the closest point of segment Q), is Lipschitz in s with
+constant |d1| sin(th) cos(th) (derivation: write the lines X + sigma u and
 X + h n + tau (cos th u + sin th v); where pi_Q is unclamped its image moves along Q at
 cos th per unit sigma, and the gradient of dist(., P) is normal to u, or, when the
-back-projection sigma cos^2 th falls before P's near end sigma_0, has u-part (sigma cos^2 th
-- sigma_0) against a v-part sigma cos th sin th, both giving |dA/dsigma| <= sin th cos th),
-so the start error costs at most |d1| sin(th) (1 - w)/2 <= |d1| sqrt(kappa)/4 = 3 delta/8.
+back-projection sigma cos^2 th falls before P's near end sigma_0, has u-part
+(sigma cos^2 th - sigma_0) against a v-part sigma cos th sin th, both giving
+|dA/dsigma| <= sin th cos th), so the start error costs at most
+|d1| sin(th) (1 - w)/2 <= |d1| sqrt(kappa)/4 = 3 delta/8.  Through parallelism s_reg sweeps
+[0, 1] within |th| ~ kappa |d1|/h_v (h_v the offset of the legs in the tilt plane), where
+the row's curvature is large but finite (~2e5 for the legs of tests/oracles/
+test_clearance.py, against 1e19-1e21 before).
+
 Error bound: d_s = |P(s2) - Q(t1)| is at most 3 delta/16 (last clamp) above the distance
 from Q(t1) to P, Q(t1) is at most 3 delta/16 (middle clamp) from pi_Q(P(s1)), and A(s1)
 exceeds A(clamp(s_reg)) by at most 3 delta/16 (first clamp, |d1| eps/2) and that A(exact
@@ -110,13 +115,11 @@ def smooth_distance2(p0, p1, q0, q1, delta):
     c, f = ca.dot(d1, r), ca.dot(d2, r)
     # eps = (3/8) delta / |segment|: each clamp moves its point by at most 3/16 delta
     es, et = (3 * delta / 8) ** 2 / a, (3 * delta / 8) ** 2 / e
-    # the line solution pulled towards the middle of P by mu: smooth through parallel legs,
-    # at most 3/8 delta on the distance (module docstring); Lagrange identities for
-    # a e - b^2 and b f - c e avoid their cancellation near parallelism
-    normal = ca.cross(d1, d2)
+    # the line solution pulled towards the middle of P by mu: smooth through parallel legs, at
+    # most 3/8 delta on the distance (module docstring); mu/(a e) = (3 delta/2)^2/a dwarfs the
+    # rounding of a e - b^2 (1e-16 a e) for any delta above 1e-7 |segment|
     mu = (3 * delta / 2) ** 2 * e
-    s_reg = (ca.dot(normal, ca.cross(d2, r)) + mu / 2) / (ca.dot(normal, normal) + mu)
-    s = _smooth_clamp(s_reg, es)
+    s = _smooth_clamp((b * f - c * e + mu / 2) / (a * e - b * b + mu), es)
     t = _smooth_clamp((b * s + f) / e, et)
     s = _smooth_clamp((b * t - c) / a, es)
     w = r + s * d1 - t * d2
