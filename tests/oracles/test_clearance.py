@@ -89,6 +89,35 @@ def test_smoothed_distance_within_its_documented_bound():
     assert worst > 0.05  # the bound is not vacuous: the smoothing does move the distance near the ends
 
 
+def test_bound_holds_where_the_line_solution_is_regularised():
+    """The regularised line solution costs at most 3 delta/8 of the 15 delta/16 (module docstring):
+    check 0 <= d_smooth - d <= 15 delta/16 (NumPy reference) on 40,000 near-parallel pairs at
+    angles around sqrt(kappa) = 1.5 delta/|d1| where that cost peaks, crossing points of the
+    lines before, on and beyond P, offsets along the common normal from none to 150 delta."""
+    y, dl = ca.SX.sym("y", 12), ca.SX.sym("delta")
+    dist = ca.Function("d", [y, dl], [ca.sqrt(C.smooth_distance2(y[0:3], y[3:6], y[6:9], y[9:12], dl))])
+    rng = np.random.default_rng(3)
+    n = 20000
+    for delta in (1e-3, 1e-2):
+        l1, l2 = rng.uniform(0.3, 2, n), rng.uniform(0.3, 2, n)
+        u = rng.normal(size=(n, 3))
+        u /= np.linalg.norm(u, axis=1, keepdims=True)
+        v = rng.normal(size=(n, 3))
+        v -= np.einsum("ij,ij->i", v, u)[:, None] * u
+        v /= np.linalg.norm(v, axis=1, keepdims=True)
+        th = 1.5 * delta / l1 * np.exp(rng.uniform(-3, 3, n)) * rng.choice([-1, 1], n)
+        u2 = np.cos(th)[:, None] * u + np.sin(th)[:, None] * v
+        cross = rng.uniform(-2, 3, n)[:, None] * l1[:, None] * u  # where the lines cross (projected)
+        normal = delta * np.exp(rng.uniform(-4, 5, n)) * rng.choice([0, 1], n)
+        q0 = cross + normal[:, None] * np.cross(u, v) + (rng.uniform(-1.5, 0.5, n) * l2)[:, None] * u2
+        p0, p1, q1 = np.zeros((n, 3)), l1[:, None] * u, q0 + l2[:, None] * u2
+        exact = C.segment_distance(p0, p1, q0, q1)
+        smooth = np.asarray(dist.map(n)(np.concatenate([p0, p1, q0, q1], axis=1).T, delta)).ravel()
+        err = (smooth - exact) / delta
+        assert err.min() >= -1e-9 and err.max() <= 15 / 16
+        assert err.max() > 0.2  # the cases do reach into the band where the bound is spent
+
+
 def test_rows_conservative_and_split_bodies():
     """Block rows >= 0 imply the NumPy gaps >= clearance, for the cylinder/rod split (4 rows per
     pair), and the split's bodies are where the docstring says."""
