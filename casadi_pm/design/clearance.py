@@ -22,7 +22,8 @@ by at most 3 delta/16.
 Parallel segments.  s_line is 0/0 there and jumps from one end to the other as a leg tilts
 through parallelism (the lines cross at +-infinity); dividing by a e - b^2 + 1e-12 a e gave
 the right value but derivatives ~1/1e-12 (gradient 5e5, Hessian 3e21 at two exactly
-parallel legs: IPOPT stopped in Error_In_Step_Computation).  s_line is the minimiser of the
+parallel legs: IPOPT stopped in Error_In_Step_Computation, or at its iteration limit on
+tests/problems/clearance_parallel_legs.yaml).  s_line is the minimiser of the
 squared point-line distance G(s) (curvature (a e - b^2)/e); adding mu/e (s - 1/2)^2 gives
     s_reg = (b f - c e + mu/2)/(a e - b^2 + mu) = w s_line + (1 - w)/2,
     mu = (3 delta/2)^2 e,  w = sin^2(th)/(sin^2(th) + kappa),  kappa = (3 delta/2)^2/a,

@@ -5,8 +5,9 @@
 # are parallel (and equal) at every pure translation, for every value of the design
 # variable.  Base radius 1.0 at platform_spacing 1.487; legs 1-2 are 0.3 m apart, axis to
 # axis, at every pose: the 25 mm capsules with 10 mm clearance keep 0.24 m of margin.  Before
-# the clearance row was smooth through parallelism, IPOPT stopped here in
-# Error_In_Step_Computation.
+# the clearance row was smooth through parallelism (issue 20), IPOPT stopped here at its
+# iteration limit (300, Maximum_Iterations_Exceeded); now it converges in 14 iterations, as
+# without leg_clearance.
 name: clearance_parallel_legs
 model: hexapod
 design:
