@@ -84,12 +84,18 @@ from ..numeric.evaluate import NumericFunction
 from ..numeric.kinematics import Configuration, Kinematics
 from ..spec.expr import resolve_all
 from ..spec.measurements import Measurements
+from .calibration_outliers import outlier_warning, rows_following, suspect_rows
 
 SV_THRESHOLD = 1e-8  # relative to the largest singular value: below it a direction is unidentifiable
 RECOGNISED = 0.999  # |projection| of a named motion on the null space above which it is named
 MAX_ITER = 30
 ORTHOGONALITY_TOL = 1e-10  # |U_r^T r| / |r|: the residual is orthogonal to the Jacobian's range
 STEP_TOL = 1e-10  # a Gauss-Newton step this small (scaled parameters, relative to 1 + |z|) changes nothing
+# The fit has converged when the next Gauss-Newton step is below this fraction of the estimate's standard
+# deviation in every direction (|U_r^T r_w| <= STD_TOL s0, the step in the metric of the covariance): its
+# predicted decrease of the cost, (STD_TOL s0)^2, is then below the cost's rounding, where step halving
+# could no longer tell a decrease from noise (noisy data with an outlier stopped there, "not converged")
+STD_TOL = 1e-6
 FK_TOL = 1e-12
 FK_MAX_ITER = 40
 MAX_CONDITION = 1e8
@@ -427,8 +433,10 @@ class _Residuals:
             self.r_meas = _unvec(vec_rm.T)  # (n, 3, 3)
             self.dr_meas = _unvec(np.swapaxes(_blocks(dvec_rm, meas.n), 1, 2))  # (n, 3 angles, 3, 3)
 
-    def __call__(self, e):
-        """(natural residuals (M,), whitened residuals (M,), whitened Jacobian wrt the scaled columns (M, n))."""
+    def __call__(self, e, weights=None):
+        """(natural residuals (M,), whitened residuals (M,), whitened Jacobian wrt the scaled columns (M, n),
+        the whitening: per row the Cholesky factor of its residual covariance at ``e``, or None without
+        sigmas).  ``weights``: whiten with these (from another ``e``) instead, the weights held fixed."""
         im, meas, n = self.im, self.meas, self.meas.n
         if self.closure_path:
             r, r_e, r_m = im.leg_residuals(n)(_measurement_matrix(meas).T, im.p_ext(e))
@@ -470,7 +478,8 @@ class _Residuals:
                 )
                 groups = [(slice(0, im.na), 2), (slice(im.na, im.na + 3), 0), (slice(im.na + 3, im.na + 6), 1)]
         jac = jac[:, :, self.cols] * self.scale
-        if meas.sigma is not None:
+        chol = weights
+        if meas.sigma is not None and chol is None:
             cov = np.zeros((n, res.shape[1], res.shape[1]))
             for sl, s in groups:
                 a = dmeas[:, :, sl]
@@ -485,6 +494,7 @@ class _Residuals:
                     "with only sigma: the angles and actuators exact); give sigma_q > 0 or sigma_angle > 0",
                     source=meas.source,
                 ) from None
+        if chol is not None:
             res_w = np.linalg.solve(chol, res[:, :, None])[:, :, 0]
             jac_w = np.linalg.solve(chol, jac)
         else:
@@ -494,7 +504,7 @@ class _Residuals:
         # directions leave values like 1e-63); kept, the SVD's products of them underflow to
         # subnormal numbers, which made it several times slower
         jac_w[np.abs(jac_w) < TINY * np.max(np.abs(jac_w), initial=0.0)] = 0.0
-        return res.ravel(), res_w.ravel(), jac_w
+        return res.ravel(), res_w.ravel(), jac_w, chol
 
 
 def _stats(res, res_w) -> Residuals:
@@ -740,7 +750,7 @@ def calibrate(
     scale = reference_scales(problem, names)
     fun = _Residuals(im, measurements, cols, scale)
     e = np.zeros(len(im.names))
-    res, res_w, jac = fun(e)
+    res, res_w, jac, weights = fun(e)
     before = _stats(res, res_w)
     m_eq = res.size
     u, s, vt = np.linalg.svd(jac, full_matrices=False)
@@ -758,7 +768,9 @@ def calibrate(
     converged, it = False, 0
     for it in range(1, max_iter + 1):
         ur = u[:, :rank].T @ res_w
-        if np.linalg.norm(ur) <= ORTHOGONALITY_TOL * max(float(np.linalg.norm(res_w)), 1e-300):
+        if np.linalg.norm(ur) <= max(
+            ORTHOGONALITY_TOL * float(np.linalg.norm(res_w)), STD_TOL * math.sqrt(cost / (m_eq - rank)), 1e-300
+        ):
             converged, it = True, it - 1
             break
         dz = -vt[:rank].T @ (ur / s[:rank])
@@ -770,7 +782,10 @@ def calibrate(
             zc = z + lam * dz
             ec = e.copy()
             ec[cols] = zc * scale
-            rc, rwc, jc = fun(ec)
+            # the weights of this iterate held fixed: the step is a Gauss-Newton step of this cost, so
+            # halving it finds a decrease (with the weights re-computed at each trial point it need not,
+            # and near the fit it did not, an outlier's weight changing more than the cost)
+            rc, rwc, jc, _ = fun(ec, weights)
             cc = float(rwc @ rwc)
             if cc <= cost or lam * np.linalg.norm(dz) < 1e-14 * (1 + np.linalg.norm(z)):
                 break
@@ -778,7 +793,10 @@ def calibrate(
         else:
             break
         step = np.linalg.norm(zc - z)
-        z, e, res, res_w, jac, cost = zc, ec, rc, rwc, jc, cc
+        z, e, res, res_w, jac = zc, ec, rc, rwc, jc
+        if weights is not None:  # the next outer iteration: the weights of the new iterate
+            res, res_w, jac, weights = fun(e)
+        cost = float(res_w @ res_w)
         u, s, vt = np.linalg.svd(jac, full_matrices=False)
         if step <= 1e-13 * (1 + np.linalg.norm(z)):
             converged = True
@@ -792,8 +810,9 @@ def calibrate(
     null = vt[rank:].T
     o1 = float(np.exp(np.mean(np.log(sr))) / math.sqrt(measurements.n)) if rank else 0.0
     offsets = {n: float(e[im.names.index(n)]) for n in im.names if n.startswith("leg_offset_")}
-    outliers = suspect_rows(res_w, measurements)
-    warnings = fit_warnings(problem, im, measurements, names, z * scale, converged, it, s0sq, outliers)
+    outliers = suspect_rows(res_w, measurements.lines)
+    explained = rows_following(res_w, jac @ vr, measurements.lines, outliers)
+    warnings = fit_warnings(problem, im, measurements, names, z * scale, converged, it, s0sq, outliers, explained)
     return CalibrationResult(
         problem=problem.name,
         kind=measurements.kind,
@@ -835,9 +854,6 @@ def calibrate(
     )
 
 
-# A row whose largest whitened residual is this many robust standard deviations (1.4826 x
-# the median absolute residual, which one bad row cannot inflate) from zero is named.
-OUTLIER_SIGMAS = 6.0
 # An identified deviation this many times its tolerance (or, without tolerances, this share
 # of the machine's size for a length, this many rad for an angle) is implausible.
 IMPLAUSIBLE_TOLERANCES = 10.0
@@ -845,23 +861,13 @@ IMPLAUSIBLE_SIZE_SHARE = 0.05
 IMPLAUSIBLE_ANGLE = 0.05
 
 
-def suspect_rows(res_w, meas: Measurements) -> Tuple[Tuple[int, float], ...]:
-    """(file line, largest |whitened residual| / robust scale) of the rows beyond
-    :data:`OUTLIER_SIGMAS`, largest first."""
-    per = res_w.size // meas.n
-    rows = np.abs(np.asarray(res_w, float)).reshape(meas.n, per)
-    scale = 1.4826 * float(np.median(rows))
-    if not scale > 0:
-        return ()
-    worst = rows.max(axis=1) / scale
-    bad = np.flatnonzero(worst > OUTLIER_SIGMAS)
-    return tuple((int(meas.lines[i]), float(worst[i])) for i in bad[np.argsort(-worst[bad])])
-
-
-def fit_warnings(problem, im, meas, names, estimate, converged, iterations, s0sq, outliers) -> Tuple[str, ...]:
+def fit_warnings(
+    problem, im, meas, names, estimate, converged, iterations, s0sq, outliers, explained=((), ())
+) -> Tuple[str, ...]:
     """What makes a calibration doubtful, in words a user can act on: no convergence,
-    residuals far above the stated noise, rows that look like outliers, angles that look
-    like degrees, deviations far beyond their tolerances or the machine's size."""
+    residuals far above the stated noise, rows that look like outliers (the most likely one
+    first, ``explained``: the others that follow from it, those that do not), angles that
+    look like degrees, deviations far beyond their tolerances or the machine's size."""
     out = []
     if not converged:
         out.append(
@@ -873,12 +879,7 @@ def fit_warnings(problem, im, meas, names, estimate, converged, iterations, s0sq
             "a measurement in other units, or the wrong problem file"
         )
     if outliers:
-        shown = ", ".join(f"line {line} ({v:.3g} x)" for line, v in outliers[:10])
-        more = f" and {len(outliers) - 10} more" if len(outliers) > 10 else ""
-        out.append(
-            f"{len(outliers)} measurement(s) far off the fit, likely outliers: {shown}{more} of {meas.source} "
-            f"(residual over the robust scale, above {OUTLIER_SIGMAS:g}); check or remove them and calibrate again"
-        )
+        out.append(outlier_warning(outliers, *explained, meas.source))
     if meas.euler is not None and np.max(np.abs(meas.euler)) > 2 * math.pi:
         out.append(
             f"measured angles up to {np.max(np.abs(meas.euler)):.3g}: angles are read in radians; were these degrees?"

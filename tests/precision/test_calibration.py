@@ -200,7 +200,7 @@ def test_point_jacobian_matches_the_geometric_sensitivity(problem):
     meas = Measurements("point", q, np.array([pose.point]), None, None, (1,), "x", ())
     im = cal.IdentificationModel(problem)
     cols = np.arange(len(names))
-    _, _, jac = cal._Residuals(im, meas, cols, np.ones(len(cols)))(np.zeros(len(names)))
+    _, _, jac, _ = cal._Residuals(im, meas, cols, np.ones(len(cols)))(np.zeros(len(names)))
     theta = np.array([*pose.point, pose.euler[0], pose.euler[2], pose.euler[1]])  # P0 = 0: P is the origin
     dx_de = np.array(fn(theta, q[0], np.concatenate([problem.design_initial, np.zeros(len(names))]))[0])
     assert np.max(np.abs(jac - dx_de[:3])) < 1e-10 * np.max(np.abs(dx_de[:3]))
