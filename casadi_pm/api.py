@@ -12,6 +12,7 @@ exit codes are the CLI's business.
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import signal
 import tempfile
@@ -57,6 +58,33 @@ def _int_option(value, name: str) -> Optional[int]:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 0 <= value < 2**31:
         raise ProblemError(name, f"expected a non-negative integer below 2**31, found {value!r:.60}")
     return int(value)
+
+
+def threshold_option(value) -> Optional[float]:
+    """The calibration's relative singular-value threshold, a number in (0, 1), or None (the default);
+    ``pm-calibrate --threshold`` refuses the same values with the same message."""
+    if value is None:
+        return None
+    number = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+    if not (number and math.isfinite(value) and 0 < value < 1):
+        raise ProblemError("threshold", f"expected a number in (0, 1), found {value!r:.60}")
+    return float(value)
+
+
+def parameter_patterns(value) -> Optional[list]:
+    """The deviations to identify: glob patterns as one comma-separated string (as
+    ``pm-calibrate --parameters``) or a list of strings; None: the default set."""
+    if value is None:
+        return None
+    if isinstance(value, str):
+        return [p.strip() for p in value.split(",") if p.strip()]
+    if isinstance(value, (list, tuple)) and all(isinstance(p, str) for p in value):
+        return [p.strip() for p in value if p.strip()]
+    raise ProblemError(
+        "parameters",
+        "expected glob patterns of the deviations to identify, a comma-separated string or a list of strings "
+        f"(e.g. 'base_joint_*,leg_offset_*'), found {type(value).__name__} {value!r:.60}",
+    )
 
 
 def check_writable(folder) -> Path:
@@ -421,6 +449,8 @@ def calibrate(problem, measurements, outdir=None, parameters=None, threshold=Non
     from .spec.measurements import Measurements, read_measurements
 
     loaded = _problem(problem)  # validated first: a bad file is reported as pm-optimize would
+    threshold, parameters = threshold_option(threshold), parameter_patterns(parameters)
+    max_iter = _int_option(max_iter, "max_iter")
     raw = raw_mapping(problem if isinstance(problem, dict) else loaded)
     problem = loaded
     cal.check_supported(problem)
@@ -430,14 +460,12 @@ def calibrate(problem, measurements, outdir=None, parameters=None, threshold=Non
         if not isinstance(measurements, (str, os.PathLike)):
             raise ProblemError("measurements", f"expected a CSV file path, found {type(measurements).__name__}")
         measurements = read_measurements(measurements, problem.actuators, problem.platform.euler)
-    if isinstance(parameters, str):
-        parameters = [p.strip() for p in parameters.split(",") if p.strip()]
     result = cal.calibrate(
         problem,
         measurements,
         parameters=parameters,
-        threshold=cal.SV_THRESHOLD if threshold is None else float(threshold),
-        max_iter=cal.MAX_ITER if max_iter is None else _int_option(max_iter, "max_iter") or 0,
+        threshold=cal.SV_THRESHOLD if threshold is None else threshold,
+        max_iter=cal.MAX_ITER if max_iter is None else max_iter,
     )
     if raw is not None:
         result = replace(result, calibrated=cal.calibrated_mapping(problem, raw, result))
@@ -456,10 +484,9 @@ def select_calibration_poses(problem, n, kind="pose", outdir=None, parameters=No
 
     problem = _problem(problem)
     n = _int_option(n, "n")
+    parameters = parameter_patterns(parameters)
     if outdir is not None:
         check_writable(outdir)
-    if isinstance(parameters, str):
-        parameters = [p.strip() for p in parameters.split(",") if p.strip()]
     selection = cal.select_poses(problem, n or 0, kind=kind, parameters=parameters)
     if outdir is not None:
         write_selection(problem, selection, Path(outdir))

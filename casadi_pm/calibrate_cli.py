@@ -14,7 +14,6 @@ the measurements cannot identify is said on stderr as warnings, whatever the out
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from pathlib import Path
 
@@ -27,6 +26,7 @@ from .cli import (
     run_guarded,
 )
 from .errors import ProblemError
+from .results.calibration_outputs import write_selection
 
 PROG = "pm-calibrate"
 
@@ -36,9 +36,10 @@ def _threshold(text):
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a number in (0, 1), found {text[:60]!r}") from None
-    if not (math.isfinite(value) and 0 < value < 1):
-        raise argparse.ArgumentTypeError(f"expected a number in (0, 1), found {text[:60]}")
-    return value
+    try:
+        return api.threshold_option(value)  # the Python API's rule and message
+    except ProblemError as exc:
+        raise argparse.ArgumentTypeError(exc.message) from None
 
 
 def _parser():
@@ -130,6 +131,9 @@ def run(args, out=None) -> int:
     args.outdir_used = outdir
     api.check_writable(outdir)
     code = EXIT_SOLVED
+    selection = None
+    if args.select_poses is not None:  # its N and the problem's poses checked before the calibration runs
+        selection = api.select_calibration_poses(problem, args.select_poses, kind=args.kind, parameters=args.parameters)
     if args.measurements is not None:
         result = api.calibrate(
             args.problem,
@@ -155,10 +159,9 @@ def run(args, out=None) -> int:
                 file=sys.stderr,
             )
             code = EXIT_NOT_CONVERGED
-    if args.select_poses is not None:
-        sel = api.select_calibration_poses(
-            problem, args.select_poses, kind=args.kind, outdir=outdir, parameters=args.parameters
-        )
+    if selection is not None:
+        sel = selection
+        write_selection(problem, sel, outdir)
         print(
             f"selected {len(sel.indices)} of {sel.n_candidates} workspace poses to measure as "
             f"{'full poses' if sel.kind == 'pose' else 'points'}: O1 = {sel.index['O1']:.4g} "

@@ -48,7 +48,12 @@ against the base frame, one offset on every leg; DH loops: the offsets a passive
 own value absorbs, theta or s offsets traded between consecutive matrices about the same
 z axis) or by a basis of what is left, each vector unit on one parameter and zero on the
 other basis parameters (pivoted QR), named by its largest components. Steps are halved
-while they do not reduce the cost.
+while they do not reduce the cost with the weights of the current iterate held fixed (the
+whitening depends on the geometry; re-computed at every trial point, the step need not be a
+descent direction of what it is judged by); the weights are re-computed at each accepted
+iterate, and the fit stops when the residual is orthogonal to the Jacobian's range or the
+next step is below :data:`STD_TOL` of the estimate's standard deviation: the fit with the
+weights of the estimate.
 
 **Covariance** of the estimates: ``s0^2 scale (V_r S_r^-2 V_r^T) scale`` over the
 identifiable subspace, with the variance factor ``s0^2 = |r_w|^2 / (M - rank)``
@@ -84,6 +89,7 @@ from ..numeric.evaluate import NumericFunction
 from ..numeric.kinematics import Configuration, Kinematics
 from ..spec.expr import resolve_all
 from ..spec.measurements import Measurements
+from .calibration_inputs import check_magnitudes, copied_rows_warning
 from .calibration_outliers import outlier_warning, rows_following, suspect_rows
 
 SV_THRESHOLD = 1e-8  # relative to the largest singular value: below it a direction is unidentifiable
@@ -679,6 +685,13 @@ def nominal_geometry(im: IdentificationModel, e) -> Tuple[np.ndarray, np.ndarray
     return _dense(b), _dense(c), _dense(pt).ravel()
 
 
+def machine_size(im: IdentificationModel) -> float:
+    """The machine's characteristic size: the largest distance of a joint centre (base or
+    platform) from its frame's origin, on the drawing."""
+    base, plat, _ = nominal_geometry(im, np.zeros(len(im.names)))
+    return float(max(np.max(np.linalg.norm(base, axis=1)), np.max(np.linalg.norm(plat, axis=1)), 1e-300))
+
+
 def name_null_space(im: IdentificationModel, null: np.ndarray, cols, scale) -> Tuple[Combination, ...]:
     """The unidentifiable combinations: ``null`` (n, k) orthonormal in the scaled parameters."""
     if null.shape[1] == 0:
@@ -745,6 +758,7 @@ def calibrate(
     im = IdentificationModel(problem)
     if measurements.q.shape[1] != im.na:
         raise ProblemError("measurements", f"expected {im.na} actuator columns, found {measurements.q.shape[1]}")
+    check_magnitudes(measurements, machine_size(im), problem.actuators)  # before anything is computed from them
     cols = select_columns(problem, parameters)
     names = tuple(im.names[i] for i in cols)
     scale = reference_scales(problem, names)
@@ -813,6 +827,8 @@ def calibrate(
     outliers = suspect_rows(res_w, measurements.lines)
     explained = rows_following(res_w, jac @ vr, measurements.lines, outliers)
     warnings = fit_warnings(problem, im, measurements, names, z * scale, converged, it, s0sq, outliers, explained)
+    copied = copied_rows_warning(measurements, per, rank)
+    warnings += (copied,) if copied else ()
     return CalibrationResult(
         problem=problem.name,
         kind=measurements.kind,
@@ -885,8 +901,7 @@ def fit_warnings(
             f"measured angles up to {np.max(np.abs(meas.euler)):.3g}: angles are read in radians; were these degrees?"
         )
     tol = _tolerance_values(problem, list(names))
-    base, plat, _ = nominal_geometry(im, np.zeros(len(im.names)))
-    size = float(max(np.max(np.linalg.norm(base, axis=1)), np.max(np.linalg.norm(plat, axis=1)), 1e-300))
+    size = machine_size(im)
     far = []
     for i, n in enumerate(names):
         v = abs(float(estimate[i]))
@@ -1123,13 +1138,15 @@ def select_poses(
         sign, val = np.linalg.slogdet(mat + ridge)
         return val if sign > 0 else -np.inf
 
-    chosen: List[int] = []
-    total = np.zeros((r, r))
-    for _ in range(n):
+    chosen: List[int] = list(range(n)) if n == usable.size else []  # every usable pose: nothing to choose
+    total = info.sum(axis=0) if chosen else np.zeros((r, r))
+    for _ in range(n - len(chosen)):
         best = max((i for i in range(usable.size) if i not in chosen), key=lambda i: logdet(total + info[i]))
         chosen.append(best)
         total += info[best]
-    for _ in range(passes):  # exchange: swap a chosen pose for an unchosen one while it raises det
+    # exchange: swap a chosen pose for an unchosen one while it raises det (none left when every
+    # usable pose is chosen)
+    for _ in range(passes if n < usable.size else 0):
         improved = False
         for j in range(n):
             current = logdet(total)

@@ -69,10 +69,18 @@ class Measurements:
     lines: Tuple[int, ...]  # the file line of each row, for messages
     source: str
     columns: Tuple[str, ...]  # the header as given
+    # (N, len(columns)) 1-based character column of each field in the file, for messages; None when
+    # the measurements were not read from a file
+    field_columns: Optional[np.ndarray] = None
 
     @property
     def n(self) -> int:
         return int(self.q.shape[0])
+
+    @property
+    def canonical_columns(self) -> Tuple[str, ...]:
+        """The header's columns by their canonical names (``yaw`` is ``phi``, ...)."""
+        return tuple(ZYX_ALIASES.get(c, c) for c in self.columns)
 
 
 def _where_fields(line: str):
@@ -120,9 +128,24 @@ def read_measurements(path, actuators, euler: str = "zyx") -> Measurements:
         raise MeasurementError(
             source, bad_line, bad_col, f"not UTF-8 text (byte {show(raw[exc.start : exc.start + 1])})"
         ) from None
+    lone_cr = re.search(r"\r(?!\n)", text)
+    if lone_cr:  # a CR-only file would read as one line of hundreds of fields
+        at = lone_cr.start()
+        raise MeasurementError(
+            source,
+            text.count("\n", 0, at) + 1,
+            at - (text.rfind("\n", 0, at) + 1) + 1,
+            (
+                "CR-only (classic Mac) line ends: the file's lines end in a carriage return without a line feed"
+                if "\n" not in text
+                else "a carriage return (CR) not followed by a line feed, inside a line"
+            )
+            + "; expected LF or CR LF line ends (save it again as CSV with Unix or Windows line ends)",
+        )
     header = None
     rows: List[List[float]] = []
     lines: List[int] = []
+    starts: List[List[int]] = []
     for number, physical in enumerate(text.split("\n"), start=1):
         line = physical.rstrip("\r")
         if not line.strip() or line.lstrip().startswith("#"):
@@ -144,6 +167,7 @@ def read_measurements(path, actuators, euler: str = "zyx") -> Measurements:
             raise MeasurementError(source, number, 1, f"more than {MAX_ROWS} measurement rows; at most {MAX_ROWS}")
         rows.append([_number(t, source, number, c, name) for (t, c), name in zip(fields, header[0])])
         lines.append(number)
+        starts.append([c for _, c in fields])
     if header is None:
         raise ProblemError(
             "",
@@ -180,6 +204,7 @@ def read_measurements(path, actuators, euler: str = "zyx") -> Measurements:
         lines=tuple(lines),
         source=source,
         columns=tuple(header[2]),
+        field_columns=np.array(starts, np.int64),
     )
 
 

@@ -11,6 +11,7 @@ import pytest
 
 import casadi_pm
 from casadi_pm.calibrate_cli import main
+from casadi_pm.errors import ProblemError
 from casadi_pm.spec import measurements as measurements_module
 from casadi_pm.spec.measurements import read_measurements
 
@@ -103,6 +104,9 @@ def write(tmp_path, text, name="m.csv"):
         (HEADER + ",sigma\n" + ROW + ",-1\n", f":2:{len(ROW) + 2}:", "sigma: expected a standard deviation >= 0"),
         (ROW + "\n", ":1:1:", "a number: is the header line missing?"),
         (HEADER + "\n", ":2:1:", "expected measurement rows after the header"),
+        # a spreadsheet's classic-Mac export: one line of hundreds of fields before ("expected at most 64 columns")
+        ((HEADER + "\r" + ROW + "\r") * 60, f":1:{len(HEADER) + 1}:", "CR-only (classic Mac) line ends"),
+        (HEADER + "\n" + ROW[:8] + "\r" + ROW[8:] + "\n", ":2:9:", "a carriage return (CR) not followed by a line feed"),
     ],
 )
 def test_bad_measurement_files_exit_2_with_file_line_column(tmp_path, capsys, text, where, message):
@@ -158,3 +162,45 @@ def test_dh_model_and_unassemblable_points(tmp_path, capsys):
     path = write(tmp_path, "q1,q2,q3,q4,q5,q6,x,y,z\n" + "\n".join(rows) + "\n")
     assert main([str(PROBLEM), str(path), "-o", str(tmp_path / "o")]) == 3
     assert "direct kinematics at the measurement on line 22" in capsys.readouterr().err
+
+
+def test_select_all_usable_poses(tmp_path, capsys):
+    """--select-poses 189 (every usable pose of the shipped example): exit 70 before (max() of an
+    empty sequence in the exchange pass); now all of them, O1 that of all candidates."""
+    assert main([str(PROBLEM), "--select-poses", "189", "-o", str(tmp_path)]) == 0
+    assert "selected 189 of 189 workspace poses" in capsys.readouterr().out
+    sel = casadi_pm.select_calibration_poses(PROBLEM, 189)
+    assert sorted(sel.indices) == list(range(189)) and sel.index == sel.index_all
+
+
+def test_select_poses_is_checked_before_the_calibration_runs(tmp_path, capsys):
+    assert main([str(PROBLEM), str(MEASUREMENTS), "--select-poses", "500", "-o", str(tmp_path / "o")]) == 2
+    captured = capsys.readouterr()
+    assert "--select-poses: expected N between 7" in captured.err and "found 500" in captured.err
+    assert "calibration of" not in captured.out and not (tmp_path / "o" / "calibration.json").exists()
+    # both asked for and both fine: the calibration and the selection are written
+    assert main([str(PROBLEM), str(MEASUREMENTS), "--select-poses", "10", "-o", str(tmp_path / "p")]) == 0
+    assert (tmp_path / "p" / "calibration.json").exists() and (tmp_path / "p" / "calibration_poses.csv").exists()
+
+
+@pytest.mark.parametrize("value", [float("nan"), 2, -1, 0, 1, float("inf"), True, "0.1"])
+def test_python_api_refuses_the_thresholds_the_cli_refuses(value, capsys):
+    """calibrate(threshold=nan | 2 | -1 | 0) returned a result before (rank 0, or 45 with estimates up
+    to 7e8 m); now the CLI's check and message."""
+    with pytest.raises(ProblemError, match=r"threshold: expected a number in \(0, 1\), found"):
+        casadi_pm.calibrate(PROBLEM, MEASUREMENTS, threshold=value)
+    if not isinstance(value, (bool, str)):
+        with pytest.raises(SystemExit) as exit_info:
+            main([str(PROBLEM), str(MEASUREMENTS), "--threshold", str(value)])
+        assert exit_info.value.code == 2
+        assert f"--threshold: expected a number in (0, 1), found {float(value)!r}" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("value", [42, ["base_joint_*", 3], {"a": 1}])
+def test_python_api_refuses_parameters_that_are_not_patterns(value):
+    for call in (
+        lambda: casadi_pm.calibrate(PROBLEM, MEASUREMENTS, parameters=value),
+        lambda: casadi_pm.select_calibration_poses(PROBLEM, 10, parameters=value),
+    ):
+        with pytest.raises(ProblemError, match="parameters: expected glob patterns of the deviations to identify"):
+            call()
