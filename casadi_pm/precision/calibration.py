@@ -895,7 +895,8 @@ def fit_warnings(
             "a measurement in other units, or the wrong problem file"
         )
     if outliers:
-        out.append(outlier_warning(outliers, *explained, meas.source))
+        following, still_off = explained
+        out.append(outlier_warning(outliers, following, still_off, meas.source))
     if meas.euler is not None and np.max(np.abs(meas.euler)) > 2 * math.pi:
         out.append(
             f"measured angles up to {np.max(np.abs(meas.euler)):.3g}: angles are read in radians; were these degrees?"

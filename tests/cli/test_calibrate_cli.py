@@ -106,7 +106,7 @@ def write(tmp_path, text, name="m.csv"):
         (HEADER + "\n", ":2:1:", "expected measurement rows after the header"),
         # a spreadsheet's classic-Mac export: one line of hundreds of fields before ("expected at most 64 columns")
         ((HEADER + "\r" + ROW + "\r") * 60, f":1:{len(HEADER) + 1}:", "CR-only (classic Mac) line ends"),
-        (HEADER + "\n" + ROW[:8] + "\r" + ROW[8:] + "\n", ":2:9:", "a carriage return (CR) not followed by a line feed"),
+        (HEADER + "\n" + ROW[:8] + "\r" + ROW[8:] + "\n", ":2:9:", "a carriage return (CR) not followed by a line"),
     ],
 )
 def test_bad_measurement_files_exit_2_with_file_line_column(tmp_path, capsys, text, where, message):

@@ -1,7 +1,7 @@
 """One outlier row in the shipped example (casadi_pm/precision/calibration.py): the fit
 converges (exit 0, the row named), the estimate is the generalised least-squares fit with
 the weights of the estimate held fixed, computed here again independently (plain NumPy
-leg lengths, finite-difference noise propagation, scipy's least_squares); and of the rows
+leg lengths, finite-difference noise propagation and Jacobian, NumPy's lstsq); and of the rows
 the 6-robust-sigma rule flags, the warning names the one most likely wrong and says which
 of the others are only pulled off by it."""
 
@@ -9,7 +9,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import scipy.optimize
 
 import casadi_pm
 from casadi_pm.calibrate_cli import main
