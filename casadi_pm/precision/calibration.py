@@ -815,6 +815,13 @@ def calibrate(
         if step <= 1e-13 * (1 + np.linalg.norm(z)):
             converged = True
             break
+    if not (np.all(np.isfinite(res_w)) and math.isfinite(cost)):  # never a "converged" fit of inf residuals
+        rows = np.abs(res_w.reshape(measurements.n, -1))
+        k = int(np.argmax(np.where(np.isfinite(rows), rows, np.inf).max(axis=1)))
+        raise KinematicsError(
+            f"the whitened residuals overflow (largest on line {measurements.lines[k]} of {measurements.source}): "
+            "the values and sigmas together are beyond floating point; check that row's units and sigmas"
+        )
     after = _stats(res, res_w)
     dof = m_eq - rank
     s0sq = cost / dof

@@ -3,8 +3,9 @@
 **Absurd values** (:func:`check_magnitudes`, before any computation): relative to the
 machine's size S (the largest distance of a joint centre from its frame's origin, on the
 drawing), an actuator value or a coordinate x, y, z beyond :data:`ABSURD_SIZES` x S, a
-``sigma`` or ``sigma_q`` above S, a ``sigma_angle`` above :data:`ABSURD_SIGMA_ANGLE` rad,
-or an angle beyond :data:`ABSURD_ANGLE` rad is no measurement of this machine (a unit or
+``sigma`` or ``sigma_q`` above S or other than 0 below :data:`EXACT_SIGMA` x S, a ``sigma_angle``
+above :data:`ABSURD_SIGMA_ANGLE` rad or other than 0 below :data:`EXACT_SIGMA` rad, or an
+angle beyond :data:`ABSURD_ANGLE` rad is no measurement of this machine (a unit or
 column mix-up, a corrupted line): it is refused with its ``file:line:column``.  Left in,
 such a value overflowed the residuals to inf (a "converged" fit with every deviation
 "0 +- inf") or whitened every equation to zero ("0 +- 0").
@@ -30,6 +31,9 @@ from ..spec.measurements import ANGLES, POSITION, SIGMAS, MeasurementError, Meas
 ABSURD_SIZES = 1e3  # an actuator value or coordinate beyond this many machine sizes is refused
 ABSURD_SIGMA_ANGLE = 1.0  # rad: an orientation known to worse than this is no measurement
 ABSURD_ANGLE = 1e3  # rad: angles are read in radians; beyond this they are not angles of a pose
+# a sigma other than 0 (exact) below this many S (rad for sigma_angle) is below the rounding of the
+# values themselves (2e-16 S); whitened by it, the residuals overflowed ("converged", std nan)
+EXACT_SIGMA = 1e-15
 
 
 def _refuse(meas: Measurements, row: int, column: str, message: str) -> ProblemError:
@@ -55,20 +59,22 @@ def check_magnitudes(meas: Measurements, size: float, actuators) -> None:
         if bad.any():
             row, col = (int(v[0]) for v in np.nonzero(bad))
             raise _refuse(meas, row, names[col], f"{names[col]}: expected a finite number, found {values[row, col]}")
-    checks = [(meas.q, list(actuators), limit, f"|value| <= {ABSURD_SIZES:g} S {rule}")]
-    checks.append((meas.point, list(POSITION), limit, f"|coordinate| <= {ABSURD_SIZES:g} S {rule}"))
+    checks = [(meas.q, list(actuators), 0.0, limit, f"|value| <= {ABSURD_SIZES:g} S {rule}")]
+    checks.append((meas.point, list(POSITION), 0.0, limit, f"|coordinate| <= {ABSURD_SIZES:g} S {rule}"))
     if meas.euler is not None:
-        checks.append((meas.euler, list(ANGLES), ABSURD_ANGLE, f"|angle| <= {ABSURD_ANGLE:g} rad"))
+        checks.append((meas.euler, list(ANGLES), 0.0, ABSURD_ANGLE, f"|angle| <= {ABSURD_ANGLE:g} rad"))
     if meas.sigma is not None:
-        sig = meas.sigma
-        checks.append((sig[:, [0]], ["sigma"], size, f"a standard deviation <= S {rule}"))
-        checks.append((sig[:, [2]], ["sigma_q"], size, f"a standard deviation <= S {rule}"))
-        checks.append((sig[:, [1]], ["sigma_angle"], ABSURD_SIGMA_ANGLE, f"<= {ABSURD_SIGMA_ANGLE:g} rad"))
-    for values, names, bound, expected in checks:
-        over = np.abs(values) > bound
-        if over.any():
-            row = int(np.flatnonzero(over.any(axis=1))[0])
-            col = int(np.flatnonzero(over[row])[0])
+        sig, exact = meas.sigma, EXACT_SIGMA
+        length = f"0 or a standard deviation between {exact:g} S and S {rule}"
+        checks.append((sig[:, [0]], ["sigma"], exact * size, size, length))
+        checks.append((sig[:, [2]], ["sigma_q"], exact * size, size, length))
+        checks.append((sig[:, [1]], ["sigma_angle"], exact, ABSURD_SIGMA_ANGLE, f"0 or between {exact:g} and 1 rad"))
+    for values, names, low, high, expected in checks:
+        magnitude = np.abs(values)
+        out = (magnitude > high) | ((magnitude > 0) & (magnitude < low))
+        if out.any():
+            row = int(np.flatnonzero(out.any(axis=1))[0])
+            col = int(np.flatnonzero(out[row])[0])
             raise _refuse(
                 meas,
                 row,

@@ -54,9 +54,11 @@ def with_field(tmp_path, column, value, row=3):
         ("q2", "600", "q2: expected |value| <= 1000 S"),  # 600 m of leg on a 0.5 m machine
         ("z", "-1e12", "z: expected |coordinate| <= 1000 S"),
         ("theta", "5000", "theta: expected |angle| <= 1000 rad"),
-        ("sigma", "1e200", "sigma: expected a standard deviation <= S"),
-        ("sigma_q", "0.6", "sigma_q: expected a standard deviation <= S"),
-        ("sigma_angle", "2", "sigma_angle: expected <= 1 rad"),
+        ("sigma", "1e200", "sigma: expected 0 or a standard deviation between 1e-15 S and S"),
+        ("sigma", "1e-160", "sigma: expected 0 or a standard deviation between 1e-15 S and S"),
+        ("sigma_q", "0.6", "sigma_q: expected 0 or a standard deviation between 1e-15 S and S"),
+        ("sigma_angle", "2", "sigma_angle: expected 0 or between 1e-15 and 1 rad"),
+        ("sigma_angle", "1e-16", "sigma_angle: expected 0 or between 1e-15 and 1 rad"),
     ],
 )
 def test_absurd_values_are_refused_with_file_line_column(tmp_path, capsys, column, value, expected):
@@ -71,7 +73,7 @@ def test_absurd_values_are_refused_with_file_line_column(tmp_path, capsys, colum
 
 
 def test_the_bounds_are_the_stated_rule():
-    """1000 S passes, just above is refused (S = 0.5 m here); sigma up to S; sigma_angle up to 1 rad."""
+    """1000 S passes, just above is refused (S = 0.5 m here); likewise the sigmas' bounds."""
     problem = casadi_pm.load_problem(PROBLEM)
     meas = read_measurements(CSV, problem.actuators, problem.platform.euler)
     acts = problem.actuators
@@ -82,13 +84,16 @@ def test_the_bounds_are_the_stated_rule():
         values[index] = edge * (1 + 1e-9)
         with pytest.raises(ProblemError, match="no measurement of this machine"):
             check_magnitudes(replace(meas, **{field: values}), SIZE, acts)
-    for k, edge in [(0, SIZE), (1, 1.0), (2, SIZE)]:
-        sigma = meas.sigma.copy()
-        sigma[5, k] = edge
-        check_magnitudes(replace(meas, sigma=sigma), SIZE, acts)
-        sigma[5, k] = edge * (1 + 1e-9)
-        with pytest.raises(ProblemError, match=":55:"):
+    # sigma, sigma_angle, sigma_q: 0 (exact), or between 1e-15 S (1e-15 rad) and S (1 rad)
+    for k, low, high in [(0, 1e-15 * SIZE, SIZE), (1, 1e-15, 1.0), (2, 1e-15 * SIZE, SIZE)]:
+        for inside, outside in [(0.0, None), (low, low * (1 - 1e-9)), (high, high * (1 + 1e-9))]:
+            sigma = meas.sigma.copy()
+            sigma[5, k] = inside
             check_magnitudes(replace(meas, sigma=sigma), SIZE, acts)
+            if outside is not None:
+                sigma[5, k] = outside
+                with pytest.raises(ProblemError, match=":55:"):
+                    check_magnitudes(replace(meas, sigma=sigma), SIZE, acts)
 
 
 def test_non_finite_values_given_to_the_python_api_are_refused():
@@ -130,3 +135,24 @@ def test_one_copied_row_among_distinct_ones(tmp_path):
     last = len(head) + len(rows) + 1
     assert f"1 of the 51 rows are exact copies of earlier rows (line {last} = line {len(head) + 10})" in words
     assert "the standard deviations are too small and not meaningful" in words
+
+
+def test_residuals_beyond_floating_point_are_an_error_not_a_fit(tmp_path, monkeypatch, capsys):
+    """Behind the bounds, the fit itself refuses overflowed residuals: with the lower sigma bound
+    lifted, sigma 1e-160 made "converged" with every standard deviation nan; now exit 3 naming a row."""
+    from casadi_pm.precision import calibration_inputs
+
+    monkeypatch.setattr(calibration_inputs, "EXACT_SIGMA", 0.0)
+    head, rows, names = shipped_lines()
+    tiny = []
+    for row in rows:
+        fields = row.split(",")
+        for s in ("sigma", "sigma_q", "sigma_angle"):
+            fields[names.index(s)] = "1e-160"
+        tiny.append(",".join(fields))
+    path = tmp_path / "m.csv"
+    path.write_text("\n".join(head + tiny) + "\n")
+    assert main([str(PROBLEM), str(path), "-o", str(tmp_path / "out")]) == 3
+    err = capsys.readouterr().err
+    assert "the whitened residuals overflow (largest on line" in err and "Traceback" not in err
+    assert not (tmp_path / "out" / "calibration.json").exists()
