@@ -128,7 +128,8 @@ def read_measurements(path, actuators, euler: str = "zyx") -> Measurements:
         raise MeasurementError(
             source, bad_line, bad_col, f"not UTF-8 text (byte {show(raw[exc.start : exc.start + 1])})"
         ) from None
-    lone_cr = re.search(r"\r(?!\n)", text)
+    # carriage returns not ending a line (CRs before a LF or at the end of the file are line ends)
+    lone_cr = re.search(r"\r+(?![\r\n]|\Z)", text)
     if lone_cr:  # a CR-only file would read as one line of hundreds of fields
         at = lone_cr.start()
         raise MeasurementError(

@@ -118,6 +118,12 @@ def test_bad_measurement_files_exit_2_with_file_line_column(tmp_path, capsys, te
     assert not (tmp_path / "out" / "calibration.json").exists()
 
 
+def test_carriage_returns_ending_lines_are_line_ends(tmp_path):
+    for ending in ("\r\n", "\r\r\n"):
+        path = write(tmp_path, HEADER + ending + (ROW + ending) * 2 + ROW + "\r")
+        assert read_measurements(path, [f"q{k}" for k in range(1, 7)]).n == 3
+
+
 def test_too_many_rows_is_refused_before_reading_them_all(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(measurements_module, "MAX_ROWS", 5)
     path = write(tmp_path, HEADER + "\n" + (ROW + "\n") * 8)
