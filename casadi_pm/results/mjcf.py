@@ -56,16 +56,11 @@ import numpy as np
 
 from ..atomic import write_atomic
 from ..errors import KinematicsError, OutputError, ProblemError
+from . import mjcf_dynamics as D
 from . import types as T
 
 KEYFRAME = "analysed"
 CHECK_TOL = 1e-8  # the derivative checks of the leg model (exact in exact arithmetic)
-PLATFORM_MASS = 1.0
-LEG_MASS = 0.05  # each of the cylinder and the rod
-KP = 2.0e4  # position actuators: force per unit of q error
-DAMPING = 40.0  # every leg joint; with the armature, settles the placeholder masses in ~0.5 s
-ARMATURE = 0.01
-TIMESTEP = 1e-3
 
 
 @dataclass(frozen=True)
@@ -240,27 +235,70 @@ def _vec(v) -> str:
 # ----------------------------------------------------------------------------- the XML tree
 
 
-def mjcf_tree(name: str, pose: Pose, stroke=None, radius: Optional[float] = None, source: str = "") -> ET.Element:
-    """The ``<mujoco>`` element of the model (layout in the module docstring)."""
+def mjcf_tree(name: str, pose: Pose, stroke=None, body: Optional[D.LegBody] = None, source: str = "") -> ET.Element:
+    """The ``<mujoco>`` element of the model (layout in the module docstring; inertia, gains
+    and solver settings in :mod:`.mjcf_dynamics`)."""
     legs = pose.legs
     size = float(np.mean([leg.length for leg in legs]))
-    r = radius if radius and radius > 0 else 0.02 * size
+    body = body or D.leg_body(None, size)
+    r = body.largest_radius
     root = ET.Element("mujoco", model=name)
     root.append(ET.Comment(f"{MARK[4:]}{source or name}; keyframe '{KEYFRAME}' is that pose "))
     root.append(
-        ET.Comment(" masses, gains and damping are placeholders (the problem has no inertia data); gravity is off ")
+        ET.Comment(
+            f" leg bodies: {body.source}; masses: solid bodies of density {D.DENSITY:g} per cubic length unit "
+            "(the problem has no inertia data); servo gains scaled to them (casadi_pm/results/mjcf_dynamics.py); "
+            "gravity is off "
+        )
     )
     ET.SubElement(root, "compiler", angle="radian", autolimits="true")
-    ET.SubElement(root, "option", gravity="0 0 0", timestep=_num(TIMESTEP), integrator="implicitfast")
+    option = ET.SubElement(
+        root,
+        "option",
+        gravity="0 0 0",
+        timestep=_num(D.TIMESTEP),
+        integrator=D.INTEGRATOR,
+        solver="Newton",
+        iterations=str(D.SOLVER_ITERATIONS),
+        tolerance=_num(D.SOLVER_TOLERANCE),
+    )
+    ET.SubElement(option, "flag", contact="disable")
     default = ET.SubElement(root, "default")
-    ET.SubElement(default, "geom", contype="0", conaffinity="0", rgba="0.6 0.6 0.7 1")
-    ET.SubElement(default, "joint", damping=_num(DAMPING), armature=_num(ARMATURE))
+    ET.SubElement(default, "geom", contype="0", conaffinity="0", density=_num(D.DENSITY), rgba="0.6 0.6 0.7 1")
     ET.SubElement(default, "site", size=_num(r), rgba="0.9 0.3 0.2 1")
+    loop = _vec([D.LOOP_TIMECONST, 1.0])
+    imp = _vec([D.LOOP_IMPEDANCE, D.LOOP_IMPEDANCE, 0.001, 0.5, 2])
+    ET.SubElement(default, "equality", solref=loop, solimp=imp)
     world = ET.SubElement(root, "worldbody")
+
+    # the platform: a disc through its joint centres, as thick as a leg body's diameter
+    p_centre, p_normal, rp = _disc([leg.platform_local for leg in legs])
+    p_radius, p_thick = rp + r, 2 * r
+    p_mass = D.DENSITY * np.pi * p_radius**2 * p_thick
+    rot = pose.rotation
+    leg_masses = [sum(D.capsule_mass(*part) for part in body.segments(leg.length)) for leg in legs]
+    servo = D.servo(
+        pose.point,
+        [leg.tip for leg in legs],
+        [(leg.tip - leg.base) / leg.length for leg in legs],
+        [leg.sign for leg in legs],
+        p_mass,
+        pose.point + rot @ p_centre,
+        D.disc_inertia(p_mass, p_radius, p_thick, rot @ p_normal),
+        leg_masses,
+    )
+    root.insert(
+        2,
+        ET.Comment(
+            f" servo: armature {_num(servo.armature)} = {D.ARMATURE_RATIO:g} x the largest inertia on one actuator "
+            f"({_num(servo.heaviest)}), kp {_num(servo.kp)}, damping {_num(servo.damping)}: critically damped at "
+            f"{D.OMEGA_N:g} rad/s "
+        ),
+    )
 
     base = ET.SubElement(world, "body", name="base")
     centre, normal, rb = _disc([leg.base for leg in legs])
-    half = 0.5 * r * normal
+    half = r * normal
     ET.SubElement(
         base, "geom", name="base", type="cylinder", fromto=_vec(np.r_[centre - half, centre + half]), size=_num(rb + r)
     )
@@ -278,36 +316,47 @@ def mjcf_tree(name: str, pose: Pose, stroke=None, radius: Optional[float] = None
         else:
             ET.SubElement(cyl, "joint", name=f"leg_{leg.name}_ball", type="ball")
         d = leg.length
+        cyl_part, rod_part = body.segments(d)
         ET.SubElement(
-            cyl, "geom", type="cylinder", fromto=_vec([0, 0, 0, 0, 0, 0.55 * d]), size=_num(r), mass=_num(LEG_MASS)
+            cyl,
+            "geom",
+            name=f"leg_{leg.name}_cylinder",
+            type="capsule",
+            fromto=_vec([0, 0, cyl_part[0], 0, 0, cyl_part[1]]),
+            size=_num(cyl_part[2]),
         )
         rod = ET.SubElement(cyl, "body", name=f"leg_{leg.name}_rod")
-        slide = {"name": leg.name, "type": "slide", "axis": _vec([0, 0, leg.sign]), "ref": _num(leg.q)}
+        slide = {
+            "name": leg.name,
+            "type": "slide",
+            "axis": _vec([0, 0, leg.sign]),
+            "ref": _num(leg.q),
+            "armature": _num(servo.armature),
+            "damping": _num(servo.damping),
+        }
         if stroke is not None:
             slide["range"] = _vec(stroke[k])
         ET.SubElement(rod, "joint", slide)
         ET.SubElement(
             rod,
             "geom",
-            type="cylinder",
-            fromto=_vec([0, 0, 0.45 * d, 0, 0, d]),
-            size=_num(0.6 * r),
-            mass=_num(LEG_MASS),
+            name=f"leg_{leg.name}_rod",
+            type="capsule",
+            fromto=_vec([0, 0, rod_part[0], 0, 0, rod_part[1]]),
+            size=_num(rod_part[2]),
             rgba="0.8 0.8 0.8 1",
         )
         ET.SubElement(rod, "site", name=f"leg_{leg.name}_tip", pos=_vec([0, 0, d]))
 
-    plat = ET.SubElement(world, "body", name="platform", pos=_vec(pose.point), quat=_vec(quaternion(pose.rotation)))
+    plat = ET.SubElement(world, "body", name="platform", pos=_vec(pose.point), quat=_vec(quaternion(rot)))
     ET.SubElement(plat, "freejoint", name="platform")
-    centre, normal, rp = _disc([leg.platform_local for leg in legs])
     ET.SubElement(
         plat,
         "geom",
         name="platform",
         type="cylinder",
-        fromto=_vec(np.r_[centre - 0.5 * r * normal, centre + 0.5 * r * normal]),
-        size=_num(rp + r),
-        mass=_num(PLATFORM_MASS),
+        fromto=_vec(np.r_[p_centre - 0.5 * p_thick * p_normal, p_centre + 0.5 * p_thick * p_normal]),
+        size=_num(p_radius),
         rgba="0.3 0.5 0.8 1",
     )
     ET.SubElement(plat, "site", name="platform_point", pos="0 0 0")
@@ -326,7 +375,7 @@ def mjcf_tree(name: str, pose: Pose, stroke=None, radius: Optional[float] = None
         )
     act = ET.SubElement(root, "actuator")
     for k, leg in enumerate(legs):
-        attrs = {"name": leg.name, "joint": leg.name, "kp": _num(KP)}
+        attrs = {"name": leg.name, "joint": leg.name, "kp": _num(servo.kp)}
         if stroke is not None:
             attrs["ctrlrange"] = _vec(stroke[k])
         ET.SubElement(act, "position", attrs)
@@ -362,10 +411,9 @@ def write_mjcf(path, problem, functions, result: T.Result, pose: int = 0) -> Pat
     mode, design, which = analysed_mode(result, pose)
     p = problem.design_vector(design)
     model = leg_model(problem, functions, mode, p)
-    inter = problem.constraints.interference
-    radius = 0.5 * inter.d_min if inter is not None and inter.d_min else None
+    body = D.leg_body(problem.constraints, float(np.mean([leg.length for leg in model.legs])))
     source = f"problem {problem.name}, {which} design, pose {pose + 1}"  # a validated identifier: safe in a comment
-    root = mjcf_tree(problem.name, model, problem.constraints.stroke, radius, source)
+    root = mjcf_tree(problem.name, model, problem.constraints.stroke, body, source)
     try:
         return write_atomic(path, mjcf_text(root))
     except OSError as exc:

@@ -1,0 +1,151 @@
+"""The inertia, servo gains and solver settings of the MuJoCo export (:mod:`.mjcf`), scaled to
+the machine so that a step of the actuator targets settles in a fixed, short simulated time
+with the leg loops closed throughout, whatever the machine's size.
+
+The problem has no inertia data, so the bodies get the mass of solid aluminium
+(:data:`DENSITY`, per cubic length unit of the problem: kg/m^3 when lengths are in
+metres) in the shapes drawn: the legs' capsules of the declared leg bodies
+(``constraints.leg_clearance``: one ``radius`` from joint centre to joint centre, or a
+``cylinder`` of its length and radius from the base joint and a ``rod`` to the platform
+joint; else half the interference ``d_min``; else 2 % of the mean leg length) and the
+platform a disc through its joint centres, as thick as a leg body's diameter.  The
+timing below depends on none of those numbers: every gain is scaled by the masses.
+
+Servo (per slide, a ``position`` actuator plus the slide's damping): the actuator's
+reflected inertia (the slide's ``armature``, the motor and screw of a real leg) is
+:data:`ARMATURE_RATIO` times the largest inertia the platform and the legs put on one
+actuator at the analysed pose (the largest eigenvalue of ``J^T M J``, J = dX/dq, M the
+platform's 6x6 inertia about P plus each leg's mass at its tip), so every mode of the
+coupled mechanism has an inertia within 1/ARMATURE_RATIO of the heaviest one, m.  Then
+``kp = m wn^2`` and the damping ``2 sqrt(kp m)``: critically damped at :data:`OMEGA_N`
+for the heaviest mode, over-damped by at most sqrt(1 + 1/ARMATURE_RATIO) for the others.
+A critically damped step leaves ``(1 + wn t) exp(-wn t)`` of itself: 1e-6 at wn t = 16.7,
+0.28 s at wn = 60 rad/s.  The passive joints get :data:`PASSIVE_DAMPING` of the servo's
+damping (times the squared leg length, as a torque): enough to stop a leg spinning about
+its own axis (a free motion of a ball joint at both ends), negligible for the platform.
+
+Loop closure: MuJoCo's equality constraints are soft; a connect violated by r is pulled
+back with ``a = (1 - d) a0 - d (b v + k r)``, k = 1/(d^2 tc^2) (``solref="tc 1"``,
+``solimp`` d).  With d = 0.9999 (MuJoCo's largest) and tc = 2 timesteps (its smallest:
+smaller is clamped) the violation under an unconstrained acceleration a0 ~ wn^2 dq is
+about 1e-4 a0 tc^2 = 1e-4 wn^2 tc^2 dq, 1.4e-8 of dq at 0.5 ms; the Newton solver is
+given enough iterations and a tight tolerance to reach it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional, Sequence
+
+import numpy as np
+
+DENSITY = 2700.0  # solid aluminium, mass per cubic length unit (kg/m^3 in metres)
+OMEGA_N = 60.0  # rad/s: natural frequency of the heaviest servo mode (critically damped)
+ARMATURE_RATIO = 10.0  # reflected actuator inertia / largest mechanism inertia on one actuator
+TIMESTEP = 1e-4  # s: the loop error goes with the square of it (module docstring)
+INTEGRATOR = "RK4"  # explicit: Euler and implicit(fast) integrate the damping implicitly, which opens the loops
+LOOP_TIMECONST = 2 * TIMESTEP  # MuJoCo's smallest (solref timeconst >= 2 timesteps)
+LOOP_IMPEDANCE = 0.9999  # MuJoCo's largest solimp d
+SOLVER_ITERATIONS = 200
+SOLVER_TOLERANCE = 1e-14
+DEFAULT_RADIUS_FRACTION = 0.02  # leg radius / mean leg length when the problem declares no body
+
+
+@dataclass(frozen=True)
+class LegBody:
+    """The declared body of every leg: a cylinder of ``cylinder_radius`` from the base joint
+    (``cylinder_length`` long, or, if None, one capsule of that radius to the platform joint)
+    and a rod of ``rod_radius`` to the platform joint."""
+
+    cylinder_radius: float
+    rod_radius: float
+    cylinder_length: Optional[float] = None  # None: one capsule from joint to joint
+    source: str = ""  # where the radii come from, for the file's comment
+
+    @property
+    def largest_radius(self) -> float:
+        return max(self.cylinder_radius, self.rod_radius)
+
+    def segments(self, length: float):
+        """((z0, z1, radius) of the cylinder part, (z0, z1, radius) of the rod part) along a
+        leg of ``length`` at the analysed pose, z from the base joint centre.  One capsule is
+        drawn as two overlapping halves (the rod half slides in the cylinder half); a split
+        body's rod starts halfway into the cylinder, so its hidden part covers extensions of
+        up to half the cylinder's length."""
+        if self.cylinder_length is None:
+            return (0.0, 0.55 * length, self.cylinder_radius), (0.45 * length, length, self.rod_radius)
+        cyl = self.cylinder_length
+        return (0.0, cyl, self.cylinder_radius), (0.5 * min(cyl, length), length, self.rod_radius)
+
+
+def leg_body(constraints, mean_length: float) -> LegBody:
+    """The leg body declared by the problem's ``constraints`` (see the module docstring)."""
+    lc = getattr(constraints, "leg_clearance", None)
+    if lc is not None and lc.radius is not None:
+        return LegBody(lc.radius, lc.radius, None, "constraints.leg_clearance.radius")
+    if lc is not None:
+        return LegBody(lc.cylinder_radius, lc.rod_radius, lc.cylinder_length, "constraints.leg_clearance cylinder/rod")
+    inter = getattr(constraints, "interference", None)
+    if inter is not None and inter.d_min:
+        return LegBody(0.5 * inter.d_min, 0.5 * inter.d_min, None, "half constraints.interference.d_min")
+    r = DEFAULT_RADIUS_FRACTION * mean_length
+    return LegBody(r, r, None, f"no leg body in the problem: {DEFAULT_RADIUS_FRACTION:g} of the mean leg length")
+
+
+def capsule_mass(z0: float, z1: float, radius: float) -> float:
+    return DENSITY * np.pi * radius**2 * (abs(z1 - z0) + 4.0 / 3.0 * radius)
+
+
+def disc_inertia(mass: float, radius: float, thickness: float, normal) -> np.ndarray:
+    """Inertia (3x3, about the centre) of a solid disc whose axis is the unit ``normal``."""
+    n = np.asarray(normal, float)
+    axial, transverse = 0.5 * mass * radius**2, mass * (3 * radius**2 + thickness**2) / 12.0
+    return transverse * np.eye(3) + (axial - transverse) * np.outer(n, n)
+
+
+def _skew(v) -> np.ndarray:
+    x, y, z = v
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+@dataclass(frozen=True)
+class Servo:
+    armature: float  # reflected actuator inertia of each slide
+    kp: float  # position gain (force per unit of q)
+    damping: float  # slide damping (force per unit of dq/dt)
+    heaviest: float  # the largest mechanism inertia on one actuator (before the armature)
+
+
+def servo(
+    point,
+    tips: Sequence[np.ndarray],
+    axes: Sequence[np.ndarray],
+    signs: Sequence[float],
+    platform_mass: float,
+    platform_centre,
+    platform_inertia,
+    leg_masses: Sequence[float],
+) -> Servo:
+    """Gains of the slides (module docstring) from the analysed pose: platform point, the
+    platform joint centres ``tips`` (fixed frame), the unit leg ``axes`` and the signs of
+    ``q`` along them, the platform's mass, centre of mass and inertia about it (fixed
+    frame), each leg's mass."""
+    point = np.asarray(point, float)
+
+    def twist_to_velocity(x):  # velocity of the point x of the platform from (v_P, omega)
+        return np.hstack([np.eye(3), -_skew(np.asarray(x, float) - point)])
+
+    dq_dtwist = np.array([s * np.asarray(u, float) @ twist_to_velocity(t) for t, u, s in zip(tips, axes, signs)])
+    dtwist_dq = np.linalg.inv(dq_dtwist)
+    a_c = twist_to_velocity(platform_centre)
+    inertia6 = platform_mass * a_c.T @ a_c
+    inertia6[3:, 3:] += np.asarray(platform_inertia, float)
+    for t, m in zip(tips, leg_masses):  # each leg's mass at its tip: an upper bound of its share
+        a_t = twist_to_velocity(t)
+        inertia6 += m * a_t.T @ a_t
+    heaviest = float(np.max(np.linalg.eigvalsh(dtwist_dq.T @ inertia6 @ dtwist_dq)))
+    armature = ARMATURE_RATIO * heaviest
+    mass = armature + heaviest
+    kp = mass * OMEGA_N**2
+    damping = 2.0 * np.sqrt(kp * mass)
+    return Servo(armature, kp, damping, heaviest)
