@@ -23,7 +23,7 @@ from typing import Optional
 
 import numpy as np
 
-from .atomic import write_atomic
+from .atomic import special_kind, write_atomic
 from .errors import OutputError, ProblemError
 from .numeric.analysis import Analyzer
 from .results import build
@@ -320,8 +320,10 @@ def export(problem, outdir, design=None, force=False) -> Path:
 
 def check_output_file(path, ours=None, force=False, option="path") -> Path:
     """Before any work: ``path`` can be written as a file (its folder is created and probed;
-    an existing folder of that name is refused).  An existing file for which ``ours(first
-    bytes)`` is false (a file casadi_pm did not write) is refused unless ``force``."""
+    an existing folder, symbolic link, device, fifo or socket of that name is refused, even
+    with ``force``: the atomic write would replace it by a regular file).  An existing file
+    for which ``ours(first bytes)`` is false (a file casadi_pm did not write) is refused
+    unless ``force``."""
     if not isinstance(path, (str, os.PathLike)) or not str(path).strip():
         raise ProblemError(option, f"expected a file path, found {type(path).__name__} {path!r:.60}")
     path = Path(path)
@@ -332,6 +334,11 @@ def check_output_file(path, ours=None, force=False, option="path") -> Path:
             raise OutputError(f"cannot write {str(path)!r}: {str(parent)!r} is a file, not a folder")
         if parent.exists():
             break
+    kind = special_kind(path)
+    if kind is not None:  # even with force: replacing it would not write what the user named
+        raise OutputError(
+            f"cannot write {str(path)!r}: it is {kind}, not a regular file; give a regular file or a new path"
+        )
     if ours is not None and not force and path.exists():
         try:
             with open(path, "rb") as fh:
@@ -354,13 +361,22 @@ def export_mjcf(problem, path, result: Optional[Result] = None, pose: int = 0, f
     initial one) or, without ``result``, ``problem``'s initial design, analysed here.
     Writing needs no ``mujoco``; loading the file does (``pip install 'casadi_pm[mujoco]'``).
     A mechanism whose legs are not base-to-platform lines driven along their axis is refused
-    (ProblemError).  An existing ``path`` that casadi_pm did not write is refused unless
-    ``force`` (OutputError)."""
+    (ProblemError), and so is a ``result`` that is not a Result of ``problem``.  An existing
+    ``path`` that casadi_pm did not write is refused unless ``force``, one that is not a
+    regular file (a device, a fifo, a link) always (OutputError)."""
     from .model import ModelFunctions, build_model
     from .results.mjcf import is_ours, write_mjcf
 
     problem = _problem(problem)
     pose = _int_option(pose, "pose") or 0
+    if result is not None and not isinstance(result, Result):
+        raise ProblemError(
+            "result",
+            f"expected a casadi_pm Result (from analyze or optimize) or None, found {type(result).__name__} "
+            f"{result!r:.60}",
+        )
+    if result is not None and result.problem != problem.name:
+        raise ProblemError("result", f"is the result of problem {result.problem!r}, not of {problem.name!r}")
     path = check_output_file(path, ours=is_ours, force=force, option="--export-mjcf")
     if result is None:
         result = analyze(problem)

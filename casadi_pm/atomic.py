@@ -4,8 +4,10 @@ sees the old file or the new one, never a part (results, generated C, the export
 from __future__ import annotations
 
 import os
+import stat
 import tempfile
 from pathlib import Path
+from typing import Optional
 
 
 def write_atomic(path, data) -> Path:
@@ -31,3 +33,28 @@ def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+_KINDS = (
+    (stat.S_ISLNK, "a symbolic link"),
+    (stat.S_ISDIR, "a folder"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISFIFO, "a named pipe (fifo)"),
+    (stat.S_ISSOCK, "a socket"),
+)
+
+
+def special_kind(path) -> Optional[str]:
+    """What ``path`` is if it exists and is not a regular file ("a symbolic link", "a
+    character device", ...), else None.  :func:`write_atomic` replaces the directory entry:
+    on such a path it would put a regular file in place of a device node (``/dev/null`` as
+    root), a fifo, or a link (not write through it), so callers refuse these first.  The
+    link itself is examined (lstat), not what it points to."""
+    try:
+        mode = os.lstat(path).st_mode
+    except (FileNotFoundError, NotADirectoryError):  # a new path (a bad folder is the writer's to report)
+        return None
+    if stat.S_ISREG(mode):
+        return None
+    return next((kind for test, kind in _KINDS if test(mode)), "not a regular file")

@@ -54,7 +54,7 @@ from typing import List, Optional, Tuple
 import casadi as ca
 import numpy as np
 
-from ..atomic import write_atomic
+from ..atomic import special_kind, write_atomic
 from ..errors import KinematicsError, OutputError, ProblemError
 from . import mjcf_dynamics as D
 from . import types as T
@@ -414,6 +414,9 @@ def write_mjcf(path, problem, functions, result: T.Result, pose: int = 0) -> Pat
     body = D.leg_body(problem.constraints, float(np.mean([leg.length for leg in model.legs])))
     source = f"problem {problem.name}, {which} design, pose {pose + 1}"  # a validated identifier: safe in a comment
     root = mjcf_tree(problem.name, model, problem.constraints.stroke, body, source)
+    kind = special_kind(path)  # again: the path may have changed during the analysis
+    if kind is not None:
+        raise OutputError(f"cannot write the MuJoCo model to {str(path)!r}: it is {kind}, not a regular file")
     try:
         return write_atomic(path, mjcf_text(root))
     except OSError as exc:

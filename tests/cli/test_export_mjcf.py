@@ -1,6 +1,8 @@
 """``pm-optimize --export-mjcf FILE.xml``: the file written, the design it holds, the exit codes."""
 
 import json
+import os
+import stat
 from pathlib import Path
 
 import mujoco
@@ -115,3 +117,74 @@ def test_bad_mjcf_targets(tmp_path, capsys, target, code, says):
     assert main([str(PAPER), "--analyze-only", "-o", str(tmp_path / "out"), "--export-mjcf", path]) == code
     err = capsys.readouterr().err
     assert says in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("kind", ["fifo", "link_to_device", "link_to_file", "dangling_link"])
+def test_a_path_that_is_not_a_regular_file_is_refused_even_with_force(tmp_path, capsys, kind):
+    """Issue 20: ``--export-mjcf /dev/null --force`` as root replaced the device node with a
+    regular file (the write renames a temp file over the path).  Only a regular file or a new
+    path is written; checked here on a fifo and links in a tmp folder, /dev untouched."""
+    target = tmp_path / "model.xml"
+    (tmp_path / "notes.xml").write_text("<my>notes</my>\n")
+    if kind == "fifo":
+        os.mkfifo(target)
+    else:
+        os.symlink({"link_to_device": "/dev/null", "link_to_file": tmp_path / "notes.xml"}.get(kind, "gone"), target)
+    args = [str(PAPER), "--analyze-only", "-o", str(tmp_path / "out"), "--no-plots", "--export-mjcf", str(target)]
+    assert main([*args, "--force"]) == 4
+    err = capsys.readouterr().err
+    assert "not a regular file" in err and "Traceback" not in err
+    assert ("a named pipe (fifo)" if kind == "fifo" else "a symbolic link") in err
+    assert stat.S_ISFIFO(os.lstat(target).st_mode) if kind == "fifo" else target.is_symlink()
+    assert (tmp_path / "notes.xml").read_text() == "<my>notes</my>\n"
+    assert not (tmp_path / "out" / "result.json").exists()  # refused before the analysis
+
+
+def test_special_kind_names_devices_without_touching_them():
+    from casadi_pm.atomic import special_kind
+
+    assert special_kind("/dev/null") == "a character device"  # only lstat: nothing is written to /dev
+    assert special_kind(ROOT / "README.md") is None and special_kind(ROOT / "no-such-file") is None
+
+
+def test_the_api_refuses_a_path_that_became_special_during_the_analysis(tmp_path, monkeypatch):
+    """The CLI checks before the analysis; the write checks again (the path may change meanwhile)."""
+    import casadi_pm
+    from casadi_pm.errors import OutputError
+    from casadi_pm.results import mjcf
+
+    problem = casadi_pm.load_problem(PAPER)
+    result = casadi_pm.analyze(problem)
+    target = tmp_path / "model.xml"
+    os.mkfifo(target)
+    with pytest.raises(OutputError, match="it is a named pipe"):
+        mjcf.write_mjcf(target, problem, _functions(problem), result)
+    assert stat.S_ISFIFO(os.lstat(target).st_mode)
+
+
+def _functions(problem):
+    from casadi_pm.model import ModelFunctions, build_model
+
+    return ModelFunctions(build_model(problem))
+
+
+@pytest.mark.parametrize("bad", ["x", 3, {"poses": []}])
+def test_export_mjcf_refuses_a_result_that_is_not_a_result(tmp_path, bad):
+    """Issue 20: ``export_mjcf(result="x")`` raised AttributeError."""
+    import casadi_pm
+    from casadi_pm.errors import ProblemError
+
+    problem = casadi_pm.load_problem(PAPER)
+    with pytest.raises(ProblemError, match=r"result: expected a casadi_pm Result \(from analyze or optimize\)"):
+        casadi_pm.export_mjcf(problem, tmp_path / "x.xml", result=bad)
+    assert not (tmp_path / "x.xml").exists()
+
+
+def test_export_mjcf_refuses_the_result_of_another_problem(tmp_path):
+    import casadi_pm
+    from casadi_pm.errors import ProblemError
+
+    problem = casadi_pm.load_problem(PAPER)
+    other = casadi_pm.analyze(casadi_pm.load_problem(ROOT / "tests" / "tiny_valid.yaml"))
+    with pytest.raises(ProblemError, match="is the result of problem"):
+        casadi_pm.export_mjcf(problem, tmp_path / "x.xml", result=other)

@@ -2,10 +2,15 @@
 
 MuJoCo is the oracle: its model of the design is loaded, its own constraint rows and site
 positions at the keyframe are read, and with the actuator lengths of a second pose set on
-its position actuators it is stepped until it settles; the platform it reaches is compared
-with our direct kinematics (continuation from the analysed configuration) at those
-lengths.  Two front ends: the paper's DH loops (with and without an offset between the
-prismatic DH variable and the leg length) and a UPS hexapod with strokes.
+its position actuators (a step) it is stepped for one simulated second; the platform's
+path is compared at every step with our direct kinematics (continuation from the analysed
+configuration) at those lengths: it must be there to 1e-6 of the machine's size well
+within the second, and the loops (MuJoCo's rod-tip and platform-joint sites) must stay
+closed to 1e-6 of the size all the way.  Two front ends: the paper's DH loops (with and
+without an offset between the prismatic DH variable and the leg length) and UPS hexapods
+with strokes and declared leg bodies, of three sizes: the workspace example (1 m base
+radius), an H-811-class one (70 mm base, 50 mm platform radius, 85 mm high, 8 mm leg
+capsules) and a big one (5 m base radius).
 
 ``mujoco`` is an optional extra that CI installs (``.[test,dev,mujoco]``): imported
 plainly, so a missing package fails here rather than skipping.
@@ -26,7 +31,8 @@ from casadi_pm.numeric.analysis import Analyzer
 ROOT = Path(__file__).resolve().parents[2]
 PAPER = ROOT / "problems" / "paper_example.yaml"
 HEXAPOD = ROOT / "problems" / "hexapod_workspace.yaml"
-SETTLE_STEPS = 8000  # 8 s of simulated time at 1 ms: settled to |qvel| < 1e-6 on every case
+SIMULATED = 1.0  # s of simulated time after the step
+SETTLE_BY = 0.5  # s: measured 0.26-0.27 s on every case (issue 20: was 1.2 s to over 300 s)
 
 
 @pytest.fixture(autouse=True)
@@ -56,7 +62,35 @@ def hexapod():
     return casadi_pm.load_problem(data, name="hexapod_two_poses")
 
 
-CASES = {"paper": paper, "paper_offset": lambda: paper(0.1), "hexapod": hexapod}
+def scaled_hexapod(base_radius, platform_radius, height, leg_radius, name):
+    """A UPS hexapod of the workspace example's layout at another size: two poses about
+    ``height``, strokes [height/2, 2 height], one capsule of ``leg_radius`` per leg."""
+    data = yaml.safe_load(HEXAPOD.read_text())
+    data.pop("workspace")
+    data["name"] = name
+    r = base_radius
+    data["design"]["platform_radius"] = {"initial": platform_radius, "lower": 0.3 * r, "upper": 0.8 * r}
+    data["hexapod"]["layout"]["base_radius"] = r
+    data["poses"] = [
+        {"point": [0.05 * r, -0.03 * r, height], "euler": [0.05, 0.02, -0.03]},
+        {"point": [-0.1 * r + 0.06 * height, 0.08 * r, 1.06 * height], "euler": [-0.1, 0.05, 0.04]},
+    ]
+    cons = data["constraints"]
+    cons.pop("joint_cones")
+    cons["interference"] = {"d_min": 0.05 * r}
+    cons["stroke"] = [[0.5 * height, 2 * height]] * 6
+    cons["leg_clearance"] = {"radius": leg_radius, "clearance": 0.0, "pairs": "all"}
+    return casadi_pm.load_problem(data, name=name)
+
+
+CASES = {
+    "paper": paper,
+    "paper_offset": lambda: paper(0.1),
+    "hexapod": hexapod,
+    "h811_class": lambda: scaled_hexapod(0.07, 0.05, 0.085, 0.008, "h811_class"),
+    "big_hexapod": lambda: scaled_hexapod(5.0, 3.0, 5.5, 0.1, "big_hexapod"),
+}
+KEYFRAME_CASES = ["paper", "paper_offset", "hexapod"]
 
 
 @pytest.fixture(scope="module")
@@ -93,7 +127,7 @@ def site_gaps(model, data, names) -> np.ndarray:
     )
 
 
-@pytest.mark.parametrize("case", sorted(CASES))
+@pytest.mark.parametrize("case", KEYFRAME_CASES)
 def test_keyframe_is_the_analysed_pose_and_closes_the_loops(exported, case):
     problem, result, model, _ = exported(case)
     mode = result.poses[0].initial.selected
@@ -121,8 +155,16 @@ def test_keyframe_is_the_analysed_pose_and_closes_the_loops(exported, case):
         assert abs(np.linalg.norm(tips[0] - base[0]) - slides[0] - 0.1) < 1e-12
 
 
+def machine_size(model, data, names) -> float:
+    """The mean leg length (joint centre to joint centre) at the keyframe, from MuJoCo's sites."""
+    return float(np.mean([np.linalg.norm(data.site(f"leg_{n}_tip").xpos - data.site(f"base_joint_{n}").xpos) for n in names]))
+
+
 @pytest.mark.parametrize("case", sorted(CASES))
-def test_mujoco_settles_on_our_direct_kinematics(exported, case):
+def test_a_step_settles_fast_on_our_direct_kinematics_with_the_loops_closed(exported, case):
+    """Issue 20: the step to another pose's actuator values settles on our direct kinematics'
+    pose to 1e-6 of the machine's size in well under a second of simulated time, and the
+    loops stay closed to 1e-6 of the size at every step of the motion, at any size."""
     problem, result, model, _ = exported(case)
     mode = result.poses[0].initial.selected
     analyzer = Analyzer(problem, codegen=False)
@@ -135,24 +177,74 @@ def test_mujoco_settles_on_our_direct_kinematics(exported, case):
         q2 = q + np.array([0.03, -0.02, 0.025, -0.01, 0.015, -0.03])
     conf = analyzer.kin.continuation(q2, p, theta, q)  # our FK, in the analysed assembly mode
     point, rotation = analyzer.kin.pose(conf.theta, conf.q, p)[:2]
-    assert np.abs(point - mode.platform_point).max() > 1e-2  # a pose worth moving to
 
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key("analysed").id)
+    mujoco.mj_forward(model, data)
+    names = m.actuator_names
+    size = machine_size(model, data, names)
+    assert np.linalg.norm(point - mode.platform_point) > 0.02 * size  # a pose worth moving to
+    tips = [model.site(f"leg_{n}_tip").id for n in names]
+    joints = [model.site(f"platform_joint_{n}").id for n in names]
+    platform = model.body("platform").id
     data.ctrl[:] = q2
-    for _ in range(SETTLE_STEPS):
+    steps = round(SIMULATED / model.opt.timestep)
+    pose_error, loop_error = np.empty(steps), np.empty(steps)
+    for i in range(steps):
         mujoco.mj_step(model, data)
-    err_p = np.linalg.norm(data.body("platform").xpos - point)
-    err_r = np.abs(data.body("platform").xmat.reshape(3, 3) - rotation).max()
-    violation = equality_violation(model, data)
-    slides = np.array([data.joint(n).qpos[0] for n in m.actuator_names])
+        # the platform's distance from our pose: its point, and its rotation error times the size
+        pose_error[i] = max(
+            np.linalg.norm(data.xpos[platform] - point),
+            size * np.abs(data.xmat[platform].reshape(3, 3) - rotation).max(),
+        )
+        loop_error[i] = np.linalg.norm(data.site_xpos[tips] - data.site_xpos[joints], axis=1).max()
+    far = np.nonzero(pose_error > 1e-6 * size)[0]
+    settled_at = (far[-1] + 1) * model.opt.timestep if far.size else 0.0
+    slides = np.array([data.joint(n).qpos[0] for n in names])
     print(
-        f"{case}: settled |dP| {err_p:.2e}, max |dR| {err_r:.2e}, violation {violation:.2e}, |qvel| "
-        f"{np.abs(data.qvel).max():.1e}"
+        f"{case}: size {size:.4g}, step {np.abs(q2 - q).max() / size:.3f} of it; within 1e-6 of the size after "
+        f"{settled_at:.3f} s; final error {pose_error[-1] / size:.1e}, max loop error {loop_error.max() / size:.1e} "
+        f"of the size; |qvel| {np.abs(data.qvel).max():.1e}"
     )
-    assert err_p < 1e-4 and err_r < 1e-4
-    assert violation < 1e-6 and np.abs(slides - q2).max() < 1e-6
-    assert np.abs(data.qvel).max() < 1e-6  # settled, not passing by
+    assert settled_at < SETTLE_BY
+    assert loop_error.max() < 1e-6 * size
+    assert equality_violation(model, data) < 1e-9 * size and np.abs(slides - q2).max() < 1e-9 * size
+    assert np.abs(data.qvel).max() < 1e-6 * size  # settled, not passing by
+
+
+def test_bodies_are_the_declared_leg_bodies_with_masses(tmp_path, exported):
+    """Issue 20: the legs are the capsules of constraints.leg_clearance (radius, or cylinder
+    and rod), not 2 % of the leg length; every moving body has the mass of its solid shape."""
+    from casadi_pm.results.mjcf_dynamics import DENSITY
+
+    problem, _, model, _ = exported("h811_class")
+    for name in problem.mechanism.actuators:
+        for part in ("cylinder", "rod"):
+            g = model.geom(f"leg_{name}_{part}")
+            assert g.type == mujoco.mjtGeom.mjGEOM_CAPSULE and g.size[0] == 0.008
+    # the platform: a disc of (joint circle + leg radius) and a leg diameter thick, solid aluminium
+    disc = model.geom("platform")
+    volume = np.pi * disc.size[0] ** 2 * 2 * disc.size[1]
+    assert disc.size[1] == 0.008 and abs(model.body("platform").mass - DENSITY * volume) < 1e-12 * DENSITY * volume
+    assert (model.body_mass[1:] > 0).all()
+
+    data = yaml.safe_load(HEXAPOD.read_text())
+    data.pop("workspace")
+    data["poses"] = [{"point": [0.05, -0.03, 1.1], "euler": [0.05, 0.02, -0.03]}]
+    data["constraints"]["leg_clearance"] = {
+        "cylinder": {"length": 0.7, "radius": 0.03},
+        "rod": {"radius": 0.015},
+        "clearance": 0.0,
+        "pairs": [[1, 2]],
+    }
+    split = casadi_pm.load_problem(data, name="split_legs")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("CASADI_PM_CODEGEN", "0")
+        split_model = mujoco.MjModel.from_xml_path(str(casadi_pm.export_mjcf(split, tmp_path / "split.xml")))
+    for name in split.mechanism.actuators:
+        cyl, rod = split_model.geom(f"leg_{name}_cylinder"), split_model.geom(f"leg_{name}_rod")
+        assert cyl.size[0] == 0.03 and abs(2 * cyl.size[1] - 0.7) < 1e-12  # capsule: radius, half length
+        assert rod.size[0] == 0.015
 
 
 def test_slides_carry_the_strokes(exported):
