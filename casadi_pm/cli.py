@@ -125,7 +125,7 @@ def _parser():
         action="store_true",
         help="let --export-c write into a non-empty folder casadi_pm did not write (files of the "
         "same name, e.g. Makefile, are replaced; nothing else is touched), and --export-mjcf replace "
-        "a file casadi_pm did not write",
+        "a regular file casadi_pm did not write (never a device, fifo or link)",
     )
     ap.add_argument(
         "--export-c",

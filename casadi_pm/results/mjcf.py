@@ -4,7 +4,7 @@ MuJoCo simulates trees of bodies; a parallel manipulator's closed chains become 
 plus equality constraints.  The model written here, for the selected assembly mode of one
 analysed pose of a design (the first pose by default):
 
-- ``base``: a static body (its geom a thin disc through the base joint centres), with a
+- ``base``: a static body (its geom a disc through the base joint centres), with a
   site ``base_joint_<q>`` at each base joint centre.
 - per leg ``<q>`` (the actuator's name): a body ``leg_<q>_cylinder`` at the base joint
   centre whose local z axis points along the leg (towards the platform joint centre),
@@ -16,7 +16,8 @@ analysed pose of a design (the first pose by default):
   the joint centres) is ``sign * q + offset``, as the export checks (below).  Its
   ``range`` is ``constraints.stroke`` when the problem gives one; without a stroke the
   slide is left unlimited (no range is invented).  The rod carries a site ``leg_<q>_tip``
-  at the platform joint centre.
+  at the platform joint centre.  Geoms ``leg_<q>_cylinder`` and ``leg_<q>_rod``: capsules
+  of the declared leg bodies (``constraints.leg_clearance``; :mod:`.mjcf_dynamics`).
 - ``platform``: a free body (``freejoint``) whose frame is the analysed platform point P
   with the platform's orientation R; sites ``platform_point`` (P) and
   ``platform_joint_<q>`` at ``R^T (c_k - P)``, the platform joint centres in that frame.
@@ -30,10 +31,14 @@ analysed pose of a design (the first pose by default):
   given), so ``data.ctrl`` takes actuator values in the units of q.
 - keyframe ``analysed``: ``qpos`` and ``ctrl`` of the analysed pose.
 
-Masses, gains and damping are placeholders: the problem has no inertia data; they are
-chosen so that, with the gravity off (``option gravity="0 0 0"``: the problem does not say
-which way is down), setting ``ctrl`` and stepping settles the platform on the pose of our
-direct kinematics.  Contacts are off (legs may cross the discs).
+The problem has no inertia data: masses are those of solid aluminium bodies of the shapes
+drawn, the servo gains, damping, timestep and equality solver settings are scaled to them
+(:mod:`.mjcf_dynamics`), so that with the gravity off (``option gravity="0 0 0"``: the
+problem does not say which way is down) setting ``ctrl`` to another pose's actuator values
+brings the platform to the pose of our direct kinematics within 1e-6 of the machine's
+size in 0.26-0.30 s of simulated time, with the loops closed to 6e-8 of the size
+throughout, measured at every size from 0.09 m to 6 m legs (tests/oracles/test_mjcf.py).
+Contacts are off (legs may cross the discs).
 
 Which mechanisms: those whose legs are straight lines from a base joint centre to a
 platform joint centre, with one actuator per leg equal to the leg length up to a sign

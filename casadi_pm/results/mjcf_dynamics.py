@@ -12,7 +12,7 @@ platform a disc through its joint centres, as thick as a leg body's diameter.  T
 timing below depends on none of those numbers: every gain is scaled by the masses.
 
 Servo (per slide, a ``position`` actuator plus the slide's damping): the actuator's
-reflected inertia (the slide's ``armature``, the motor and screw of a real leg) is
+reflected inertia (the slide's ``armature``: the motor and screw of a real leg) is
 :data:`ARMATURE_RATIO` times the largest inertia the platform and the legs put on one
 actuator at the analysed pose (the largest eigenvalue of ``J^T M J``, J = dX/dq, M the
 platform's 6x6 inertia about P plus each leg's mass at its tip), so every mode of the
@@ -20,16 +20,26 @@ coupled mechanism has an inertia within 1/ARMATURE_RATIO of the heaviest one, m.
 ``kp = m wn^2`` and the damping ``2 sqrt(kp m)``: critically damped at :data:`OMEGA_N`
 for the heaviest mode, over-damped by at most sqrt(1 + 1/ARMATURE_RATIO) for the others.
 A critically damped step leaves ``(1 + wn t) exp(-wn t)`` of itself: 1e-6 at wn t = 16.7,
-0.28 s at wn = 60 rad/s.  The passive joints get :data:`PASSIVE_DAMPING` of the servo's
-damping (times the squared leg length, as a torque): enough to stop a leg spinning about
-its own axis (a free motion of a ball joint at both ends), negligible for the platform.
+0.28 s at wn = 60 rad/s.  The passive joints are undamped (a leg with a ball joint at both
+ends may spin about its own axis; nothing excites it: |qvel| ends below 1e-11).
 
-Loop closure: MuJoCo's equality constraints are soft; a connect violated by r is pulled
-back with ``a = (1 - d) a0 - d (b v + k r)``, k = 1/(d^2 tc^2) (``solref="tc 1"``,
-``solimp`` d).  With d = 0.9999 (MuJoCo's largest) and tc = 2 timesteps (its smallest:
-smaller is clamped) the violation under an unconstrained acceleration a0 ~ wn^2 dq is
-about 1e-4 a0 tc^2 = 1e-4 wn^2 tc^2 dq, 1.4e-8 of dq at 0.5 ms; the Newton solver is
-given enough iterations and a tight tolerance to reach it.
+Loop closure: MuJoCo's equality constraints are soft: a connect violated by r is driven by
+``a = (1 - d) a0 - d (b v + k r)``, k = 1/(d^2 tc^2) (``solref="tc 1"``, ``solimp`` d),
+with the softness (1 - d)/d scaled by MuJoCo's estimate of the constraint's inverse inertia
+(large for light legs carrying a heavy platform).  Hence d = 0.9999 (MuJoCo's largest)
+and tc = 2 timesteps (its smallest; a smaller one is clamped), and the loop error is
+largest just after a step, when the acceleration is (proportional to the step and to tc^2).
+Measured on steps to another pose's actuator values of 1-15 % of the size (size = mean
+leg length; the four machines below): at 0.5 ms the loops opened by 1-9e-5 of the size with
+the implicitfast integrator, and about as much with Euler: both integrate the damping
+implicitly after the constraint forces were solved for, which breaks the loops.  RK4
+(explicit) at 0.2 ms: up to 2e-7; at :data:`TIMESTEP` = 0.1 ms: 3e-9 to 6e-8 (a step of
+50 % of the size: 4e-8), with the platform within 1e-6 of the size of our direct
+kinematics' pose after 0.26-0.30 s, alike on an H-811-class hexapod (0.09 m legs), the
+paper's example, the 1 m workspace hexapod and a 5 m one (tests/oracles/test_mjcf.py).
+The cost: 10,000 RK4 steps per simulated second, 2-4 s of wall time on a shared core.  The
+Newton solver converges in one iteration while no stroke limit is hit (the equality rows
+alone make a linear problem); its iteration limit and tolerance are a guard for the limits.
 """
 
 from __future__ import annotations

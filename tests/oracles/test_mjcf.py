@@ -157,7 +157,9 @@ def test_keyframe_is_the_analysed_pose_and_closes_the_loops(exported, case):
 
 def machine_size(model, data, names) -> float:
     """The mean leg length (joint centre to joint centre) at the keyframe, from MuJoCo's sites."""
-    return float(np.mean([np.linalg.norm(data.site(f"leg_{n}_tip").xpos - data.site(f"base_joint_{n}").xpos) for n in names]))
+    return float(
+        np.mean([np.linalg.norm(data.site(f"leg_{n}_tip").xpos - data.site(f"base_joint_{n}").xpos) for n in names])
+    )
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
@@ -174,7 +176,7 @@ def test_a_step_settles_fast_on_our_direct_kinematics_with_the_loops_closed(expo
     if len(result.poses) > 1:  # the actuator lengths of the second pose (solved by inverse kinematics)
         q2 = np.asarray(result.poses[1].q, float)
     else:
-        q2 = q + np.array([0.03, -0.02, 0.025, -0.01, 0.015, -0.03])
+        q2 = q + np.array([0.15, -0.1, 0.125, -0.05, 0.075, -0.15])  # up to 6 % of the size
     conf = analyzer.kin.continuation(q2, p, theta, q)  # our FK, in the analysed assembly mode
     point, rotation = analyzer.kin.pose(conf.theta, conf.q, p)[:2]
 
