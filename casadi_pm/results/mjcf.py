@@ -218,15 +218,6 @@ def frame_along(axis) -> np.ndarray:
     return np.column_stack([x, np.cross(z, x), z])
 
 
-def _disc(points) -> Tuple[np.ndarray, np.ndarray, float]:
-    """(centre, unit normal, radius) of the plane best fitting ``points``."""
-    pts = np.asarray(points, float)
-    centre = pts.mean(axis=0)
-    normal = np.linalg.svd(pts - centre)[2][-1]
-    radius = float(np.max(np.linalg.norm(pts - centre, axis=1)))
-    return centre, normal, radius
-
-
 def _num(x) -> str:
     """A number as MJCF text: the shortest decimal that reads back to the same double."""
     v = float(x)
@@ -235,6 +226,12 @@ def _num(x) -> str:
 
 def _vec(v) -> str:
     return " ".join(_num(x) for x in np.asarray(v, float).ravel())
+
+
+def _disc_geom(parent: ET.Element, name: str, disc: D.Disc, **attrs) -> None:
+    half = 0.5 * disc.thickness * disc.normal
+    ends = np.r_[disc.centre - half, disc.centre + half]
+    ET.SubElement(parent, "geom", name=name, type="cylinder", fromto=_vec(ends), size=_num(disc.radius), **attrs)
 
 
 # ----------------------------------------------------------------------------- the XML tree
@@ -276,22 +273,8 @@ def mjcf_tree(name: str, pose: Pose, stroke=None, body: Optional[D.LegBody] = No
     ET.SubElement(default, "equality", solref=loop, solimp=imp)
     world = ET.SubElement(root, "worldbody")
 
-    # the platform: a disc through its joint centres, as thick as a leg body's diameter
-    p_centre, p_normal, rp = _disc([leg.platform_local for leg in legs])
-    p_radius, p_thick = rp + r, 2 * r
-    p_mass = D.DENSITY * np.pi * p_radius**2 * p_thick
-    rot = pose.rotation
-    leg_masses = [sum(D.capsule_mass(*part) for part in body.segments(leg.length)) for leg in legs]
-    servo = D.servo(
-        pose.point,
-        [leg.tip for leg in legs],
-        [(leg.tip - leg.base) / leg.length for leg in legs],
-        [leg.sign for leg in legs],
-        p_mass,
-        pose.point + rot @ p_centre,
-        D.disc_inertia(p_mass, p_radius, p_thick, rot @ p_normal),
-        leg_masses,
-    )
+    platform_disc = D.fitted_disc([leg.platform_local for leg in legs], r)
+    servo = D.servo(pose, body, platform_disc)
     root.insert(
         2,
         ET.Comment(
@@ -302,11 +285,7 @@ def mjcf_tree(name: str, pose: Pose, stroke=None, body: Optional[D.LegBody] = No
     )
 
     base = ET.SubElement(world, "body", name="base")
-    centre, normal, rb = _disc([leg.base for leg in legs])
-    half = r * normal
-    ET.SubElement(
-        base, "geom", name="base", type="cylinder", fromto=_vec(np.r_[centre - half, centre + half]), size=_num(rb + r)
-    )
+    _disc_geom(base, "base", D.fitted_disc([leg.base for leg in legs], r))
     if stroke is None:
         base.append(ET.Comment(" no constraints.stroke in the problem: the slides are unlimited "))
     for k, leg in enumerate(legs):
@@ -353,17 +332,10 @@ def mjcf_tree(name: str, pose: Pose, stroke=None, body: Optional[D.LegBody] = No
         )
         ET.SubElement(rod, "site", name=f"leg_{leg.name}_tip", pos=_vec([0, 0, d]))
 
+    rot = pose.rotation
     plat = ET.SubElement(world, "body", name="platform", pos=_vec(pose.point), quat=_vec(quaternion(rot)))
     ET.SubElement(plat, "freejoint", name="platform")
-    ET.SubElement(
-        plat,
-        "geom",
-        name="platform",
-        type="cylinder",
-        fromto=_vec(np.r_[p_centre - 0.5 * p_thick * p_normal, p_centre + 0.5 * p_thick * p_normal]),
-        size=_num(p_radius),
-        rgba="0.3 0.5 0.8 1",
-    )
+    _disc_geom(plat, "platform", platform_disc, rgba="0.3 0.5 0.8 1")
     ET.SubElement(plat, "site", name="platform_point", pos="0 0 0")
     for leg in legs:
         ET.SubElement(plat, "site", name=f"platform_joint_{leg.name}", pos=_vec(leg.platform_local))

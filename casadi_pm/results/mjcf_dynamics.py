@@ -45,9 +45,11 @@ alone make a linear problem); its iteration limit and tolerance are a guard for 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional, Sequence
+from typing import Optional
 
 import numpy as np
+
+from ..errors import KinematicsError
 
 DENSITY = 2700.0  # solid aluminium, mass per cubic length unit (kg/m^3 in metres)
 OMEGA_N = 60.0  # rad/s: natural frequency of the heaviest servo mode (critically damped)
@@ -106,11 +108,35 @@ def capsule_mass(z0: float, z1: float, radius: float) -> float:
     return DENSITY * np.pi * radius**2 * (abs(z1 - z0) + 4.0 / 3.0 * radius)
 
 
-def disc_inertia(mass: float, radius: float, thickness: float, normal) -> np.ndarray:
-    """Inertia (3x3, about the centre) of a solid disc whose axis is the unit ``normal``."""
-    n = np.asarray(normal, float)
-    axial, transverse = 0.5 * mass * radius**2, mass * (3 * radius**2 + thickness**2) / 12.0
-    return transverse * np.eye(3) + (axial - transverse) * np.outer(n, n)
+@dataclass(frozen=True)
+class Disc:
+    """A solid disc (base or platform) in the frame of the points it was fitted to."""
+
+    centre: np.ndarray
+    normal: np.ndarray  # unit
+    radius: float
+    thickness: float
+
+    @property
+    def mass(self) -> float:
+        return DENSITY * np.pi * self.radius**2 * self.thickness
+
+    def inertia(self, rotation) -> np.ndarray:
+        """Inertia (3x3, about the centre) in the frame where the disc's frame has ``rotation``."""
+        n = np.asarray(rotation, float) @ self.normal
+        axial = 0.5 * self.mass * self.radius**2
+        transverse = self.mass * (3 * self.radius**2 + self.thickness**2) / 12.0
+        return transverse * np.eye(3) + (axial - transverse) * np.outer(n, n)
+
+
+def fitted_disc(points, leg_radius: float) -> Disc:
+    """The disc through ``points`` (best-fitting plane) reaching ``leg_radius`` beyond the
+    farthest, as thick as a leg body's diameter."""
+    pts = np.asarray(points, float)
+    centre = pts.mean(axis=0)
+    normal = np.linalg.svd(pts - centre)[2][-1]
+    radius = float(np.max(np.linalg.norm(pts - centre, axis=1)))
+    return Disc(centre, normal, radius + leg_radius, 2 * leg_radius)
 
 
 def _skew(v) -> np.ndarray:
@@ -126,33 +152,30 @@ class Servo:
     heaviest: float  # the largest mechanism inertia on one actuator (before the armature)
 
 
-def servo(
-    point,
-    tips: Sequence[np.ndarray],
-    axes: Sequence[np.ndarray],
-    signs: Sequence[float],
-    platform_mass: float,
-    platform_centre,
-    platform_inertia,
-    leg_masses: Sequence[float],
-) -> Servo:
-    """Gains of the slides (module docstring) from the analysed pose: platform point, the
-    platform joint centres ``tips`` (fixed frame), the unit leg ``axes`` and the signs of
-    ``q`` along them, the platform's mass, centre of mass and inertia about it (fixed
-    frame), each leg's mass."""
-    point = np.asarray(point, float)
+def servo(pose, body: LegBody, platform: Disc) -> Servo:
+    """Gains of the slides (module docstring) at the analysed ``pose`` (a
+    :class:`~casadi_pm.results.mjcf.Pose`: platform point and rotation, legs with their
+    joint centres and signs), for legs of ``body`` and the ``platform`` disc (platform frame)."""
+    point, rot = np.asarray(pose.point, float), np.asarray(pose.rotation, float)
 
-    def twist_to_velocity(x):  # velocity of the point x of the platform from (v_P, omega)
+    def twist_to_velocity(x):  # velocity of the platform's point x from its twist (v_P, omega)
         return np.hstack([np.eye(3), -_skew(np.asarray(x, float) - point)])
 
-    dq_dtwist = np.array([s * np.asarray(u, float) @ twist_to_velocity(t) for t, u, s in zip(tips, axes, signs)])
-    dtwist_dq = np.linalg.inv(dq_dtwist)
-    a_c = twist_to_velocity(platform_centre)
-    inertia6 = platform_mass * a_c.T @ a_c
-    inertia6[3:, 3:] += np.asarray(platform_inertia, float)
-    for t, m in zip(tips, leg_masses):  # each leg's mass at its tip: an upper bound of its share
-        a_t = twist_to_velocity(t)
-        inertia6 += m * a_t.T @ a_t
+    dq_dtwist = np.array(
+        [leg.sign * (leg.tip - leg.base) / leg.length @ twist_to_velocity(leg.tip) for leg in pose.legs]
+    )
+    try:
+        dtwist_dq = np.linalg.inv(dq_dtwist)
+    except np.linalg.LinAlgError:
+        raise KinematicsError(
+            "the analysed pose is singular (dq/dX has no inverse): no servo gains to export"
+        ) from None
+    a_c = twist_to_velocity(point + rot @ platform.centre)
+    inertia6 = platform.mass * a_c.T @ a_c
+    inertia6[3:, 3:] += platform.inertia(rot)
+    for leg in pose.legs:  # each leg's mass at its tip: an upper bound of its share
+        a_t = twist_to_velocity(leg.tip)
+        inertia6 += sum(capsule_mass(*part) for part in body.segments(leg.length)) * a_t.T @ a_t
     heaviest = float(np.max(np.linalg.eigvalsh(dtwist_dq.T @ inertia6 @ dtwist_dq)))
     armature = ARMATURE_RATIO * heaviest
     mass = armature + heaviest

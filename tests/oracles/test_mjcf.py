@@ -214,6 +214,54 @@ def test_a_step_settles_fast_on_our_direct_kinematics_with_the_loops_closed(expo
     assert np.abs(data.qvel).max() < 1e-6 * size  # settled, not passing by
 
 
+def constrained_slide_inertia(model, data) -> np.ndarray:
+    """The inertia the closed mechanism puts on the slides (6x6, armature included), from
+    MuJoCo's mass matrix and equality-constraint Jacobian at the keyframe: the loops' velocity
+    null space parameterised by the slide velocities (a UPS hexapod: no other free motion)."""
+    mujoco.mj_resetDataKeyframe(model, data, model.key("analysed").id)
+    mujoco.mj_forward(model, data)
+    jc = data.efc_J.reshape(data.nefc, model.nv)[data.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY]
+    mass = np.zeros((model.nv, model.nv))
+    for i in range(model.nv):
+        unit, column = np.eye(model.nv)[i].copy(), np.zeros(model.nv)
+        mujoco.mj_mulM(model, data, column, unit)
+        mass[:, i] = column
+    slides = np.nonzero(model.jnt_type[model.dof_jntid] == mujoco.mjtJoint.mjJNT_SLIDE)[0]
+    others = np.setdiff1d(np.arange(model.nv), slides)
+    null = np.zeros((model.nv, slides.size))
+    null[slides] = np.eye(slides.size)
+    null[others] = -np.linalg.solve(jc[:, others], jc[:, slides])
+    assert np.abs(jc @ null).max() < 1e-12
+    return null.T @ mass @ null
+
+
+@pytest.mark.parametrize("case", ["hexapod", "h811_class", "big_hexapod"])
+def test_every_servo_mode_is_critically_damped_at_the_chosen_frequency(exported, case):
+    """The gains are scaled to the machine: with MuJoCo's own constrained inertia of the
+    slides (not our estimate of it), every mode of kp, the damping and that inertia is
+    damped at 1 to 1.05 of critical and has a natural frequency of OMEGA_N to 1.05 OMEGA_N,
+    at every size."""
+    from casadi_pm.results.mjcf_dynamics import ARMATURE_RATIO, OMEGA_N
+
+    _, _, model, _ = exported(case)
+    inertia = constrained_slide_inertia(model, mujoco.MjData(model))
+    slides = model.jnt_type[model.dof_jntid] == mujoco.mjtJoint.mjJNT_SLIDE
+    kp, damping = model.actuator_gainprm[:, 0], model.dof_damping[slides]
+    armature = model.dof_armature[slides]
+    assert np.ptp(kp) == np.ptp(damping) == np.ptp(armature) == 0
+    modes = np.linalg.eigvalsh(inertia)
+    ratio = damping[0] / (2 * np.sqrt(kp[0] * modes))
+    omega = np.sqrt(kp[0] / modes)
+    mechanism = np.linalg.eigvalsh(inertia - np.diag(armature)).max()
+    print(
+        f"{case}: damping ratios {ratio.min():.4f}-{ratio.max():.4f}, natural frequencies {omega.min():.2f}-"
+        f"{omega.max():.2f} rad/s; armature / largest mechanism inertia {armature[0] / mechanism:.2f}"
+    )
+    assert ratio.min() > 1 - 1e-9 and ratio.max() < 1.05
+    assert omega.min() > OMEGA_N * (1 - 1e-9) and omega.max() < 1.05 * OMEGA_N
+    assert armature[0] / mechanism > ARMATURE_RATIO * (1 - 1e-9)  # our estimate bounds MuJoCo's from above
+
+
 def test_bodies_are_the_declared_leg_bodies_with_masses(tmp_path, exported):
     """Issue 20: the legs are the capsules of constraints.leg_clearance (radius, or cylinder
     and rod), not 2 % of the leg length; every moving body has the mass of its solid shape."""
