@@ -126,7 +126,7 @@ def _parser():
         help="replace files casadi_pm did not write: those of the same name in the output folder "
         "(e.g. your own report.md, refused otherwise with exit 4), let --export-c write into a non-empty "
         "folder (files of the same name, e.g. Makefile, are replaced; nothing else is touched), and "
-        "--export-mjcf replace its file",
+        "--export-mjcf replace a regular file casadi_pm did not write (never a device, fifo or link)",
     )
     ap.add_argument(
         "--export-c",

@@ -4,7 +4,7 @@ MuJoCo simulates trees of bodies; a parallel manipulator's closed chains become 
 plus equality constraints.  The model written here, for the selected assembly mode of one
 analysed pose of a design (the first pose by default):
 
-- ``base``: a static body (its geom a thin disc through the base joint centres), with a
+- ``base``: a static body (its geom a disc through the base joint centres), with a
   site ``base_joint_<q>`` at each base joint centre.
 - per leg ``<q>`` (the actuator's name): a body ``leg_<q>_cylinder`` at the base joint
   centre whose local z axis points along the leg (towards the platform joint centre),
@@ -16,7 +16,8 @@ analysed pose of a design (the first pose by default):
   the joint centres) is ``sign * q + offset``, as the export checks (below).  Its
   ``range`` is ``constraints.stroke`` when the problem gives one; without a stroke the
   slide is left unlimited (no range is invented).  The rod carries a site ``leg_<q>_tip``
-  at the platform joint centre.
+  at the platform joint centre.  Geoms ``leg_<q>_cylinder`` and ``leg_<q>_rod``: capsules
+  of the declared leg bodies (``constraints.leg_clearance``; :mod:`.mjcf_dynamics`).
 - ``platform``: a free body (``freejoint``) whose frame is the analysed platform point P
   with the platform's orientation R; sites ``platform_point`` (P) and
   ``platform_joint_<q>`` at ``R^T (c_k - P)``, the platform joint centres in that frame.
@@ -30,10 +31,14 @@ analysed pose of a design (the first pose by default):
   given), so ``data.ctrl`` takes actuator values in the units of q.
 - keyframe ``analysed``: ``qpos`` and ``ctrl`` of the analysed pose.
 
-Masses, gains and damping are placeholders: the problem has no inertia data; they are
-chosen so that, with the gravity off (``option gravity="0 0 0"``: the problem does not say
-which way is down), setting ``ctrl`` and stepping settles the platform on the pose of our
-direct kinematics.  Contacts are off (legs may cross the discs).
+The problem has no inertia data: masses are those of solid aluminium bodies of the shapes
+drawn, the servo gains, damping, timestep and equality solver settings are scaled to them
+(:mod:`.mjcf_dynamics`), so that with the gravity off (``option gravity="0 0 0"``: the
+problem does not say which way is down) setting ``ctrl`` to another pose's actuator values
+brings the platform to the pose of our direct kinematics within 1e-6 of the machine's
+size in 0.26-0.30 s of simulated time, with the loops closed to 6e-8 of the size
+throughout, measured at every size from 0.09 m to 6 m legs (tests/oracles/test_mjcf.py).
+Contacts are off (legs may cross the discs).
 
 Which mechanisms: those whose legs are straight lines from a base joint centre to a
 platform joint centre, with one actuator per leg equal to the leg length up to a sign
@@ -54,18 +59,13 @@ from typing import List, Optional, Tuple
 import casadi as ca
 import numpy as np
 
-from ..atomic import write_atomic
+from ..atomic import special_kind, write_atomic
 from ..errors import KinematicsError, OutputError, ProblemError
+from . import mjcf_dynamics as D
 from . import types as T
 
 KEYFRAME = "analysed"
 CHECK_TOL = 1e-8  # the derivative checks of the leg model (exact in exact arithmetic)
-PLATFORM_MASS = 1.0
-LEG_MASS = 0.05  # each of the cylinder and the rod
-KP = 2.0e4  # position actuators: force per unit of q error
-DAMPING = 40.0  # every leg joint; with the armature, settles the placeholder masses in ~0.5 s
-ARMATURE = 0.01
-TIMESTEP = 1e-3
 
 
 @dataclass(frozen=True)
@@ -218,15 +218,6 @@ def frame_along(axis) -> np.ndarray:
     return np.column_stack([x, np.cross(z, x), z])
 
 
-def _disc(points) -> Tuple[np.ndarray, np.ndarray, float]:
-    """(centre, unit normal, radius) of the plane best fitting ``points``."""
-    pts = np.asarray(points, float)
-    centre = pts.mean(axis=0)
-    normal = np.linalg.svd(pts - centre)[2][-1]
-    radius = float(np.max(np.linalg.norm(pts - centre, axis=1)))
-    return centre, normal, radius
-
-
 def _num(x) -> str:
     """A number as MJCF text: the shortest decimal that reads back to the same double."""
     v = float(x)
@@ -237,33 +228,64 @@ def _vec(v) -> str:
     return " ".join(_num(x) for x in np.asarray(v, float).ravel())
 
 
+def _disc_geom(parent: ET.Element, name: str, disc: D.Disc, **attrs) -> None:
+    half = 0.5 * disc.thickness * disc.normal
+    ends = np.r_[disc.centre - half, disc.centre + half]
+    ET.SubElement(parent, "geom", name=name, type="cylinder", fromto=_vec(ends), size=_num(disc.radius), **attrs)
+
+
 # ----------------------------------------------------------------------------- the XML tree
 
 
-def mjcf_tree(name: str, pose: Pose, stroke=None, radius: Optional[float] = None, source: str = "") -> ET.Element:
-    """The ``<mujoco>`` element of the model (layout in the module docstring)."""
+def mjcf_tree(name: str, pose: Pose, stroke=None, body: Optional[D.LegBody] = None, source: str = "") -> ET.Element:
+    """The ``<mujoco>`` element of the model (layout in the module docstring; inertia, gains
+    and solver settings in :mod:`.mjcf_dynamics`)."""
     legs = pose.legs
     size = float(np.mean([leg.length for leg in legs]))
-    r = radius if radius and radius > 0 else 0.02 * size
+    body = body or D.leg_body(None, size)
+    r = body.largest_radius
     root = ET.Element("mujoco", model=name)
     root.append(ET.Comment(f"{MARK[4:]}{source or name}; keyframe '{KEYFRAME}' is that pose "))
     root.append(
-        ET.Comment(" masses, gains and damping are placeholders (the problem has no inertia data); gravity is off ")
+        ET.Comment(
+            f" leg bodies: {body.source}; masses: solid bodies of density {D.DENSITY:g} per cubic length unit "
+            "(the problem has no inertia data); servo gains scaled to them (casadi_pm/results/mjcf_dynamics.py); "
+            "gravity is off "
+        )
     )
     ET.SubElement(root, "compiler", angle="radian", autolimits="true")
-    ET.SubElement(root, "option", gravity="0 0 0", timestep=_num(TIMESTEP), integrator="implicitfast")
+    option = ET.SubElement(
+        root,
+        "option",
+        gravity="0 0 0",
+        timestep=_num(D.TIMESTEP),
+        integrator=D.INTEGRATOR,
+        solver="Newton",
+        iterations=str(D.SOLVER_ITERATIONS),
+        tolerance=_num(D.SOLVER_TOLERANCE),
+    )
+    ET.SubElement(option, "flag", contact="disable")
     default = ET.SubElement(root, "default")
-    ET.SubElement(default, "geom", contype="0", conaffinity="0", rgba="0.6 0.6 0.7 1")
-    ET.SubElement(default, "joint", damping=_num(DAMPING), armature=_num(ARMATURE))
+    ET.SubElement(default, "geom", contype="0", conaffinity="0", density=_num(D.DENSITY), rgba="0.6 0.6 0.7 1")
     ET.SubElement(default, "site", size=_num(r), rgba="0.9 0.3 0.2 1")
+    loop = _vec([D.LOOP_TIMECONST, 1.0])
+    imp = _vec([D.LOOP_IMPEDANCE, D.LOOP_IMPEDANCE, 0.001, 0.5, 2])
+    ET.SubElement(default, "equality", solref=loop, solimp=imp)
     world = ET.SubElement(root, "worldbody")
 
-    base = ET.SubElement(world, "body", name="base")
-    centre, normal, rb = _disc([leg.base for leg in legs])
-    half = 0.5 * r * normal
-    ET.SubElement(
-        base, "geom", name="base", type="cylinder", fromto=_vec(np.r_[centre - half, centre + half]), size=_num(rb + r)
+    platform_disc = D.fitted_disc([leg.platform_local for leg in legs], r)
+    servo = D.servo(pose, body, platform_disc)
+    root.insert(
+        2,
+        ET.Comment(
+            f" servo: armature {_num(servo.armature)} = {D.ARMATURE_RATIO:g} x the largest inertia on one actuator "
+            f"({_num(servo.heaviest)}), kp {_num(servo.kp)}, damping {_num(servo.damping)}: critically damped at "
+            f"{D.OMEGA_N:g} rad/s "
+        ),
     )
+
+    base = ET.SubElement(world, "body", name="base")
+    _disc_geom(base, "base", D.fitted_disc([leg.base for leg in legs], r))
     if stroke is None:
         base.append(ET.Comment(" no constraints.stroke in the problem: the slides are unlimited "))
     for k, leg in enumerate(legs):
@@ -278,38 +300,42 @@ def mjcf_tree(name: str, pose: Pose, stroke=None, radius: Optional[float] = None
         else:
             ET.SubElement(cyl, "joint", name=f"leg_{leg.name}_ball", type="ball")
         d = leg.length
+        cyl_part, rod_part = body.segments(d)
         ET.SubElement(
-            cyl, "geom", type="cylinder", fromto=_vec([0, 0, 0, 0, 0, 0.55 * d]), size=_num(r), mass=_num(LEG_MASS)
+            cyl,
+            "geom",
+            name=f"leg_{leg.name}_cylinder",
+            type="capsule",
+            fromto=_vec([0, 0, cyl_part[0], 0, 0, cyl_part[1]]),
+            size=_num(cyl_part[2]),
         )
         rod = ET.SubElement(cyl, "body", name=f"leg_{leg.name}_rod")
-        slide = {"name": leg.name, "type": "slide", "axis": _vec([0, 0, leg.sign]), "ref": _num(leg.q)}
+        slide = {
+            "name": leg.name,
+            "type": "slide",
+            "axis": _vec([0, 0, leg.sign]),
+            "ref": _num(leg.q),
+            "armature": _num(servo.armature),
+            "damping": _num(servo.damping),
+        }
         if stroke is not None:
             slide["range"] = _vec(stroke[k])
         ET.SubElement(rod, "joint", slide)
         ET.SubElement(
             rod,
             "geom",
-            type="cylinder",
-            fromto=_vec([0, 0, 0.45 * d, 0, 0, d]),
-            size=_num(0.6 * r),
-            mass=_num(LEG_MASS),
+            name=f"leg_{leg.name}_rod",
+            type="capsule",
+            fromto=_vec([0, 0, rod_part[0], 0, 0, rod_part[1]]),
+            size=_num(rod_part[2]),
             rgba="0.8 0.8 0.8 1",
         )
         ET.SubElement(rod, "site", name=f"leg_{leg.name}_tip", pos=_vec([0, 0, d]))
 
-    plat = ET.SubElement(world, "body", name="platform", pos=_vec(pose.point), quat=_vec(quaternion(pose.rotation)))
+    rot = pose.rotation
+    plat = ET.SubElement(world, "body", name="platform", pos=_vec(pose.point), quat=_vec(quaternion(rot)))
     ET.SubElement(plat, "freejoint", name="platform")
-    centre, normal, rp = _disc([leg.platform_local for leg in legs])
-    ET.SubElement(
-        plat,
-        "geom",
-        name="platform",
-        type="cylinder",
-        fromto=_vec(np.r_[centre - 0.5 * r * normal, centre + 0.5 * r * normal]),
-        size=_num(rp + r),
-        mass=_num(PLATFORM_MASS),
-        rgba="0.3 0.5 0.8 1",
-    )
+    _disc_geom(plat, "platform", platform_disc, rgba="0.3 0.5 0.8 1")
     ET.SubElement(plat, "site", name="platform_point", pos="0 0 0")
     for leg in legs:
         ET.SubElement(plat, "site", name=f"platform_joint_{leg.name}", pos=_vec(leg.platform_local))
@@ -326,7 +352,7 @@ def mjcf_tree(name: str, pose: Pose, stroke=None, radius: Optional[float] = None
         )
     act = ET.SubElement(root, "actuator")
     for k, leg in enumerate(legs):
-        attrs = {"name": leg.name, "joint": leg.name, "kp": _num(KP)}
+        attrs = {"name": leg.name, "joint": leg.name, "kp": _num(servo.kp)}
         if stroke is not None:
             attrs["ctrlrange"] = _vec(stroke[k])
         ET.SubElement(act, "position", attrs)
@@ -362,10 +388,12 @@ def write_mjcf(path, problem, functions, result: T.Result, pose: int = 0) -> Pat
     mode, design, which = analysed_mode(result, pose)
     p = problem.design_vector(design)
     model = leg_model(problem, functions, mode, p)
-    inter = problem.constraints.interference
-    radius = 0.5 * inter.d_min if inter is not None and inter.d_min else None
+    body = D.leg_body(problem.constraints, float(np.mean([leg.length for leg in model.legs])))
     source = f"problem {problem.name}, {which} design, pose {pose + 1}"  # a validated identifier: safe in a comment
-    root = mjcf_tree(problem.name, model, problem.constraints.stroke, radius, source)
+    root = mjcf_tree(problem.name, model, problem.constraints.stroke, body, source)
+    kind = special_kind(path)  # again: the path may have changed during the analysis
+    if kind is not None:
+        raise OutputError(f"cannot write the MuJoCo model to {str(path)!r}: it is {kind}, not a regular file")
     try:
         return write_atomic(path, mjcf_text(root))
     except OSError as exc:
