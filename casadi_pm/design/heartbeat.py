@@ -1,9 +1,10 @@
 """A line of progress from inside IPOPT: nobody waits a minute without one.
 
 IPOPT runs inside one C call; its iteration callback sees every iterate, so the line can
-say where the solve is, not only that it still runs (a timer thread could tick, CasADi
-releases the GIL during the call, measured, but knows nothing of the iterate).
-:class:`Heartbeat` is that callback (a CasADi ``Callback``
+say where the solve is, not only that it still runs.  One iteration can itself take
+minutes (a 729-pose orientation workspace: no callback for 18 min at iteration 55 while
+MUMPS grew to 4 GB), so a watch thread (CasADi releases the GIL during the solve,
+measured) says so when no line came for an interval.  :class:`Heartbeat` is that callback (a CasADi ``Callback``
 named ``iteration_heartbeat``, given to ``nlpsol`` as ``iteration_callback``): at most one
 line per :data:`INTERVAL_S` (default 60 s; ``CASADI_PM_PROGRESS_INTERVAL`` overrides it,
 for tests and impatient designers) with the iteration, the elapsed time, the epigraph
@@ -14,6 +15,7 @@ objective t and the iterate's largest constraint violation, on stderr even under
 from __future__ import annotations
 
 import os
+import threading
 import time
 
 import casadi as ca
@@ -53,7 +55,36 @@ class Heartbeat(ca.Callback):
         self.start = self.last = time.monotonic()
         self.iteration = -1
         self.lines = 0
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._watch: threading.Thread | None = None
         self.construct("iteration_heartbeat", {})
+
+    def __enter__(self):
+        """Start the watch thread (a line when an iteration outlasts the interval)."""
+        if self.interval > 0:
+            self._watch = threading.Thread(target=self._watching, name="casadi_pm-heartbeat", daemon=True)
+            self._watch.start()
+        return self
+
+    def __exit__(self, *exc):
+        self._stop.set()
+        if self._watch is not None:
+            self._watch.join(timeout=5)
+        return False
+
+    def _watching(self):
+        while not self._stop.wait(self.interval / 4):
+            now = time.monotonic()
+            with self._lock:
+                if now - self.last < self.interval:
+                    continue
+                self.last = now
+                self.lines += 1
+            notice(
+                f"{self.label}: IPOPT still in iteration {self.iteration + 1}, {elapsed_text(now - self.start)} "
+                "(one iteration's linear algebra; the line above gave the last iterate)"
+            )
 
     def get_n_in(self):
         return ca.nlpsol_n_out()
@@ -80,12 +111,15 @@ class Heartbeat(ca.Callback):
     def eval(self, arg):
         self.iteration += 1
         now = time.monotonic()
-        if now - self.last >= self.interval:
-            self.last = now
+        with self._lock:
+            due = now - self.last >= self.interval
+            if due:
+                self.last = now
+                self.lines += 1
+        if due:
             g = np.asarray(arg[ca.nlpsol_out().index("g")], float).ravel()
             viol = max(float(np.max(self.lbg - g, initial=0)), float(np.max(g - self.ubg, initial=0)))
             t = float(arg[ca.nlpsol_out().index("f")])
-            self.lines += 1
             notice(
                 f"{self.label}: IPOPT iteration {self.iteration}, {elapsed_text(now - self.start)}, "
                 f"objective (epigraph t) {t:.7g}, max constraint violation {viol:.2e}"

@@ -290,7 +290,8 @@ class DesignNLP:
             )
         solver = ca.nlpsol(solver_name, "ipopt", {"x": self.x, "f": self.t, "g": self.g}, opts)
         tic = time.perf_counter()
-        res = solver(x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
+        with heartbeat:
+            res = solver(x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
         wall = time.perf_counter() - tic
         st = solver.stats()
         x = np.asarray(res["x"]).ravel()

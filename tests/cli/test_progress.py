@@ -42,3 +42,21 @@ def test_short_quiet_run_is_quiet_and_verbose_run_says_what_it_solves(tmp_path):
     run, result = _run(tmp_path)
     line = "casadi_pm: paper_example: solving the design NLP with IPOPT:"
     assert line in run.stderr and "1 pose(s)" in run.stderr
+
+
+def test_an_iteration_longer_than_the_interval_is_said_by_the_watch(capsys):
+    """No callback for longer than the interval (one iteration's linear algebra taking
+    minutes): the watch thread says the solve is still in that iteration."""
+    import time
+
+    from casadi_pm.design.heartbeat import Heartbeat
+
+    beat = Heartbeat(2, 1, [0.0], [1.0], "slow", interval=0.2)
+    with beat:
+        time.sleep(0.9)
+    err = capsys.readouterr().err
+    assert "casadi_pm: slow: IPOPT still in iteration 0" in err and beat.lines >= 2
+    with beat:  # stopped: nothing more once the solve returned
+        pass
+    time.sleep(0.3)
+    assert "still in" not in capsys.readouterr().err
