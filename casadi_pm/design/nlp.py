@@ -20,9 +20,11 @@ evaluating the block separately (benchmarks/run.py).
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 from dataclasses import dataclass
+from typing import Optional
 
 import casadi as ca
 import numpy as np
@@ -103,6 +105,7 @@ class DesignNLP:
         targets = ca.DM(np.array(self._target_vectors()).T)
         self.lbg, self.ubg = np.tile(block.lbg, K), np.tile(block.ubg, K)
         self.jac_g = self.hess_lag = None
+        self._g_function: Optional[ca.Function] = None  # g(x) alone, built on first use (max_violation)
         if self.assembled:
             ev, self.backend = self._evaluators(codegen)
             self.g = ca.vec(ev["pose_block"].map(K)(P, Z, T, targets))  # P and T broadcast to every pose
@@ -270,13 +273,7 @@ class DesignNLP:
         wall = time.perf_counter() - tic
         st = solver.stats()
         x = np.asarray(res["x"]).ravel()
-        gval = np.asarray(res["g"]).ravel()
-        viol = max(
-            float(np.max(np.maximum(self.lbg - gval, 0), initial=0)),
-            float(np.max(np.maximum(gval - self.ubg, 0), initial=0)),
-            float(np.max(np.maximum(self.lbx - x, 0), initial=0)),
-            float(np.max(np.maximum(x - self.ubx, 0), initial=0)),
-        )
+        viol = self.max_violation(x)
         lam_g, lam_x = np.asarray(res["lam_g"]).ravel(), np.asarray(res["lam_x"]).ravel()
         design, thetas, qs, t = self.unpack(x)
         it = st.get("iterations", {})
@@ -296,6 +293,23 @@ class DesignNLP:
             lam_g=lam_g,
             lam_x=lam_x,
             kkt_stationarity=self.stationarity(solver, x, lam_g, lam_x),
+        )
+
+    def max_violation(self, x) -> float:
+        """Largest violation of the constraints and bounds at ``x``, with g evaluated here.
+        Not IPOPT's returned g: after Invalid_Number_Detected it does not belong to the
+        returned x (issue 20: 0 reported above closure and pose rows violated by 0.09).
+        NaN when g is not finite at ``x`` (the violation is then unknown, not zero)."""
+        if self._g_function is None:
+            self._g_function = ca.Function("nlp_g_at_x", [self.x], [self.g])
+        g = np.asarray(self._g_function(x)).ravel()
+        if not np.all(np.isfinite(g)):
+            return math.nan
+        return max(
+            float(np.max(np.maximum(self.lbg - g, 0), initial=0)),
+            float(np.max(np.maximum(g - self.ubg, 0), initial=0)),
+            float(np.max(np.maximum(self.lbx - x, 0), initial=0)),
+            float(np.max(np.maximum(x - self.ubx, 0), initial=0)),
         )
 
     @staticmethod

@@ -138,12 +138,17 @@ class Analyzer:
         self.problem = problem
         self.model = model or build_model(problem)
         self.functions = ModelFunctions(self.model)
-        self.kin = Kinematics(self.functions, max_condition=problem.assembly.max_condition, codegen=codegen)
+        self.kin = Kinematics(
+            self.functions,
+            max_condition=problem.assembly.max_condition,
+            codegen=codegen,
+            platform_offset=problem.platform.point,
+        )
 
     # ----------------------------------------------------------------- modes
 
     def _same_pose(self, c1, c2, p):
-        return poses_match(self.kin.pose(c1.theta, c1.q, p)[:2], self.kin.pose(c2.theta, c2.q, p)[:2])
+        return poses_match(self.kin.placement(c1.theta, c1.q, p), self.kin.placement(c2.theta, c2.q, p))
 
     def _index_of(self, modes, conf, p):
         for i, c in enumerate(modes):
@@ -212,11 +217,12 @@ class Analyzer:
             legs = self.problem.mechanism.legs  # leg length = sign_k (q_k + offset_k)
             lengths = np.array([leg.sign * (qk + leg.offset) for leg, qk in zip(legs, q)])
 
-            def hexapod_guesses(points, rotations):
-                return [initial_guess(self.problem, pt, rot) for pt, rot in zip(points, rotations)]
-
             point = np.asarray(self.problem.platform.point, float)
-            return self._homotopy_modes(q, p, seed, base, plat_local, lengths, point, hexapod_guesses, {})
+
+            def hexapod_guesses(origins, rotations):
+                return [initial_guess(self.problem, o + rot @ point, rot) for o, rot in zip(origins, rotations)]
+
+            return self._homotopy_modes(q, p, seed, base, plat_local, lengths, hexapod_guesses, {})
         geo, why = self.distance_legs.geometry(p) if self.distance_legs is not None else (None, "")
         if geo is None:
             modes, stats = self.multistart_modes(q, p, seed)
@@ -224,22 +230,24 @@ class Analyzer:
         legs = self.distance_legs
         assert legs is not None  # a geometry came from it
 
-        def dh_guesses(points, rotations):
+        def dh_guesses(origins, rotations):
             closure = self.kin.evaluators["closure_newton"]
-            return legs.joint_values(closure, q, p, points, rotations, seed=seed)
+            return legs.joint_values(closure, q, p, origins, rotations, seed=seed)
 
         lengths = legs.lengths(geo, q, p)
         extra = {"distance_legs": geo.description}
-        return self._homotopy_modes(q, p, seed, geo.base, geo.platform, lengths, geo.point, dh_guesses, extra)
+        return self._homotopy_modes(q, p, seed, geo.base, geo.platform, lengths, dh_guesses, extra)
 
     @cached_property
     def distance_legs(self) -> Optional[DistanceLegs]:
         """Detection of distance-constraint legs for a DH-loop model (None for other front ends)."""
         return DistanceLegs(self.problem, self.model) if self.problem.model == "dh_loops" else None
 
-    def _homotopy_modes(self, q, p, seed, base, plat_local, lengths, point, guesses, extra):
-        """Modes from the homotopy on (base, platform, lengths); ``guesses(points, rotations)``
-        gives the model's unknowns near each real platform pose (None where it cannot)."""
+    def _homotopy_modes(self, q, p, seed, base, plat_local, lengths, guesses, extra):
+        """Modes from the homotopy on (base, platform, lengths); ``guesses(origins, rotations)``
+        gives the model's unknowns near each real platform frame (None where it cannot).
+        Everything here is the platform frame (its origin ``t``, rotation ``R``), never the
+        point P: P is where the error is measured and must not change which modes exist."""
         stats = {
             "method": "homotopy",
             **extra,
@@ -264,9 +272,8 @@ class Analyzer:
             certified=bool(res.certified),
             message=res.message,
         )
-        points = [t + rot @ point for t, rot in zip(res.t_real, res.R_real)]
         modes: list = []
-        for target, rot, theta0 in zip(points, res.R_real, guesses(points, res.R_real)):
+        for target, rot, theta0 in zip(res.t_real, res.R_real, guesses(res.t_real, res.R_real)):
             if theta0 is None:  # no joint values reach this pose: the model is not the distance problem here
                 stats["no_polish"] += 1
                 continue
@@ -278,7 +285,7 @@ class Analyzer:
             except AssemblyError:
                 stats["no_polish"] += 1
                 continue
-            if not poses_match(self.kin.pose(conf.theta, q, p)[:2], (target, rot), MAPPED_POSE_TOL):
+            if not poses_match(self.kin.placement(conf.theta, q, p), (target, rot), MAPPED_POSE_TOL):
                 stats["no_polish"] += 1  # Newton slid to another assembly: the map failed for this one
                 continue
             if not any(self._same_pose(conf, c, p) for c in modes):

@@ -58,6 +58,7 @@ import numpy as np
 
 from ..model import dh
 from ..spec.expr import resolve_all
+from .damped_step import damped_steps
 from .evaluate import NumericFunction
 
 N_LEGS = 6  # the homotopy is for 6-6 platforms
@@ -71,7 +72,7 @@ class LegGeometry:
 
     base: np.ndarray  # (6, 3) base joint centres b_k, fixed frame
     platform: np.ndarray  # (6, 3) platform joint centres c_k in the platform frame (origin o_P)
-    point: np.ndarray  # (3,) the platform point P in the platform frame
+    # no point P: P is where the error is measured, not part of the geometry (the modes do not depend on it)
     length_form: Tuple[int, ...]  # per leg: which |c - b| expression gives L_k(q)
     description: str
 
@@ -130,7 +131,7 @@ class DistanceLegs:
         # per leg: 2 base forms (6), 4 local platform forms (12), 4 distances (4)
         self._candidates = ca.Function("distance_leg_candidates", [m.theta, m.q, m.p], [ca.horzcat(*rows)])
         self._geometry_cache: dict = {}
-        self._build_pose_blocks()
+        self._build_pose_blocks(plat_frames[0][:, 0])
 
     # ------------------------------------------------------------------ detection
 
@@ -188,7 +189,6 @@ class DistanceLegs:
         geo = LegGeometry(
             base=base,
             platform=local,
-            point=np.asarray(self.problem.platform.point, float),
             length_form=tuple(forms),
             description="every leg joins a base point and a platform point at a distance set by its actuator",
         )
@@ -201,11 +201,14 @@ class DistanceLegs:
 
     # ------------------------------------------------------------------ pose -> joints
 
-    def _build_pose_blocks(self):
+    def _build_pose_blocks(self, frame_origin):
         m = self.model
-        target_p, target_r = ca.SX.sym("point", 3), ca.SX.sym("rotation", 3, 3)
+        target_p, target_r = ca.SX.sym("origin", 3), ca.SX.sym("rotation", 3, 3)
+        # the platform frame's origin, not the point P: P is only where the error is measured (a
+        # tool centre point), and P - P* = (o - o*) + (R - R*) X_P weighs the rotation rows by |X_P|,
+        # so with P 300 away from o the residual could not reach the 1e-20 a solved block needs (issue 20)
         # R - R* rather than a Gibbs vector: smooth for every start (a random start can be a half-turn away)
-        res = ca.vertcat(m.platform_point - target_p, ca.vec(m.platform_rotation - target_r))
+        res = ca.vertcat(frame_origin - target_p, ca.vec(m.platform_rotation - target_r))
         jac = ca.jacobian(res, m.theta)
         self._stage1 = ca.Function("platform_frame_residual", [m.theta, m.q, m.p, target_p, target_r], [res, jac])
         cols1 = sorted(set(jac.sparsity().get_col()))
@@ -245,16 +248,17 @@ class DistanceLegs:
             self._maps[(which, n)] = NumericFunction(fun.map(n))
         return self._maps[(which, n)]
 
-    def joint_values(self, closure_newton, q, p, points, rotations, starts=8, rounds=4, seed=0) -> list:
-        """Joint values assembling the model at actuators ``q`` with the platform at each
-        (``points[i]``, ``rotations[i]``) (block residuals below 1e-10), or None where some
-        block found no solution in ``rounds`` rounds of ``starts`` random starts.  All poses
-        run as one batch (one call per iteration); ``closure_newton`` is the model's
-        (F, F_theta) Function."""
+    def joint_values(self, closure_newton, q, p, origins, rotations, starts=8, rounds=4, seed=0) -> list:
+        """Joint values assembling the model at actuators ``q`` with the platform frame at each
+        (``origins[i]``, ``rotations[i]``) (the frame ``(o_P, R_P)`` the homotopy's ``t``, ``R``
+        describe, not the point P; block residuals below 1e-10), or None where some
+        block found no solution in ``rounds`` rounds of ``starts`` random starts.  ``q`` is
+        one actuator vector for every pose, or one row per pose.  All poses run as one batch
+        (one call per iteration); ``closure_newton`` is the model's (F, F_theta) Function."""
         m = self.model
         rng = np.random.default_rng(seed)
         n = m.n_unknowns
-        points = np.asarray(points, float).reshape(-1, 3)
+        points = np.asarray(origins, float).reshape(-1, 3)
         rotations = np.asarray(rotations, float).reshape(-1, 3, 3)
         n_poses = len(points)
         if n_poses == 0:
@@ -262,7 +266,8 @@ class DistanceLegs:
         ns = n_poses * starts
         owner = np.repeat(np.arange(n_poses), starts)  # column -> pose
         ranges = np.asarray(m.sample_ranges or [(-np.pi, np.pi)] * n, float)
-        qq = np.tile(np.asarray(q, float)[:, None], (1, ns))
+        q_rows = np.broadcast_to(np.asarray(q, float), (n_poses, m.n_actuators))
+        qq = np.ascontiguousarray(q_rows[owner].T)
         pp = np.tile(np.asarray(p, float)[:, None], (1, ns))
         pt = points[owner].T
         rr = np.concatenate(list(rotations[owner]), axis=1)  # (3, 3 ns): the mapped 3x3 input
@@ -333,11 +338,8 @@ def _block_lm(evaluate, x0, blocks, iterations=100, tol=1e-26, stop=None):
             a = np.where(active[b])[0]
             if a.size == 0:
                 continue
-            jb = j[np.ix_(a, rows, cols)]
-            jt = jb.transpose(0, 2, 1)
-            h = jt @ jb + lam[b, a, None, None] * np.eye(len(cols))
-            g = np.einsum("kij,kj->ki", jt, r[np.ix_(a, rows)])
-            cand[np.ix_(cols, a)] -= np.linalg.solve(h, g[..., None])[..., 0].T
+            # by SVD: the normal equations are singular to rounding where the Gibbs rows blow up
+            cand[np.ix_(cols, a)] += damped_steps(j[np.ix_(a, rows, cols)], r[np.ix_(a, rows)], lam[b, a]).T
         rc, jc = evaluate(cand)
         for b, (rows, cols) in enumerate(blocks):
             cc = np.sum(rc[:, rows] ** 2, axis=1)

@@ -17,6 +17,7 @@ from ..codegen.cache import compile_derived, describe_backend
 from ..errors import AssemblyError, SingularPoseError
 from ..model.functions import FK_NEWTON_STEPS, HOT, ModelFunctions
 from ..model.statics import driving_forces
+from .damped_step import damped_steps
 from .evaluate import NumericFunction
 
 
@@ -56,7 +57,7 @@ def wrap(angles, periodic=None):
 
 
 def poses_match(a, b, tol=1e-6):
-    """Same physical assembly: platform points and rotations ``(point, rotation)`` agree to ``tol``."""
+    """Same physical assembly: platform positions and rotations ``(point, rotation)`` agree to ``tol``."""
     return max(np.max(np.abs(a[0] - b[0])), np.max(np.abs(a[1] - b[1]))) < tol
 
 
@@ -70,10 +71,15 @@ class Kinematics:
     on CasADi's virtual machine.  ``backend`` says which.
     """
 
-    def __init__(self, functions: ModelFunctions, max_condition: float = 1e8, codegen: bool = True):
+    def __init__(
+        self, functions: ModelFunctions, max_condition: float = 1e8, codegen: bool = True, platform_offset=None
+    ):
         self.functions = functions
         self.model = functions.model
         self.max_condition = max_condition
+        # X_P, the point P in the platform frame: modes are told apart by the platform frame
+        # (see placement), which P does not move
+        self.platform_offset = np.zeros(3) if platform_offset is None else np.asarray(platform_offset, float)
         self.codegen = codegen  # run the hot Functions as generated C where a compiler is found
         self._newton_maps = {}
         self._batch_maps: dict = {}  # name -> (batch size, mapped NumericFunction), see _batch_map
@@ -115,6 +121,14 @@ class Kinematics:
         """(point (3,), rotation (3, 3), euler (3,), base centres (m, 3), platform centres (m, 3))."""
         point, rot, eul, base, plat = self.num["platform_pose"](theta, q, p)
         return point.ravel(), rot, eul.ravel(), base, plat
+
+    def placement(self, theta, q, p):
+        """(origin (3,), rotation (3, 3)) of the platform frame: the assembly, whatever P is.
+        Comparing P itself would scale the rotation's rounding and Newton error by |X_P|
+        (issue 20: modes lost or doubled once P is far from the frame); P - R X_P with the
+        same R cancels that error and leaves a rounding of eps |X_P| only."""
+        point, rot = self.pose(theta, q, p)[:2]
+        return point - rot @ self.platform_offset, rot
 
     def jacobian(self, theta, q, p):
         """6 x m matrix d(X, Y, Z, phi, psi, theta)/dq at a solved configuration."""
@@ -219,7 +233,7 @@ class Kinematics:
         polished by Newton, checked (residual, 4x4 loops, regularity) and deduplicated by
         platform pose: several joint-angle sets describe the same physical assembly
         (each spherical joint has two angle triples for one orientation), so two solutions
-        are the same mode when their platform points and rotations agree to ``pose_tol``.
+        are the same mode when their platform frames (:meth:`placement`) agree to ``pose_tol``.
         Returns (modes, stats); modes are sorted by how often they were reached.
         """
         rng = np.random.default_rng(seed)
@@ -241,11 +255,9 @@ class Kinematics:
             active = np.where((cost > 1e-24) & (lam < 1e8))[0]
             if active.size == 0:
                 break
-            jt = jac[active].transpose(0, 2, 1)
-            h = jt @ jac[active] + lam[active, None, None] * np.eye(n)
-            g = np.einsum("kij,kj->ki", jt, f[active])
             cand = th.copy()
-            cand[:, active] += -np.linalg.solve(h, g[..., None])[..., 0].T
+            # by SVD: the normal equations are singular to rounding where the Gibbs rows blow up
+            cand[:, active] += damped_steps(jac[active], f[active], lam[active]).T
             fc, jc = fmap(cand, qq, pp)
             fc = fc.T
             jc = jc.reshape(n, starts, n).transpose(1, 0, 2)
@@ -261,8 +273,8 @@ class Kinematics:
         # coarse dedupe by platform pose before polishing: polish one start per cluster
         clusters = []
         for k in candidates:
-            point, rot = self.pose(th[:, k], q, p)[:2]
-            key = np.concatenate([point, rot.ravel()])
+            origin, rot = self.placement(th[:, k], q, p)
+            key = np.concatenate([origin, rot.ravel()])
             for c in clusters:
                 if np.max(np.abs(c[0] - key)) < 1e-3:
                     c[1].append(k)
@@ -279,7 +291,7 @@ class Kinematics:
             except AssemblyError:
                 rejected["no_polish"] += 1
                 continue
-            pose = self.pose(conf.theta, q, p)[:2]
+            pose = self.placement(conf.theta, q, p)
             for i, (_, other) in enumerate(modes):
                 if poses_match(pose, other, pose_tol):
                     hits[i] += len(members)
