@@ -59,3 +59,17 @@ def semi_regular_hexapod(**sections):
     }
     data.update(sections)
     return data
+
+
+def paper_centres(a, alpha_16, alpha_1_12):
+    """Joint centres of the paper's legs from the closed forms in problems/paper_example.yaml's
+    header (base frame 1; platform frame o7), not from the DH chains."""
+    b = np.array([0, alpha_1_12, 2 * np.pi / 3, alpha_1_12 + 2 * np.pi / 3, 4 * np.pi / 3, alpha_1_12 + 4 * np.pi / 3])
+    offset = np.array([0, a, 0, a, 0, a])  # a_1,12 = a_3,12 = a_5,12, the others zero
+    base = np.column_stack([-offset, np.sin(b), np.cos(b)])
+    c = (
+        np.array([0, alpha_16, -2 * np.pi / 3, alpha_16 - 2 * np.pi / 3, -4 * np.pi / 3, alpha_16 - 4 * np.pi / 3])
+        - alpha_16
+    )
+    plat = 0.5 * np.column_stack([np.zeros(6), np.sin(c), -np.cos(c)])
+    return base, plat

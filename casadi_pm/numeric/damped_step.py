@@ -11,7 +11,10 @@ Singular matrix`` (issue 20: one pose in 40 around the paper's q ended the analy
 exit 70).  Through the thin SVD ``J = U S V^T`` the same step is
 ``dx = -V diag(s / (s^2 + lam)) U^T r``: for ``lam > 0`` each factor is at most
 ``1 / (2 sqrt(lam))``, so it is finite for any finite ``J``, rank-deficient or not, and
-the normal matrix (whose condition is the square of ``J``'s) is never formed.
+the normal matrix (whose condition is the square of ``J``'s) is never formed.  Singular
+values at the rounding level of the largest (below ``max(m, n) eps s_max``, lstsq's rule)
+are dropped: they are noise, and a damping smaller than their square would turn them
+into steps of size ``1 / s``.
 A problem whose ``J`` or ``r`` is not finite gets no step (zero): the caller rejects
 it like any step that does not decrease the cost, which raises its damping.
 """
@@ -32,7 +35,10 @@ def damped_steps(jac, res, lam):
     if not finite.any():
         return out
     u, s, vt = np.linalg.svd(jac[finite], full_matrices=False)
-    gain = s / (s * s + np.asarray(lam, float)[finite, None])
+    # singular values at the rounding level of the largest are noise, not directions: with a
+    # damping below their square they would give steps of 1 / s (lstsq's rcond rule drops them)
+    noise = max(jac.shape[1:]) * np.finfo(float).eps * s[:, :1]
+    gain = np.where(s > noise, s / (s * s + np.asarray(lam, float)[finite, None]), 0.0)
     coeff = gain * np.einsum("kmp,km->kp", u, res[finite])
     out[finite] = -np.einsum("kpn,kp->kn", vt, coeff)
     return out

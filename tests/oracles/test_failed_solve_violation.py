@@ -1,0 +1,73 @@
+"""Issue 20: a failed solve's message gave "IPOPT did not converge (status
+Invalid_Number_Detected, max constraint violation 0.00e+00)" above a list of closure and
+pose constraints violated by up to 0.09 (an 8-pose hexapod workspace, strokes [1.1, 1.45]):
+IPOPT's returned g after Invalid_Number_Detected is not the g of the returned x.  The
+number must be the violation of the iterate reported, here recomputed in plain NumPy
+from that iterate (leg lengths of the semi-regular layout, platform point, strokes)."""
+
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from casadi_pm.results import report
+from casadi_pm.spec import problem_from_dict
+from support import solve
+
+ROOT = Path(__file__).resolve().parents[2]
+STROKE = (1.1, 1.45)
+# the semi-regular layout of problems/hexapod_workspace.yaml (its header): base pairs about
+# 0/120/240 deg, platform pairs about 60/180/300 deg; per leg (centre deg, side) on each circle
+BASE_PAIRS = [(0, -1), (0, 1), (120, -1), (120, 1), (240, -1), (240, 1)]
+PLATFORM_PAIRS = [(-60, 1), (60, -1), (60, 1), (180, -1), (180, 1), (300, -1)]
+
+
+def circle(radius, spacing, pairs):
+    ang = np.array([math.radians(c) + side * spacing / 2 for c, side in pairs])
+    return radius * np.column_stack([np.cos(ang), np.sin(ang), np.zeros(6)])
+
+
+def rotation_zyx(yaw, pitch, roll):
+    cz, sz, cy, sy, cx, sx = np.cos(yaw), np.sin(yaw), np.cos(pitch), np.sin(pitch), np.cos(roll), np.sin(roll)
+    rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
+    ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
+    rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
+    return rz @ ry @ rx
+
+
+@pytest.fixture(scope="module")
+def failed_solve():
+    data = yaml.safe_load((ROOT / "problems" / "hexapod_workspace.yaml").read_text())
+    data["name"] = "hexapod_workspace_8"
+    data["workspace"]["grid"] = {"x": [-0.2, 0.2, 2], "y": [-0.2, 0.2, 2], "z": [1.0, 1.3, 2]}
+    data["constraints"]["stroke"] = [list(STROKE)] * 6
+    problem = problem_from_dict(data)
+    result, outcome = solve(problem)
+    return problem, result, outcome
+
+
+def test_the_reported_violation_is_the_returned_iterates(failed_solve):
+    problem, result, outcome = failed_solve
+    sol = outcome.solution
+    assert not sol.success  # the case of the report: IPOPT stops without converging
+    radius, base_spacing, platform_spacing = sol.design
+    base = circle(1.0, base_spacing, BASE_PAIRS)
+    plat = circle(radius, platform_spacing, PLATFORM_PAIRS)
+    worst = 0.0
+    for theta, q, pose in zip(sol.thetas, sol.qs, problem.poses):
+        theta, q = np.asarray(theta, float).ravel(), np.asarray(q, float).ravel()
+        t, rot = theta[:3], rotation_zyx(*theta[3:])
+        closure = np.linalg.norm(t + plat @ rot.T - base, axis=1) - q  # UPS: q_k is the length of leg k
+        off_target = t - np.asarray(pose.point)  # P is the platform centre
+        stroke = np.maximum(np.maximum(STROKE[0] - q, q - STROKE[1]), 0)
+        worst = max(worst, np.max(np.abs(closure)), np.max(np.abs(off_target)), np.max(stroke))
+    assert worst > 1e-3  # the iterate is infeasible, as the list of violated constraints says
+    assert result.solver.max_constraint_violation == pytest.approx(worst, rel=1e-9)
+    listed = result.diagnostics.last_iterate_violations
+    assert max(abs(v.value - v.limit) for v in listed if v.kind in ("closure", "pose")) == pytest.approx(worst, rel=1e-9)
+    head = next(line for line in report.warnings(result) if "IPOPT did not converge" in line)
+    printed = float(re.search(r"max constraint violation ([-+.\deE]+)\)", head).group(1))
+    assert printed == float(f"{worst:.2e}")
