@@ -21,7 +21,14 @@ from casadi_pm.numeric.distance_legs import _block_lm
 from support import paper_centres
 
 # the pose of issue 20 (within +-0.08 of the paper's q) whose analysis raised LinAlgError with seed 1
-ISSUE_Q = [2.1541816214958773, -2.347485662864875, -2.472165506919528, -2.545246175640035, -2.5838484208959525, -2.638227974171144]
+ISSUE_Q = [
+    2.1541816214958773,
+    -2.347485662864875,
+    -2.472165506919528,
+    -2.545246175640035,
+    -2.5838484208959525,
+    -2.638227974171144,
+]
 
 
 def rodrigues(w):

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 import yaml
 
+from casadi_pm.numeric.analysis import Analyzer
 from casadi_pm.results import report
 from casadi_pm.spec import problem_from_dict
 from support import solve
@@ -45,7 +46,8 @@ def failed_solve():
     data["workspace"]["grid"] = {"x": [-0.2, 0.2, 2], "y": [-0.2, 0.2, 2], "z": [1.0, 1.3, 2]}
     data["constraints"]["stroke"] = [list(STROKE)] * 6
     problem = problem_from_dict(data)
-    result, outcome = solve(problem)
+    # the virtual machine: no C to compile for one solve (9 s here, same iterates and status)
+    result, outcome = solve(problem, analyzer=Analyzer(problem, codegen=False))
     return problem, result, outcome
 
 
@@ -67,7 +69,8 @@ def test_the_reported_violation_is_the_returned_iterates(failed_solve):
     assert worst > 1e-3  # the iterate is infeasible, as the list of violated constraints says
     assert result.solver.max_constraint_violation == pytest.approx(worst, rel=1e-9)
     listed = result.diagnostics.last_iterate_violations
-    assert max(abs(v.value - v.limit) for v in listed if v.kind in ("closure", "pose")) == pytest.approx(worst, rel=1e-9)
+    listed_worst = max(abs(v.value - v.limit) for v in listed if v.kind in ("closure", "pose"))
+    assert listed_worst == pytest.approx(worst, rel=1e-9)
     head = next(line for line in report.warnings(result) if "IPOPT did not converge" in line)
     printed = float(re.search(r"max constraint violation ([-+.\deE]+)\)", head).group(1))
     assert printed == float(f"{worst:.2e}")
