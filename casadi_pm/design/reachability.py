@@ -143,6 +143,7 @@ def check_reachable(problem) -> Reachability:
     fn = leg_actuators(problem).map(n)
     feasible = None
     start_q = None
+    best, best_excess = designs[0], np.inf
     for i, d in enumerate(designs):
         q = np.asarray(fn(d, points, rots), float)
         outside = (q < lo - tol) | (q > hi + tol) | ~np.isfinite(q)
@@ -153,6 +154,14 @@ def check_reachable(problem) -> Reachability:
         elif not outside.any():
             feasible = d
             break
+        excess = _largest_excess(q, lo, hi)
+        if excess < best_excess:
+            best, best_excess = d, excess
+    least = None
+    if feasible is None:  # the samples missed it, or there is none: minimise the largest excess from the best
+        least, least_excess = _least_excess_design(problem, fn, points, rots, lo, hi, best)
+        if least_excess <= float(np.max(tol)):
+            feasible = least
     shortfalls = [
         LegShortfall(
             problem.actuators[k],
@@ -167,12 +176,51 @@ def check_reachable(problem) -> Reachability:
         len(designs), shortfalls, None if feasible is None else dict(zip(problem.design_names, feasible.tolist()))
     )
     if feasible is None:
+        values = ", ".join(f"{k} = {v:.6g}" for k, v in zip(problem.design_names, least))
         raise ProblemError(
             "constraints.stroke",
             "no design reaches the workspace within the strokes: at the start "
             + "; ".join(s.text() for s in shortfalls)
             + f"; none of the {len(designs)} designs checked (the start, the design box's corners and random points "
-            "inside it) keeps every leg in its stroke at every pose. Lower or shrink the workspace, or widen "
-            "constraints.stroke or the design bounds",
+            f"inside it) keeps every leg in its stroke at every pose, and the design minimising the largest excess "
+            f"over the box (from the best of them) still leaves a leg {least_excess:.6g} beyond its stroke "
+            f"({values}; a local minimum: evidence, not a proof). Lower or shrink the workspace, or widen "
+            "constraints.stroke, or start from a design you know reaches it",
         )
     return report
+
+
+def _largest_excess(q, lo, hi) -> float:
+    """How far the worst actuator value lies beyond its stroke (<= 0: all inside)."""
+    if not np.all(np.isfinite(q)):
+        return np.inf
+    return float(np.max(np.maximum(lo - q, q - hi)))
+
+
+def _least_excess_design(problem, fn, points, rots, lo, hi, start):
+    """The feasibility phase: min s over the design box s.t. lo - s <= q_k(p, pose) <= hi + s
+    at every pose, from ``start`` (closed-form q: one small IPOPT solve, no pose unknowns).
+    Returns (design, its largest excess, recomputed)."""
+    nd = len(problem.design)
+    x = ca.MX.sym("x", nd + 1)
+    q = fn(x[:nd], ca.DM(points), ca.DM(rots))
+    n = points.shape[1]
+    width = ca.repmat(ca.DM(hi - lo), 1, n)  # rows in widths of each stroke: legs of any size weigh alike
+    above = (q - ca.repmat(ca.DM(hi), 1, n)) / width - x[nd]
+    below = (ca.repmat(ca.DM(lo), 1, n) - q) / width - x[nd]
+    g = ca.vertcat(ca.vec(above), ca.vec(below))
+    lbx = [d.lower for d in problem.design] + [-np.inf]
+    ubx = [d.upper for d in problem.design] + [np.inf]
+    opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 200}
+    solver = ca.nlpsol("stroke_feasibility", "ipopt", {"x": x, "f": x[nd], "g": g}, opts)
+    s0 = _largest_excess(np.asarray(fn(start, points, rots), float), lo, hi)
+    q0 = np.asarray(fn(start, points, rots), float)
+    s_start = float(np.max(np.maximum(lo - q0, q0 - hi) / (hi - lo))) if np.isfinite(s0) else 1.0
+    res = solver(x0=np.append(start, s_start), lbx=lbx, ubx=ubx, ubg=0)
+    design = np.clip(
+        np.asarray(res["x"]).ravel()[:nd], [d.lower for d in problem.design], [d.upper for d in problem.design]
+    )
+    excess = _largest_excess(np.asarray(fn(design, points, rots), float), lo, hi)
+    if excess > s0:  # IPOPT made it worse (or failed): keep the sampled best
+        return np.asarray(start, float), s0
+    return design, excess

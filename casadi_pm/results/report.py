@@ -350,7 +350,11 @@ def render(result: Result, plots=()) -> str:
     kind = "optimisation report" if result.optimized else "analysis report (initial design, not optimised)"
     lines = [f"# {result.problem}: {kind}", ""]
     if result.units_note:
-        lines += [f"Units: {result.units_note}; result.json holds angles in radians.", ""]
+        lines += [
+            f"Units: {result.units_note}. Design values are as the file writes them; result.json holds the "
+            "platform's Euler angles and the joint values in radians.",
+            "",
+        ]
     warn = warnings(result)
     lines += ["## Warnings and diagnostics", ""]
     lines += warn or [

@@ -448,8 +448,9 @@ class Result(Record):
     diagnostics: Optional[Diagnostics] = _omit_none()
     search: Optional[Record] = _omit_none()  # casadi_pm.search.aggregate.SearchSummary of a global search
     units: str = "m"  # the length unit of the problem file (``units.length``), for every label
-    angle_units: str = "rad"  # how the file wrote its angles (``units.angle``); result.json holds radians
-    units_note: str = ""  # "lengths in mm, angles in deg (units: in the problem file)" for the report
+    angle_units: str = "rad"  # the unit the FILE writes angles in (``units.angle``): design values use it;
+    # the Euler angles and joint values in result.json are radians whatever it says
+    units_note: str = ""  # "lengths in mm (units.length), angles in deg (units.angle)" for the report
     schema_version: int = SCHEMA_VERSION
 
     def to_dict(self) -> dict:

@@ -25,6 +25,7 @@ from ..errors import ExpressionError, ProblemError
 from .expr import resolve_all
 from .schema import CirclePoint
 from .tolerances import classes_of
+from .units import MAX_RADIAN_EULER
 
 MAX_LENGTH = 1e9
 MAX_ANGLE = 1e3  # rad
@@ -133,6 +134,14 @@ def check(problem) -> None:
                     continue  # at a bound, or a value of the configuration (1/t1 at t1 = 0): not a constant
                 raise
             limit = MAX_ANGLE if kind == "angle" else MAX_LENGTH
+            if path.endswith("_spacing") and not problem.units.degrees and MAX_RADIAN_EULER < abs(v) <= 360:
+                # a joint pair's spacing is below 2 pi/3 on a real layout: 50 "rad" is 50 deg;
+                # beyond a full turn in degrees it is just out of range (below)
+                raise ProblemError(
+                    path,
+                    f"{e.text!r} is {v:g} rad{_context(e, env, problem, where)}, beyond 2 pi; it looks like degrees: "
+                    "write it in radians or declare units: {angle: deg}",
+                )
             if not abs(v) <= limit:
                 kind_ = "an angle (rad)" if kind == "angle" else "a length"
                 _refuse(path, kind_, v, repr(e.text), _context(e, env, problem, where))

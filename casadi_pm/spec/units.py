@@ -45,16 +45,19 @@ class Units:
 
     length: str = "m"
     angle: str = "rad"
-    given: bool = False  # False: the defaults, not written in the file (the report says so)
+    given: tuple = ()  # the keys the file wrote (the others are defaults; the report says which)
 
     @property
     def degrees(self) -> bool:
         return self.angle == "deg"
 
     def describe(self) -> str:
-        """``lengths in mm, angles in deg (units: in the problem file)``."""
-        where = "units: in the problem file" if self.given else "the defaults; set units: in the problem file"
-        return f"lengths in {self.length}, angles in {self.angle} ({where})"
+        """``lengths in mm (units.length), angles in rad (the default)``."""
+
+        def source(key):
+            return f"units.{key}" if key in self.given else "the default"
+
+        return f"lengths in {self.length} ({source('length')}), angles in {self.angle} ({source('angle')})"
 
 
 RADIAN_METRES = Units()  # the defaults, for readers called without a problem's units
@@ -77,7 +80,7 @@ def units(node, model: str) -> Units:
             "angle: deg applies to platform poses and the hexapod layout; the DH loops' theta and alpha "
             "fields are in radians (write them with pi), so a dh_loops problem keeps angle: rad",
         )
-    return Units(length, angle, given=True)
+    return Units(length, angle, given=tuple(k for k in ("length", "angle") if k in node))
 
 
 def euler_angles(values: tuple, path: str, unit: Units) -> tuple:

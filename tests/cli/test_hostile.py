@@ -143,12 +143,13 @@ def test_max_iter_0_evaluates_the_start_and_says_why_it_stopped(tmp_path, capsys
 
 def test_wall_time_limit_stops_an_infeasible_solve_and_says_so_under_quiet(tmp_path, capsys):
     """Stroke limits [1.2, 1.2001] made IPOPT run 11 minutes before declaring infeasibility,
-    silently with --quiet; solver.max_wall_time stops it and stderr says what stopped it."""
+    silently with --quiet (those strokes are now refused before the solve, so an impossible leg
+    distance stands in for them); solver.max_wall_time stops it and stderr says what stopped it."""
     path = tmp_path / "narrow.yaml"
     path.write_text(
         f"extends: {HEXAPOD}\n"
         "workspace: {grid: {x: [-0.2, 0.2, 2], y: [-0.2, 0.2, 2], z: [1.0, 1.3, 2]}, euler: [0, 0, 0]}\n"
-        "constraints:\n  stroke: " + str([[1.2, 1.2001]] * 6) + "\n  interference: {d_min: 0.05}\n"
+        "constraints:\n  leg_clearance: {radius: 0.6, clearance: 0.01, pairs: all}\n"  # legs too fat to pass
         "assembly: {starts: 20}\nsolver: {max_wall_time: 0.2}\n"
     )
     t0 = time.perf_counter()

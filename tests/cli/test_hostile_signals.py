@@ -131,7 +131,7 @@ def test_ctrl_c_while_ipopt_iterates(tmp_path):
     problem.write_text(
         f"extends: {HEXAPOD}\n"
         "workspace: {grid: {x: [-0.2, 0.2, 2], y: [-0.2, 0.2, 2], z: [1.0, 1.3, 2]}, euler: [0, 0, 0]}\n"
-        "constraints:\n  stroke: " + str([[1.2, 1.2001]] * 6) + "\n  interference: {d_min: 0.05}\n"
+        "constraints:\n  leg_clearance: {radius: 0.6, clearance: 0.01, pairs: all}\n"  # legs too fat to pass
         "assembly: {starts: 20}\nsolver: {max_wall_time: 120, print_level: 5}\n"
     )
     proc = subprocess.Popen(

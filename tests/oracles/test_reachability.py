@@ -122,3 +122,21 @@ def test_start_outside_its_strokes_is_said_before_the_solve(capsys):
     # and the start does not: the NumPy legs of the file's design leave the stroke
     q0 = [_numpy_legs(1.0, 0.6, 0.6, 0.6, pose.point, np.eye(3)) for pose in problem.poses]
     assert max(map(max, q0)) > 1.42
+
+
+def test_feasibility_phase_finds_what_the_samples_miss(monkeypatch):
+    """Only the infeasible start sampled: the phase (min of the largest stroke excess over the
+    box) still finds a design that keeps every leg in its stroke (checked in NumPy), so the
+    problem is not refused (a designer's box where 1.4 % of the designs reach was refused)."""
+    from casadi_pm.design import reachability
+
+    data = _shipped(x=[-0.2, 0.2, 2], y=[-0.2, 0.2, 2], z=[1.0, 1.3, 2])
+    data["constraints"]["stroke"] = [[0.9, 1.42]] * 6
+    problem = problem_from_dict(data)
+    monkeypatch.setattr(reachability, "candidate_designs", lambda problem, n: np.array([problem.design_initial]))
+    report = check_reachable(problem)
+    assert not report.ok and report.feasible_design is not None
+    d = report.feasible_design
+    for pose in problem.poses:
+        q = _numpy_legs(1.0, d["platform_radius"], d["base_spacing"], d["platform_spacing"], pose.point, np.eye(3))
+        assert np.all((q >= 0.9 - 1e-9) & (q <= 1.42 + 1e-9))

@@ -104,9 +104,19 @@ def test_length_unit_labels_report_and_result():
     result = build.analysis_result(problem, an, an.analyze_design(p), p)
     plain = result.to_dict()
     assert plain["units"] == "mm" and plain["angle_units"] == "deg"
-    assert "Units: lengths in mm, angles in deg (units: in the problem file)" in report.render(result)
-    default = problem_from_dict(semi_regular_hexapod(poses=[{"point": [0, 0, 1.1]}]))
-    assert default.units.describe().startswith("lengths in m, angles in rad (the defaults")
+    assert "Units: lengths in mm (units.length), angles in deg (units.angle)." in report.render(result)
+    default = problem_from_dict(semi_regular_hexapod(poses=[{"point": [0, 0, 1.1]}], units={"length": "mm"}))
+    assert default.units.describe() == "lengths in mm (units.length), angles in rad (the default)"
+
+
+def test_layout_spacing_in_degrees_without_units_is_refused():
+    """A spacing design variable whose bounds read as degrees (8 .. 100) in a radian file."""
+    data = semi_regular_hexapod(poses=[{"point": [0, 0, 1.1]}])
+    data["design"]["s"] = {"initial": 50, "lower": 8, "upper": 100}
+    data["hexapod"]["layout"]["base_spacing"] = "s"
+    with pytest.raises(ProblemError) as err:
+        problem_from_dict(data)
+    assert err.value.path == "hexapod.layout.base_spacing" and "looks like degrees" in err.value.message
 
 
 def test_cli_refuses_degrees_before_any_numerics(tmp_path):
