@@ -14,17 +14,8 @@ Layers, one way: ``spec`` (problem files) -> ``model`` (symbolic CasADi) -> ``nu
 export) -> ``results`` (typed result, report, plots) -> ``api`` -> ``cli``.
 """
 
-from .api import (
-    analyze,
-    calibrate,
-    default_outdir,
-    export,
-    export_mjcf,
-    jacobian_at,
-    load_problem,
-    optimize,
-    select_calibration_poses,
-)
+from typing import TYPE_CHECKING
+
 from .errors import (
     AssemblyError,
     CompilerError,
@@ -35,8 +26,48 @@ from .errors import (
     SetupError,
     SingularPoseError,
 )
-from .results.types import Result
-from .spec.schema import Problem
+
+if TYPE_CHECKING:
+    from .api import (
+        analyze,
+        calibrate,
+        default_outdir,
+        export,
+        export_mjcf,
+        jacobian_at,
+        load_problem,
+        optimize,
+        select_calibration_poses,
+    )
+    from .results.types import Result
+    from .spec.schema import Problem
+
+# The API (NumPy, CasADi, SciPy) is imported on first use, not by ``import casadi_pm``: the
+# command line installs its Ctrl-C handling before those imports (casadi_pm/startup.py)
+_LAZY = {
+    "analyze": "api",
+    "calibrate": "api",
+    "default_outdir": "api",
+    "export": "api",
+    "export_mjcf": "api",
+    "jacobian_at": "api",
+    "load_problem": "api",
+    "optimize": "api",
+    "select_calibration_poses": "api",
+    "Result": "results.types",
+    "Problem": "spec.schema",
+}
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        import importlib
+
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __version__ = "0.2.0"
 __all__ = [

@@ -13,6 +13,11 @@ the measurements cannot identify is said on stderr as warnings, whatever the out
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # python -m casadi_pm.calibrate_cli: a Ctrl-C during the imports below ends quietly
+    from casadi_pm.startup import install
+
+    install("pm-calibrate")
+
 import argparse
 import math
 import sys

@@ -17,6 +17,11 @@ reported as such, after the result files were written.
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # python -m casadi_pm.cli: a Ctrl-C during the imports below ends quietly
+    from casadi_pm.startup import install
+
+    install("pm-optimize")
+
 import argparse
 import os
 import sys
@@ -320,6 +325,13 @@ def run(args, out=None) -> int:
             file=out,
         )
         out.flush()
+        if result.search.incomplete:  # the engine failed: what was found is written, the search is not done
+            print(
+                f"pm-optimize: error: search incomplete: {result.search.incomplete}; the finished tasks' "
+                f"results were written to {outdir}",
+                file=sys.stderr,
+            )
+            return EXIT_ENVIRONMENT
         if result.converged:
             return EXIT_SOLVED
         print(
@@ -395,7 +407,14 @@ def main(argv=None) -> int:
 def run_guarded(prog, run_fn, args, input_kind, report_with) -> int:
     """``run_fn(args)`` with every failure turned into one line on stderr and its exit code
     (the table in README.md); shared by ``pm-optimize`` and ``pm-calibrate``."""
+    from .startup import run_phase
+
     single_threaded_blas()
+    with run_phase():
+        return _run_reported(prog, run_fn, args, input_kind, report_with)
+
+
+def _run_reported(prog, run_fn, args, input_kind, report_with) -> int:
     try:
         return run_fn(args)
     except StdoutError as exc:  # the results were written; only the summary was lost

@@ -8,18 +8,25 @@ process analyses and solves; when the result is known each PNG is drawn in a wor
 while the main process writes view.html, result.json and report.md: the figures then
 take the longest of them, not their sum.
 
-The workers ignore SIGINT (a Ctrl-C is the main process's to handle: it stops the pool)
-and draw into the staging folder of the output set, so a figure still lands with the
-others or not at all.  An error in a worker is raised again in the main process.  Where
+The workers ignore SIGINT (a Ctrl-C is the main process's to handle: it stops the pool),
+die with the main process however it ends (``PR_SET_PDEATHSIG`` on Linux, a thread
+watching the parent's pid elsewhere) and do not hold its standard output and error (a
+caller reading them to the end would wait for orphaned workers), and draw into the
+staging folder of the output set, so a figure still lands with the others or not at all.
+An error in a worker is raised again in the main process.  Where
 processes cannot be forked (no ``fork`` start method) or ``CASADI_PM_FIGURE_WORKERS=0``,
 the figures are drawn in the main process, one after the other.
 """
 
 from __future__ import annotations
 
+import ctypes
 import multiprocessing
 import os
 import signal
+import sys
+import threading
+import time
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from typing import Callable, List, Optional
@@ -30,8 +37,46 @@ WORKERS = 2  # designs.png (the 3D panels) and the rest: the two longest jobs si
 ENV = "CASADI_PM_FIGURE_WORKERS"
 
 
-def _worker_start() -> None:
+PR_SET_PDEATHSIG = 1  # linux/prctl.h
+PARENT_POLL_S = 0.5
+
+
+def _die_with_parent(parent: int) -> None:
+    """This worker ends when ``parent`` does: the kernel sends SIGKILL on Linux; elsewhere a
+    daemon thread polls the parent's pid."""
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            if libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) == 0:
+                if os.getppid() != parent:  # the parent died before the call: nobody would signal us
+                    os._exit(0)
+                return
+        except (OSError, AttributeError):  # no prctl: the thread below
+            pass
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_POLL_S)
+        os._exit(0)
+
+    threading.Thread(target=watch, name="casadi_pm-parent-watch", daemon=True).start()
+
+
+def _detach_standard_streams() -> None:
+    """stdout and stderr to /dev/null: a worker writes its figures and reports through the pool."""
+    try:
+        fd = os.open(os.devnull, os.O_WRONLY)
+        for target in (1, 2):
+            os.dup2(fd, target)
+        os.close(fd)
+    except OSError:  # only a courtesy to the caller: the worker works without it
+        pass
+
+
+def _worker_start(parent: int) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _die_with_parent(parent)
+    _detach_standard_streams()
     # the import is the point: done while the main process still solves
     import io
 
@@ -78,7 +123,10 @@ class FigurePool:
             # fork: the workers start in milliseconds and inherit the imported package;
             # nothing in this process runs threads of its own yet when they are made
             self._executor = ProcessPoolExecutor(
-                max_workers=n, mp_context=multiprocessing.get_context("fork"), initializer=_worker_start
+                max_workers=n,
+                mp_context=multiprocessing.get_context("fork"),
+                initializer=_worker_start,
+                initargs=(os.getpid(),),
             )
             for _ in range(n):
                 self._pending.append(self._executor.submit(_warm))

@@ -60,6 +60,9 @@ class SearchSummary(Record):
     # with way_in: one record per start without assembly, solved from its least-squares configuration;
     # success = it reached a design that assembles (kept out of the optima: its mode is not enumerated)
     way_in: Optional[List[TaskRecord]] = field(default=None, metadata={"omit_none": True})
+    # why the engine stopped before every task finished (a lost scheduler, tasks Dask gave up on);
+    # the counts and optima then cover the tasks finished until then only
+    incomplete: Optional[str] = field(default=None, metadata={"omit_none": True})
 
 
 def cluster_optima(problem, tasks: List[TaskRecord], design_tol=DESIGN_TOL, objective_tol=OBJECTIVE_TOL):
@@ -124,6 +127,8 @@ def render_markdown(summary: SearchSummary, problem_name: str, top: int = 10) ->
         f"Final design: {s.final}.",
         "",
     ]
+    if s.incomplete:
+        lines[2:2] = [f"**Incomplete search**: {s.incomplete}.", ""]
     if s.optima:
         names = list(s.optima[0].design)
         lines += [
@@ -237,5 +242,7 @@ def summary_lines(summary, top: int = 5) -> List[str]:
         design = ", ".join(f"{k} {v:.6g}" for k, v in o.design.items())
         lines.append(f"  #{o.rank} objective {o.objective:.7g} reached by {o.tasks} tasks: {design}")
     lines.append(f"final design: {s.final}")
+    if s.incomplete:
+        lines.append(f"search incomplete: {s.incomplete}")
     lines += [f"note: {n}" for n in s.notes]
     return lines

@@ -20,8 +20,11 @@ from .tasks import analyzer_for, initial_poses
 
 
 def settings(problem, starts=None, seed=None, modes_per_start=None, workers=None):
-    """The search settings: arguments first, then the problem's ``search:`` section, then defaults."""
+    """The search settings: arguments first, then the problem's ``search:`` section, then
+    defaults; every value checked here, before any start design is made, with the caps of
+    the problem file (``search.starts`` at most :data:`~.spec.sections.MAX_SEARCH_STARTS`)."""
     from ..spec.schema import Search
+    from ..spec.sections import MAX_SEARCH_STARTS
 
     base = problem.search or Search()
     out = {
@@ -40,6 +43,8 @@ def settings(problem, starts=None, seed=None, modes_per_start=None, workers=None
                 f"expected a {'non-negative' if key == 'seed' else 'positive'} integer, found {v!r:.60}",
             )
         out[key] = int(v)
+    if out["starts"] is not None and out["starts"] > MAX_SEARCH_STARTS:
+        raise ProblemError("search.starts", f"expected at most {MAX_SEARCH_STARTS} starts, found {out['starts']}")
     return out
 
 
@@ -94,6 +99,7 @@ def run_search(
         tasks=tasks,
         notes=list(run.notes),
         way_in=ways if way_in else None,
+        incomplete=run.incomplete,
     )
     return summary, best
 

@@ -8,12 +8,24 @@ returned sorted by (start, mode), so the outcome does not depend on the worker c
 Arguments carry the parsed problem itself (never a path); each worker builds or loads
 its compiled libraries itself.  Dask resubmits a task whose worker died (``retries``
 also covers a raised exception, though tasks record their errors instead of raising).
+
+A task Dask gives up on (its workers kept dying) or a lost scheduler ends the run with
+``EngineRun.incomplete`` saying why: the tasks finished until then are kept, the others
+are not counted as failed solves.  A wait of :data:`STALL_REPORT_S` without a finished
+task is reported (with the scheduler's worker count), and a cluster without workers for
+:data:`NO_WORKERS_GIVE_UP_S` ends the run as incomplete.  Local workers never start
+more processes than this machine has cores (:func:`available_cores`), and they leave a
+Ctrl-C to this process (which stops them), so it does not print a traceback from each.
 """
 
 from __future__ import annotations
 
+import contextlib
+import logging
 import os
+import signal
 import sys
+import threading
 import time
 from dataclasses import dataclass, field
 from typing import Callable, List, Optional
@@ -22,6 +34,9 @@ from ..errors import ProblemError, SetupError
 from .tasks import StartPlan, TaskRecord, plan_start, run_task, run_way_in
 
 RETRIES = 3
+STALL_REPORT_S = 30.0  # a wait this long without a finished task is reported, and again every as long
+NO_WORKERS_GIVE_UP_S = 300.0  # a cluster without any worker this long: the run stops, incomplete
+POLL_S = 0.1
 
 
 @dataclass
@@ -32,10 +47,19 @@ class EngineRun:
     workers: int
     wall_s: float
     notes: List[str] = field(default_factory=list)
+    incomplete: Optional[str] = None  # why the engine stopped before every task finished
+
+
+def available_cores() -> int:
+    """The cores this process may run on (its CPU affinity where the OS tells it)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # not Linux
+        return max(1, os.cpu_count() or 1)
 
 
 def default_workers() -> int:
-    return max(1, os.cpu_count() or 1)
+    return available_cores()
 
 
 def progress_printer(stream=None) -> Callable[[str], None]:
@@ -72,37 +96,85 @@ def run_tasks(
     t0 = time.perf_counter()
     if scheduler is None and workers is not None and int(workers) < 1:
         raise ProblemError("search.workers", f"expected a positive integer, found {workers}")
+    notes: List[str] = []
+    if scheduler is None and workers is not None and int(workers) > available_cores():
+        # more single-threaded processes than cores only share the cores (and memory): capped
+        notes.append(f"{int(workers)} workers asked for, {available_cores()} started (the cores of this machine)")
+        say(f"search: {notes[-1]}")
+        workers = available_cores()
     if scheduler is None and (workers or default_workers()) == 1:
         plans, tasks = _run_in_process(problem, designs, modes_per_start, max_iter, say, way_in)
-        return EngineRun(plans, tasks, "in-process (no Dask)", 1, time.perf_counter() - t0)
+        return EngineRun(plans, tasks, "in-process (no Dask)", 1, time.perf_counter() - t0, notes)
     try:
         from distributed import Client, LocalCluster
     except ImportError as exc:  # pragma: no cover - a dependency of the package
         raise SetupError(
             f"the search needs Dask distributed ({exc}); pip install 'dask[distributed]' or use --workers 1"
         ) from None
-    cluster = None
-    if scheduler is not None:
-        try:
-            client = Client(scheduler, timeout="20s")
-        except Exception as exc:  # OSError, TimeoutError, ValueError for a malformed address
-            raise SetupError(f"cannot connect to the Dask scheduler at {scheduler}: {exc}") from None
-        engine = f"Dask scheduler {scheduler}"
-    else:
-        n = int(workers or default_workers())
-        cluster = LocalCluster(
-            n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None, silence_logs=40
-        )
-        client = Client(cluster)
-        engine = f"Dask LocalCluster ({n} single-threaded worker processes)"
+    cluster = client = None
+    interrupted = False
     try:
+        if scheduler is not None:
+            try:
+                client = Client(scheduler, timeout="20s")
+            except Exception as exc:  # OSError, TimeoutError, ValueError for a malformed address
+                raise SetupError(f"cannot connect to the Dask scheduler at {scheduler}: {exc}") from None
+            engine = f"Dask scheduler {scheduler}"
+        else:
+            n = int(workers or default_workers())
+            with _sigint_blocked():  # the cluster's threads and worker processes inherit the blocked signal
+                cluster = LocalCluster(
+                    n_workers=n,
+                    threads_per_worker=1,
+                    processes=True,
+                    host="127.0.0.1",
+                    dashboard_address=None,
+                    silence_logs=40,
+                )
+                client = Client(cluster)
+            engine = f"Dask LocalCluster ({n} single-threaded worker processes)"
         n_workers = len(client.scheduler_info().get("workers", {}))
-        plans, tasks = _run_dask(client, problem, designs, modes_per_start, max_iter, say, way_in)
+        plans, tasks, incomplete = _run_dask(client, problem, designs, modes_per_start, max_iter, say, way_in)
+    except KeyboardInterrupt:
+        interrupted = True
+        raise
     finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
-    return EngineRun(plans, tasks, engine, n_workers, time.perf_counter() - t0)
+        # an interrupted cluster's shutdown, or a client's whose scheduler is gone, only logs
+        # errors about connections nobody needs to read
+        with _dask_logs_silenced(interrupted or (client is not None and client.status != "running")):
+            if client is not None:
+                client.close()
+            if cluster is not None:
+                cluster.close()
+    return EngineRun(plans, tasks, engine, n_workers, time.perf_counter() - t0, notes, incomplete)
+
+
+@contextlib.contextmanager
+def _dask_logs_silenced(silenced: bool):
+    loggers = [logging.getLogger(name) for name in ("distributed", "tornado", "asyncio")] if silenced else []
+    levels = [lg.level for lg in loggers]
+    for lg in loggers:
+        lg.setLevel(logging.CRITICAL + 1)
+    try:
+        yield
+    finally:
+        for lg, level in zip(loggers, levels):
+            lg.setLevel(level)
+
+
+@contextlib.contextmanager
+def _sigint_blocked():
+    """SIGINT blocked in this thread while a LocalCluster starts: its event-loop thread and
+    the worker processes it spawns (fork then exec keep the signal mask) never see a Ctrl-C
+    sent to the terminal's process group; this process gets it when the block ends."""
+    if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
 def _run_in_process(problem, designs, modes_per_start, max_iter, say, way_in=False):
@@ -132,73 +204,98 @@ def _sorted(tasks):
 
 
 def _run_dask(client, problem, designs, modes_per_start, max_iter, say, way_in=False):
+    """(plans, tasks, incomplete): ``incomplete`` None, or why the engine stopped early."""
     from distributed import as_completed
 
     kinds = {}
     pending = as_completed()
-    for i, design in enumerate(designs):
+
+    def submit(fn, kind, i, mode, key, *args):
         fut = client.submit(
-            plan_start,
-            problem,
-            i,
-            list(map(float, design)),
-            modes_per_start,
-            pure=False,
-            retries=RETRIES,
-            key=f"plan-start-{i}-{os.getpid()}-{time.monotonic_ns()}",
+            fn, problem, i, *args, pure=False, retries=RETRIES, key=f"{key}-{os.getpid()}-{time.monotonic_ns()}"
         )
-        kinds[fut.key] = ("plan", i, None)
+        kinds[fut.key] = (kind, i, mode)
         pending.add(fut)
+
+    for i, design in enumerate(designs):
+        submit(plan_start, "plan", i, None, f"plan-start-{i}", list(map(float, design)), modes_per_start)
     plans, tasks, named = [], [], {}
-    for fut in pending:
-        kind, i, mode = kinds.pop(fut.key)
+    watch = _Watch(client, say)
+    incomplete = None
+    while incomplete is None and not pending.is_empty():
+        batch = pending.next_batch(block=False)
+        if not batch:
+            incomplete = watch.idle(len(kinds))
+            time.sleep(POLL_S)
+            continue
+        watch.progressed()
+        for fut in batch:
+            kind, i, mode = kinds.pop(fut.key)
+            try:
+                value = fut.result()
+            except Exception as exc:  # Dask gave up on it (its workers kept dying) or lost it (the scheduler)
+                incomplete = _engine_failure(client, kind, i, mode, exc)
+                break
+            if kind == "plan":
+                named[i] = {d.name: float(v) for d, v in zip(problem.design, designs[i])}
+                plans.append(value)
+                _say_plan(say, value)
+                if way_in and not value.modes:
+                    submit(run_way_in, "task", i, {"mode": -1}, f"way-in-{i}", list(map(float, designs[i])), max_iter)
+                for m in value.modes:
+                    submit(run_task, "task", i, m, f"task-{i}-{m['mode']}", list(map(float, designs[i])), m, max_iter)
+            else:
+                value.way_in = value.mode == -1
+                tasks.append(value)
+                say(f"task {len(tasks)}: {'way in: ' if value.way_in else ''}{describe(value)}")
+            fut.release()
+    if incomplete is not None:
+        left = len(kinds)
+        incomplete += f"; {len(tasks)} tasks finished, {left} planned or submitted were not"
+        say(f"search incomplete: {incomplete}")
+    return sorted(plans, key=lambda p: p.start), _sorted(tasks), incomplete
+
+
+def _engine_failure(client, kind, i, mode, exc) -> str:
+    what = f"the plan of start {i}" if kind == "plan" else f"the task of start {i} mode {mode['mode']}"
+    if client.status != "running":
+        return f"the connection to the Dask scheduler was lost ({what} was cancelled)"
+    return f"Dask gave up on {what}: {type(exc).__name__}: {str(exc)[:300]}"
+
+
+class _Watch:
+    """While no task finishes: a line every STALL_REPORT_S, the run stopped (the reason
+    returned) when the scheduler is gone or has had no worker for NO_WORKERS_GIVE_UP_S."""
+
+    def __init__(self, client, say):
+        self.client, self.say = client, say
+        self.last = self.reported = time.monotonic()
+        self.no_workers_since: Optional[float] = None
+
+    def progressed(self) -> None:
+        self.last = self.reported = time.monotonic()
+        self.no_workers_since = None
+
+    def idle(self, waiting: int) -> Optional[str]:
+        if self.client.status != "running":
+            return f"the connection to the Dask scheduler was lost (client {self.client.status})"
+        now = time.monotonic()
+        if now - self.reported < STALL_REPORT_S:
+            return None
+        self.reported = now
         try:
-            value = fut.result()
-        except Exception as exc:  # a task Dask gave up on (e.g. its workers kept dying)
-            value = None
-            reason = f"{type(exc).__name__}: {exc}"[:500]
-        if kind == "plan":
-            named[i] = {d.name: float(v) for d, v in zip(problem.design, designs[i])}
-            plan = value if value is not None else StartPlan(i, named[i], 0, [], f"the plan task failed: {reason}")
-            plans.append(plan)
-            _say_plan(say, plan)
-            if way_in and not plan.modes:
-                t = client.submit(
-                    run_way_in,
-                    problem,
-                    i,
-                    list(map(float, designs[i])),
-                    max_iter,
-                    pure=False,
-                    retries=RETRIES,
-                    key=f"way-in-{i}-{os.getpid()}-{time.monotonic_ns()}",
-                )
-                kinds[t.key] = ("task", i, {"mode": -1})
-                pending.add(t)
-            for m in plan.modes:
-                t = client.submit(
-                    run_task,
-                    problem,
-                    i,
-                    list(map(float, designs[i])),
-                    m,
-                    max_iter,
-                    pure=False,
-                    retries=RETRIES,
-                    key=f"task-{i}-{m['mode']}-{os.getpid()}-{time.monotonic_ns()}",
-                )
-                kinds[t.key] = ("task", i, m)
-                pending.add(t)
+            workers = len(self.client.scheduler_info().get("workers", {}))
+        except Exception as exc:  # the scheduler stopped answering
+            return f"the Dask scheduler does not answer ({type(exc).__name__}: {exc})"
+        if workers == 0:
+            self.no_workers_since = self.no_workers_since or now
+            if now - self.no_workers_since >= NO_WORKERS_GIVE_UP_S:
+                return f"the Dask scheduler has had no worker for {now - self.no_workers_since:.0f} s"
         else:
-            rec = (
-                value
-                if value is not None
-                else TaskRecord(
-                    start=i, mode=int(mode["mode"]), start_design=named[i], error=f"the task failed: {reason}"
-                )
-            )
-            rec.way_in = rec.mode == -1
-            tasks.append(rec)
-            say(f"task {len(tasks)}: {'way in: ' if rec.way_in else ''}{describe(rec)}")
-        fut.release()
-    return sorted(plans, key=lambda p: p.start), _sorted(tasks)
+            self.no_workers_since = None
+        self.say(
+            f"search: no task finished for {now - self.last:.0f} s; {waiting} waiting, "
+            f"the scheduler has {workers} worker{'s' if workers != 1 else ''}"
+            + ("" if workers else " (start one with: dask worker ADDRESS)")
+        )
+        return None

@@ -1,9 +1,11 @@
-"""Fixtures of the search tests: the tiny one-leg problem (fast solves) as a mapping."""
+"""Fixtures of the search tests: the tiny one-leg problem (fast solves) as a mapping, and
+Dask clusters of separate processes (``dask scheduler``, ``dask worker`` on 127.0.0.1)."""
 
 from pathlib import Path
 
 import pytest
 import yaml
+from dask_cluster import start_cluster, stop_cluster
 
 TINY = Path(__file__).resolve().parents[1] / "tiny_valid.yaml"
 
@@ -22,3 +24,17 @@ def no_compile(monkeypatch):
     workers it starts (they inherit the environment, the tests' private cache included)."""
     monkeypatch.setenv("CASADI_PM_CODEGEN", "0")
     monkeypatch.setenv("PYTHONWARNINGS", "ignore")
+
+
+@pytest.fixture
+def dask_cluster(tmp_path):
+    """``start(n_workers)`` -> (address, procs, worker pids); every process stopped after the test."""
+    started = []
+
+    def start(n_workers):
+        address, procs, pids = start_cluster(tmp_path, n_workers)
+        started.extend(procs)
+        return address, procs, pids
+
+    yield start
+    stop_cluster(started)

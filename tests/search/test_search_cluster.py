@@ -3,94 +3,24 @@ and two ``dask worker`` on 127.0.0.1), and a worker killed in the middle of a se
 
 import os
 import signal
-import socket
-import subprocess
-import sys
 import time
 
 import pytest
+from dask_cluster import start_cluster, stop_cluster
 
 import casadi_pm
 from casadi_pm import cli
 from casadi_pm.search import run_search
 
 
-def _free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def _wait_for_workers(address, n, timeout=60):
-    from distributed import Client
-
-    with Client(address, timeout="30s") as client:
-        client.wait_for_workers(n, timeout=timeout)
-        return client.run(os.getpid)  # worker address -> pid
-
-
 @pytest.fixture(scope="module")
 def cluster(tmp_path_factory):
     """A scheduler and two single-threaded workers (no nanny: a killed worker stays dead)."""
-    folder = tmp_path_factory.mktemp("dask")
-    port = _free_port()
-    address = f"tcp://127.0.0.1:{port}"
-    env = {**os.environ, "PYTHONWARNINGS": "ignore", "CASADI_PM_CODEGEN": "0"}
-    procs = [
-        subprocess.Popen(
-            [
-                sys.executable,
-                "-m",
-                "distributed.cli.dask_scheduler",
-                "--host",
-                "127.0.0.1",
-                "--port",
-                str(port),
-                "--no-dashboard",
-            ],
-            cwd=folder,
-            env=env,
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-        )
-    ]
+    address, procs, pids = start_cluster(tmp_path_factory.mktemp("dask"), 2)
     try:
-        for k in range(2):
-            procs.append(
-                subprocess.Popen(
-                    [
-                        sys.executable,
-                        "-m",
-                        "distributed.cli.dask_worker",
-                        address,
-                        "--host",
-                        "127.0.0.1",
-                        "--nthreads",
-                        "1",
-                        "--no-nanny",
-                        "--no-dashboard",
-                        "--name",
-                        f"w{k}",
-                        "--local-directory",
-                        str(folder / f"w{k}"),
-                    ],
-                    cwd=folder,
-                    env=env,
-                    stdout=subprocess.DEVNULL,
-                    stderr=subprocess.DEVNULL,
-                )
-            )
-        pids = _wait_for_workers(address, 2)
         yield address, procs, pids
     finally:
-        for p in reversed(procs):  # workers first, then the scheduler
-            if p.poll() is None:
-                p.terminate()
-            try:
-                p.wait(timeout=3)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
+        stop_cluster(procs)
 
 
 @pytest.fixture
