@@ -245,7 +245,7 @@ class Kinematics:
             h = jt @ jac[active] + lam[active, None, None] * np.eye(n)
             g = np.einsum("kij,kj->ki", jt, f[active])
             cand = th.copy()
-            cand[:, active] += -np.linalg.solve(h, g[..., None])[..., 0].T
+            cand[:, active] += -_damped_steps(h, g).T
             fc, jc = fmap(cand, qq, pp)
             fc = fc.T
             jc = jc.reshape(n, starts, n).transpose(1, 0, 2)
@@ -433,3 +433,20 @@ class Kinematics:
                 f"{pose_err:.3g}. The pose may be outside the workspace; start from a nearer configuration."
             )
         return self._require_regular(conf, "inverse kinematics")
+
+
+def _damped_steps(h, g):
+    """The Levenberg-Marquardt steps ``h[k]^-1 g[k]`` of a batch.  The damping can fall to
+    1e-12 beside a huge J^T J, and one start's ``h`` is then singular in floating point:
+    the starts whose ``h`` has no LU factorisation take no step (their damping grows, as
+    after a rejected step) instead of failing the whole batch."""
+    try:
+        return np.linalg.solve(h, g[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        pass
+    # LAPACK's LU gives a zero pivot, hence a zero determinant, exactly where solve failed
+    det = np.linalg.det(h)
+    regular = np.isfinite(det) & (det != 0.0)
+    steps = np.zeros_like(g)
+    steps[regular] = np.linalg.solve(h[regular], g[regular][..., None])[..., 0]
+    return steps

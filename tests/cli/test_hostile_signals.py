@@ -7,6 +7,7 @@ has shown it reached the stage (it opened the FIFO it reads, the stand-in compil
 started, IPOPT printed its iteration header).
 """
 
+import contextlib
 import os
 import select
 import signal
@@ -172,3 +173,131 @@ def test_stdout_on_a_full_device(tmp_path):
     ]
     assert "Exception ignored" not in run.stderr
     assert (out / "result.json").exists()
+
+
+def _children(pid):
+    """Pids of the live (not zombie) processes whose parent is ``pid``."""
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:  # gone meanwhile
+            continue
+        if int(fields[1]) == pid and fields[0] != "Z":
+            out.append(int(stat.parent.name))
+    return out
+
+
+def _alive(pid):
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+def _poll(condition, timeout, what):
+    end = time.monotonic() + timeout
+    while not condition():
+        if time.monotonic() > end:
+            pytest.fail(f"{what}: not within {timeout} s")
+        time.sleep(0.05)
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
+def test_figure_workers_die_with_the_main_process(tmp_path, sig):
+    """Issue 20: a SIGTERM or SIGKILL of the main process left its two figure workers alive
+    (600 s later), holding the caller's stdout so that reading it to the end never returned.
+    The main process is held in a stand-in compiler (after the pool started) and killed."""
+    marker = tmp_path / "compiling"
+    fake = tmp_path / "slowcc"
+    fake.write_text(
+        '#!/bin/sh\nif [ "$1" = "--version" ]; then echo "slowcc 1.0"; exit 0; fi\n'
+        f'echo $$ > "{marker}.tmp" && mv "{marker}.tmp" "{marker}"\nexec sleep 60\n'
+    )
+    fake.chmod(fake.stat().st_mode | stat.S_IXUSR)
+    proc = subprocess.Popen(
+        [*CLI, str(TINY), "--analyze-only", "-o", str(tmp_path / "out")],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        env=env(tmp_path, CASADI_PM_CODEGEN="1", CC=str(fake), CASADI_PM_FIGURE_WORKERS="2"),
+    )
+    try:
+        _poll(lambda: marker.exists() or proc.poll() is not None, 60, "the compiler start")
+        assert proc.poll() is None, proc.communicate()
+        workers = [c for c in _children(proc.pid) if c != int(marker.read_text())]
+        assert workers  # sh or sleep is the compiler; the others are the figure pool's forks
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=20)  # returns only once nobody holds the pipes
+        _poll(lambda: not any(_alive(w) for w in workers), 10, "the figure workers' end")
+        if sig == signal.SIGTERM:  # handled: the run's cleanup, one line
+            assert proc.returncode == 130, err
+            assert our_lines(err.decode()) == ["pm-optimize: interrupted (by SIGTERM)"]
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        if marker.exists():
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(int(marker.read_text()), signal.SIGKILL)
+
+
+@pytest.mark.skipif(not Path("/proc/self/maps").exists(), reason="reads /proc")
+def test_ctrl_c_while_importing(tmp_path):
+    """Issue 20: a Ctrl-C in the first fraction of a second (NumPy, CasADi being imported)
+    gave a KeyboardInterrupt traceback and rc -2.  The signal is sent once NumPy's library
+    shows in the process's memory map."""
+    proc = subprocess.Popen(
+        [*CLI, str(TINY), "--analyze-only", "--no-plots", "-o", str(tmp_path / "out")],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env(tmp_path),
+    )
+
+    def importing():
+        try:
+            return "numpy" in Path(f"/proc/{proc.pid}/maps").read_text() or proc.poll() is not None
+        except OSError:
+            return True
+
+    _poll(importing, 30, "numpy's import")
+    code, _, err = interrupted(proc)
+    assert code == 130, err
+    assert our_lines(err) == ["pm-optimize: interrupted"]
+
+
+def test_ctrl_c_after_the_results_were_written(tmp_path):
+    """Issue 20: a Ctrl-C right after "wrote ..." (the interpreter shutting down) gave a
+    traceback and rc -2.  A site hook (the first atexit handler, hence the last to run)
+    holds the shutdown until the signal came."""
+    site = tmp_path / "site"
+    site.mkdir()
+    (site / "sitecustomize.py").write_text(
+        "import atexit, os, time\n"
+        "def _hold():\n"
+        "    os.write(2, b'shutting down\\n')\n"
+        "    time.sleep(30)\n"
+        "atexit.register(_hold)\n"
+    )
+    proc = subprocess.Popen(
+        [*CLI, str(TINY), "--analyze-only", "--no-plots", "-o", str(tmp_path / "out")],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        env=env(tmp_path, PYTHONPATH=os.pathsep.join([str(site), os.environ.get("PYTHONPATH", "")])),
+    )
+    seen, end = b"", time.monotonic() + 90
+    while b"shutting down" not in seen:  # stderr: the hook's line, after run() returned
+        if time.monotonic() > end or proc.poll() is not None:
+            proc.kill()
+            pytest.fail(f"the shutdown was not reached: {seen.decode(errors='replace')}")
+        ready, _, _ = select.select([proc.stderr], [], [], 0.5)
+        if ready:
+            seen += os.read(proc.stderr.fileno(), 65536)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=20)
+    err = (seen + err).decode(errors="replace")
+    assert "wrote " in out.decode()
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "Exception ignored" not in err, err
+    assert [line for line in err.splitlines() if line.startswith("pm-optimize:")] == ["pm-optimize: interrupted"], err
