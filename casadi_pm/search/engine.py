@@ -15,7 +15,8 @@ are not counted as failed solves.  A wait of :data:`STALL_REPORT_S` without a fi
 task is reported (with the scheduler's worker count), and a cluster without workers for
 :data:`NO_WORKERS_GIVE_UP_S` ends the run as incomplete.  Local workers never start
 more processes than this machine has cores (:func:`available_cores`), and they leave a
-Ctrl-C to this process (which stops them), so it does not print a traceback from each.
+Ctrl-C to this process (:mod:`.worker_setup`; this process stops them), so it does not
+print a traceback from each.
 """
 
 from __future__ import annotations
@@ -23,9 +24,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
-import signal
 import sys
-import threading
 import time
 from dataclasses import dataclass, field
 from typing import Callable, List, Optional
@@ -122,16 +121,16 @@ def run_tasks(
             engine = f"Dask scheduler {scheduler}"
         else:
             n = int(workers or default_workers())
-            with _sigint_blocked():  # the cluster's threads and worker processes inherit the blocked signal
-                cluster = LocalCluster(
-                    n_workers=n,
-                    threads_per_worker=1,
-                    processes=True,
-                    host="127.0.0.1",
-                    dashboard_address=None,
-                    silence_logs=40,
-                )
-                client = Client(cluster)
+            cluster = LocalCluster(
+                n_workers=n,
+                threads_per_worker=1,
+                processes=True,
+                host="127.0.0.1",
+                dashboard_address=None,
+                silence_logs=40,
+                preload=["casadi_pm.search.worker_setup"],  # the workers leave a Ctrl-C to this process
+            )
+            client = Client(cluster)
             engine = f"Dask LocalCluster ({n} single-threaded worker processes)"
         n_workers = len(client.scheduler_info().get("workers", {}))
         plans, tasks, incomplete = _run_dask(client, problem, designs, modes_per_start, max_iter, say, way_in)
@@ -160,21 +159,6 @@ def _dask_logs_silenced(silenced: bool):
     finally:
         for lg, level in zip(loggers, levels):
             lg.setLevel(level)
-
-
-@contextlib.contextmanager
-def _sigint_blocked():
-    """SIGINT blocked in this thread while a LocalCluster starts: its event-loop thread and
-    the worker processes it spawns (fork then exec keep the signal mask) never see a Ctrl-C
-    sent to the terminal's process group; this process gets it when the block ends."""
-    if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "pthread_sigmask"):
-        yield
-        return
-    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
 def _run_in_process(problem, designs, modes_per_start, max_iter, say, way_in=False):

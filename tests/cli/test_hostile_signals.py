@@ -178,13 +178,13 @@ def test_stdout_on_a_full_device(tmp_path):
 def _children(pid):
     """Pids of the live (not zombie) processes whose parent is ``pid``."""
     out = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
+    for status in Path("/proc").glob("[0-9]*/stat"):
         try:
-            fields = stat.read_text().rsplit(")", 1)[1].split()
+            fields = status.read_text().rsplit(")", 1)[1].split()
         except OSError:  # gone meanwhile
             continue
         if int(fields[1]) == pid and fields[0] != "Z":
-            out.append(int(stat.parent.name))
+            out.append(int(status.parent.name))
     return out
 
 
@@ -223,6 +223,7 @@ def test_figure_workers_die_with_the_main_process(tmp_path, sig):
         stderr=subprocess.PIPE,
         env=env(tmp_path, CASADI_PM_CODEGEN="1", CC=str(fake), CASADI_PM_FIGURE_WORKERS="2"),
     )
+    workers = []
     try:
         _poll(lambda: marker.exists() or proc.poll() is not None, 60, "the compiler start")
         assert proc.poll() is None, proc.communicate()
@@ -237,9 +238,10 @@ def test_figure_workers_die_with_the_main_process(tmp_path, sig):
     finally:
         if proc.poll() is None:
             proc.kill()
-        if marker.exists():
-            with contextlib.suppress(ProcessLookupError):
-                os.kill(int(marker.read_text()), signal.SIGKILL)
+        for pid in workers + ([int(marker.read_text())] if marker.exists() else []):  # a failed test's leftovers
+            if _alive(pid):
+                with contextlib.suppress(ProcessLookupError):
+                    os.kill(pid, signal.SIGKILL)
 
 
 @pytest.mark.skipif(not Path("/proc/self/maps").exists(), reason="reads /proc")
