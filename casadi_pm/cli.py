@@ -5,7 +5,8 @@ Exit codes (the only place they are decided):
     1    the solver did not converge; results are written all the same
     2    bad input (problem file, options)
     3    kinematics: the mechanism does not assemble, or a pose is singular
-    4    environment: no working compiler, an output that cannot be written
+    4    environment: no working compiler, an output that cannot be written, a search
+         left incomplete by its Dask engine (a lost scheduler)
     130  interrupted (Ctrl-C)
     70   internal error (a bug in casadi_pm; please report it with the problem file)
 
@@ -325,9 +326,10 @@ def run(args, out=None) -> int:
             file=out,
         )
         out.flush()
-        if result.search.incomplete:  # the engine failed: what was found is written, the search is not done
+        incomplete = getattr(result.search, "incomplete", None)
+        if incomplete:  # the engine failed: what was found is written, the search is not done
             print(
-                f"pm-optimize: error: search incomplete: {result.search.incomplete}; the finished tasks' "
+                f"pm-optimize: error: search incomplete: {incomplete}; the finished tasks' "
                 f"results were written to {outdir}",
                 file=sys.stderr,
             )
