@@ -2,6 +2,8 @@
 is byte for byte the one drawn in this process, and a worker's failure reaches the caller
 as an OutputError (never lost, never a traceback of the worker)."""
 
+from pathlib import Path
+
 import pytest
 
 from casadi_pm.errors import OutputError
@@ -28,3 +30,19 @@ def test_failure_in_a_figure_is_an_output_error(tmp_path, workers):
         pool.draw(plots.plot_history, tmp_path / "a-file" / "h.png", HISTORY, "t")
         with pytest.raises(OutputError, match="cannot write a figure"):
             pool.wait()
+
+
+def _standard_streams():
+    import os
+
+    return [os.readlink(f"/proc/self/fd/{fd}") for fd in (1, 2)]
+
+
+@pytest.mark.skipif(not Path("/proc/self/fd/1").exists(), reason="reads /proc")
+def test_workers_do_not_hold_the_callers_stdout_and_stderr():
+    """Issue 20: an orphaned worker held the caller's stdout, so that a caller reading it to
+    the end (subprocess.run(..., capture_output=True)) never returned."""
+    with FigurePool(workers=1) as pool:
+        fut = pool._executor.submit(_standard_streams)
+        streams = fut.result(timeout=60)
+    assert streams == ["/dev/null", "/dev/null"]
