@@ -1,5 +1,5 @@
-"""The entry points of ``pm-optimize`` and ``pm-calibrate``, and the signals of a
-command-line process outside its run.
+"""The signals of a command-line process outside its run (the entry points of
+``pm-optimize`` and ``pm-calibrate`` are in :mod:`casadi_pm.entry`).
 
 A Ctrl-C while NumPy, CasADi and SciPy are imported (the first seconds of a run) or after
 the run's outcome is known (the interpreter's shutdown) has nothing to clean up: it ends
@@ -57,17 +57,3 @@ def run_phase():
     finally:
         signal.signal(signal.SIGINT, _exit_now)
         signal.signal(signal.SIGTERM, previous_term)
-
-
-def pm_optimize() -> int:
-    install("pm-optimize")
-    from .cli import main
-
-    return main()
-
-
-def pm_calibrate() -> int:
-    install("pm-calibrate")
-    from .calibrate_cli import main
-
-    return main()

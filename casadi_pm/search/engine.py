@@ -21,6 +21,8 @@ print a traceback from each.
 
 from __future__ import annotations
 
+import asyncio
+import concurrent.futures
 import contextlib
 import logging
 import os
@@ -242,7 +244,8 @@ def _run_dask(client, problem, designs, modes_per_start, max_iter, say, way_in=F
 
 def _engine_failure(client, kind, i, mode, exc) -> str:
     what = f"the plan of start {i}" if kind == "plan" else f"the task of start {i} mode {mode['mode']}"
-    if client.status != "running":
+    # a lost scheduler cancels every future, often before the client's status says so
+    if client.status != "running" or isinstance(exc, (asyncio.CancelledError, concurrent.futures.CancelledError)):
         return f"the connection to the Dask scheduler was lost ({what} was cancelled)"
     return f"Dask gave up on {what}: {type(exc).__name__}: {str(exc)[:300]}"
 

@@ -78,7 +78,7 @@ def test_a_killed_scheduler_makes_the_search_incomplete(dask_cluster, wide, tmp_
     err = seen + err.decode(errors="replace")
     assert proc.returncode == 4, err
     assert time.monotonic() - t0 < 30
-    assert "pm-optimize: error: search incomplete: the connection to the Dask scheduler was lost" in err
+    assert "pm-optimize: error: search incomplete: the connection to the Dask scheduler was lost" in err, err[-3000:]
     assert "Traceback" not in err
     search = json.loads((tmp_path / "out" / "result.json").read_text())["search"]
     assert search["incomplete"].startswith("the connection to the Dask scheduler was lost")

@@ -12,6 +12,7 @@ PKG = Path(__file__).resolve().parents[2] / "casadi_pm"
 RANK = {
     "errors": 0,
     "atomic": 0,
+    "startup": 0,  # the CLI's signal handling: standard library only
     "data": 0,
     "spec": 1,
     "model": 2,
@@ -24,6 +25,8 @@ RANK = {
     "api": 8,
     "__init__": 9,
     "cli": 9,
+    "calibrate_cli": 9,
+    "entry": 10,  # the console scripts: signal handling, then the CLI
 }
 
 
