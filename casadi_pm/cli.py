@@ -5,7 +5,8 @@ Exit codes (the only place they are decided):
     1    the solver did not converge; results are written all the same
     2    bad input (problem file, options)
     3    kinematics: the mechanism does not assemble, or a pose is singular
-    4    environment: no working compiler, an output that cannot be written
+    4    environment: no working compiler, an output that cannot be written, a search
+         left incomplete by its Dask engine (a lost scheduler)
     130  interrupted (Ctrl-C)
     70   internal error (a bug in casadi_pm; please report it with the problem file)
 
@@ -16,6 +17,11 @@ reported as such, after the result files were written.
 """
 
 from __future__ import annotations
+
+if __name__ == "__main__":  # python -m casadi_pm.cli: a Ctrl-C during the imports below ends quietly
+    from casadi_pm.startup import install
+
+    install("pm-optimize")
 
 import argparse
 import os
@@ -323,6 +329,14 @@ def run(args, out=None) -> int:
             file=out,
         )
         out.flush()
+        incomplete = getattr(result.search, "incomplete", None)
+        if incomplete:  # the engine failed: what was found is written, the search is not done
+            print(
+                f"pm-optimize: error: search incomplete: {incomplete}; the finished tasks' "
+                f"results were written to {outdir}",
+                file=sys.stderr,
+            )
+            return EXIT_ENVIRONMENT
         if result.converged:
             return EXIT_SOLVED
         print(
@@ -398,8 +412,14 @@ def main(argv=None) -> int:
 def run_guarded(prog, run_fn, args, input_kind, report_with) -> int:
     """``run_fn(args)`` with every failure turned into one line on stderr and its exit code
     (the table in README.md); shared by ``pm-optimize`` and ``pm-calibrate``."""
-    single_threaded_blas()
+    from .startup import run_phase
 
+    single_threaded_blas()
+    with run_phase():
+        return _run_reported(prog, run_fn, args, input_kind, report_with)
+
+
+def _run_reported(prog, run_fn, args, input_kind, report_with) -> int:
     def say(text):  # a file or key name from the input must not reach the terminal raw
         print(printable(text), file=sys.stderr)
 

@@ -13,6 +13,7 @@ RANK = {
     "errors": 0,
     "atomic": 0,
     "notices": 0,  # lines on stderr: any layer may speak
+    "startup": 0,  # the CLI's signal handling: standard library only
     "data": 0,
     "spec": 1,
     "model": 2,
@@ -25,6 +26,8 @@ RANK = {
     "api": 8,
     "__init__": 9,
     "cli": 9,
+    "calibrate_cli": 9,
+    "entry": 10,  # the console scripts: signal handling, then the CLI
 }
 
 
