@@ -445,4 +445,3 @@ class Kinematics:
                 f"{pose_err:.3g}. The pose may be outside the workspace; start from a nearer configuration."
             )
         return self._require_regular(conf, "inverse kinematics")
-
