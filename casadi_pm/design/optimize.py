@@ -18,6 +18,7 @@ from ..errors import KinematicsError, ProblemError
 from .epigraph import Epigraph
 from .nlp import DesignNLP, NLPSolution
 from .objectives import objective_entries
+from .scaling import ScaledDesign
 
 
 @dataclass
@@ -46,10 +47,17 @@ def optimize_design(problem, analyzer, initial_poses, quiet=False, max_iter=None
     kin = analyzer.kin
     t0 = time.perf_counter()
     p0 = np.asarray(problem.design_initial, float)
-    nlp = DesignNLP(problem, analyzer.functions, codegen=analyzer.kin.codegen)
     confs = [pa.configuration for pa in initial_poses]
-    x0 = nlp.pack(p0, confs, [kin.sensitivity(c.theta, c.q, p0) for c in confs])
-    sol = nlp.solve(x0, quiet=quiet, max_iter=max_iter)
+    # scale-free numerics: IPOPT solves the problem made dimensionless (see .scaling)
+    scaled = ScaledDesign.of(problem, kin, confs[0], codegen=kin.codegen)
+    if scaled is None:
+        nlp = DesignNLP(problem, analyzer.functions, codegen=kin.codegen)
+        x0 = nlp.pack(p0, confs, [kin.sensitivity(c.theta, c.q, p0) for c in confs])
+        sol = nlp.solve(x0, quiet=quiet, max_iter=max_iter)
+    else:
+        nlp = DesignNLP(scaled.problem, scaled.functions, codegen=kin.codegen)
+        x0 = nlp.pack(*scaled.start(problem, p0, confs))
+        sol = scaled.scaling.solution(problem, nlp.solve(x0, quiet=quiet, max_iter=max_iter))
     design = sol.design
 
     # inverse of the epigraph step: recompute every entry from the solved kinematics
