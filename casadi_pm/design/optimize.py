@@ -23,6 +23,9 @@ from .scaling import ScaledDesign
 
 @dataclass
 class DesignOutcome:
+    # the NLP IPOPT solved: the dimensionless one when the problem was scaled (see .scaling);
+    # solution.design, thetas, qs and t are in the problem's units, solution.x and the
+    # multipliers in the NLP's
     nlp: DesignNLP
     solution: NLPSolution
     final_poses: Optional[list]  # PoseAnalysis per pose; None when the final analysis failed

@@ -146,14 +146,18 @@ def test_hexapod_in_metres_and_millimetres_gives_the_same_design(h811_solves):
 
 def _paper_times(factor):
     """The paper's example with every length (s and a fields, a_1_12, q, d_min) times ``factor``."""
+
+    def times(v):  # as the number would be written in the file (2200, not 2.2 * 1000 = 2200.0000000000005)
+        return round(v * factor, 9)
+
     d = yaml.safe_load(PAPER.read_text())
     d["name"] = "paper_example_scaled"
-    d["design"]["a_1_12"] = {k: v * factor for k, v in d["design"]["a_1_12"].items()}
+    d["design"]["a_1_12"] = {k: times(v) for k, v in d["design"]["a_1_12"].items()}
     for m in d["matrices"].values():
         if isinstance(m.get("s"), (int, float)):
-            m["s"] *= factor
-    d["poses"] = [{"q": [v * factor for v in pose["q"]]} for pose in d["poses"]]
-    d["constraints"]["interference"]["d_min"] *= factor
+            m["s"] = times(m["s"])
+    d["poses"] = [{"q": [times(v) for v in pose["q"]]} for pose in d["poses"]]
+    d["constraints"]["interference"]["d_min"] = times(d["constraints"]["interference"]["d_min"])
     return d
 
 
@@ -164,3 +168,5 @@ def test_paper_example_in_millimetres_gives_the_same_optimum():
     assert metres.objective == pytest.approx(1.203152575, abs=1e-9)  # results/paper_example/result.json
     assert np.allclose(millimetres.design, metres.design * [1000.0, 1.0, 1.0], rtol=1e-6)
     assert millimetres.objective == pytest.approx(metres.objective, rel=1e-6)
+    it_m, it_mm = metres.solution.iterations, millimetres.solution.iterations
+    assert abs(it_m - it_mm) <= 0.1 * max(it_m, it_mm), (it_m, it_mm)
