@@ -170,3 +170,28 @@ def test_paper_example_in_millimetres_gives_the_same_optimum():
     assert millimetres.objective == pytest.approx(metres.objective, rel=1e-6)
     it_m, it_mm = metres.solution.iterations, millimetres.solution.iterations
     assert abs(it_m - it_mm) <= 0.1 * max(it_m, it_mm), (it_m, it_mm)
+
+
+@pytest.mark.parametrize(
+    "objective, load",
+    [
+        ({"kind": "precision", "rows": ["X", "Y", "Z", "phi"], "characteristic_length": 50.0}, None),
+        ({"kind": "force"}, {"force": [300.0, -40.0, 2000.0], "moment": [0.0, 15000.0, -800.0]}),
+    ],
+)
+def test_objective_of_the_dimensionless_problem_maps_back(objective, load):
+    """The initial objective analysed in the dimensionless problem, times the reduction's factor,
+    is the objective analysed in the file's units (orientation rows with their characteristic
+    length; driving forces of a load in N and N mm)."""
+    data = _small(yaml.safe_load(H811_MM.read_text()))
+    data["objective"] = objective
+    if load:
+        data["load"] = load
+    problem = casadi_pm.load_problem(data)
+    reduced = scaling.reduction(problem, None, None, length=70.0)
+    assert reduced.length == 100.0 and reduced.force == (1000.0 if load else 1.0)
+    scaled = reduced.apply(problem)
+    original = casadi_pm.analyze(problem, plots=False).objective.initial
+    dimensionless = casadi_pm.analyze(scaled, plots=False).objective.initial
+    assert dimensionless * reduced.objective_factor == pytest.approx(original, rel=1e-9)
+    assert dimensionless != pytest.approx(original, rel=1e-3) or not load  # forces really were scaled
