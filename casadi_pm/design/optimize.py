@@ -59,6 +59,7 @@ def optimize_design(problem, analyzer, initial_poses, quiet=False, max_iter=None
         sol = nlp.solve(x0, quiet=quiet, max_iter=max_iter)
     else:
         nlp = DesignNLP(scaled.problem, scaled.functions, codegen=kin.codegen)
+        nlp.backend += f"; solved dimensionless ({scaled.scaling.describe()})"
         x0 = nlp.pack(*scaled.start(problem, p0, confs))
         sol = scaled.scaling.solution(problem, nlp.solve(x0, quiet=quiet, max_iter=max_iter))
     design = sol.design

@@ -202,6 +202,10 @@ class Scaling:
     def force(self) -> float:
         return 10.0**self.force_decades
 
+    def describe(self) -> str:
+        forces = f", forces / {self.force:g}" if self.force_decades else ""
+        return f"lengths / {self.length:g}{forces}, casadi_pm/design/scaling.py"
+
     def down(self, value: float, exponent: int = LENGTH) -> float:
         """A number of the file in units of L**exponent."""
         return shifted(value, -self.length_decades * exponent)
