@@ -77,6 +77,8 @@ LENGTH_TOLERANCE_CLASSES += ("dh_s", "dh_a")
 _said: set = set()
 # decimals of the dimensionless start kept before it is solved again (ScaledDesign.start)
 START_DECIMALS = 9
+# significant digits of the dimensionless workspace poses (_pose_coordinate)
+POSE_DIGITS = 10
 
 
 def _say_once(message: str) -> None:
@@ -98,6 +100,14 @@ def shifted(value: float, places: int) -> float:
     if places == 0 or not math.isfinite(value):
         return value
     return float(Decimal(repr(value)).scaleb(places))
+
+
+def _pose_coordinate(value: float) -> float:
+    """A dimensionless pose coordinate kept to :data:`POSE_DIGITS` significant digits: a
+    workspace grid's inner points are computed (0.0785 + 0.013 / 2 = 0.08499999999999999 m
+    but 78.5 + 13 / 2 = 85.0 mm), and the 189-pose H-811 workspace measured 300 against
+    150 iterations from poses one rounding apart.  Moves a pose by at most 5e-11 L."""
+    return float(f"{value:.{POSE_DIGITS}g}")
 
 
 # ----------------------------------------------------------------------------- dimensions
@@ -262,7 +272,7 @@ class Scaling:
         poses = tuple(
             ActuatorPose(tuple(down(v, e) for v, e in zip(p.q, q_exps)))
             if isinstance(p, ActuatorPose)
-            else replace(p, point=tuple(down(v) for v in p.point))
+            else replace(p, point=tuple(_pose_coordinate(down(v)) for v in p.point))
             for p in problem.poses
         )
         design = tuple(
