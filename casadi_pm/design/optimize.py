@@ -17,7 +17,8 @@ import numpy as np
 from ..errors import KinematicsError, ProblemError
 from .epigraph import Epigraph
 from .nlp import DesignNLP, NLPSolution
-from .objectives import objective_entries
+from .exchange import ExchangeRound, pose_maxima, solve_by_exchange, use_exchange
+from .objectives import pose_entry_labels
 
 
 @dataclass
@@ -29,6 +30,7 @@ class DesignOutcome:
     objective: Optional[float]  # max |e_j| recomputed at the final design
     active_entries: List[str]
     wall_s: float  # NLP build + IPOPT + final analysis
+    exchange: Optional[List[ExchangeRound]] = None  # the rounds of an exchange solve (design/exchange.py)
 
     @property
     def design(self) -> np.ndarray:
@@ -43,31 +45,30 @@ def optimize_design(problem, analyzer, initial_poses, quiet=False, max_iter=None
             "no design variables: there is nothing to optimise; declare at least one "
             "under design, or analyse this fixed geometry with --analyze-only",
         )
-    kin = analyzer.kin
     t0 = time.perf_counter()
-    p0 = np.asarray(problem.design_initial, float)
-    nlp = DesignNLP(problem, analyzer.functions, codegen=analyzer.kin.codegen)
-    confs = [pa.configuration for pa in initial_poses]
-    x0 = nlp.pack(p0, confs, [kin.sensitivity(c.theta, c.q, p0) for c in confs])
-    sol = nlp.solve(x0, quiet=quiet, max_iter=max_iter)
+    rounds = None
+    if use_exchange(problem):  # many poses: solved on a growing subset (design/exchange.py)
+        ex = solve_by_exchange(problem, analyzer, initial_poses, quiet=quiet, max_iter=max_iter)
+        nlp, sol, final_poses, final_error, rounds = ex.nlp, ex.solution, ex.final_poses, ex.final_error, ex.rounds
+    else:
+        nlp = DesignNLP(problem, analyzer.functions, codegen=analyzer.kin.codegen)
+        p0 = np.asarray(problem.design_initial, float)
+        confs = [pa.configuration for pa in initial_poses]
+        x0 = nlp.pack(p0, confs, [analyzer.kin.sensitivity(c.theta, c.q, p0) for c in confs])
+        sol = nlp.solve(x0, quiet=quiet, max_iter=max_iter)
+        final_poses, final_error = None, None
     design = sol.design
 
-    # inverse of the epigraph step: recompute every entry from the solved kinematics
-    final_poses, final_error, objective, active = None, None, None, []
-    try:
-        tracked = list(zip(sol.thetas, sol.qs)) if problem.platform_poses else sol.thetas
-        final_poses = analyzer.analyze_design(design, tracked=tracked)
-    except KinematicsError as exc:
-        final_error = str(exc)
-    if final_poses is not None and nlp.block.robust:  # robust: the budget's worst-case bounds, recomputed
-        bounds = [nlp.block.robust.bounds(design, pa.configuration) for pa in final_poses]
-        objective, active = Epigraph.invert(np.concatenate(bounds), nlp.epigraph.labels)
-    elif final_poses is not None:
-        entries = [
-            objective_entries(
-                kin.jacobian(pa.configuration.theta, pa.configuration.q, design), problem.objective, problem.load
-            )
-            for pa in final_poses
-        ]
-        objective, active = Epigraph.invert(np.concatenate(entries), nlp.epigraph.labels)
-    return DesignOutcome(nlp, sol, final_poses, final_error, objective, active, time.perf_counter() - t0)
+    # inverse of the epigraph step: recompute every entry, at EVERY pose, from the solved kinematics
+    if final_poses is None and final_error is None:
+        try:
+            tracked = list(zip(sol.thetas, sol.qs)) if problem.platform_poses else sol.thetas
+            final_poses = analyzer.analyze_design(design, tracked=tracked)
+        except KinematicsError as exc:
+            final_error = str(exc)
+    objective, active = None, []
+    if final_poses is not None:
+        labels = pose_entry_labels(problem.objective, nlp.na, problem.n_poses)
+        entries = pose_maxima(problem, analyzer, nlp.block, design, final_poses)
+        objective, active = Epigraph.invert(entries.ravel(), labels)
+    return DesignOutcome(nlp, sol, final_poses, final_error, objective, active, time.perf_counter() - t0, rounds)

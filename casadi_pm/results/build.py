@@ -726,6 +726,7 @@ def optimization_result(problem, analyzer, initial_poses, outcome, total_wall_s)
         tol=problem.solver.tol,
         last_iterate={"design": design, "epigraph_t": sol.t},
         history=sol.history,
+        exchange=[r.to_dict() for r in outcome.exchange] if outcome.exchange else None,
     )
     o.worst_pose = {"initial": _worst_pose([r.initial for r in result.poses])}
     if outcome.final_poses is not None:

@@ -343,6 +343,24 @@ def _pose_line(k, pose, optimized) -> str:
     )
 
 
+def _exchange_paragraph(rounds) -> list:
+    """One paragraph on an exchange solve (design/exchange.py): the rounds, their subsets and objectives."""
+    if not rounds:
+        return []
+    parts = [
+        f"round {r['round']}: {r['poses']} poses, {r['iterations']} iterations, objective "
+        f"{_num(r['objective_start'])} -> {_num(r['objective'])}, {len(r['added'])} added"
+        for r in rounds
+    ]
+    return [
+        f"Solved by exchange (active poses, design/exchange.py): the NLP on a subset of the poses, grown "
+        f"by the poses that beat its objective or violate a constraint at its optimum, in {len(rounds)} "
+        f"round(s): {'; '.join(parts)}. The objective below is recomputed over every pose; the iterations "
+        f"above are summed over the rounds.",
+        "",
+    ]
+
+
 def render(result: Result, plots=()) -> str:
     """report.md of ``result``; ``plots``: file names written beside it (PNGs are embedded,
     view.html linked)."""
@@ -365,6 +383,7 @@ def render(result: Result, plots=()) -> str:
             f"{s.max_constraint_violation:.2e}, KKT stationarity {s.kkt_stationarity:.2e}.",
             "",
         ]
+        lines += _exchange_paragraph(s.exchange)
     lines += _design_table(result) + [""]
     if result.optimized:
         what = (

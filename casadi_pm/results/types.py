@@ -289,6 +289,8 @@ class Solver(Record):
     tol: float
     last_iterate: dict
     history: Dict[str, List[float]]
+    # the rounds of an exchange solve (design/exchange.py): poses, objective, iterations, status, added
+    exchange: Optional[List[dict]] = _omit_none()
 
 
 # ----------------------------------------------------------------------------- accuracy

@@ -267,6 +267,8 @@ class Solver:
     tol: float = 1e-10
     print_level: int = 5
     max_wall_time: float = 600.0  # seconds of IPOPT wall time (ipopt.max_wall_time)
+    # the exchange (active-pose) solve of design/exchange.py: auto (above EXCHANGE_MIN_POSES poses), always, never
+    exchange: str = "auto"
 
 
 @dataclass(frozen=True)

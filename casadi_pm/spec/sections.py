@@ -278,11 +278,12 @@ def constraints(node, n_act, joints) -> Constraints:
     return Constraints(inter, stroke, tuple(limits), cones, clear)
 
 
+EXCHANGE_MODES = ("auto", "always", "never")
 MAX_SOLVER_ITER = 2**31 - 1  # IPOPT's iteration counter is a C int
 
 
 def solver(node) -> Solver:
-    mapping(node, "solver", (), ("max_iter", "tol", "print_level", "max_wall_time"))
+    mapping(node, "solver", (), ("max_iter", "tol", "print_level", "max_wall_time", "exchange"))
     kw = {}
     if "max_iter" in node:
         kw["max_iter"] = number(node["max_iter"], "solver.max_iter", positive=True, integer=True)
@@ -296,6 +297,12 @@ def solver(node) -> Solver:
             raise ProblemError("solver.print_level", f"expected an integer 0..12, found {kw['print_level']}")
     if "max_wall_time" in node:  # seconds; IPOPT stops with Maximum_WallTime_Exceeded
         kw["max_wall_time"] = number(node["max_wall_time"], "solver.max_wall_time", positive=True)
+    if "exchange" in node:  # the active-pose solve for many poses (casadi_pm/design/exchange.py)
+        if node["exchange"] not in EXCHANGE_MODES:
+            raise ProblemError(
+                "solver.exchange", f"expected one of {', '.join(EXCHANGE_MODES)}, found {show(node['exchange'])}"
+            )
+        kw["exchange"] = node["exchange"]
     return Solver(**kw)
 
 

@@ -1,0 +1,273 @@
+"""The exchange (active-pose) solve for problems with many poses.
+
+The min-max optimum over a workspace is set by a handful of poses (the shipped
+hexapod_workspace: 4 active entries of 1,800), yet the design NLP carries every pose's
+joints, actuators and sensitivities: 729 orientation poses are 35k variables, and IPOPT's
+large design steps over hundreds of coupled poses wander (issue 21).  So the NLP is solved
+on a small subset of the poses and the subset is grown until it holds every pose that
+matters (an exchange or cutting-plane method, as for semi-infinite programs):
+
+1. start from the poses worst at the start design for each objective entry, the poses where
+   each constraint kind (stroke, joint limits, joint cones, leg clearance, interference) is
+   nearest to active, and the poses nearest the corners of the workspace's bounding box;
+2. solve the usual :class:`~.nlp.DesignNLP` on the subset;
+3. analyse ALL poses at the new design (tracking the last configurations);
+4. add the poses whose objective entries exceed the subset's objective by more than
+   :data:`EXCHANGE_RTOL` (relative), or that violate a constraint (the checks report.md
+   makes, :func:`casadi_pm.results.start_check.start_violations`): violations first, then
+   the largest entries, at most :data:`MAX_ADDED_PER_ROUND` per round;
+5. re-solve from the previous design (the configurations of every subset pose from the full
+   analysis) until no pose is added.
+
+A subset solution whose design no outside pose beats (within the tolerance) and no pose
+violates is optimal for the full problem up to that tolerance: the full problem's feasible
+set is contained in the subset's, and the subset optimum is feasible for the full one.
+The caller (:func:`.optimize.optimize_design`) then inverts the epigraph over ALL poses,
+so the reported objective is the true max over every pose.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import List, Optional
+
+import numpy as np
+
+from ..errors import KinematicsError
+from ..notices import notice
+from .nlp import DesignNLP, NLPSolution
+
+# Above this many poses ``solver.exchange: auto`` solves by exchange (the 100-pose shipped
+# workspace is solved whole in 15 iterations; the 729-pose orientation workspace is not).
+EXCHANGE_MIN_POSES = 64
+# A pose outside the subset is added when one of its entries exceeds the subset's objective
+# by more than this share of it: the reported optimum is then within this relative
+# tolerance of the full problem's (it is recomputed over every pose all the same).
+EXCHANGE_RTOL = 1e-4
+MAX_ADDED_PER_ROUND = 16  # poses added per round, the worst first: bounds each round's NLP growth
+MAX_ROUNDS = 30
+START_WORST_OVERALL = 4  # besides the worst pose per entry, the few worst poses over all entries
+START_NEAREST_PER_KIND = 2  # poses nearest to active per constraint kind
+
+
+@dataclass
+class ExchangeRound:
+    """One round: the subset solved, the objective before (the subset's true max at the
+    round's start design) and after, and the poses added for the next round (1-based)."""
+
+    round: int
+    poses: int
+    objective_start: float
+    objective: float
+    iterations: int
+    status: str
+    added: List[int]
+    worst_pose: Optional[int]  # the worst pose outside the subset, 1-based, and its value
+    worst_value: Optional[float]
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+@dataclass
+class ExchangeSolve:
+    """What :func:`solve_by_exchange` hands back to :func:`.optimize.optimize_design`."""
+
+    nlp: DesignNLP  # the last round's NLP (its backend is reported)
+    solution: NLPSolution  # over ALL poses: configurations from the final full analysis
+    final_poses: Optional[list]
+    final_error: Optional[str]
+    rounds: List[ExchangeRound]
+
+
+def use_exchange(problem) -> bool:
+    """``solver.exchange``: always, never, or auto (more than EXCHANGE_MIN_POSES poses)."""
+    mode = getattr(problem.solver, "exchange", "auto")
+    if mode == "always":
+        return True
+    if mode == "never":
+        return False
+    return problem.n_poses > EXCHANGE_MIN_POSES
+
+
+def pose_maxima(problem, analyzer, nlp_block, design, poses) -> np.ndarray:
+    """(K, n_entries) |objective entries| at every analysed pose (the robust objective: its bounds)."""
+    from .objectives import objective_entries
+
+    kin = analyzer.kin
+    rows = []
+    for pa in poses:
+        conf = pa.configuration
+        if nlp_block.robust:
+            rows.append(nlp_block.robust.bounds(design, conf))
+        else:
+            jac = kin.jacobian(conf.theta, conf.q, design)
+            rows.append(objective_entries(jac, problem.objective, problem.load))
+    return np.abs(np.array(rows, float))
+
+
+def constraint_margins(problem, analyzer, poses, design) -> dict:
+    """Per constraint kind, a relative slack per pose (smaller: nearer to active; negative:
+    violated); only the kinds the problem has."""
+    from ..results import build
+    from .joint_cones import cone_angles
+
+    kin = analyzer.kin
+    out = {}
+    confs = [pa.configuration for pa in poses]
+    stroke = problem.constraints.stroke
+    if stroke and problem.platform_poses:
+        lo, hi = np.array(stroke, float).T
+        q = np.array([c.q for c in confs], float)
+        out["stroke"] = np.min(np.minimum(q - lo, hi - q) / (hi - lo), axis=1)
+    limits = [j for j in problem.constraints.joint_limits if j.name in problem.joints]
+    if limits:
+        idx = [list(problem.joints).index(j.name) for j in limits]
+        lo = np.array([j.lower for j in limits])
+        hi = np.array([j.upper for j in limits])
+        th = np.array([np.asarray(c.theta, float)[idx] for c in confs])
+        span = np.where(np.isfinite(hi - lo), hi - lo, 1.0)
+        out["joint_limit"] = np.min(np.minimum(th - lo, hi - th) / span, axis=1)
+    frames = [build._frames(kin, pa, design) for pa in poses]
+    _, rot, base, plat = build._stacked(frames)
+    cones = problem.constraints.joint_cones
+    if cones:
+        lim = np.array([c.max_angle for c in cones])
+        out["joint_cone"] = np.min((lim - cone_angles(cones, rot, base, plat)) / lim, axis=1)
+    lc = problem.constraints.leg_clearance
+    if lc is not None:
+        from .clearance import pair_gaps
+
+        gaps = pair_gaps(lc, base, plat)[0]
+        out["leg_clearance"] = (np.min(gaps, axis=1) - lc.clearance) / max(lc.clearance, 1e-12)
+    d_min = build._interference_settings(problem)[0]
+    if d_min:
+        slack = []
+        for k in range(len(poses)):
+            checks = [c for c in build.interference_checks(problem, base[k], plat[k], d_min) if c.rule_applies]
+            slack.append(min(((c.distance - d_min) / d_min for c in checks), default=np.inf))
+        if np.isfinite(slack).any():
+            out["interference"] = np.array(slack)
+    return out
+
+
+def start_subset(problem, analyzer, block, design, poses) -> List[int]:
+    """The first round's poses (0-based, sorted): worst per objective entry and overall,
+    nearest to active per constraint kind, nearest the corners of the workspace."""
+    chosen = set()
+    ent = pose_maxima(problem, analyzer, block, design, poses)
+    chosen.update(int(k) for k in np.argmax(ent, axis=0))
+    chosen.update(int(k) for k in np.argsort(-ent.max(axis=1))[:START_WORST_OVERALL])
+    for slack in constraint_margins(problem, analyzer, poses, design).values():
+        chosen.update(int(k) for k in np.argsort(slack)[:START_NEAREST_PER_KIND])
+    if problem.platform_poses:
+        pts = np.array([np.asarray(p.point, float) for p in problem.poses])
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        span = np.where(hi > lo, hi - lo, 1.0)
+        for corner in np.array(np.meshgrid(*zip(lo, hi))).reshape(3, -1).T:
+            chosen.add(int(np.argmin(np.linalg.norm((pts - corner) / span, axis=1))))
+    return sorted(chosen)
+
+
+def _pack_subset(nlp, analyzer, design, subset, poses):
+    kin = analyzer.kin
+    confs = [poses[k].configuration for k in subset]
+    return nlp.pack(design, confs, [kin.sensitivity(c.theta, c.q, design) for c in confs])
+
+
+def _tracked(problem, poses):
+    confs = [pa.configuration for pa in poses]
+    return [(c.theta, c.q) for c in confs] if problem.platform_poses else [c.theta for c in confs]
+
+
+def _candidates(problem, analyzer, block, design, poses, subset, rtol):
+    """(poses to add, worst outside pose, its value, subset objective): violators first, then
+    the outside poses beating the subset's objective by more than rtol, worst first."""
+    from ..results.start_check import start_violations
+
+    ent = pose_maxima(problem, analyzer, block, design, poses).max(axis=1)
+    inside = np.zeros(len(poses), bool)
+    inside[subset] = True
+    sub_obj = float(ent[inside].max())
+    violated = {}
+    for v in start_violations(problem, analyzer, poses, design):
+        k = v.pose - 1
+        if not inside[k]:  # the solved subset meets its constraints to IPOPT's tolerance
+            violated[k] = max(violated.get(k, 0.0), abs(v.value - v.limit))
+    outside = np.where(~inside)[0]
+    worst = int(outside[np.argmax(ent[outside])]) if outside.size else None
+    beating = [int(k) for k in outside[np.argsort(-ent[outside])] if ent[k] > sub_obj * (1 + rtol)]
+    order = sorted(violated, key=lambda k: -violated[k]) + [k for k in beating if k not in violated]
+    return order, worst, (float(ent[worst]) if worst is not None else None), sub_obj
+
+
+def solve_by_exchange(problem, analyzer, initial_poses, quiet=False, max_iter=None, rtol=EXCHANGE_RTOL):
+    """The exchange solve (module docstring); a :class:`ExchangeSolve` over all poses."""
+    from .pose_block import PoseBlock
+
+    block = PoseBlock(problem, analyzer.functions)
+    design = np.asarray(problem.design_initial, float)
+    poses = initial_poses
+    subset = start_subset(problem, analyzer, block, design, poses)
+    rounds: List[ExchangeRound] = []
+    iterations, ipopt_wall, history = 0, 0.0, {"obj": [], "inf_pr": [], "inf_du": []}
+    status, success, final_error, nlp, sol = "Exchange_Rounds_Exceeded", False, None, None, None
+    for r in range(1, MAX_ROUNDS + 1):
+        sub = dataclasses.replace(problem, poses=tuple(problem.poses[k] for k in subset))
+        nlp = DesignNLP(sub, analyzer.functions, codegen=analyzer.kin.codegen)
+        x0 = _pack_subset(nlp, analyzer, design, subset, poses)
+        start_obj = float(x0[-1])
+        sol = nlp.solve(x0, quiet=True, max_iter=max_iter, solver_name=f"design_nlp_exchange_{r}")
+        iterations += sol.iterations
+        ipopt_wall += sol.wall_s
+        for key in history:
+            history[key] += sol.history.get(key, [])
+        rec = ExchangeRound(r, len(subset), start_obj, float(sol.t), sol.iterations, sol.status, [], None, None)
+        rounds.append(rec)
+        if not sol.success:
+            status, success = sol.status, False
+            why = (
+                ": the subset's constraints are a relaxation of the full problem's, which IPOPT therefore "
+                "also finds (locally) infeasible"
+                if sol.status == "Infeasible_Problem_Detected"
+                else ""
+            )
+            notice(f"exchange round {r}: {len(subset)} poses, IPOPT stopped: {sol.status}{why}")
+            break
+        tracked = _tracked(problem, poses)
+        for j, k in enumerate(subset):
+            tracked[k] = (sol.thetas[j], sol.qs[j]) if problem.platform_poses else sol.thetas[j]
+        try:
+            poses = analyzer.analyze_design(sol.design, tracked=tracked)
+        except KinematicsError as exc:
+            status, success, final_error = "Exchange_Analysis_Failed", False, str(exc)
+            notice(f"exchange round {r}: the full analysis at the new design failed: {exc}")
+            break
+        design = np.asarray(sol.design, float)
+        order, worst, worst_value, sub_obj = _candidates(problem, analyzer, block, design, poses, subset, rtol)
+        rec.objective, rec.worst_pose, rec.worst_value = sub_obj, (None if worst is None else worst + 1), worst_value
+        rec.added = [k + 1 for k in order[:MAX_ADDED_PER_ROUND]]
+        head = f"exchange round {r}: {len(subset)} poses, objective {start_obj:.6g} -> {sub_obj:.6g}"
+        worst_text = "" if worst is None else f" (worst pose {worst + 1} at {worst_value:.6g})"
+        notice(f"{head}, {len(rec.added)} poses added{worst_text}")
+        if not order:
+            status, success = sol.status, True
+            break
+        subset = sorted(set(subset) | {k for k in order[:MAX_ADDED_PER_ROUND]})
+    assert nlp is not None and sol is not None
+    if not success and final_error is None:  # IPOPT stopped: the caller re-analyses its last design
+        tracked = _tracked(problem, poses)
+        for j, k in enumerate(subset):
+            tracked[k] = (sol.thetas[j], sol.qs[j]) if problem.platform_poses else sol.thetas[j]
+        final_poses = None
+    else:
+        final_poses = poses if success else None
+        tracked = _tracked(problem, poses) if success else None
+    thetas = [t[0] if problem.platform_poses else t for t in tracked] if tracked else sol.thetas
+    qs = [t[1] for t in tracked] if tracked and problem.platform_poses else sol.qs
+    full = dataclasses.replace(
+        sol, status=status, success=success, iterations=iterations, wall_s=ipopt_wall, thetas=thetas, qs=qs,
+        history=history,
+    )
+    return ExchangeSolve(nlp, full, final_poses, final_error, rounds)
