@@ -218,7 +218,7 @@ def solve_by_exchange(problem, analyzer, initial_poses, quiet=False, max_iter=No
         nlp = DesignNLP(sub, analyzer.functions, codegen=analyzer.kin.codegen)
         x0 = _pack_subset(nlp, analyzer, design, subset, poses)
         start_obj = float(x0[-1])
-        sol = nlp.solve(x0, quiet=True, max_iter=max_iter, solver_name=f"design_nlp_exchange_{r}")
+        sol = nlp.solve(x0, quiet=quiet, max_iter=max_iter, solver_name=f"design_nlp_exchange_{r}")
         iterations += sol.iterations
         ipopt_wall += sol.wall_s
         for key in history:
@@ -254,20 +254,28 @@ def solve_by_exchange(problem, analyzer, initial_poses, quiet=False, max_iter=No
         if not order:
             status, success = sol.status, True
             break
-        subset = sorted(set(subset) | {k for k in order[:MAX_ADDED_PER_ROUND]})
+        subset = sorted(set(subset) | set(order[:MAX_ADDED_PER_ROUND]))
     assert nlp is not None and sol is not None
-    if not success and final_error is None:  # IPOPT stopped: the caller re-analyses its last design
-        tracked = _tracked(problem, poses)
+    if status == "Exchange_Rounds_Exceeded":
+        notice(f"exchange: still {len(order)} pose(s) to add after {MAX_ROUNDS} rounds; stopped, not converged")
+    # every pose's configuration at the last design: the full analysis's where it ran there,
+    # else (IPOPT or that analysis failed) the solved subset's and the previous round's elsewhere
+    analysed = success or status == "Exchange_Rounds_Exceeded"
+    tracked = _tracked(problem, poses)
+    if not analysed:
         for j, k in enumerate(subset):
             tracked[k] = (sol.thetas[j], sol.qs[j]) if problem.platform_poses else sol.thetas[j]
-        final_poses = None
-    else:
-        final_poses = poses if success else None
-        tracked = _tracked(problem, poses) if success else None
-    thetas = [t[0] if problem.platform_poses else t for t in tracked] if tracked else sol.thetas
-    qs = [t[1] for t in tracked] if tracked and problem.platform_poses else sol.qs
+    final_poses = poses if analysed else None  # None: the caller re-analyses (unless final_error says why not)
+    thetas = [t[0] for t in tracked] if problem.platform_poses else tracked
+    qs = [t[1] for t in tracked] if problem.platform_poses else [pa.q for pa in poses]
     full = dataclasses.replace(
-        sol, status=status, success=success, iterations=iterations, wall_s=ipopt_wall, thetas=thetas, qs=qs,
+        sol,
+        status=status,
+        success=success,
+        iterations=iterations,
+        wall_s=ipopt_wall,
+        thetas=thetas,
+        qs=qs,
         history=history,
     )
     return ExchangeSolve(nlp, full, final_poses, final_error, rounds)

@@ -16,8 +16,8 @@ import numpy as np
 
 from ..errors import KinematicsError, ProblemError
 from .epigraph import Epigraph
-from .nlp import DesignNLP, NLPSolution
 from .exchange import ExchangeRound, pose_maxima, solve_by_exchange, use_exchange
+from .nlp import DesignNLP, NLPSolution
 from .objectives import pose_entry_labels
 
 

@@ -89,6 +89,23 @@ def test_exchange_finds_the_full_optimum(which):
     assert ex.solution.iterations == sum(r.iterations for r in ex.exchange)
     last = ex.exchange[-1]
     assert last.added == [] and last.poses < problem.n_poses
+    if which == "orientations":  # the start's worst poses were not all: a second round was needed
+        assert len(ex.exchange) >= 2 and ex.exchange[0].added
+        assert ex.exchange[1].poses == ex.exchange[0].poses + len(ex.exchange[0].added)
+
+
+def test_rounds_reach_result_json_and_report(tmp_path):
+    import json
+
+    import casadi_pm
+
+    result = casadi_pm.optimize(load_problem(SHIPPED), outdir=tmp_path / "out", quiet=True, plots=False)
+    assert result.converged
+    saved = json.loads((tmp_path / "out" / "result.json").read_text())
+    rounds = saved["solver"]["exchange"]
+    assert rounds and rounds[-1]["added"] == []
+    assert saved["solver"]["iterations"] == sum(r["iterations"] for r in rounds)
+    assert "Solved by exchange" in (tmp_path / "out" / "report.md").read_text()
 
 
 def test_a_pose_outside_the_subset_violating_its_stroke_is_added():
@@ -152,3 +169,16 @@ def test_solver_exchange_bad_value_names_the_key():
     with pytest.raises(ProblemError) as err:
         problem_from_dict(data)
     assert "solver.exchange" in str(err.value) and "sometimes" in str(err.value)
+
+
+def test_rounds_exhausted_is_reported_not_converged(monkeypatch):
+    """One round allowed where two are needed: not converged, said, and the objective still
+    the max over every pose at the last design."""
+    monkeypatch.setattr(exchange, "MAX_ROUNDS", 1)
+    problem = _orientation_grid()
+    analyzer, out = _solve(_with_exchange(problem, "always"))
+    assert out.solution.status == "Exchange_Rounds_Exceeded" and not out.solution.success
+    assert len(out.exchange) == 1 and out.exchange[0].added
+    assert len(out.final_poses) == problem.n_poses
+    assert abs(_numpy_objective(problem, analyzer, out) - out.objective) <= 1e-9 * out.objective
+    assert out.objective > out.exchange[0].objective * (1 + exchange.EXCHANGE_RTOL)  # an outside pose beats it
