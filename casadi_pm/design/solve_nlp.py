@@ -1,0 +1,62 @@
+"""One design NLP built and solved, on the dimensionless problem when the problem scales
+(:mod:`.scaling`), on the file's problem otherwise; the solution handed back in the file's
+units.  Shared by the whole-problem solve (:mod:`.optimize`) and each round of the
+exchange solve (:mod:`.exchange`), which solves on a subset of the poses."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Optional, Sequence, Tuple
+
+import numpy as np
+
+from .nlp import DesignNLP, NLPSolution
+
+
+def solve_design_nlp(
+    problem,
+    analyzer,
+    design,
+    configurations,
+    scaled=None,
+    subset: Optional[Sequence[int]] = None,
+    quiet: bool = False,
+    max_iter=None,
+    solver_name: str = "design_nlp",
+) -> Tuple[DesignNLP, NLPSolution, float]:
+    """(nlp, solution in the file's units, the start's epigraph t in the file's units).
+
+    ``problem``: the file's problem (all poses); ``configurations``: the start's analysed
+    configurations of the poses solved, in the file's units; ``subset``: 0-based indices of
+    those poses (None: all); ``scaled``: a :class:`.scaling.ScaledDesign` or None."""
+    design = np.asarray(design, float)
+    sub = problem if subset is None else dataclasses.replace(problem, poses=tuple(problem.poses[k] for k in subset))
+    kin = analyzer.kin
+    if scaled is None:
+        nlp = DesignNLP(sub, analyzer.functions, codegen=kin.codegen)
+        x0 = nlp.pack(design, configurations, [kin.sensitivity(c.theta, c.q, design) for c in configurations])
+        return nlp, nlp.solve(x0, quiet=quiet, max_iter=max_iter, solver_name=solver_name), float(x0[-1])
+    if subset is None:  # the whole problem: the rounded start (the same bits in m and in mm)
+        scaled_problem = scaled.problem
+        start = scaled.start(problem, design, configurations)
+    else:
+        scaled_problem = dataclasses.replace(scaled.problem, poses=tuple(scaled.problem.poses[k] for k in subset))
+        start = _plain_start(scaled, problem, design, configurations)
+    nlp = DesignNLP(scaled_problem, scaled.functions, codegen=kin.codegen)
+    nlp.backend += f"; solved dimensionless ({scaled.scaling.describe()})"
+    x0 = nlp.pack(*start)
+    sol = nlp.solve(x0, quiet=quiet, max_iter=max_iter, solver_name=solver_name)
+    return nlp, scaled.scaling.solution(sub, sol), float(x0[-1]) * scaled.scaling.objective_factor
+
+
+def _plain_start(scaled, original, design, configurations):
+    """The start divided by its units (not re-solved: a subset's poses are not the scaled
+    analyser's whole pose list)."""
+    s = scaled.scaling
+    p = np.array([s.down(v, s.exponents[n]) for v, n in zip(design, original.design_names)])
+    tf, qf = s.factors(original.joints), s.factors(original.actuators)
+    confs = [
+        dataclasses.replace(c, theta=np.asarray(c.theta, float) / tf, q=np.asarray(c.q, float) / qf)
+        for c in configurations
+    ]
+    return p, confs, [scaled.analyzer.kin.sensitivity(c.theta, c.q, p) for c in confs]
