@@ -60,29 +60,50 @@ def _same_mechanism(d1, d2, rtol):
     return np.allclose(d1, d2, rtol=rtol, atol=rtol) or np.allclose(d1, mirrored, rtol=rtol, atol=rtol)
 
 
-def _orientation_grid():
+def _orientation_grid(constrained=False):
     """3 x 3 x 2 points x 8 orientations (every Euler angle +-0.1 rad) = 144 poses, bare:
-    the start's worst poses are not all the optimum's, so the exchange needs rounds."""
+    the start's worst poses are not all the optimum's, so the exchange needs rounds.
+    ``constrained``: with every constraint kind of the shipped file (cones, clearance,
+    interference, strokes), cones and strokes widened to 50 deg and [0.8, 2.0] m: at the
+    shipped 40 deg and [0.9, 1.9] m no design of a 4 x 5 x 5 grid over the design box
+    meets the orientation workspace's cones and strokes (best: cones 12 %, strokes 6 %
+    beyond), and IPOPT says Infeasible_Problem_Detected."""
     with open(SHIPPED) as fh:
         data = yaml.safe_load(fh)
     a = (-0.1, 0.1)
     ors = [[x, y, z] for x in a for y in a for z in a]
     data["workspace"] = {"grid": {"x": [-0.2, 0.2, 3], "y": [-0.2, 0.2, 3], "z": [1.0, 1.3, 2]}, "orientations": ors}
-    for key in ("joint_cones", "leg_clearance"):
-        data["constraints"].pop(key, None)
-    data["name"] = "orientations_144"
+    if constrained:
+        data["constraints"]["stroke"] = [[0.8, 2.0]] * 6
+        for end in ("base", "platform"):
+            data["constraints"]["joint_cones"][end]["max_angle_deg"] = 50
+    else:
+        for key in ("joint_cones", "leg_clearance"):
+            data["constraints"].pop(key, None)
+    data["name"] = "orientations_144" + ("_constrained" if constrained else "")
     return problem_from_dict(data)
 
 
-@pytest.mark.parametrize("which", ["shipped", "orientations"])
+@pytest.mark.parametrize("which", ["shipped", "orientations", "orientations_constrained"])
 def test_exchange_finds_the_full_optimum(which):
-    problem = load_problem(SHIPPED) if which == "shipped" else _orientation_grid()
+    if which == "shipped":
+        problem = load_problem(SHIPPED)
+    else:
+        problem = _orientation_grid(constrained=which == "orientations_constrained")
     analyzer, ex = _solve(_with_exchange(problem, "always"))
     _, full = _solve(_with_exchange(problem, "never"))
     assert ex.solution.success and full.solution.success, (ex.solution.status, full.solution.status)
     assert ex.exchange and full.exchange is None
-    assert abs(ex.objective - full.objective) <= 1e-6 * full.objective, (ex.objective, full.objective)
-    assert _same_mechanism(ex.design, full.design, 1e-5), (ex.design, full.design)
+    if which == "orientations_constrained":
+        # two local optima (measured: 1.02169 by exchange, 1.03902 whole): the exchange's is
+        # at least as good and feasible at every pose by the checks report.md makes
+        from casadi_pm.results.start_check import start_violations
+
+        assert ex.objective <= full.objective * (1 + 1e-6), (ex.objective, full.objective)
+        assert start_violations(problem, analyzer, ex.final_poses, ex.design) == []
+    else:
+        assert abs(ex.objective - full.objective) <= 1e-6 * full.objective, (ex.objective, full.objective)
+        assert _same_mechanism(ex.design, full.design, 1e-5), (ex.design, full.design)
     # the reported objective is the max over EVERY pose, recomputed independently
     assert abs(_numpy_objective(problem, analyzer, ex) - ex.objective) <= 1e-9 * ex.objective
     assert len(ex.final_poses) == problem.n_poses
