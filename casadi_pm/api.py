@@ -156,6 +156,7 @@ def optimize(problem, outdir=None, quiet=False, max_iter=None, plots=True, expor
     (``result.converged``, ``result.solver.status``) and is written all the same, with the
     last iterate and its constraint violation.
     """
+    from .design.cone_reach import check_cones_reachable
     from .design.optimize import optimize_design
     from .design.reachability import check_reachable
 
@@ -170,6 +171,7 @@ def optimize(problem, outdir=None, quiet=False, max_iter=None, plots=True, expor
         reach = check_reachable(problem)
         if not reach.ok:
             notice(*reach.lines())
+        notice(*check_cones_reachable(problem))  # a warning only: the solve runs all the same
     with _figure_pool(outdir, plots) as pool:
         t0 = time.perf_counter()
         analyzer = Analyzer(problem)
