@@ -159,6 +159,7 @@ def optimize(problem, outdir=None, quiet=False, max_iter=None, plots=True, expor
     from .design.cone_reach import check_cones_reachable
     from .design.optimize import optimize_design
     from .design.reachability import check_reachable
+    from .spec.units import degree_like_euler
 
     problem = _problem(problem)
     max_iter = _int_option(max_iter, "max_iter")
@@ -168,6 +169,8 @@ def optimize(problem, outdir=None, quiet=False, max_iter=None, plots=True, expor
         check_writable(export_dir)
     _check_export_dir(export_dir, force)
     if problem.design:  # before anything is compiled: a workspace the strokes cannot reach is refused here
+        if hint := degree_like_euler(problem):
+            notice(f"warning: {hint}")
         reach = check_reachable(problem)
         if not reach.ok:
             notice(*reach.lines())

@@ -180,6 +180,31 @@ def _tracked(problem, poses):
     return [(c.theta, c.q) for c in confs] if problem.platform_poses else [c.theta for c in confs]
 
 
+def _round_line(rec, n_poses, objective, n_violating, rounds) -> str:
+    """One round in a sentence: what was solved, how the objective moved, what was added and why."""
+    line = f"exchange round {rec.round}: {rec.poses} of {n_poses} poses solved, objective {rec.objective_start:.6g} -> "
+    line += f"{objective:.6g}"
+    if len(rounds) > 1 and objective > rounds[-2].objective * (1 + 1e-9):
+        line += " (above the previous round's: the poses added there constrain the design)"
+    outside = (
+        ""
+        if rec.worst_pose is None
+        else f"the largest outside the subset: pose {rec.worst_pose}, {rec.worst_value:.6g}"
+    )
+    if not rec.added:
+        return line + f"; no pose outside exceeds it or violates a constraint ({outside}): done"
+    above = len(rec.added) - n_violating
+    why = ", ".join(
+        t
+        for t in (
+            f"{n_violating} violating a constraint" if n_violating else "",
+            f"{above} above the objective" if above else "",
+        )
+        if t
+    )
+    return line + f"; {len(rec.added)} poses added ({why}; {outside})"
+
+
 def _candidates(problem, analyzer, block, design, poses, subset, rtol):
     """(poses to add, worst outside pose, its value, subset objective): violators first, then
     the outside poses beating the subset's objective by more than rtol, worst first."""
@@ -195,7 +220,7 @@ def _candidates(problem, analyzer, block, design, poses, subset, rtol):
     worst = int(outside[np.argmax(ent[outside])]) if outside.size else None
     beating = [int(k) for k in outside[np.argsort(-ent[outside])] if ent[k] > sub_obj * (1 + rtol)]
     order = sorted(violated, key=lambda k: -violated[k]) + [k for k in beating if k not in violated]
-    return order, worst, (float(ent[worst]) if worst is not None else None), sub_obj
+    return order, worst, (float(ent[worst]) if worst is not None else None), sub_obj, len(violated)
 
 
 def solve_by_exchange(problem, analyzer, initial_poses, scaled=None, quiet=False, max_iter=None, rtol=EXCHANGE_RTOL):
@@ -240,12 +265,12 @@ def solve_by_exchange(problem, analyzer, initial_poses, scaled=None, quiet=False
             notice(f"exchange round {r}: the full analysis at the new design failed: {exc}")
             break
         design = np.asarray(sol.design, float)
-        order, worst, worst_value, sub_obj = _candidates(problem, analyzer, block, design, poses, subset, rtol)
+        order, worst, worst_value, sub_obj, n_violating = _candidates(
+            problem, analyzer, block, design, poses, subset, rtol
+        )
         rec.objective, rec.worst_pose, rec.worst_value = sub_obj, (None if worst is None else worst + 1), worst_value
         rec.added = [k + 1 for k in order[:MAX_ADDED_PER_ROUND]]
-        head = f"exchange round {r}: {len(subset)} poses, objective {start_obj:.6g} -> {sub_obj:.6g}"
-        worst_text = "" if worst is None else f" (worst pose {worst + 1} at {worst_value:.6g})"
-        notice(f"{head}, {len(rec.added)} poses added{worst_text}")
+        notice(_round_line(rec, problem.n_poses, sub_obj, min(n_violating, len(rec.added)), rounds))
         if not order:
             status, success = sol.status, True
             break

@@ -34,6 +34,7 @@ from ..errors import ProblemError
 from ..model.hexapod import joint_point
 from ..model.rotations import rotation_from_euler
 from ..spec.expr import resolve_all
+from ..spec.units import degree_like_euler
 
 MAX_CORNER_DIMS = 8  # 256 corners
 SAMPLED_CORNERS = 256
@@ -185,7 +186,8 @@ def check_reachable(problem) -> Reachability:
             f"inside it) keeps every leg in its stroke at every pose, and the design minimising the largest excess "
             f"over the box (from the best of them) still leaves a leg {least_excess:.6g} beyond its stroke "
             f"({values}; a local minimum: evidence, not a proof). Lower or shrink the workspace, or widen "
-            "constraints.stroke, or start from a design you know reaches it",
+            "constraints.stroke, or start from a design you know reaches it"
+            + (f" ({hint})" if (hint := degree_like_euler(problem)) else ""),
         )
     return report
 

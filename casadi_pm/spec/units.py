@@ -98,6 +98,27 @@ def euler_angles(values: tuple, path: str, unit: Units) -> tuple:
     return values
 
 
+# A platform turned more than a quarter turn about one Euler axis is rare in a workspace
+# requirement; in a radian file it is more often a degree value below 2 pi (5 meant as
+# 5 deg reads as 286 deg).  Not refused: said before the solve and in a stroke refusal.
+SUSPECT_RADIAN_EULER = math.pi / 2
+
+
+def degree_like_euler(problem) -> str:
+    """A sentence when a radian file's Euler angles (poses and workspace) reach beyond a
+    quarter turn, else ''."""
+    if problem.units.degrees or not problem.platform_poses:
+        return ""
+    largest = max((abs(e) for pose in problem.poses for e in pose.euler), default=0.0)
+    if largest <= SUSPECT_RADIAN_EULER:
+        return ""
+    return (
+        f"the platform's Euler angles reach {largest:g} rad ({math.degrees(largest):.4g} deg), read as radians "
+        f"({'units.angle: rad' if 'angle' in problem.units.given else 'the default: units.angle is not set'}): "
+        "if they are degrees, declare units: {angle: deg}"
+    )
+
+
 def angle_expression(text, unit: Units):
     """A layout angle as written (a number or an expression string), in radians: degrees are
     converted by wrapping the expression, so design variables keep the file's unit."""

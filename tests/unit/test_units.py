@@ -131,3 +131,25 @@ def test_cli_refuses_degrees_before_any_numerics(tmp_path):
     assert run.returncode == 2, run.stderr
     assert "workspace.orientations[0][0]" in run.stderr and "looks like degrees" in run.stderr
     assert not (tmp_path / "out" / "result.json").exists()
+
+
+def test_degree_values_below_two_pi_are_flagged_not_refused():
+    """5 meant as 5 deg reads as 286 deg in a radian file: below 2 pi, so not refused, but
+    said (the trial's micro-hexapod ran 71 s to Infeasible without a word about units)."""
+    from casadi_pm.spec.units import SUSPECT_RADIAN_EULER, degree_like_euler
+
+    flagged = problem_from_dict(_workspace([[5, 0, 0], [0, 0, 0]]))
+    hint = degree_like_euler(flagged)
+    assert "reach 5 rad (286.5 deg)" in hint and "units.angle is not set" in hint  # 5 * 180 / pi = 286.48
+    quarter = problem_from_dict(_workspace([[SUSPECT_RADIAN_EULER, 0, 0]]))
+    assert degree_like_euler(quarter) == ""
+    declared = problem_from_dict(_workspace([[5, 0, 0]], units={"angle": "deg"}))
+    assert degree_like_euler(declared) == ""
+
+
+def test_a_stroke_refusal_of_degree_like_angles_names_the_angles():
+    from casadi_pm.design.reachability import check_reachable
+
+    data = _workspace([[5, 0, 0], [-5, 0, 0]], constraints={"stroke": [[1.0, 1.2]] * 6})
+    with pytest.raises(ProblemError, match=r"no design reaches.*reach 5 rad \(286\.5 deg\).*units: \{angle: deg\}"):
+        check_reachable(problem_from_dict(data))
