@@ -253,7 +253,9 @@ def solve_by_exchange(problem, analyzer, initial_poses, scaled=None, quiet=False
                 if sol.status == "Infeasible_Problem_Detected"
                 else ""
             )
-            notice(f"exchange round {r}: {len(subset)} poses, IPOPT stopped: {sol.status}{why}")
+            notice(
+                f"exchange round {r}: {len(subset)} of {problem.n_poses} poses solved, IPOPT stopped: {sol.status}{why}"
+            )
             break
         tracked = _tracked(problem, poses)
         for j, k in enumerate(subset):
@@ -283,6 +285,15 @@ def solve_by_exchange(problem, analyzer, initial_poses, scaled=None, quiet=False
     analysed = success or status == "Exchange_Rounds_Exceeded"
     tracked = _tracked(problem, poses)
     if not analysed:
+        # the poses outside the subset were never in this NLP: solved again at its last design
+        # (from the previous round's configurations), so the last-iterate checks see closure
+        # errors the iterate has, not the previous design's (486 "closure violations" of a
+        # 29-pose NLP stopped by --max-iter 5 in the trial)
+        try:
+            poses = analyzer.analyze_design(np.asarray(sol.design, float), tracked=tracked)
+            tracked = _tracked(problem, poses)
+        except KinematicsError:
+            pass  # the caller's own re-analysis says why; the previous configurations stay
         for j, k in enumerate(subset):
             tracked[k] = (sol.thetas[j], sol.qs[j]) if problem.platform_poses else sol.thetas[j]
     final_poses = poses if analysed else None  # None: the caller re-analyses (unless final_error says why not)
