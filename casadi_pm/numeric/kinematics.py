@@ -442,6 +442,6 @@ class Kinematics:
         if conf.residual > 1e-9 or conf.loop_error > 1e-8 or pose_err > 1e-8:
             raise AssemblyError(
                 f"inverse kinematics did not converge: closure residual {conf.residual:.3g}, pose error "
-                f"{pose_err:.3g}. The pose may be outside the workspace; start from a nearer configuration."
+                f"{pose_err:.3g}. The pose may be beyond what this design can reach; start from a nearer configuration."
             )
         return self._require_regular(conf, "inverse kinematics")
