@@ -129,7 +129,10 @@ def run_tasks(
                 threads_per_worker=1,
                 processes=True,
                 host="127.0.0.1",
-                dashboard_address=None,
+                # no dashboard, and the scheduler's HTTP routes on a free port of 127.0.0.1:
+                # with None it still binds 8787 and warns when another run holds it
+                dashboard_address="127.0.0.1:0",
+                scheduler_kwargs={"dashboard": False},
                 silence_logs=40,
                 preload=["casadi_pm.search.worker_setup"],  # the workers leave a Ctrl-C to this process
             )
