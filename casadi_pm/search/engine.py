@@ -32,7 +32,9 @@ from dataclasses import dataclass, field
 from typing import Callable, List, Optional
 
 from ..errors import ProblemError, SetupError
-from .tasks import StartPlan, TaskRecord, plan_start, run_task, run_way_in
+from . import budget as budgets
+from .progress import Progress
+from .tasks import StartPlan, TaskRecord, file_limits, plan_start, run_task, run_way_in
 
 RETRIES = 3
 STALL_REPORT_S = 30.0  # a wait this long without a finished task is reported, and again every as long
@@ -73,6 +75,9 @@ def progress_printer(stream=None) -> Callable[[str], None]:
 
 
 def describe(rec: TaskRecord) -> str:
+    if rec.stopped:
+        obj = "" if rec.objective is None else f", objective {rec.objective:.7g} where it stopped"
+        return f"start {rec.start} mode {rec.mode}: {rec.stopped}{obj}"
     if rec.objective is not None:
         what = f"{rec.status}, objective {rec.objective:.7g}, {rec.iterations} it"
     else:
@@ -94,6 +99,7 @@ def run_tasks(
     ``way_in``, a start without assembly gets one task from its least-squares configuration
     (:func:`~.tasks.run_way_in`, mode -1)."""
     say = progress or (lambda line: None)
+    report = progress  # None: the progress lines go to stderr at most once per interval
     t0 = time.perf_counter()
     if scheduler is None and workers is not None and int(workers) < 1:
         raise ProblemError("search.workers", f"expected a positive integer, found {workers}")
@@ -104,7 +110,8 @@ def run_tasks(
         say(f"search: {notes[-1]}")
         workers = available_cores()
     if scheduler is None and (workers or default_workers()) == 1:
-        plans, tasks = _run_in_process(problem, designs, modes_per_start, max_iter, say, way_in)
+        prog = Progress(len(designs), 1, report)
+        plans, tasks = _run_in_process(problem, designs, modes_per_start, max_iter, say, way_in, prog)
         return EngineRun(plans, tasks, "in-process (no Dask)", 1, time.perf_counter() - t0, notes)
     try:
         from distributed import Client, LocalCluster
@@ -136,7 +143,8 @@ def run_tasks(
             client = Client(cluster)
             engine = f"Dask LocalCluster ({n} single-threaded worker processes)"
         n_workers = len(client.scheduler_info().get("workers", {}))
-        plans, tasks, incomplete = _run_dask(client, problem, designs, modes_per_start, max_iter, say, way_in)
+        prog = Progress(len(designs), n_workers, report)
+        plans, tasks, incomplete = _run_dask(client, problem, designs, modes_per_start, max_iter, say, way_in, prog)
     except KeyboardInterrupt:
         interrupted = True
         raise
@@ -173,21 +181,58 @@ def _dask_logs_silenced(silenced: bool):
             lg.setLevel(level)
 
 
-def _run_in_process(problem, designs, modes_per_start, max_iter, say, way_in=False):
+def _run_in_process(problem, designs, modes_per_start, max_iter, say, way_in=False, prog=None):
+    """Every start planned first (the number of tasks is then known), then the tasks in order."""
+    prog = prog or Progress(len(designs), 1, None)
     plans, tasks = [], []
     for i, design in enumerate(designs):
         plan = plan_start(problem, i, design, modes_per_start)
         plans.append(plan)
         _say_plan(say, plan)
+        prog.planned_start(len(plan.modes) + (1 if way_in and not plan.modes else 0))
+    file_iter, file_wall = file_limits(problem, max_iter)
+    for i, (design, plan) in enumerate(zip(designs, plans)):
         for mode in plan.modes:
-            rec = run_task(problem, i, design, mode, max_iter)
+            budget = budgets.budget_from(tasks, file_iter, file_wall)
+            rec = run_task(problem, i, design, mode, max_iter, budget)
+            if rec.stopped and budgets.near_best(rec, tasks):
+                say(f"search: {describe(rec)}; run again without budget: {_near_text(rec, tasks)}")
+                first = rec
+                rec = run_task(problem, i, design, mode, max_iter, None)
+                _rerun_record(rec, first, tasks)
             tasks.append(rec)
-            say(f"task {len(tasks)}: {describe(rec)}")
+            _say_task(say, len(tasks), rec)
+            prog.finished(rec)
         if way_in and not plan.modes:
             rec = run_way_in(problem, i, design, max_iter)
             tasks.append(rec)
             say(f"task {len(tasks)}: way in: {describe(rec)}")
+            prog.finished(rec)
     return plans, _sorted(tasks)
+
+
+def _say_task(say, k, rec):
+    say(f"task {k}: {'way in: ' if rec.way_in else ''}{describe(rec)}")
+
+
+def _near_text(rec, tasks) -> str:
+    best = min(t.objective for t in tasks if t.success and not t.way_in and t.objective is not None)
+    return (
+        f"its stopped iterate's objective {rec.objective:.7g} is within {budgets.NEAR_BEST_RTOL:g} "
+        f"(relative) of the best converged {best:.7g}"
+    )
+
+
+def _rerun_record(rec, first, tasks) -> None:
+    """The re-run's record: its wall time counts the stopped attempt's too."""
+    rec.budget = {
+        "wall_s": None,
+        "iterations": None,
+        "rerun_after": first.stopped,
+        "why": _near_text(first, tasks),
+        "first_attempt_s": round(first.wall_s, 3),
+    }
+    rec.wall_s += first.wall_s
 
 
 def _say_plan(say, plan):
@@ -199,12 +244,19 @@ def _sorted(tasks):
     return sorted(tasks, key=lambda r: (r.start, r.mode))
 
 
-def _run_dask(client, problem, designs, modes_per_start, max_iter, say, way_in=False):
-    """(plans, tasks, incomplete): ``incomplete`` None, or why the engine stopped early."""
+def _run_dask(client, problem, designs, modes_per_start, max_iter, say, way_in=False, prog=None):
+    """(plans, tasks, incomplete): ``incomplete`` None, or why the engine stopped early.
+
+    Every plan is submitted at once; the tasks wait here and at most one per worker is in
+    flight, so each is submitted with the budget of the tasks finished before it."""
     from distributed import as_completed
 
+    prog = prog or Progress(len(designs), 1, None)
     kinds = {}
     pending = as_completed()
+    queue: List[tuple] = []  # (fn, i, mode, key, args, budgeted) not yet submitted
+    running = [0]  # tasks in flight
+    file_iter, file_wall = file_limits(problem, max_iter)
 
     def submit(fn, kind, i, mode, key, *args):
         fut = client.submit(
@@ -213,21 +265,39 @@ def _run_dask(client, problem, designs, modes_per_start, max_iter, say, way_in=F
         kinds[fut.key] = (kind, i, mode)
         pending.add(fut)
 
+    def slots() -> int:
+        try:
+            return max(1, len(client.scheduler_info().get("workers", {})))
+        except Exception:  # the watch says what is wrong with the scheduler
+            return 1
+
+    def fill() -> None:
+        free = slots() - running[0]
+        while queue and free > 0:
+            fn, i, mode, key, args, budgeted = queue.pop(0)
+            if budgeted:
+                args = (*args, budgets.budget_from(tasks, file_iter, file_wall))
+            submit(fn, "task", i, mode, key, *args)
+            running[0] += 1
+            free -= 1
+
     for i, design in enumerate(designs):
         submit(plan_start, "plan", i, None, f"plan-start-{i}", list(map(float, design)), modes_per_start)
-    plans, tasks, named = [], [], {}
+    plans, tasks, firsts = [], [], {}
     watch = _Watch(client, say)
     incomplete = None
-    while incomplete is None and not pending.is_empty():
+    while incomplete is None and not (pending.is_empty() and not queue):
+        fill()
         batch = pending.next_batch(block=False)
         if not batch:
-            incomplete = watch.idle(len(kinds))
+            incomplete = watch.idle(len(kinds) + len(queue))
+            prog.tick()
             time.sleep(POLL_S)
             continue
         for fut in batch:
             kind, i, mode = kinds.pop(fut.key)
             try:
-                value = _result(fut, watch, len(kinds) + 1)
+                value = _result(fut, watch, len(kinds) + len(queue) + 1)
             except Exception as exc:  # Dask gave up on it (its workers kept dying) or lost it (the scheduler)
                 incomplete = _engine_failure(client, kind, i, mode, exc)
                 break
@@ -236,20 +306,32 @@ def _run_dask(client, problem, designs, modes_per_start, max_iter, say, way_in=F
                 break
             watch.progressed()
             if kind == "plan":
-                named[i] = {d.name: float(v) for d, v in zip(problem.design, designs[i])}
                 plans.append(value)
                 _say_plan(say, value)
+                design = list(map(float, designs[i]))
                 if way_in and not value.modes:
-                    submit(run_way_in, "task", i, {"mode": -1}, f"way-in-{i}", list(map(float, designs[i])), max_iter)
+                    queue.append((run_way_in, i, {"mode": -1}, f"way-in-{i}", (design, max_iter), False))
                 for m in value.modes:
-                    submit(run_task, "task", i, m, f"task-{i}-{m['mode']}", list(map(float, designs[i])), m, max_iter)
+                    queue.append((run_task, i, m, f"task-{i}-{m['mode']}", (design, m, max_iter), True))
+                prog.planned_start(len(value.modes) + (1 if way_in and not value.modes else 0))
             else:
+                running[0] -= 1
                 value.way_in = value.mode == -1
+                if (i, value.mode) in firsts:
+                    _rerun_record(value, firsts.pop((i, value.mode)), tasks)
+                elif value.stopped and budgets.near_best(value, tasks):
+                    say(f"search: {describe(value)}; run again without budget: {_near_text(value, tasks)}")
+                    firsts[(i, value.mode)] = value
+                    design = list(map(float, designs[i]))
+                    queue.insert(0, (run_task, i, mode, f"rerun-{i}-{mode['mode']}", (design, mode, max_iter), False))
+                    fut.release()
+                    continue
                 tasks.append(value)
-                say(f"task {len(tasks)}: {'way in: ' if value.way_in else ''}{describe(value)}")
+                _say_task(say, len(tasks), value)
+                prog.finished(value)
             fut.release()
     if incomplete is not None:
-        left = len(kinds)
+        left = len(kinds) + len(queue)
         incomplete += f"; {len(tasks)} tasks finished, {left} planned or submitted were not"
         say(f"search incomplete: {incomplete}")
     return sorted(plans, key=lambda p: p.start), _sorted(tasks), incomplete

@@ -20,16 +20,18 @@ problem and keeps it for later calls.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import pickle
 import time
 import traceback
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Dict, List, Optional
 
 import numpy as np
 
 from ..results.types import Record
+from . import budget as budgets
 
 OK_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 _ANALYZERS: Dict[str, object] = {}  # per process: problem digest -> Analyzer
@@ -67,6 +69,9 @@ class TaskRecord(Record):
     worker: Optional[str] = None
     optimum: Optional[int] = None  # index into the search's optima (set by aggregation)
     way_in: bool = False  # a start without assembly, solved from its least-squares configuration (mode -1)
+    # the IPOPT limits this task ran with (search/budget.py), None before the budget existed
+    budget: Optional[dict] = field(default=None, metadata={"omit_none": True})
+    stopped: Optional[str] = field(default=None, metadata={"omit_none": True})  # "stopped: over budget (...)"
 
 
 def digest(problem) -> str:
@@ -244,8 +249,17 @@ def _fill(rec: TaskRecord, problem, outcome) -> None:
     rec.success = bool(sol.status in OK_STATUSES and outcome.final_error is None and rec.objective is not None)
 
 
-def run_task(problem, start: int, design, mode: dict, max_iter: Optional[int] = None) -> TaskRecord:
-    """One local solve from (start design, mode); never raises."""
+def file_limits(problem, max_iter: Optional[int] = None):
+    """(max_iter, max_wall_time) of a task without budget: the run's ``max_iter`` else the file's."""
+    return (problem.solver.max_iter if max_iter is None else int(max_iter)), problem.solver.max_wall_time
+
+
+def run_task(
+    problem, start: int, design, mode: dict, max_iter: Optional[int] = None, budget: Optional[dict] = None
+) -> TaskRecord:
+    """One local solve from (start design, mode); never raises.  ``budget``
+    (:func:`.budget.budget_from`): IPOPT's wall-time and iteration limits for this task,
+    never above the file's; a task stopped at them says so in ``stopped``."""
     from ..design.optimize import optimize_design
 
     t0 = time.perf_counter()
@@ -255,10 +269,19 @@ def run_task(problem, start: int, design, mode: dict, max_iter: Optional[int] = 
         start_design=_named(problem, design),
         start_platform_point=mode.get("platform_point"),
         worker=_where(),
+        budget=budget,
     )
+    file_iter, file_wall = file_limits(problem, max_iter)
     try:
         analyzer = analyzer_for(problem)
         local = problem.with_design(list(np.asarray(design, float)))
+        if budget is not None:
+            solver = dataclasses.replace(
+                local.solver,
+                max_wall_time=min(float(budget["wall_s"]), file_wall or float("inf")),
+            )
+            local = dataclasses.replace(local, solver=solver)
+            max_iter = min(int(budget["iterations"]), file_iter)
         poses = initial_poses(local, analyzer, design, mode.get("theta"))
         outcome = optimize_design(local, analyzer, poses, quiet=True, max_iter=max_iter)
         _fill(rec, problem, outcome)
@@ -267,6 +290,8 @@ def run_task(problem, start: int, design, mode: dict, max_iter: Optional[int] = 
         if len(rec.error) < 40:
             rec.error += " | " + traceback.format_exc(limit=2)[-300:]
     rec.wall_s = time.perf_counter() - t0
+    if budgets.over_budget(rec, budget, file_iter, file_wall):
+        rec.stopped = budgets.stopped_text(rec, budget)
     return rec
 
 
