@@ -15,7 +15,14 @@ from ..results.types import Record
 from .tasks import StartPlan, TaskRecord
 
 DESIGN_TOL = 1e-3  # two optima are one when every design variable agrees to this fraction of its range
-OBJECTIVE_TOL = 1e-6  # ... and the objectives agree to this, relative (absolute below 1)
+OBJECTIVE_TOL = 1e-6  # ... and the objectives agree to this, relative (of the larger |objective|)
+
+
+def same_objective(a: float, b: float, objective_tol: float = OBJECTIVE_TOL) -> bool:
+    """The distinctness rule's objective test, relative at every scale: an absolute floor
+    (the rule before: absolute below 1) would join optima 1e-6 apart in an objective of
+    size 1e-5, and the same problem in other units would cluster otherwise."""
+    return abs(a - b) <= objective_tol * max(abs(a), abs(b))
 
 
 @dataclass
@@ -46,7 +53,7 @@ class SearchSummary(Record):
     workers: int
     tasks_run: int
     tasks_succeeded: int
-    tasks_failed: int
+    tasks_failed: int  # not converged, the stopped over budget included
     starts_without_assembly: int
     design_tol: float
     objective_tol: float
@@ -63,6 +70,8 @@ class SearchSummary(Record):
     # why the engine stopped before every task finished (a lost scheduler, tasks Dask gave up on);
     # the counts and optima then cover the tasks finished until then only
     incomplete: Optional[str] = field(default=None, metadata={"omit_none": True})
+    tasks_stopped: int = 0  # stopped over budget (search/budget.py), counted in tasks_failed too
+    budget: str = ""  # the budget rule, in words
 
 
 def cluster_optima(problem, tasks: List[TaskRecord], design_tol=DESIGN_TOL, objective_tol=OBJECTIVE_TOL):
@@ -79,7 +88,7 @@ def cluster_optima(problem, tasks: List[TaskRecord], design_tol=DESIGN_TOL, obje
     for t in ok:
         x = (np.array([t.final_design[n] for n in names]) - lo) / width
         for g in groups:
-            close_obj = abs(t.objective - g["objective"]) <= objective_tol * max(1.0, abs(g["objective"]))
+            close_obj = same_objective(t.objective, g["objective"], objective_tol)
             if close_obj and np.max(np.abs(x - g["x"])) <= design_tol:
                 g["members"].append(t)
                 break
@@ -120,13 +129,16 @@ def render_markdown(summary: SearchSummary, problem_name: str, top: int = 10) ->
         f"{s.workers} workers.",
         "",
         f"{s.tasks_run} tasks (start, assembly mode): {s.tasks_succeeded} converged, {s.tasks_failed} failed or "
-        f"not converged; {s.starts_without_assembly} starts without assembly.  {len(s.optima)} distinct local "
-        f"optima (design within {s.design_tol:g} of the box, objective within {s.objective_tol:g}).  "
+        f"not converged ({s.tasks_stopped} of them stopped over budget); {s.starts_without_assembly} starts "
+        f"without assembly.  {len(s.optima)} distinct local optima (design within {s.design_tol:g} of the box, "
+        f"objective within {s.objective_tol:g} relative).  "
         f"Wall time {s.wall_s:.1f} s, {s.tasks_per_second:.3f} tasks/s.",
         "",
         f"Final design: {s.final}.",
         "",
     ]
+    if s.budget:
+        lines += [f"Budget: {s.budget}.", ""]
     if s.incomplete:
         lines[2:2] = [f"**Incomplete search**: {s.incomplete}.", ""]
     if s.optima:
@@ -160,7 +172,10 @@ def render_markdown(summary: SearchSummary, problem_name: str, top: int = 10) ->
     failed = [t for t in s.tasks if not t.success]
     if failed:
         lines += ["Tasks that failed or did not converge:", ""]
-        lines += [f"- start {t.start} mode {t.mode}: {t.status or '-'}; {t.error or ''}".rstrip("; ") for t in failed]
+        lines += [
+            f"- start {t.start} mode {t.mode}: {t.status or '-'}; {t.stopped or t.error or ''}".rstrip("; ")
+            for t in failed
+        ]
         lines.append("")
     return "\n".join(lines)
 
@@ -169,6 +184,45 @@ def _padded(var, frac=0.04):
     """Axis limits of a design variable's box with a margin: optima often sit on a bound."""
     pad = frac * (var.upper - var.lower) or 0.5
     return var.lower - pad, var.upper + pad
+
+
+def design_labels(problem) -> List[str]:
+    """``platform_radius [mm]``, ``base_spacing [rad]``: each design variable with the unit
+    the file writes it in (its dimension as the scaling reads it; the bare name where the
+    mechanism reads it as both or not at all)."""
+    from ..design.scaling import LENGTH, MixedDimension, dimensions
+
+    u = problem.units
+    try:
+        dims = dimensions(problem)
+    except MixedDimension:
+        dims = {}
+    out = []
+    for d in problem.design:
+        e = dims.get(d.name)
+        out.append(d.name if e is None else f"{d.name} [{u.length if e == LENGTH else u.angle}]")
+    return out
+
+
+def objective_label(problem) -> str:
+    """The objective axis: what max |e_j| is, with its unit where the file's units give it."""
+    from ..design.scaling import ANGLE, MixedDimension, dimensions
+
+    o, u = problem.objective, problem.units
+    if o.kind == "force":
+        return "objective: max driving force |F_i| (the load's units)"
+    if o.kind == "robust":
+        return "objective: worst-case error bound"
+    try:
+        dims = {dimensions(problem)[n] for n in problem.actuators}
+    except (MixedDimension, KeyError):
+        dims = set()
+    unit = ""
+    if dims == {ANGLE}:
+        unit = f" [{u.length}/{u.angle}]"
+    elif dims and ANGLE not in dims:
+        unit = f" [{u.length}/{u.length}]"
+    return f"objective: max |dX/dq|{unit}"
 
 
 def plot_search(path, summary: SearchSummary, problem, title: str = "") -> None:
@@ -184,12 +238,14 @@ def plot_search(path, summary: SearchSummary, problem, title: str = "") -> None:
     ax1.plot(range(1, len(objs) + 1), objs, "o-", ms=4, label="converged tasks")
     for o in summary.optima:
         ax1.axhline(o.objective, color="0.7", lw=0.6, zorder=0)
-    ax1.set_xlabel("task, sorted by objective")
-    ax1.set_ylabel("objective max |e_j|")
+    obj_label = objective_label(problem)
+    ax1.set_xlabel("converged task, sorted by objective")
+    ax1.set_ylabel(obj_label)
     ax1.set_title(f"{len(objs)} converged of {summary.tasks_run} tasks, {len(summary.optima)} optima")
     if objs and min(objs) > 0:
         ax1.set_yscale("log")
     names = [d.name for d in problem.design]
+    labels = design_labels(problem)
     d = problem.design
     starts = np.array([[r.design[n] for n in names] for r in summary.start_records if r.design])
     opt = (
@@ -210,18 +266,18 @@ def plot_search(path, summary: SearchSummary, problem, title: str = "") -> None:
                 edgecolors="k",
                 label="optima",
             )
-            fig.colorbar(sc, ax=ax2, label="objective")
+            fig.colorbar(sc, ax=ax2, label=obj_label)
             ax2.annotate("best", opt[0, :2])
         ax2.set_xlim(*_padded(d[0]))
         ax2.set_ylim(*_padded(d[1]))
-        ax2.set_xlabel(names[0])
-        ax2.set_ylabel(names[1])
+        ax2.set_xlabel(labels[0])
+        ax2.set_ylabel(labels[1])
     else:
         if len(opt):
             ax2.scatter(opt[:, 0], [o.objective for o in summary.optima], edgecolors="k", label="optima")
         ax2.set_xlim(*_padded(d[0]))
-        ax2.set_xlabel(names[0])
-        ax2.set_ylabel("objective")
+        ax2.set_xlabel(labels[0])
+        ax2.set_ylabel(obj_label)
     ax2.set_title("design box" + (f" ({names[0]}, {names[1]})" if len(names) >= 2 else ""))
     ax2.legend(loc="best", fontsize=8)
     if title:

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..errors import KinematicsError, ProblemError
 from . import aggregate
+from . import budget as budgets
 from .engine import run_tasks
 from .starts import design_starts
 from .tasks import analyzer_for, initial_poses
@@ -101,6 +102,8 @@ def run_search(
         notes=list(run.notes),
         way_in=ways if way_in else None,
         incomplete=run.incomplete,
+        tasks_stopped=sum(t.stopped is not None for t in tasks),
+        budget=budgets.describe(),
     )
     return summary, best
 

@@ -77,7 +77,7 @@ class Progress:
         left = self.known - self.done
         if self.done and left > 0:
             est = self.task_s / self.done * math.ceil(left / self.workers)
-            parts.append(f"~{_rough(est)} left" + ("" if all_planned else " at least"))
+            parts.append(("" if all_planned else "at least ") + f"~{_rough(est)} left")
         return ", ".join(parts)
 
 
