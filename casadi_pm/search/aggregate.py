@@ -225,6 +225,26 @@ def objective_label(problem) -> str:
     return f"objective: max |dX/dq|{unit}"
 
 
+def _objective_axis(ax, objs) -> None:
+    """Log scale over a spread of objectives; over one optimum's rounding noise (every task
+    within the objective rule) a linear axis of +-1 % with plain tick labels, so the noise
+    does not fill the axis (it did: seven ticks all reading 1.25394)."""
+    from matplotlib.ticker import ScalarFormatter
+
+    if not objs:
+        return
+    lo, hi = min(objs), max(objs)
+    if same_objective(lo, hi, 1e-3):
+        mid = 0.5 * (lo + hi)
+        pad = 0.01 * abs(mid) or 1.0
+        ax.set_ylim(mid - pad, mid + pad)
+        fmt = ScalarFormatter(useOffset=False)
+        fmt.set_scientific(False)
+        ax.yaxis.set_major_formatter(fmt)
+    elif lo > 0:
+        ax.set_yscale("log")
+
+
 def plot_search(path, summary: SearchSummary, problem, title: str = "") -> None:
     """Sorted objectives of every task (optima marked), and the optima in the design box
     (first two design variables, or the one against the objective)."""
@@ -241,9 +261,9 @@ def plot_search(path, summary: SearchSummary, problem, title: str = "") -> None:
     obj_label = objective_label(problem)
     ax1.set_xlabel("converged task, sorted by objective")
     ax1.set_ylabel(obj_label)
-    ax1.set_title(f"{len(objs)} converged of {summary.tasks_run} tasks, {len(summary.optima)} optima")
-    if objs and min(objs) > 0:
-        ax1.set_yscale("log")
+    n_opt = len(summary.optima)
+    ax1.set_title(f"{len(objs)} converged of {summary.tasks_run} tasks, {n_opt} optim{'um' if n_opt == 1 else 'a'}")
+    _objective_axis(ax1, objs)
     names = [d.name for d in problem.design]
     labels = design_labels(problem)
     d = problem.design
