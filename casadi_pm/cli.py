@@ -211,6 +211,8 @@ def describe_enumeration(en: dict, n_modes: int) -> str:
 
 
 def print_analysis(result: Result, out=None) -> None:
+    from .results.report import actuator_unit, design_value
+
     out = out or sys.stdout
 
     def w(s=""):
@@ -219,7 +221,13 @@ def print_analysis(result: Result, out=None) -> None:
     o = result.objective
     w(f"problem {result.problem}  (objective: {o.kind}, rows {o.rows})")
     w(f"evaluation: {result.evaluation.kinematics}")
-    w("design: " + (", ".join(f"{k} = {v:.6g}" for k, v in result.design.initial.items()) or "(fixed geometry)"))
+    w(
+        "design: "
+        + (
+            ", ".join(f"{k} = {design_value(result, k, v)}" for k, v in result.design.initial.items())
+            or "(fixed geometry)"
+        )
+    )
     shown = 5
     for k, pose in enumerate(result.poses[:shown]):
         info = pose.initial
@@ -227,7 +235,7 @@ def print_analysis(result: Result, out=None) -> None:
             w(f"pose {k + 1}: singular, not analysed: {info.error}")
             continue
         en = info.enumeration
-        w(f"pose {k + 1}: q = {_fmt(pose.q)}")
+        w(f"pose {k + 1}: q = {_fmt(pose.q)}" + (f" {actuator_unit(result)}" if actuator_unit(result) else ""))
         w(f"  {describe_enumeration(en, len(info.modes))}; selected mode {info.selected_mode}")
         for i, m in enumerate(info.modes):
             mark = "*" if i == info.selected_mode else " "
@@ -253,6 +261,9 @@ def print_warnings(result: Result, out=None) -> None:
 
 
 def print_optimization(result: Result, out=None) -> None:
+    from .results.report import design_unit
+    from .results.units import with_unit
+
     out = out or sys.stdout
     s, o = result.solver, result.objective
     assert s is not None and result.design.final is not None, "an optimisation result"
@@ -263,7 +274,8 @@ def print_optimization(result: Result, out=None) -> None:
         file=out,
     )
     for k, v in result.design.initial.items():
-        print(f"  {k}: {v:.7g} -> {result.design.final[k]:.7g}", file=out)
+        unit = design_unit(result, k)
+        print(f"  {k}: {v:.7g} -> {with_unit(f'{result.design.final[k]:.7g}', unit)}", file=out)
     fin = "-" if o.final is None else f"{o.final:.7g}"
     print(f"objective: {o.initial:.7g} -> {fin}; active: {', '.join(o.active_entries or []) or '-'}", file=out)
     final = result.poses[0].final

@@ -28,6 +28,7 @@ from ..spec.schema import default_pairs
 from . import types as T
 from .accuracy import accuracy_section
 from .precision import MC_FAILED_WARN, apply_robust_objective, mc_lost_most, precision_section
+from .units import actuator_unit, design_units
 
 INTERFERENCE_FORMULATION = "C2: d^2 - d_min^2 (2W - 1) >= 0, W = w(s)w(1-s)w(u)w(1-u), w = smootherstep((x+eps)/eps)"
 
@@ -128,7 +129,12 @@ def _orient_accuracy(result) -> None:
 def _units(problem) -> dict:
     """The Result's unit fields from the problem's ``units:`` (spec/units.py)."""
     u = problem.units
-    return {"units": u.length, "angle_units": u.angle, "units_note": u.describe()}
+    return {
+        "units": u.length,
+        "angle_units": u.angle,
+        "units_note": u.describe(),
+        "actuator_units": actuator_unit(problem),
+    }
 
 
 def _interference_settings(problem):
@@ -295,6 +301,20 @@ def design_violations(problem, records, checks, cones=None, clearance=None) -> l
     return out + _cone_violations(cones, CONE_TOL_DEG) + _clearance_violations(problem, clearance, GAP_TOL)
 
 
+def design_at_limits(problem, records) -> list:
+    """The strokes and joint limits the configurations ``records`` (one design's typed pose
+    records) sit on, within BOUND_RTOL: the active ones."""
+    stroke, joints = _stroke_limits(problem), _joint_limits(problem)
+    out = []
+    for k, rec in enumerate(records):
+        if not isinstance(rec, T.PoseDesign):
+            continue
+        m = rec.selected
+        out += _at_limits("stroke", k + 1, m.actuators, stroke, STROKE)
+        out += _at_limits("joint_limit", k + 1, m.joints, {n: v for n, v in joints.items() if n in m.joints}, JOINT)
+    return out
+
+
 def last_iterate_at_limits(problem, sol) -> list:
     """The strokes and joint limits IPOPT's last iterate sits on, per pose."""
     stroke, joints = _stroke_limits(problem), _joint_limits(problem)
@@ -385,6 +405,10 @@ def _diagnostics(problem, result) -> T.Diagnostics:
         diag.final_violations = design_violations(
             problem, [r.final for r in result.poses], inter.final, *_constraint_sets(result, "final")
         )
+    at_limits = {"initial": design_at_limits(problem, [r.initial for r in result.poses])}
+    if any(isinstance(r.final, T.PoseDesign) for r in result.poses):
+        at_limits["final"] = design_at_limits(problem, [r.final for r in result.poses])
+    diag.at_limits = at_limits
     if result.precision:
         diag.precision_warnings = precision_warnings(result.precision)
     return diag
@@ -472,6 +496,7 @@ def _analysis(problem, analyzer, poses, design) -> T.Result:
         design=T.Design(
             initial=dict(zip(problem.design_names, p.tolist())),
             bounds={d.name: [d.lower, d.upper] for d in problem.design},
+            units=design_units(problem),
         ),
         objective=objective,
         poses=[T.Pose(pa.q, rec) for pa, rec in zip(poses, records)],

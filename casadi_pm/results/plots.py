@@ -230,6 +230,19 @@ def accuracy_grids(result: Result, tag: str) -> dict:
     return {"xs": xs, "ys": ys, "position": position, "condition": condition, "count": count, "singular": singular}
 
 
+def cell_edges(centres, other=None) -> np.ndarray:
+    """Edges of the heat map's cells around sorted ``centres``: half-way between neighbours
+    and, outside, the first and last centre themselves, so the map covers the workspace's
+    grid and no more (a border cell is half a cell).  A single centre gets a cell of a tenth
+    of the ``other`` axis's extent (1 when that is a single value too)."""
+    c = np.asarray(centres, float)
+    if len(c) > 1:
+        return np.concatenate([[c[0]], (c[1:] + c[:-1]) / 2, [c[-1]]])
+    span = float(np.ptp(other)) if other is not None and len(other) > 1 else 0.0
+    half = span / 20 if span > 0 else 0.5
+    return np.array([c[0] - half, c[0] + half])
+
+
 def accuracy_figure(result: Result, tag: str, title: str):
     g = accuracy_grids(result, tag)
     acc = result.accuracy[tag]
@@ -242,11 +255,13 @@ def accuracy_figure(result: Result, tag: str, title: str):
             e = rec.selected.euler
             orientations.add(tuple(np.round([e.phi, e.psi, e.theta], 9)))
     n_orient = len(orientations)
+    qu = result.actuator_units if result.actuator_units is not None else u
+    dq = f"{acc.actuator_resolution:g} {qu}".strip()
     fields = [
         (
             g["position"],
-            f"worst-case position error, dq = {acc.actuator_resolution:g}",
-            f"max(error bound X, Y, Z) [{u}]",
+            f"worst-case position error for an actuator count dq = {dq}",
+            f"platform error per actuator count (max of X, Y, Z) [{u}]",
         ),
         (np.log10(g["condition"]), "condition number of the platform Jacobian", "log10 cond(J) [-]"),
     ]
@@ -255,11 +270,12 @@ def accuracy_figure(result: Result, tag: str, title: str):
     filled = np.isfinite(g["position"]).sum()
     as_grid = filled >= 0.5 * g["position"].size
     for ax, (grid, label, bar) in zip(axes, fields):
-        if as_grid:
-            dx = (xs[1] - xs[0]) / 2 if len(xs) > 1 else 0.5
-            dy = (ys[1] - ys[0]) / 2 if len(ys) > 1 else 0.5
-            extent = [xs[0] - dx, xs[-1] + dx, ys[0] - dy, ys[-1] + dy]
-            im = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis", extent=extent)
+        if as_grid:  # cells around the grid points, clipped to the grid: the map is the workspace
+            ex, ey = cell_edges(xs, ys), cell_edges(ys, xs)
+            im = ax.pcolormesh(ex, ey, np.ma.masked_invalid(grid), cmap="viridis", shading="flat")
+            ax.scatter(*np.meshgrid(xs, ys), s=4, color="white", edgecolors="none", clip_on=False)
+            ax.set_xlim(ex[0], ex[-1])
+            ax.set_ylim(ey[0], ey[-1])
         else:  # a trajectory, not a grid: one dot per (x, y)
             jj, ii = np.nonzero(np.isfinite(grid))
             im = ax.scatter(xs[ii], ys[jj], c=grid[jj, ii], cmap="viridis", s=30)

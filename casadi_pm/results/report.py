@@ -16,8 +16,11 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from .precision import report_lines as precision_lines
 from .types import EulerAngles, PoseDesign, PoseFailure, Result, SingularPose
+from .units import with_unit
 
 SHOWN_POSES = 10
 SHOWN_VIOLATIONS = 12
@@ -40,6 +43,21 @@ def _deg(a) -> str:
 def euler_text(e: EulerAngles) -> str:
     """``Euler zyx (phi, psi, theta) = (90, 0, 0) deg``."""
     return f"Euler {e.convention} (phi, psi, theta) = ({', '.join(_deg(a) for a in (e.phi, e.psi, e.theta))}) deg"
+
+
+def design_unit(result: Result, name: str) -> str:
+    """The unit ``name``'s values are written in ("" a pure number or not known)."""
+    return (result.design.units or {}).get(name, "")
+
+
+def design_value(result: Result, name: str, v) -> str:
+    """``60 mm``: a design value with its unit."""
+    return with_unit(_num(v), design_unit(result, name))
+
+
+def actuator_unit(result: Result) -> str:
+    """The actuators' unit; the length unit when not recorded (a result of an older build)."""
+    return result.actuator_units if result.actuator_units is not None else result.units
 
 
 def _severity(v) -> float:
@@ -98,7 +116,11 @@ def warnings(result: Result) -> list:
         out.append(line)
     for tag, hits in d.on_bounds.items():
         if hits:
-            names = ", ".join(f"{h.name} = {h.value:.6g} (on its {h.bound} bound {h.limit:.6g})" for h in hits)
+            names = ", ".join(
+                f"{h.name} = {design_value(result, h.name, h.value)} (on its {h.bound} bound "
+                f"{design_value(result, h.name, h.limit)})"
+                for h in hits
+            )
             if tag == "final":
                 out.append(
                     f"- Design variables that ended on their bounds (final design): {names}. The bound is "
@@ -111,7 +133,7 @@ def warnings(result: Result) -> list:
         strokes = [v for v in d.initial_violations if v.kind == "stroke"]
         head = f"- **The initial design violates constraints** ({', '.join(kinds)})"
         if strokes:
-            head += f"; **warning: {len(strokes)} leg value(s) outside the stroke**"
+            head += f"; **{len(strokes)} leg value(s) outside the stroke**"
         out += [head + ":", *_listing(d.initial_violations, "diagnostics.initial_violations")]
     if d.final_violations:
         out += [
@@ -145,11 +167,13 @@ def _design_table(result: Result) -> list:
     for tag, items in result.diagnostics.on_bounds.items() if result.diagnostics else ():
         for h in items:
             hits.setdefault(h.name, []).append(f"{tag} on {h.bound} bound")
-    head = "| design variable | lower | initial | " + ("final | " if final is not None else "") + "upper | note |"
-    lines = [head, "|---" * (5 + (final is not None)) + "|"]
+    final_cell = "final | " if final is not None else ""
+    head = "| design variable | unit | lower | initial | " + final_cell + "upper | note |"
+    lines = [head, "|---" * (6 + (final is not None)) + "|"]
     for k, v in result.design.initial.items():
         lo, hi = bounds.get(k, (None, None))
-        cells = [k, _num(lo), _num(v)] + ([_num(final.get(k))] if final is not None else []) + [_num(hi)]
+        unit = design_unit(result, k) or ("-" if result.design.units is not None else "unknown")
+        cells = [k, unit, _num(lo), _num(v)] + ([_num(final.get(k))] if final is not None else []) + [_num(hi)]
         cells.append(", ".join(hits.get(k, [])) or "")
         lines.append("| " + " | ".join(cells) + " |")
     return lines
@@ -236,9 +260,53 @@ def _clearance_table(lc, tag, items, units) -> list:
     return lines + [""]
 
 
+ACTIVE_RTOL = 1e-6  # an interference distance within this of d_min (relative, at least absolute) is active
+
+
+def _grouped(records, unit) -> str:
+    """``q3 at 140 mm (4 poses, first pose 54)`` for each (name, limit) of ``records``."""
+    groups: dict = {}
+    for v in records:
+        groups.setdefault((v.what, v.limit), []).append(v.pose)
+    return ", ".join(
+        f"{what} at {with_unit(f'{limit:.6g}', unit)} ({len(poses)} pose(s), first pose {poses[0]})"
+        for (what, limit), poses in groups.items()
+    )
+
+
+def _active_interference(inter, rows_per_pose) -> list:
+    """Pairs whose axes are d_min apart (within ACTIVE_RTOL) where the paper's rule applies."""
+    if inter.d_min is None:
+        return []
+    tol = ACTIVE_RTOL * max(abs(inter.d_min), 1.0)
+    pairs: dict = {}
+    for k, rows in enumerate(rows_per_pose):
+        for r in rows:
+            if r.rule_applies and abs(r.distance - inter.d_min) <= tol:
+                pairs.setdefault(f"{r.pair[0]}-{r.pair[1]}", []).append(k + 1)
+    return [f"{pair} ({len(poses)} pose(s), first pose {poses[0]})" for pair, poses in pairs.items()]
+
+
 def _active_summary(result: Result, tag: str) -> str:
+    """One line: every constraint of the problem and whether it is active at the ``tag`` design."""
     c = result.constraints
     parts = []
+    d = result.diagnostics
+    hits = (d.on_bounds.get(tag) if d is not None else None) or []
+    if result.design.bounds:
+        parts.append("design bounds " + (", ".join(f"{h.name} {h.bound}" for h in hits) or "none"))
+    at_limits = (d.at_limits or {}).get(tag) if d is not None else None
+    if c is not None and c.stroke and at_limits is not None:
+        strokes = [v for v in at_limits if v.kind == "stroke"]
+        parts.append("strokes " + (_grouped(strokes, actuator_unit(result)) or "none"))
+    joints = [v for v in at_limits or () if v.kind == "joint_limit"]
+    if joints:
+        parts.append("joint limits " + _grouped(joints, ""))
+    if c is None:
+        return f"Active at the {tag} design: " + "; ".join(parts) + "." if parts else ""
+    if c.interference.d_min is not None:
+        rows = c.interference.initial if tag == "initial" else c.interference.final
+        parts.append("interference " + (", ".join(_active_interference(c.interference, rows)) or "none"))
     if c.joint_cones is not None and getattr(c.joint_cones, tag) is not None:
         joints = [j.joint for j in getattr(c.joint_cones, tag).joints if j.active_poses]
         parts.append("joint cones " + (", ".join(joints) if joints else "none"))
@@ -248,6 +316,17 @@ def _active_summary(result: Result, tag: str) -> str:
     return f"Active at the {tag} design: " + "; ".join(parts) + "." if parts else ""
 
 
+def _active_lines(result: Result) -> list:
+    """Which constraints are active (on their limit), final design first."""
+    tags = ["final", "initial"] if result.optimized and result.design.final is not None else ["initial"]
+    lines = []
+    for tag in tags:
+        summary = _active_summary(result, tag)
+        if summary:
+            lines += [summary, ""]
+    return lines
+
+
 def _cone_and_clearance_lines(result: Result) -> list:
     """Joint-cone and leg-clearance tables (when the problem has them), final design first."""
     c = result.constraints
@@ -255,10 +334,6 @@ def _cone_and_clearance_lines(result: Result) -> list:
         return []
     tags = ["final", "initial"] if result.optimized else ["initial"]
     lines = []
-    for tag in tags:
-        summary = _active_summary(result, tag)
-        if summary:
-            lines += [summary, ""]
     for tag in tags:
         if c.joint_cones is not None and getattr(c.joint_cones, tag) is not None:
             lines += _cone_table(c.joint_cones, tag, getattr(c.joint_cones, tag))
@@ -293,7 +368,8 @@ def _accuracy_lines(result: Result) -> list:
     u = result.units
     lines = [
         f"Accuracy over the {len(first.poses)} regular poses for an actuator resolution of "
-        f"{first.actuator_resolution:g} {u} (worst case sum_i |J_ri| dq, in {u}):",
+        f"{with_unit(f'{first.actuator_resolution:g}', actuator_unit(result))} (worst case sum_i |J_ri| dq, "
+        f"in {u}):",
         "",
         "| design | X | Y | Z | max cond(J) | closest to singularity: min sigma(dq/dx) |",
         "|---|---|---|---|---|---|",
@@ -318,25 +394,39 @@ def _accuracy_lines(result: Result) -> list:
     return lines + [""]
 
 
-def _pose_line(k, pose, optimized) -> str:
+def _q_text(values) -> str:
+    return "(" + ", ".join(f"{float(v):.6g}" for v in values) + ")"
+
+
+def _pose_line(k, pose, optimized, unit="") -> str:
+    """One pose: its actuator values (``q``: the pose's own when it gives them, else those the
+    inverse kinematics reached; after an optimisation the final design's, the initial ones
+    beside them when they differ), its modes and objective."""
     ini = pose.initial
-    q = ", ".join(f"{float(v):.6g}" for v in pose.q)
+    u = f" {unit}" if unit else ""
+    q = _q_text(pose.q) + u
     if isinstance(ini, SingularPose):
-        return f"Pose {k}: singular, not analysed: q = ({q}) reached by inverse kinematics; {ini.error}"
+        return f"Pose {k}: singular, not analysed: q = {q} reached by inverse kinematics; {ini.error}"
     mi = ini.selected
     where = f"P = {vector_text(mi.platform_point)}, {euler_text(mi.euler)}"
     if not optimized:
         return (
-            f"Pose {k}: q = ({q}); {len(ini.modes)} mode(s) found; selected-mode objective {mi.objective:.6f}; "
+            f"Pose {k}: q = {q}; {len(ini.modes)} mode(s) found; selected-mode objective {mi.objective:.6f}; "
             f"{where}; cond(dF/dtheta) {mi.closure_condition:.1f}; closure residual {mi.closure_residual:.1e}."
         )
     if isinstance(pose.final, PoseFailure) or not isinstance(pose.final, PoseDesign):
         err = pose.final.error if isinstance(pose.final, PoseFailure) else "not analysed"
-        return f"Pose {k}: final analysis failed: {err}"
+        return f"Pose {k}: q (initial design) = {q}; final analysis failed: {err}"
     mf = pose.final.selected
+    q_final = np.array([float(v) for v in mf.actuators.values()])
+    q_initial = np.asarray(pose.q, float).ravel()
+    if q_final.shape == q_initial.shape and np.allclose(q_final, q_initial, rtol=1e-12, atol=0):
+        q = f"q = {_q_text(q_initial)}{u} (both designs)"
+    else:
+        q = f"q final = {_q_text(q_final)}{u} (initial {_q_text(q_initial)})"
     final_modes = pose.final.enumeration.get("method") or f"{len(pose.final.modes)} found"
     return (
-        f"Pose {k}: q = ({q}); modes found initial {len(ini.modes)}, final: {final_modes}; selected-mode "
+        f"Pose {k}: {q}; modes found initial {len(ini.modes)}, final: {final_modes}; selected-mode "
         f"objective {mi.objective:.6f} -> {mf.objective:.6f}; final P = {vector_text(mf.platform_point)}, "
         f"{euler_text(mf.euler)}; cond(dF/dtheta) {mi.closure_condition:.1f} -> {mf.closure_condition:.1f}; "
         f"closure residual {mf.closure_residual:.1e}."
@@ -408,27 +498,28 @@ def render(result: Result, plots=()) -> str:
             f"Objective ({o.kind}, rows {', '.join(o.rows)}) of the initial design: max |entry| {_num(o.initial)}.",
             "",
         ]
+    lines += _active_lines(result)
     lines += _worst_lines(result)
     lines += _accuracy_lines(result)
     lines += precision_lines(result)  # the error budget of tolerances: (results/precision.py)
     if result.constraints is not None:
         inter = result.constraints.interference
-        if result.optimized:
-            lines += _interference_table(inter, "initial", inter.initial)
-            if inter.final:
-                lines += _interference_table(inter, "final", inter.final)
+        if inter.d_min is None:  # the rule's tables without a d_min only say where it would apply
+            lines += ["Interference (constraints.interference): not set.", ""]
         else:
             lines += _interference_table(inter, "initial", inter.initial)
+            if result.optimized and inter.final:
+                lines += _interference_table(inter, "final", inter.final)
         lines += _cone_and_clearance_lines(result)
         if result.constraints.stroke:
             lines += [
                 "Stroke limits: "
                 + ", ".join(f"[{lo:g}, {hi:g}]" for lo, hi in result.constraints.stroke)
-                + f" ({result.units}).",
+                + (f" ({actuator_unit(result)})." if actuator_unit(result) else "."),
                 "",
             ]
     for k, pose in enumerate(result.poses[:SHOWN_POSES]):
-        lines.append(_pose_line(k + 1, pose, result.optimized))
+        lines.append(_pose_line(k + 1, pose, result.optimized, actuator_unit(result)))
     if len(result.poses) > SHOWN_POSES:
         lines.append(f"... and {len(result.poses) - SHOWN_POSES} more poses in result.json.")
     lines.append("")

@@ -414,6 +414,8 @@ class Diagnostics(Record):
     # infeasible stroke shows as a violated pose or closure equation; these name the limits behind it)
     last_iterate_at_limits: Optional[List[Violation]] = _omit_none()
     worse_than_start: Optional[bool] = _omit_none()  # final objective above the initial one
+    # per design ("initial", "final"): the strokes and joint limits its configurations sit on (active)
+    at_limits: Optional[Dict[str, List[Violation]]] = _omit_none()
     # with tolerances: where the first-order error budget is not to be trusted (Monte Carlo)
     precision_warnings: Optional[List[str]] = _omit_none()
 
@@ -432,6 +434,9 @@ class Design(Record):
     initial: Dict[str, float]
     final: Optional[Dict[str, float]] = _omit_none()
     bounds: Optional[Dict[str, List[float]]] = _omit_none()  # name -> [lower, upper]
+    # name -> the unit its values are written in ("mm", "deg", "rad"; "" a pure number), results/units.py;
+    # absent when the problem's names mix lengths and angles
+    units: Optional[Dict[str, str]] = _omit_none()
 
 
 @dataclass
@@ -453,6 +458,7 @@ class Result(Record):
     angle_units: str = "rad"  # the unit the FILE writes angles in (``units.angle``): design values use it;
     # the Euler angles and joint values in result.json are radians whatever it says
     units_note: str = ""  # "lengths in mm (units.length), angles in deg (units.angle)" for the report
+    actuator_units: Optional[str] = _omit_none()  # the actuators' unit (mm, rad); absent when they differ
     schema_version: int = SCHEMA_VERSION
 
     def to_dict(self) -> dict:

@@ -75,7 +75,8 @@ def test_accuracy_figure_says_worst_and_labels_units(workspace_result):
     title = fig._suptitle.get_text()
     assert "WORST over all z and all orientations" in title and "3 orientation(s)" in title and "2 levels" in title
     labels = [ax.get_ylabel() for ax in fig.axes]
-    assert "max(error bound X, Y, Z) [dm]" in labels and "log10 cond(J) [-]" in labels  # colour bars
+    # colour bars
+    assert "platform error per actuator count (max of X, Y, Z) [dm]" in labels and "log10 cond(J) [-]" in labels
     assert fig.axes[0].get_xlabel() == "X [dm]" and fig.axes[0].get_ylabel() == "Y [dm]"
 
 

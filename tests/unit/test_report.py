@@ -68,8 +68,10 @@ def test_variables_that_end_on_their_bounds_are_named(paper_run, paper_problem):
     assert r.to_dict()["diagnostics"]["on_bounds"]["final"][0]["name"] == "alpha_16"
     text = report.render(r)
     warn = _warnings(text)
+    # the paper's DH angles alpha_* are radians (DH alpha fields), a_1_12 a DH a: a length in m
+    assert r.design.units == {"a_1_12": "m", "alpha_16": "rad", "alpha_1_12": "rad"}
     for name, side in on:
-        assert f"{name} = {r.design.final[name]:.6g} (on its {side} bound" in warn
+        assert f"{name} = {r.design.final[name]:.6g} rad (on its {side} bound" in warn
         assert re.search(rf"\| {name} \|.*\| final on {side} bound \|", text)
     assert not re.search(r"\ba_1_12 =", warn)
     # the worst pose's orientation, in degrees, recomputed from its rotation matrix
@@ -90,7 +92,7 @@ def test_analysis_report_warns_about_a_leg_outside_its_stroke(paper_problem, pap
     assert (v.kind, v.pose, v.what, v.value, v.limit) == ("stroke", 1, first, q[0], 2.0)
     text = report.render(r, ["designs.png", "view.html"])
     assert text.startswith("# paper_example: analysis report")
-    assert "warning: 1 leg value(s) outside the stroke" in text
+    assert "**1 leg value(s) outside the stroke**" in text and "warning:" not in text
     assert f"pose 1: actuator {first} = {q[0]:.6g} > 2 (upper stroke limit)" in _warnings(text)
     assert "![designs.png](designs.png)" in text and "[view.html](view.html)" in text
     # the paper's initial design violates nothing with its own constraints
