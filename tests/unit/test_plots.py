@@ -129,3 +129,27 @@ def test_designs_side_by_side_when_pose_1_is_the_worst(paper_run):
     (row,) = plots.result_design_panels(r)
     assert [title.split(",")[0] for title, *_ in row] == ["initial design", "final design"]
     assert np.array_equal(row[1][1], r.poses[0].final.selected.joint_centres.base)
+
+
+def test_heat_map_cells_cover_the_grid_and_no_more(workspace_result):
+    """Each cell holds its grid point, the cells tile [x_min, x_max] x [y_min, y_max] of the
+    workspace's grid (border cells are half cells), the axes end there, and the value of a cell
+    is the grid's value at its point."""
+    from matplotlib.collections import QuadMesh
+
+    r = workspace_result
+    g = plots.accuracy_grids(r, "initial")
+    xs, ys = g["xs"], g["ys"]
+    fig = plots.accuracy_figure(r, "initial", "small_workspace, initial design")
+    ax = fig.axes[0]
+    (mesh,) = [c for c in ax.collections if isinstance(c, QuadMesh)]
+    corners = mesh.get_coordinates()  # (ny + 1, nx + 1, 2) cell corners
+    ex, ey = corners[0, :, 0], corners[:, 0, 1]
+    assert (ex[0], ex[-1], ey[0], ey[-1]) == pytest.approx((xs[0], xs[-1], ys[0], ys[-1]), abs=1e-12)
+    assert ax.get_xlim() == pytest.approx((xs[0], xs[-1])) and ax.get_ylim() == pytest.approx((ys[0], ys[-1]))
+    for j, x in enumerate(xs):
+        assert ex[j] <= x <= ex[j + 1]
+    for i, y in enumerate(ys):
+        assert ey[i] <= y <= ey[i + 1]
+    np.testing.assert_array_equal(np.asarray(mesh.get_array()).reshape(g["position"].shape), g["position"])
+    assert "dq = 1e-05 dm" in ax.get_title()  # the resolution with its (actuator) unit
