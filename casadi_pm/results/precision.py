@@ -128,6 +128,10 @@ def _lost_note(mc) -> str:
     )
 
 
+def _actuator_unit(result) -> str:
+    return result.actuator_units if result.actuator_units is not None else result.units
+
+
 def report_lines(result) -> list:
     """The "Error budget" section of report.md (nothing without a precision section)."""
     if not result.precision:
@@ -138,8 +142,9 @@ def report_lines(result) -> list:
         "## Error budget",
         "",
         f"Geometric tolerances ({first.distribution}; {len(first.tolerances)} uncertain constants) and an actuator "
-        f"resolution of {first.actuator_resolution:g} {u}, to first order (sensitivities by the implicit-function "
-        f"theorem).  Worst case: sum |dX/dp| tol; 3 sigma: from the covariance.  Position in {u}, rotation "
+        f"resolution of {first.actuator_resolution:g} {_actuator_unit(result)}, to first order (sensitivities "
+        f"by the implicit-function theorem).  Worst case: sum |dX/dp| tol; 3 sigma: from the covariance.  "
+        f"Position in {u}, rotation "
         f"(rx, ry, rz: small-rotation vector) in rad; each axis at its worst pose.",
         "",
         "| design | axis | pose | worst case | geometric | actuator | 3 sigma | top contributors (share) |",

@@ -35,6 +35,11 @@ def vector_text(v) -> str:
     return "(" + ", ".join(f"{float(x) if abs(float(x)) > 1e-12 else 0.0:.4g}" for x in v) + ")"
 
 
+def point_text(v, unit: str) -> str:
+    """``(17, -17, 91.5) mm``: a point with its length unit."""
+    return with_unit(vector_text(v), unit)
+
+
 def _deg(a) -> str:
     d = math.degrees(float(a))
     return f"{d if abs(d) > 1e-9 else 0.0:.4g}"  # round-off of an angle that is zero reads as 0
@@ -151,7 +156,8 @@ def warnings(result: Result) -> list:
             f"they are moved or removed:"
         )
         out += [
-            f"  - pose {k} at P = {vector_text(rec.point)}, {euler_text(rec.euler)}: condition {rec.condition:.3g}"
+            f"  - pose {k} at P = {point_text(rec.point, result.units)}, {euler_text(rec.euler)}: "
+            f"condition {rec.condition:.3g}"
             for k, rec in singular[:SHOWN_VIOLATIONS]
         ]
         if len(singular) > SHOWN_VIOLATIONS:
@@ -179,13 +185,13 @@ def _design_table(result: Result) -> list:
     return lines
 
 
-def _interference_table(inter, tag, rows_per_pose) -> list:
+def _interference_table(inter, tag, rows_per_pose, unit="") -> list:
     lines = [
-        f"Interference, {tag} design (d_min = {_num(inter.d_min)}; the paper's rule re-evaluated in NumPy at "
-        f"every pose: the distance between two actuator axes counts only where their common normal falls "
-        f"between the joint centres):",
+        f"Interference, {tag} design (d_min = {with_unit(_num(inter.d_min), unit)}; the paper's rule "
+        f"re-evaluated in NumPy at every pose: the distance between two actuator axes counts only where their "
+        f"common normal falls between the joint centres):",
         "",
-        "| pair | poses where the rule applies | smallest distance there | satisfied | poses where the rule "
+        f"| pair | poses where the rule applies | smallest distance there [{unit}] | satisfied | poses where the rule "
         "does not apply |",
         "|---|---|---|---|---|",
     ]
@@ -242,13 +248,13 @@ def _cone_table(cones, tag, items) -> list:
 
 
 def _clearance_table(lc, tag, items, units) -> list:
-    bodies = ", ".join(f"{k} {v:g}" for k, v in lc.bodies.items())
+    bodies = ", ".join(f"{k} {v:g} {units}" for k, v in lc.bodies.items())
     lines = [
         f"Leg clearance, {tag} design (bodies: {bodies}; clearance {lc.clearance:g} {units}; smallest surface gap "
         f"of each pair's bodies, re-evaluated in NumPy at every pose; active: gap below clearance + "
         f"{lc.active_band:g}, the smoothing margin of the NLP row):",
         "",
-        "| pair | smallest gap | closest bodies | poses active | poses below the clearance |",
+        f"| pair | smallest gap [{units}] | closest bodies | poses active | poses below the clearance |",
         "|---|---|---|---|---|",
     ]
     for c in items.pairs:
@@ -357,7 +363,7 @@ def _worst_lines(result: Result) -> list:
         if w is None:
             continue
         orient = f", {euler_text(w.euler)}" if w.euler is not None else ""
-        lines.append(f"- {tag} design: pose {w.pose} at P = {vector_text(w.point)}{orient}: {w.value:.6f}")
+        lines.append(f"- {tag} design: pose {w.pose} at P = {point_text(w.point, result.units)}{orient}: {w.value:.6f}")
     return lines + [""]
 
 
@@ -371,7 +377,7 @@ def _accuracy_lines(result: Result) -> list:
         f"{with_unit(f'{first.actuator_resolution:g}', actuator_unit(result))} (worst case sum_i |J_ri| dq, "
         f"in {u}):",
         "",
-        "| design | X | Y | Z | max cond(J) | closest to singularity: min sigma(dq/dx) |",
+        f"| design | X [{u}] | Y [{u}] | Z [{u}] | max cond(J) | closest to singularity: min sigma(dq/dx) |",
         "|---|---|---|---|---|---|",
     ]
     for tag, a in result.accuracy.items():
@@ -389,7 +395,7 @@ def _accuracy_lines(result: Result) -> list:
         orient = f", {euler_text(w.euler)}" if w.euler is not None else ""
         lines.append(
             f"- {tag} design: largest position error bound {w.value:.3g} {u} ({worst}) at pose {w.pose}, "
-            f"P = {vector_text(w.point)}{orient}"
+            f"P = {point_text(w.point, u)}{orient}"
         )
     return lines + [""]
 
@@ -398,7 +404,7 @@ def _q_text(values) -> str:
     return "(" + ", ".join(f"{float(v):.6g}" for v in values) + ")"
 
 
-def _pose_line(k, pose, optimized, unit="") -> str:
+def _pose_line(k, pose, optimized, unit="", length="") -> str:
     """One pose: its actuator values (``q``: the pose's own when it gives them, else those the
     inverse kinematics reached; after an optimisation the final design's, the initial ones
     beside them when they differ), its modes and objective."""
@@ -408,7 +414,7 @@ def _pose_line(k, pose, optimized, unit="") -> str:
     if isinstance(ini, SingularPose):
         return f"Pose {k}: singular, not analysed: q = {q} reached by inverse kinematics; {ini.error}"
     mi = ini.selected
-    where = f"P = {vector_text(mi.platform_point)}, {euler_text(mi.euler)}"
+    where = f"P = {point_text(mi.platform_point, length)}, {euler_text(mi.euler)}"
     if not optimized:
         return (
             f"Pose {k}: q = {q}; {len(ini.modes)} mode(s) found; selected-mode objective {mi.objective:.6f}; "
@@ -427,7 +433,7 @@ def _pose_line(k, pose, optimized, unit="") -> str:
     final_modes = pose.final.enumeration.get("method") or f"{len(pose.final.modes)} found"
     return (
         f"Pose {k}: {q}; modes found initial {len(ini.modes)}, final: {final_modes}; selected-mode "
-        f"objective {mi.objective:.6f} -> {mf.objective:.6f}; final P = {vector_text(mf.platform_point)}, "
+        f"objective {mi.objective:.6f} -> {mf.objective:.6f}; final P = {point_text(mf.platform_point, length)}, "
         f"{euler_text(mf.euler)}; cond(dF/dtheta) {mi.closure_condition:.1f} -> {mf.closure_condition:.1f}; "
         f"closure residual {mf.closure_residual:.1e}."
     )
@@ -507,9 +513,9 @@ def render(result: Result, plots=()) -> str:
         if inter.d_min is None:  # the rule's tables without a d_min only say where it would apply
             lines += ["Interference (constraints.interference): not set.", ""]
         else:
-            lines += _interference_table(inter, "initial", inter.initial)
+            lines += _interference_table(inter, "initial", inter.initial, result.units)
             if result.optimized and inter.final:
-                lines += _interference_table(inter, "final", inter.final)
+                lines += _interference_table(inter, "final", inter.final, result.units)
         lines += _cone_and_clearance_lines(result)
         if result.constraints.stroke:
             lines += [
@@ -519,7 +525,7 @@ def render(result: Result, plots=()) -> str:
                 "",
             ]
     for k, pose in enumerate(result.poses[:SHOWN_POSES]):
-        lines.append(_pose_line(k + 1, pose, result.optimized, actuator_unit(result)))
+        lines.append(_pose_line(k + 1, pose, result.optimized, actuator_unit(result), result.units))
     if len(result.poses) > SHOWN_POSES:
         lines.append(f"... and {len(result.poses) - SHOWN_POSES} more poses in result.json.")
     lines.append("")

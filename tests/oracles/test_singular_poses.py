@@ -97,7 +97,7 @@ def test_cli_analyses_the_workspace_and_refuses_to_optimise(tmp_path, monkeypatc
     assert "pose 3: singular, not analysed: pose 3 at P = (0, 0, 1.2)" in printed
     assert "warning: 1 singular pose(s), not analysed" in printed
     report = (out / "report.md").read_text()
-    assert "  - pose 3 at P = (0, 0, 1.2), Euler zyx (phi, psi, theta) = (90, 0, 0) deg: condition" in report
+    assert "  - pose 3 at P = (0, 0, 1.2) m, Euler zyx (phi, psi, theta) = (90, 0, 0) deg: condition" in report
     assert json.loads((out / "result.json").read_text())["diagnostics"]["singular_poses"] == [3]
     assert (out / "designs.png").stat().st_size > 0 and (out / "accuracy_initial.png").exists()
     fig = view3d.read_view_figure((out / "view.html").read_text())

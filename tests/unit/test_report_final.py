@@ -120,6 +120,10 @@ def test_active_strokes_and_final_actuators_are_reported(stroke_run):
         q_initial = ", ".join(f"{v:.6g}" for v in initial)
         assert f"Pose {k + 1}: q final = ({q_final}) mm (initial ({q_initial}));" in text
     assert f"Stroke limits: {', '.join(['[1250, 1550]'] * 6)} (mm)." in text
+    # every length of the other tables and lines says its unit
+    assert "| design | X [mm] | Y [mm] | Z [mm] |" in text
+    w = r.objective.worst_pose["final"]
+    assert f"final design: pose {w.pose} at P = {report.vector_text(w.point)} mm, Euler" in text
 
 
 def test_cli_summary_lines_carry_units(stroke_run):
@@ -143,7 +147,8 @@ def test_interference_not_set_is_one_line_and_set_gives_its_tables(stroke_run):
     an = Analyzer(problem, codegen=False)
     p = np.asarray(problem.design_initial)
     text = report.render(build.analysis_result(problem, an, an.analyze_design(p), p))
-    assert "Interference, initial design (d_min = 50;" in text and "not set" not in text
+    assert "Interference, initial design (d_min = 50 mm;" in text and "not set" not in text
+    assert "| smallest distance there [mm] |" in text
     assert re.search(r"Active at the initial design: design bounds none; interference [^;]*\.", text)
 
 
