@@ -84,6 +84,30 @@ def _listing(items, total_key) -> list:
     return lines
 
 
+NEAR_BOUND_SHARE = 0.01  # a final value this close to a bound, as a share of the range, is named
+
+
+def _near_bounds(result) -> list:
+    """'name = v (0.09 % of the range below its upper bound 120)' per final value near a bound
+    but not on it (those are in diagnostics.on_bounds); the trial's 119.897 of 120 was silent."""
+    des = result.design
+    if des is None or not des.final or not des.bounds:
+        return []
+    on = {h.name for h in (result.diagnostics.on_bounds.get("final") or [])} if result.diagnostics else set()
+    out = []
+    for name, v in des.final.items():
+        lo, hi = des.bounds.get(name, [float("-inf"), float("inf")])
+        if name in on or not (np.isfinite(lo) and np.isfinite(hi)) or hi <= lo:
+            continue
+        gap, side, limit = min((v - lo, "above its lower", lo), (hi - v, "below its upper", hi))
+        if 0 < gap <= NEAR_BOUND_SHARE * (hi - lo):
+            out.append(
+                f"{name} = {design_value(result, name, v)} ({gap / (hi - lo):.2%} of the range {side} bound "
+                f"{design_value(result, name, limit)})"
+            )
+    return out
+
+
 def warnings(result: Result) -> list:
     """The bullet lines of the report's opening section (empty when there is nothing to flag)."""
     d, o, s = result.diagnostics, result.objective, result.solver
@@ -114,7 +138,16 @@ def warnings(result: Result) -> list:
             ]
     if o.final_error:
         out.append(f"- **The final design could not be analysed**: {o.final_error}")
-    if d.worse_than_start:
+    search = getattr(result, "search", None)
+    if search is not None:
+        # the best task is re-run from ITS start (a point of the search), so "initial" is not the
+        # file's design and "worse than the start" compares with a random point (the trial's report
+        # said "worse than the start: 0.73 -> 1.22" against a file start at 4.44)
+        out.append(
+            f"- The 'initial' design in this report is the start of the search's best task ({search.final}), "
+            "not the file's design; search.md lists every start and the optima they reached."
+        )
+    elif d.worse_than_start:
         line = f"- **The result is worse than the start**: objective {o.initial:.6g} -> {_num(o.final)}."
         if d.initial_violations:  # an infeasible start is no fair comparison: the constraints cost precision
             line += " The start violates constraints (below), so the optimum may be worse than it."
@@ -133,6 +166,13 @@ def warnings(result: Result) -> list:
                 )
             else:
                 out.append(f"- Design variables that start on their bounds (initial design): {names}.")
+    near = _near_bounds(result)
+    if near:
+        out.append(
+            f"- Design variables that ended near a bound (within {NEAR_BOUND_SHARE:.0%} of their range, not on it): "
+            + ", ".join(near)
+            + ". Likely held by that bound: widening it may improve the objective."
+        )
     if d.initial_violations:
         kinds = sorted({v.kind for v in d.initial_violations})
         strokes = [v for v in d.initial_violations if v.kind == "stroke"]

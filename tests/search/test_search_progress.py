@@ -98,3 +98,16 @@ def test_quiet_lines_at_most_once_per_interval(monkeypatch, capsys):
     assert err[1].startswith("casadi_pm: search: task 5 of 5 finished, best 1, 2 min 55 s elapsed")
     assert err[2].startswith("casadi_pm: search: 5 of 5 tasks finished, best 1, 3 min 56 s elapsed")
     assert len(err) == 3
+
+
+def test_the_report_of_a_search_says_whose_start_initial_is(tiny_mapping, tmp_path, capsys):
+    """The best task is re-run from its own start (a point of the search): report.md says so
+    instead of "worse than the start" against that point (the trial compared 0.73 -> 1.22
+    with a file start at 4.44)."""
+    path = _tiny(tiny_mapping, tmp_path, 2)
+    out = tmp_path / "out"
+    assert cli.main([str(path), "--workers", "1", "--no-plots", "-o", str(out)]) == 0
+    report = (out / "report.md").read_text()
+    data = json.loads((out / "result.json").read_text())
+    assert "is the start of the search's best task" in report and data["search"]["final"] in report
+    assert "worse than the start" not in report
