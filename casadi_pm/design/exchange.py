@@ -223,7 +223,9 @@ def _candidates(problem, analyzer, block, design, poses, subset, rtol):
     return order, worst, (float(ent[worst]) if worst is not None else None), sub_obj, len(violated)
 
 
-def solve_by_exchange(problem, analyzer, initial_poses, scaled=None, quiet=False, max_iter=None, rtol=EXCHANGE_RTOL):
+def solve_by_exchange(
+    problem, analyzer, initial_poses, scaled=None, quiet=False, max_iter=None, rtol=EXCHANGE_RTOL, stop_when=None
+):
     """The exchange solve (module docstring); a :class:`ExchangeSolve` over all poses."""
     from .pose_block import PoseBlock
 
@@ -237,7 +239,7 @@ def solve_by_exchange(problem, analyzer, initial_poses, scaled=None, quiet=False
     for r in range(1, MAX_ROUNDS + 1):
         confs = [poses[k].configuration for k in subset]
         nlp, sol, start_obj = solve_design_nlp(
-            problem, analyzer, design, confs, scaled, subset, quiet, max_iter, f"design_nlp_exchange_{r}"
+            problem, analyzer, design, confs, scaled, subset, quiet, max_iter, f"design_nlp_exchange_{r}", stop_when
         )
         iterations += sol.iterations
         ipopt_wall += sol.wall_s

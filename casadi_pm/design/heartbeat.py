@@ -46,8 +46,12 @@ def elapsed_text(seconds: float) -> str:
 class Heartbeat(ca.Callback):
     """IPOPT's iteration callback printing a progress line at most every ``interval`` seconds."""
 
-    def __init__(self, nx: int, ng: int, lbg, ubg, label: str, interval: float | None = None):
+    def __init__(self, nx: int, ng: int, lbg, ubg, label: str, interval: float | None = None, stop_when=None):
         ca.Callback.__init__(self)
+        # stop_when(x, t, violation) -> a reason to stop IPOPT (User_Requested_Stop) or None:
+        # the search's basin stop (search/basin.py); the reason is kept in stop_reason
+        self.stop_when = stop_when
+        self.stop_reason: str | None = None
         self.nx, self.ng = nx, ng
         self.lbg, self.ubg = np.asarray(lbg, float), np.asarray(ubg, float)
         self.label = label
@@ -110,6 +114,14 @@ class Heartbeat(ca.Callback):
 
     def eval(self, arg):
         self.iteration += 1
+        if self.stop_when is not None:
+            x = np.asarray(arg[ca.nlpsol_out().index("x")], float).ravel()
+            g = np.asarray(arg[ca.nlpsol_out().index("g")], float).ravel()
+            viol = max(float(np.max(self.lbg - g, initial=0)), float(np.max(g - self.ubg, initial=0)))
+            reason = self.stop_when(x, float(arg[ca.nlpsol_out().index("f")]), viol)
+            if reason:
+                self.stop_reason = reason
+                return [1]  # nonzero: IPOPT stops with User_Requested_Stop
         now = time.monotonic()
         with self._lock:
             due = now - self.last >= self.interval

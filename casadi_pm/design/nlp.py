@@ -86,6 +86,7 @@ class NLPSolution:
     lam_g: np.ndarray
     lam_x: np.ndarray
     kkt_stationarity: float
+    stop_reason: Optional[str] = None  # why the iteration callback stopped IPOPT (User_Requested_Stop)
 
 
 class DesignNLP:
@@ -252,7 +253,8 @@ class DesignNLP:
         rows = 2 * self.block.n_entries * self.K
         return float(min(0.1, max(MU_EPIGRAPH_SHARE * max(t0, 0.0) / max(rows, 1), 1e-9)))
 
-    def solve(self, x0, quiet=False, max_iter=None, solver_name="design_nlp"):
+    def solve(self, x0, quiet=False, max_iter=None, solver_name="design_nlp", stop_when=None):
+        """IPOPT from ``x0``; ``stop_when(design, t, violation)`` (NLP units) may stop it."""
         s = self.problem.solver
         opts = {
             "ipopt.tol": s.tol,
@@ -284,7 +286,15 @@ class DesignNLP:
             )
         if getattr(s, "max_wall_time", None):
             opts["ipopt.max_wall_time"] = s.max_wall_time
-        heartbeat = Heartbeat(self.x.numel(), self.g.numel(), self.lbg, self.ubg, self.problem.name)
+        nd = self.nd
+        heartbeat = Heartbeat(
+            self.x.numel(),
+            self.g.numel(),
+            self.lbg,
+            self.ubg,
+            self.problem.name,
+            stop_when=None if stop_when is None else (lambda x, t, viol: stop_when(x[:nd], t, viol)),
+        )
         opts["iteration_callback"] = heartbeat  # a progress line a minute, also under --quiet
         if not quiet:
             notice(
@@ -318,6 +328,7 @@ class DesignNLP:
             lam_g=lam_g,
             lam_x=lam_x,
             kkt_stationarity=self.stationarity(solver, x, lam_g, lam_x),
+            stop_reason=heartbeat.stop_reason,
         )
 
     def max_violation(self, x) -> float:

@@ -42,7 +42,7 @@ class DesignOutcome:
         return self.solution.design
 
 
-def optimize_design(problem, analyzer, initial_poses, quiet=False, max_iter=None) -> DesignOutcome:
+def optimize_design(problem, analyzer, initial_poses, quiet=False, max_iter=None, stop_when=None) -> DesignOutcome:
     """Solve the design NLP from the analysed initial configurations ``initial_poses``."""
     if not problem.design:
         raise ProblemError(
@@ -58,10 +58,14 @@ def optimize_design(problem, analyzer, initial_poses, quiet=False, max_iter=None
     scaled = ScaledDesign.of(problem, kin, confs[0], codegen=kin.codegen)
     rounds = None
     if use_exchange(problem):  # many poses: solved on a growing subset (design/exchange.py)
-        ex = solve_by_exchange(problem, analyzer, initial_poses, scaled, quiet=quiet, max_iter=max_iter)
+        ex = solve_by_exchange(
+            problem, analyzer, initial_poses, scaled, quiet=quiet, max_iter=max_iter, stop_when=stop_when
+        )
         nlp, sol, final_poses, final_error, rounds = ex.nlp, ex.solution, ex.final_poses, ex.final_error, ex.rounds
     else:
-        nlp, sol, _ = solve_design_nlp(problem, analyzer, p0, confs, scaled, quiet=quiet, max_iter=max_iter)
+        nlp, sol, _ = solve_design_nlp(
+            problem, analyzer, p0, confs, scaled, quiet=quiet, max_iter=max_iter, stop_when=stop_when
+        )
         final_poses, final_error = None, None
     design = sol.design
 

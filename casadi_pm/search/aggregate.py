@@ -71,6 +71,7 @@ class SearchSummary(Record):
     # the counts and optima then cover the tasks finished until then only
     incomplete: Optional[str] = field(default=None, metadata={"omit_none": True})
     tasks_stopped: int = 0  # stopped over budget (search/budget.py), counted in tasks_failed too
+    tasks_in_basins: int = 0  # stopped in a known optimum's basin (search/basin.py), in tasks_failed too
     budget: str = ""  # the budget rule, in words
 
 
@@ -129,7 +130,8 @@ def render_markdown(summary: SearchSummary, problem_name: str, top: int = 10) ->
         f"{s.workers} workers.",
         "",
         f"{s.tasks_run} tasks (start, assembly mode): {s.tasks_succeeded} converged, {s.tasks_failed} failed or "
-        f"not converged ({s.tasks_stopped} of them stopped over budget); {s.starts_without_assembly} starts "
+        f"not converged ({s.tasks_stopped} of them stopped over budget, {s.tasks_in_basins} stopped in the basin "
+        f"of an optimum already found); {s.starts_without_assembly} starts "
         f"without assembly.  {len(s.optima)} distinct local optima (design within {s.design_tol:g} of the box, "
         f"objective within {s.objective_tol:g} relative).  "
         f"Wall time {s.wall_s:.1f} s, {s.tasks_per_second:.3f} tasks/s.",

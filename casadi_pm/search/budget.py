@@ -81,7 +81,7 @@ def near_best(rec, tasks: List) -> bool:
     """A stopped task whose iterate is within NEAR_BEST_RTOL of the best converged objective
     (or below it): it may be heading for the best optimum, so it is run again unlimited."""
     best = [t.objective for t in tasks if t.success and not t.way_in and t.objective is not None]
-    if rec.objective is None or not best:
+    if rec.objective is None or not best or getattr(rec, "basin", None) is not None:  # basin stops stay stopped
         return False
     b = min(best)
     return rec.objective <= b + NEAR_BEST_RTOL * max(abs(b), 1e-12)

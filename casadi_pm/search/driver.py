@@ -102,7 +102,8 @@ def run_search(
         notes=list(run.notes),
         way_in=ways if way_in else None,
         incomplete=run.incomplete,
-        tasks_stopped=sum(t.stopped is not None for t in tasks),
+        tasks_stopped=sum(t.stopped is not None and t.basin is None for t in tasks),
+        tasks_in_basins=sum(t.basin is not None for t in tasks),
         budget=budgets.describe(),
     )
     return summary, best

@@ -33,6 +33,7 @@ from typing import Callable, List, Optional
 
 from ..errors import ProblemError, SetupError
 from . import budget as budgets
+from .basin import basins_from
 from .progress import Progress
 from .tasks import StartPlan, TaskRecord, file_limits, plan_start, run_task, run_way_in
 
@@ -197,7 +198,7 @@ def _run_in_process(problem, designs, modes_per_start, max_iter, say, way_in=Fal
     for i, (design, plan) in enumerate(zip(designs, plans)):
         for mode in plan.modes:
             budget = budgets.budget_from(tasks, file_iter, file_wall)
-            rec = run_task(problem, i, design, mode, max_iter, budget)
+            rec = run_task(problem, i, design, mode, max_iter, budget, basins_from(tasks))
             if rec.stopped and budgets.near_best(rec, tasks):
                 say(f"search: {describe(rec)}; run again without budget: {_near_text(rec, tasks)}")
                 first = rec
@@ -279,7 +280,7 @@ def _run_dask(client, problem, designs, modes_per_start, max_iter, say, way_in=F
         while queue and free > 0:
             fn, i, mode, key, args, budgeted = queue.pop(0)
             if budgeted:
-                args = (*args, budgets.budget_from(tasks, file_iter, file_wall))
+                args = (*args, budgets.budget_from(tasks, file_iter, file_wall), basins_from(tasks))
             submit(fn, "task", i, mode, key, *args)
             running[0] += 1
             free -= 1

@@ -72,6 +72,8 @@ class TaskRecord(Record):
     # the IPOPT limits this task ran with (search/budget.py), None before the budget existed
     budget: Optional[dict] = field(default=None, metadata={"omit_none": True})
     stopped: Optional[str] = field(default=None, metadata={"omit_none": True})  # "stopped: over budget (...)"
+    # stopped in the basin of a known optimum (search/basin.py): [start, mode] of the task that found it
+    basin: Optional[List[int]] = field(default=None, metadata={"omit_none": True})
 
 
 def digest(problem) -> str:
@@ -255,12 +257,21 @@ def file_limits(problem, max_iter: Optional[int] = None):
 
 
 def run_task(
-    problem, start: int, design, mode: dict, max_iter: Optional[int] = None, budget: Optional[dict] = None
+    problem,
+    start: int,
+    design,
+    mode: dict,
+    max_iter: Optional[int] = None,
+    budget: Optional[dict] = None,
+    basins: Optional[list] = None,
 ) -> TaskRecord:
     """One local solve from (start design, mode); never raises.  ``budget``
     (:func:`.budget.budget_from`): IPOPT's wall-time and iteration limits for this task,
-    never above the file's; a task stopped at them says so in ``stopped``."""
+    never above the file's; a task stopped at them says so in ``stopped``.  ``basins``
+    (:func:`.basin.basins_from`): the optima known when it was submitted; a task whose
+    iterate settles in the basin of one stops there (``stopped``, ``basin``)."""
     from ..design.optimize import optimize_design
+    from .basin import BasinStop
 
     t0 = time.perf_counter()
     rec = TaskRecord(
@@ -283,14 +294,18 @@ def run_task(
             local = dataclasses.replace(local, solver=solver)
             max_iter = min(int(budget["iterations"]), file_iter)
         poses = initial_poses(local, analyzer, design, mode.get("theta"))
-        outcome = optimize_design(local, analyzer, poses, quiet=True, max_iter=max_iter)
+        stop = BasinStop(problem, basins) if basins else None
+        outcome = optimize_design(local, analyzer, poses, quiet=True, max_iter=max_iter, stop_when=stop)
         _fill(rec, problem, outcome)
+        if stop is not None and stop.hit is not None:
+            rec.stopped = f"stopped: {outcome.solution.stop_reason}"
+            rec.basin = list(stop.hit["task"])
     except Exception as exc:  # recorded with its reason, the search goes on
         rec.error = _brief(exc)
         if len(rec.error) < 40:
             rec.error += " | " + traceback.format_exc(limit=2)[-300:]
     rec.wall_s = time.perf_counter() - t0
-    if budgets.over_budget(rec, budget, file_iter, file_wall):
+    if rec.basin is None and budgets.over_budget(rec, budget, file_iter, file_wall):
         rec.stopped = budgets.stopped_text(rec, budget)
     return rec
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 import casadi_pm
-from casadi_pm.search import aggregate, budget, run_search
+from casadi_pm.search import aggregate, budget, engine, run_search
 from casadi_pm.search.tasks import TaskRecord, run_task
 
 H811 = Path(__file__).resolve().parents[1] / "problems" / "h811_mm.yaml"
@@ -21,6 +21,8 @@ def iteration_budget(monkeypatch):
     monkeypatch.setattr(budget, "ITERATION_FACTOR", 1.5)
     monkeypatch.setattr(budget, "MIN_ITERATIONS", 1)
     monkeypatch.setattr(budget, "FACTOR", 1e9)
+    # the budget alone: no basin stops (search/basin.py, tests/search/test_search_basin.py)
+    monkeypatch.setattr(engine, "basins_from", lambda tasks: [])
 
 
 def _expected_limits(tasks):
