@@ -1,9 +1,15 @@
 """End-to-end benchmarks: ``pm-optimize`` as a user runs it, process start to files written.
 
-Each row runs the CLI in a fresh process (``python -m casadi_pm.cli``) and says what it
-includes.  The previous main is measured in the same run, from a temporary git worktree
-of ``--previous REF`` (its own code, the same interpreter and packages), so the ratios
-compare like with like.  Peak memory is the child's maximum resident set size.
+Each row runs the CLI in a fresh process (``python -m casadi_pm.cli``) on a problem file
+and says what the problem includes: the shipped problems are run AS SHIPPED (every
+constraint they have); a variant derived from one (``extends:`` the shipped file, only the
+named keys changed, written in a temporary folder) says what it changes, and the stripped
+workspace (benchmarks/workspace_base.yaml: no joint cones, no leg clearance) is a row of
+its own, named so.  The previous main is measured in the same run, from a temporary git
+worktree of ``--previous REF`` (its own code, the same interpreter and packages), so the
+ratios compare like with like.  Peak memory is the child's maximum resident set size;
+iterations, status and objective are result.json's ``solver.iterations``,
+``solver.status`` and ``objective.final``.
 """
 
 from __future__ import annotations
@@ -16,53 +22,99 @@ import sys
 import tempfile
 import threading
 import time
+from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple, Optional
 
 ROOT = Path(__file__).resolve().parents[1]
-WORKSPACE = ROOT / "benchmarks" / "workspace_base.yaml"  # fixed: the previous main must accept it
+SHIPPED = ROOT / "problems" / "hexapod_workspace.yaml"
+STRIPPED = ROOT / "benchmarks" / "workspace_base.yaml"  # fixed: the previous main must accept it
+H811_M = ROOT / "tests" / "problems" / "h811_m.yaml"
+H811_MM = ROOT / "tests" / "problems" / "h811_mm.yaml"
 PAPER_RUNS = 5
+PREVIOUS_TIMEOUT = 300.0  # s: a previous-main run longer than this is killed and said so
+NOT_RUN_SLOW = "previous main: not run (took > 900 s in issue 21)"
+H811_ORIENTATIONS = (
+    "[[0, 0, 0], [0.1745, 0, 0], [-0.1745, 0, 0], [0, 0.1745, 0], [0, -0.1745, 0], [0, 0, 0.1745], [0, 0, -0.1745]]"
+)
+H811_DEGREES = "[[0, 0, 0], [10, 0, 0], [-10, 0, 0], [0, 10, 0], [0, -10, 0], [0, 0, 10], [0, 0, -10]]"
+# h811's design variables in order: platform_radius is a length (mm = 1000 m), the spacings angles
+H811_MM_SCALE = {"platform_radius": 1000.0, "base_spacing": 1.0, "platform_spacing": 1.0}
 
 
-def grid_problem(folder: Path, n: tuple) -> Path:
-    """benchmarks/workspace_base.yaml with an nx x ny x nz grid (same box)."""
-    path = folder / f"workspace_{n[0] * n[1] * n[2]}.yaml"
-    path.write_text(
-        f"extends: {WORKSPACE}\nname: workspace_{n[0] * n[1] * n[2]}\nworkspace:\n"
-        f"  grid: {{x: [-0.2, 0.2, {n[0]}], y: [-0.2, 0.2, {n[1]}], z: [1.0, 1.3, {n[2]}]}}\n"
-        f"  euler: [0, 0, 0]\n"
-    )
+class Run(NamedTuple):
+    wall: float
+    rss_mb: float
+    data: Optional[dict]  # result.json, None when none was written
+    code: int  # exit code; negative: killed by that signal
+    err: str  # the end of stderr
+    timed_out: bool
+
+
+@dataclass
+class Case:
+    label: str
+    includes: str
+    problem: Path
+    previous: Optional[str] = None  # None: measure the previous main too; else why not
+    extra: tuple = ("--no-plots",)
+    timeout: float = 900.0
+
+
+def variant(folder: Path, base: Path, name: str, workspace: str) -> Path:
+    """A problem file that ``extends:`` ``base`` with only its ``workspace:`` section replaced."""
+    path = folder / f"{name}.yaml"
+    path.write_text(f"extends: {base}\nname: {name}\nworkspace:\n{workspace}")
     return path
 
 
-def run_cli(code_root: Path, problem: Path, outdir: Path, cache: Path, extra=(), timeout=1800):
-    """(wall s, peak RSS MB, result.json or None, return code) of one CLI run.  The peak
-    is this child's (os.wait4): the largest of it and the processes it waited for (figure
-    workers, the compiler).  A failed run's stderr is printed."""
+def grid(n: tuple, euler="  euler: [0, 0, 0]\n") -> str:
+    """The shipped workspace box (x, y +-0.2 m, z 1.0..1.3 m) as an n[0] x n[1] x n[2] grid."""
+    return f"  grid: {{x: [-0.2, 0.2, {n[0]}], y: [-0.2, 0.2, {n[1]}], z: [1.0, 1.3, {n[2]}]}}\n{euler}"
+
+
+def orientation_grid() -> str:
+    """27 orientations: each Euler angle in {-0.15, 0, 0.15} rad."""
+    e = (-0.15, 0.0, 0.15)
+    return "  orientations:\n" + "".join(f"    - [{a}, {b}, {c}]\n" for a in e for b in e for c in e)
+
+
+def run_cli(code_root: Path, problem: Path, outdir: Path, cache: Path, extra=(), timeout=1800.0) -> Run:
+    """One CLI run.  The peak RSS is this child's (os.wait4): the largest of it and the
+    processes it waited for (figure workers, the compiler).  A run still going after
+    ``timeout`` s is killed (``timed_out``)."""
     env = dict(os.environ, PYTHONPATH=str(code_root), CASADI_PM_CACHE=str(cache))
     cmd = [sys.executable, "-m", "casadi_pm.cli", str(problem), "-o", str(outdir), "--quiet", *extra]
+    shutil.rmtree(outdir, ignore_errors=True)
+    timed_out = threading.Event()
     with tempfile.TemporaryFile() as err:
         t0 = time.perf_counter()
         proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=err, cwd=code_root)
-        killer = threading.Timer(timeout, proc.kill)
+
+        def kill():
+            timed_out.set()
+            proc.kill()
+
+        killer = threading.Timer(timeout, kill)
         killer.start()
         try:
             _, status, usage = os.wait4(proc.pid, 0)
         finally:
             killer.cancel()
         wall = time.perf_counter() - t0
-        proc.returncode = os.waitstatus_to_exitcode(status)
-        if proc.returncode not in (0, 1):
-            err.seek(0)
-            tail = err.read().decode(errors="replace")[-2000:]
-            print(f"{' '.join(cmd)}: exit {proc.returncode}\n{tail}", file=sys.stderr)
+        proc.returncode = code = os.waitstatus_to_exitcode(status)
+        err.seek(0)
+        tail = err.read().decode(errors="replace")[-2000:]
+    if code not in (0, 1, 2):
+        print(f"{' '.join(cmd)}: exit {code}\n{tail}", file=sys.stderr)
     result = outdir / "result.json"
-    data = json.loads(result.read_text()) if result.exists() else None
-    return wall, usage.ru_maxrss / 1024, data, proc.returncode
+    data = json.loads(result.read_text()) if result.exists() and code in (0, 1) else None
+    return Run(wall, usage.ru_maxrss / 1024, data, code, tail, timed_out.is_set())
 
 
 def median_run(runs):
-    """The run of median wall time among ``runs`` (each a run_cli tuple)."""
-    return sorted(runs, key=lambda r: r[0])[len(runs) // 2]
+    """The run of median wall time among ``runs``."""
+    return sorted(runs, key=lambda r: r.wall)[len(runs) // 2]
 
 
 def compile_bytecode(code_root: Path) -> None:
@@ -90,30 +142,139 @@ def fmt(s):
     return "-" if s is None else (f"{s * 1e3:.0f} ms" if s < 1 else f"{s:.2f} s")
 
 
-def rows_for(label, includes, now, before):
-    """Table rows: now, previous main, ratio."""
+def first_line(text: str, limit=110) -> str:
+    """The last error line of stderr, shortened for a table cell (no '|')."""
+    lines = [ln for ln in text.strip().splitlines() if ln.strip()]
+    line = (lines[-1] if lines else "").replace("|", "/")
+    return line if len(line) <= limit else line[: limit - 3] + "..."
 
-    def cell(r):
-        if r is None:
-            return ["not run", "", ""]
-        wall, rss, data, code = r
-        what = "-" if data is None else f"{data['objective'].get('final', data['objective'].get('initial')):.6f}"
-        ipopt = "-" if data is None or "solver" not in data else fmt(data["solver"]["wall_s"])
-        return [f"{fmt(wall)} (exit {code})", f"{rss:.0f} MB", f"{ipopt}; objective {what}"]
 
-    out = [[label, includes, "this tree", *cell(now)]]
-    if before is not None:
-        out.append([label, includes, "previous main", *cell(before)])
-        if now and before and before[0] > 0:
-            out.append([label, "ratio previous / now", "", f"{before[0] / now[0]:.1f}x", "", ""])
+def cells(r: Optional[Run], why_not: Optional[str] = None) -> list:
+    """wall (exit), peak RSS, iterations, status, objective, IPOPT wall of one run."""
+    if r is None:
+        return [why_not or "not run", "", "", "", "", ""]
+    if r.timed_out:
+        return [f"killed at {fmt(r.wall)} (timeout)", f"{r.rss_mb:.0f} MB", "-", "did not finish", "-", "-"]
+    wall = f"{fmt(r.wall)} (exit {r.code})"
+    if r.data is None:
+        return [wall, f"{r.rss_mb:.0f} MB", "-", f"refused: {first_line(r.err)}" if r.code else "-", "-", "-"]
+    solver, objective = r.data.get("solver"), r.data["objective"]
+    final = objective.get("final", objective.get("initial"))
+    return [
+        wall,
+        f"{r.rss_mb:.0f} MB",
+        "-" if solver is None else str(solver["iterations"]),
+        "-" if solver is None else solver["status"],
+        "-" if final is None else f"{final:.6f}",
+        "-" if solver is None else fmt(solver["wall_s"]),
+    ]
+
+
+def rows_for(case: Case, now: Run, before: Optional[Run], measured_previous: bool) -> list:
+    """Table rows: this tree, the previous main, ratio."""
+    out = [[case.label, case.includes, "this tree", *cells(now)]]
+    if not measured_previous:
+        return out
+    out.append([case.label, case.includes, "previous main", *cells(before, case.previous)])
+    if before is not None and not before.timed_out and now.wall > 0:
+        out.append(
+            [case.label, "ratio previous / now (wall)", "", f"{before.wall / now.wall:.1f}x", "", "", "", "", ""]
+        )
+    elif before is not None and before.timed_out:
+        out.append(
+            [case.label, "ratio previous / now (wall)", "", f"> {before.wall / now.wall:.0f}x", "", "", "", "", ""]
+        )
     return out
+
+
+def same_design(m: Optional[Run], mm: Optional[Run]) -> list:
+    """A row comparing the h811 designs in m and mm (target: same to 1e-6 relative,
+    iterations within 10 %)."""
+    if m is None or mm is None or m.data is None or mm.data is None:
+        return ["-", "", "", "", "", ""]
+    dm, dmm = m.data["design"]["final"], mm.data["design"]["final"]
+    rel = max(abs(dmm[k] / H811_MM_SCALE[k] - dm[k]) / max(abs(dm[k]), 1e-300) for k in dm)
+    im, imm = m.data["solver"]["iterations"], mm.data["solver"]["iterations"]
+    within = abs(imm - im) <= 0.1 * max(im, imm)
+    return [
+        f"design differs by {rel:.1e} relative ({'<=' if rel <= 1e-6 else '>'} 1e-6)",
+        "",
+        f"{im} vs {imm} ({'within' if within else 'NOT within'} 10 %)",
+        "",
+        "",
+        "",
+    ]
+
+
+def cases(tmp: Path, quick: bool) -> list:
+    """The problems of the end-to-end table (quick: the shipped 100-pose workspace, h811 and
+    the refusals; the large workspaces only in the full run)."""
+    ws = "hexapod_workspace.yaml AS SHIPPED: strokes, interference rule, joint cones 40 deg, leg clearance"
+    out = [
+        Case("problems/hexapod_workspace.yaml (100 poses)", ws, SHIPPED),
+        Case(
+            "tests/problems/h811_m.yaml (189 poses, metres)",
+            "as shipped: strokes, interference, joint cones 45 deg, leg clearance",
+            H811_M,
+        ),
+        Case(
+            "tests/problems/h811_mm.yaml (189 poses, millimetres)",
+            "as shipped: h811_m.yaml with every length x 1000",
+            H811_MM,
+        ),
+        Case(
+            "h811 unreachable: h811_m.yaml with the workspace 50 mm higher (z 128.5..141.5 mm)",
+            "time to the refusal (target: exit 2 before anything is compiled)",
+            variant(
+                tmp,
+                H811_M,
+                "h811_unreachable",
+                "  grid: {x: [-0.017, 0.017, 3], y: [-0.017, 0.017, 3], z: [0.1285, 0.1415, 3]}\n"
+                f"  orientations: {H811_ORIENTATIONS}\n",
+            ),
+        ),
+        Case(
+            "h811 degrees in a radian file: h811_m.yaml with its orientations written as 10 (deg) for 0.1745 (rad)",
+            "time to the refusal (target: exit 2)",
+            variant(
+                tmp,
+                H811_M,
+                "h811_degrees",
+                "  grid: {x: [-0.017, 0.017, 3], y: [-0.017, 0.017, 3], z: [0.0785, 0.0915, 3]}\n"
+                f"  orientations: {H811_DEGREES}\n",
+            ),
+        ),
+    ]
+    if quick:
+        return out
+    return out + [
+        Case(
+            "hexapod_workspace on a 10x10x10 grid (1000 poses)",
+            "the shipped file, only the grid changed: strokes, interference, joint cones, leg clearance "
+            "(target <= 10 s, <= 400 MB)",
+            variant(tmp, SHIPPED, "workspace_1000_shipped", grid((10, 10, 10))),
+            previous=NOT_RUN_SLOW,
+        ),
+        Case(
+            "stripped: no cones, no clearance - benchmarks/workspace_base.yaml on a 10x10x10 grid (1000 poses)",
+            "strokes and interference only (the shipped file before cones and clearance, start 0.5/0.3/0.3)",
+            variant(tmp, STRIPPED, "workspace_1000_stripped", grid((10, 10, 10))),
+        ),
+        Case(
+            "orientation workspace: hexapod_workspace, 3x3x3 grid x 27 orientations (729 poses)",
+            "the shipped file, only the workspace changed (each Euler angle in {-0.15, 0, 0.15} rad): "
+            "strokes, interference, joint cones, leg clearance (target <= 60 s, <= 1.5 GB, converged)",
+            variant(tmp, SHIPPED, "workspace_729_orientations", grid((3, 3, 3), orientation_grid())),
+            previous=NOT_RUN_SLOW,
+        ),
+    ]
 
 
 def end_to_end(previous_ref: str, quick: bool) -> list:
     """Rows of the end-to-end table."""
     rows = []
-    with tempfile.TemporaryDirectory(prefix="casadi_pm_bench_") as tmp:
-        tmp = Path(tmp)
+    with tempfile.TemporaryDirectory(prefix="casadi_pm_bench_") as tmp_name:
+        tmp = Path(tmp_name)
         prev = previous_worktree(previous_ref, tmp) if previous_ref else None
         try:
             cache_now, cache_prev = tmp / "cache_now", tmp / "cache_prev"
@@ -123,40 +284,47 @@ def end_to_end(previous_ref: str, quick: bool) -> list:
                 if root is not None:
                     compile_bytecode(root)
                     run_cli(root, paper, tmp / "warm", cache)
+            runs = 2 if quick else PAPER_RUNS
             now_runs, prev_runs = [], []
-            for _ in range(PAPER_RUNS):
+            for _ in range(runs):
                 now_runs.append(run_cli(ROOT, paper, tmp / "p_now", cache_now))
                 if prev is not None:
                     prev_runs.append(run_cli(prev, paper, tmp / "p_prev", cache_prev))
-            rows += rows_for(
-                f"paper example, pm-optimize, default outputs (PNGs); median of {PAPER_RUNS} runs",
-                "end to end, warm cache",
-                median_run(now_runs),
-                median_run(prev_runs) if prev_runs else None,
+            paper_case = Case(
+                f"problems/paper_example.yaml, default outputs (PNGs); median of {runs} runs",
+                "as shipped, end to end, warm cache",
+                paper,
             )
-            sizes = [(10, 10, 10)] if quick else [(10, 10, 10), (25, 20, 20)]
-            for n in sizes:
-                k = n[0] * n[1] * n[2]
-                problem = grid_problem(tmp, n)
-                # a cold compile of the pose block is part of the first run: warm it first
-                cold = run_cli(ROOT, problem, tmp / f"cold_{k}", tmp / f"cache_cold_{k}", ("--no-plots",))
-                rows.append(
-                    [
-                        f"{k}-pose workspace",
-                        "end to end, COLD cache (compiles kinematics and pose block)",
-                        "this tree",
-                        f"{fmt(cold[0])} (exit {cold[3]})",
-                        f"{cold[1]:.0f} MB",
-                        "",
-                    ]
-                )
-                now = run_cli(ROOT, problem, tmp / f"w_now_{k}", tmp / f"cache_cold_{k}", ("--no-plots",))
+            rows += rows_for(
+                paper_case, median_run(now_runs), median_run(prev_runs) if prev_runs else None, prev is not None
+            )
+            measured: dict = {}
+            for k, case in enumerate(cases(tmp, quick)):
+                # the first run compiles the pose blocks (cached): its wall is reported, the second is the row
+                cold = run_cli(ROOT, case.problem, tmp / f"cold_{k}", cache_now, case.extra, case.timeout)
+                now = cold if cold.timed_out else run_cli(ROOT, case.problem, tmp / f"now_{k}", cache_now, case.extra)
                 before = None
-                if prev is not None and k <= 1000:  # the previous main needs ~100 s at 1000 poses; 10,000 infeasible
-                    run_cli(prev, problem, tmp / "warm_prev", cache_prev, ("--no-plots",))
-                    before = run_cli(prev, problem, tmp / f"w_prev_{k}", cache_prev, ("--no-plots",))
-                rows += rows_for(f"{k}-pose workspace, --no-plots", "end to end, warm cache", now, before)
+                if prev is not None and case.previous is None:
+                    first = run_cli(prev, case.problem, tmp / f"pw_{k}", cache_prev, case.extra, PREVIOUS_TIMEOUT)
+                    before = (
+                        first
+                        if first.timed_out or first.code == 2
+                        else run_cli(prev, case.problem, tmp / f"prev_{k}", cache_prev, case.extra, PREVIOUS_TIMEOUT)
+                    )
+                measured[case.problem] = (now, before)
+                rows += rows_for(case, now, before, prev is not None)
+                if cold is not now and cold.data is not None:
+                    rows.append([case.label, "first run, COLD pose-block cache", "this tree", *cells(cold)])
+            for tag, pick in (("this tree", 0), ("previous main", 1)):
+                m, mm = measured[H811_M][pick], measured[H811_MM][pick]
+                if m is not None or mm is not None:
+                    rows.append(["h811: m against mm", "target: same design to 1e-6, iterations within 10 %", tag,
+                                 *same_design(m, mm)])  # fmt: skip
         finally:
             drop_worktree(prev)
             shutil.rmtree(tmp, ignore_errors=True)
     return rows
+
+
+HEADER = ["what", "includes", "code", "wall (exit code)", "peak RSS", "IPOPT iterations", "status", "objective",
+          "IPOPT wall"]  # fmt: skip
