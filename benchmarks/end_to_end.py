@@ -14,9 +14,11 @@ iterations, status and objective are result.json's ``solver.iterations``,
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -33,6 +35,7 @@ H811_M = ROOT / "tests" / "problems" / "h811_m.yaml"
 H811_MM = ROOT / "tests" / "problems" / "h811_mm.yaml"
 PAPER_RUNS = 5
 PREVIOUS_TIMEOUT = 300.0  # s: a previous-main run longer than this is killed and said so
+REPEAT_OVER = 60.0  # s: a previous-main first (compiling) run longer than this is the row, not repeated
 NOT_RUN_SLOW = "previous main: not run (took > 900 s in issue 21)"
 H811_ORIENTATIONS = (
     "[[0, 0, 0], [0.1745, 0, 0], [-0.1745, 0, 0], [0, 0.1745, 0], [0, -0.1745, 0], [0, 0, 0.1745], [0, 0, -0.1745]]"
@@ -79,37 +82,62 @@ def orientation_grid() -> str:
     return "  orientations:\n" + "".join(f"    - [{a}, {b}, {c}]\n" for a in e for b in e for c in e)
 
 
+# The measured process is started by this small launcher, not forked from the benchmark
+# itself: a child's ru_maxrss counts the pages of the process it was forked from (the
+# benchmark, ~110 MB by then), so every run would read at least that much.
+LAUNCHER = (
+    "import os, sys, time\n"
+    "t = time.perf_counter()\n"
+    "pid = os.posix_spawn(sys.argv[2], sys.argv[2:], os.environ)\n"
+    "_, status, usage = os.wait4(pid, 0)\n"
+    "wall = time.perf_counter() - t\n"
+    "open(sys.argv[1], 'w').write(f'{wall} {usage.ru_maxrss} {os.waitstatus_to_exitcode(status)}')\n"
+)
+
+
 def run_cli(code_root: Path, problem: Path, outdir: Path, cache: Path, extra=(), timeout=1800.0) -> Run:
-    """One CLI run.  The peak RSS is this child's (os.wait4): the largest of it and the
-    processes it waited for (figure workers, the compiler).  A run still going after
-    ``timeout`` s is killed (``timed_out``)."""
+    """One CLI run: wall from spawn to exit and peak RSS (the largest of the CLI process and
+    the processes it waited for: figure workers, the compiler), both measured by the
+    launcher.  A run still going after ``timeout`` s is killed (``timed_out``)."""
     env = dict(os.environ, PYTHONPATH=str(code_root), CASADI_PM_CACHE=str(cache))
     cmd = [sys.executable, "-m", "casadi_pm.cli", str(problem), "-o", str(outdir), "--quiet", *extra]
     shutil.rmtree(outdir, ignore_errors=True)
     timed_out = threading.Event()
-    with tempfile.TemporaryFile() as err:
+    with tempfile.TemporaryFile() as err, tempfile.TemporaryDirectory() as scratch:
+        report = Path(scratch) / "usage"
         t0 = time.perf_counter()
-        proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=err, cwd=code_root)
+        proc = subprocess.Popen(
+            [sys.executable, "-S", "-c", LAUNCHER, str(report), *cmd],
+            env=env,
+            stdout=subprocess.DEVNULL,
+            stderr=err,
+            cwd=code_root,
+            start_new_session=True,  # its own process group: a timeout kills the CLI and its children
+        )
 
         def kill():
             timed_out.set()
-            proc.kill()
+            os.killpg(proc.pid, signal.SIGKILL)
 
         killer = threading.Timer(timeout, kill)
         killer.start()
         try:
-            _, status, usage = os.wait4(proc.pid, 0)
+            proc.wait()
         finally:
             killer.cancel()
-        wall = time.perf_counter() - t0
-        proc.returncode = code = os.waitstatus_to_exitcode(status)
+        outer = time.perf_counter() - t0
         err.seek(0)
         tail = err.read().decode(errors="replace")[-2000:]
+        if report.exists():
+            wall_s, rss_kb, code_s = report.read_text().split()
+            wall, rss_mb, code = float(wall_s), int(rss_kb) / 1024, int(code_s)
+        else:  # killed
+            wall, rss_mb, code = outer, float("nan"), proc.returncode
     if code not in (0, 1, 2):
         print(f"{' '.join(cmd)}: exit {code}\n{tail}", file=sys.stderr)
     result = outdir / "result.json"
     data = json.loads(result.read_text()) if result.exists() and code in (0, 1) else None
-    return Run(wall, usage.ru_maxrss / 1024, data, code, tail, timed_out.is_set())
+    return Run(wall, rss_mb, data, code, tail, timed_out.is_set())
 
 
 def median_run(runs):
@@ -154,7 +182,7 @@ def cells(r: Optional[Run], why_not: Optional[str] = None) -> list:
     if r is None:
         return [why_not or "not run", "", "", "", "", ""]
     if r.timed_out:
-        return [f"killed at {fmt(r.wall)} (timeout)", f"{r.rss_mb:.0f} MB", "-", "did not finish", "-", "-"]
+        return [f"killed at {fmt(r.wall)} (timeout)", "-", "-", "did not finish", "-", "-"]
     wall = f"{fmt(r.wall)} (exit {r.code})"
     if r.data is None:
         return [wall, f"{r.rss_mb:.0f} MB", "-", f"refused: {first_line(r.err)}" if r.code else "-", "-", "-"]
@@ -245,8 +273,8 @@ def cases(tmp: Path, quick: bool) -> list:
             ),
         ),
     ]
-    if quick:
-        return out
+    if quick:  # the previous main only on the paper example and the shipped workspace (it needs minutes on h811)
+        return [out[0]] + [dataclasses.replace(c, previous="previous main: not run in --quick") for c in out[1:]]
     return out + [
         Case(
             "hexapod_workspace on a 10x10x10 grid (1000 poses)",
@@ -306,11 +334,19 @@ def end_to_end(previous_ref: str, quick: bool) -> list:
                 before = None
                 if prev is not None and case.previous is None:
                     first = run_cli(prev, case.problem, tmp / f"pw_{k}", cache_prev, case.extra, PREVIOUS_TIMEOUT)
+                    # a refusal, or a first run over REPEAT_OVER s, is not repeated (the row says so)
+                    once = first.timed_out or first.code == 2 or first.wall > REPEAT_OVER
                     before = (
                         first
-                        if first.timed_out or first.code == 2
+                        if once
                         else run_cli(prev, case.problem, tmp / f"prev_{k}", cache_prev, case.extra, PREVIOUS_TIMEOUT)
                     )
+                    if once and first.code != 2:
+                        case = dataclasses.replace(
+                            case,
+                            includes=case.includes
+                            + f"; previous main: one run (> {REPEAT_OVER:.0f} s), compile included",
+                        )
                 measured[case.problem] = (now, before)
                 rows += rows_for(case, now, before, prev is not None)
                 if cold is not now and cold.data is not None:

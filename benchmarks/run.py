@@ -13,6 +13,7 @@ import argparse
 import dataclasses
 import os
 import platform
+import signal
 import statistics
 import sys
 import time
@@ -89,6 +90,8 @@ def main():
         help="git ref of the previous main, measured side by side (default: 5554a0c, the last landed main; '' = none)",
     )
     args = ap.parse_args()
+    # a TERM (timeout, kill PID) unwinds like Ctrl-C: the previous main's temporary worktree is removed
+    signal.signal(signal.SIGTERM, lambda signum, frame: sys.exit(128 + signum))
     started = time.strftime("%Y-%m-%d %H:%M %Z")
     load_start = os.getloadavg()  # said in the header: other work on the cores shifts absolute times
     rep = 3 if args.quick else 7
