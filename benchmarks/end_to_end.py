@@ -328,7 +328,7 @@ def end_to_end(previous_ref: str, quick: bool) -> list:
             )
             measured: dict = {}
             for k, case in enumerate(cases(tmp, quick)):
-                # the first run compiles the pose blocks (cached): its wall is reported, the second is the row
+                # the first run compiles what the cache lacks (pose blocks): reported below; the second is the row
                 cold = run_cli(ROOT, case.problem, tmp / f"cold_{k}", cache_now, case.extra, case.timeout)
                 now = cold if cold.timed_out else run_cli(ROOT, case.problem, tmp / f"now_{k}", cache_now, case.extra)
                 before = None
@@ -350,7 +350,14 @@ def end_to_end(previous_ref: str, quick: bool) -> list:
                 measured[case.problem] = (now, before)
                 rows += rows_for(case, now, before, prev is not None)
                 if cold is not now and cold.data is not None:
-                    rows.append([case.label, "first run, COLD pose-block cache", "this tree", *cells(cold)])
+                    rows.append(
+                        [
+                            case.label,
+                            "first run of this file in this run (compiles what the cache lacks)",
+                            "this tree",
+                            *cells(cold),
+                        ]
+                    )
             for tag, pick in (("this tree", 0), ("previous main", 1)):
                 m, mm = measured[H811_M][pick], measured[H811_MM][pick]
                 if m is not None or mm is not None:
