@@ -41,6 +41,11 @@ RETRIES = 3
 STALL_REPORT_S = 30.0  # a wait this long without a finished task is reported, and again every as long
 NO_WORKERS_GIVE_UP_S = 300.0  # a cluster without any worker this long: the run stops, incomplete
 POLL_S = 0.1
+# tasks in flight per worker: one running and one waiting on it, so a worker does not idle
+# for the round trip of each submission (one per worker: the paper's 64-start search took
+# 74.7 s against 62.0 s before the budget, in one run); the budget a task gets is then the
+# one of the tasks finished before the previous submission
+IN_FLIGHT_PER_WORKER = 2
 
 
 @dataclass
@@ -271,9 +276,9 @@ def _run_dask(client, problem, designs, modes_per_start, max_iter, say, way_in=F
 
     def slots() -> int:
         try:
-            return max(1, len(client.scheduler_info().get("workers", {})))
+            return IN_FLIGHT_PER_WORKER * max(1, len(client.scheduler_info().get("workers", {})))
         except Exception:  # the watch says what is wrong with the scheduler
-            return 1
+            return IN_FLIGHT_PER_WORKER
 
     def fill() -> None:
         free = slots() - running[0]
