@@ -168,13 +168,15 @@ def optimize(problem, outdir=None, quiet=False, max_iter=None, plots=True, expor
     if export_dir is not None:
         check_writable(export_dir)
     _check_export_dir(export_dir, force)
+    before_solve: list = []  # what the checks below found, kept in result.diagnostics.before_solve
     if problem.design:  # before anything is compiled: a workspace the strokes cannot reach is refused here
         if hint := degree_like_euler(problem):
-            notice(f"warning: {hint}")
+            before_solve.append(hint)
         reach = check_reachable(problem)
         if not reach.ok:
-            notice(*reach.lines())
-        notice(*check_cones_reachable(problem))  # a warning only: the solve runs all the same
+            before_solve += reach.lines()
+        before_solve += check_cones_reachable(problem)  # a warning only: the solve runs all the same
+        notice(*(f"warning: {line}" for line in before_solve))
     with _figure_pool(outdir, plots) as pool:
         t0 = time.perf_counter()
         analyzer = Analyzer(problem)
@@ -186,6 +188,8 @@ def optimize(problem, outdir=None, quiet=False, max_iter=None, plots=True, expor
         if interrupted or outcome.solution.status == "User_Requested_Stop":  # Ctrl-C inside IPOPT: stop here
             raise KeyboardInterrupt(f"during the IPOPT solve, status {outcome.solution.status}; nothing written")
         result = build.optimization_result(problem, analyzer, initial, outcome, time.perf_counter() - t0)
+        if before_solve and result.diagnostics is not None:
+            result.diagnostics.before_solve = before_solve
         if export_dir is not None:
             poses = outcome.final_poses or initial
             design = outcome.design if outcome.final_poses else np.asarray(problem.design_initial, float)

@@ -51,13 +51,15 @@ class LegShortfall:
     needed: tuple  # (min, max) of q over the poses
     stroke: tuple
     poses: List[int]  # 1-based poses outside the stroke
+    unit: str = ""  # the actuator values' unit as the file writes them ("mm"; "" when not one length)
 
     def text(self) -> str:
         shown = ", ".join(map(str, self.poses[:8])) + (", ..." if len(self.poses) > 8 else "")
         lo, hi = self.stroke
+        u = f" {self.unit}" if self.unit else ""
         return (
-            f"{self.actuator} needs {self.needed[0]:.6g} .. {self.needed[1]:.6g} over the poses, stroke "
-            f"[{lo:.6g}, {hi:.6g}]: {len(self.poses)} pose(s) outside ({shown})"
+            f"{self.actuator} needs {self.needed[0]:.6g} .. {self.needed[1]:.6g}{u} over the poses, stroke "
+            f"[{lo:.6g}, {hi:.6g}]{u}: {len(self.poses)} pose(s) outside ({shown})"
         )
 
 
@@ -169,6 +171,7 @@ def check_reachable(problem) -> Reachability:
             (float(np.nanmin(start_q[k])), float(np.nanmax(start_q[k]))),
             tuple(stroke[k]),
             [int(j) + 1 for j in np.flatnonzero(start_outside[k])],
+            problem.units.length,  # a hexapod's actuators are leg lengths
         )
         for k in range(len(stroke))
         if start_outside[k].any()
@@ -184,7 +187,8 @@ def check_reachable(problem) -> Reachability:
             + "; ".join(s.text() for s in shortfalls)
             + f"; none of the {len(designs)} designs checked (the start, the design box's corners and random points "
             f"inside it) keeps every leg in its stroke at every pose, and the design minimising the largest excess "
-            f"over the box (from the best of them) still leaves a leg {least_excess:.6g} beyond its stroke "
+            f"over the box (from the best of them) still leaves a leg {least_excess:.6g} {problem.units.length} "
+            "beyond its stroke "
             f"({values}; a local minimum: evidence, not a proof). Lower or shrink the workspace, or widen "
             "constraints.stroke, or start from a design you know reaches it"
             + (f" ({hint})" if (hint := degree_like_euler(problem)) else ""),

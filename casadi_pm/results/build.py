@@ -132,7 +132,10 @@ def _units(problem) -> dict:
     return {
         "units": u.length,
         "angle_units": u.angle,
-        "units_note": u.describe(),
+        # angle_units is the unit of the design values and layout angles as the file writes them;
+        # the platform's Euler angles and joint values in result.json stay radians (the trial read
+        # angle_units: deg over Euler angles of 0.01745)
+        "units_note": u.describe() + "; Euler angles and joint values in result.json are in rad",
         "actuator_units": actuator_unit(problem),
     }
 

@@ -138,6 +138,8 @@ def warnings(result: Result) -> list:
             ]
     if o.final_error:
         out.append(f"- **The final design could not be analysed**: {o.final_error}")
+    for line in d.before_solve or []:  # the checks before the solve (printed on stderr then)
+        out.append(f"- **Before the solve**: {line}")
     search = getattr(result, "search", None)
     if search is not None:
         # the best task is re-run from ITS start (a point of the search), so "initial" is not the
@@ -160,9 +162,14 @@ def warnings(result: Result) -> list:
                 for h in hits
             )
             if tag == "final":
+                feasible = (s is None or s.success) and not d.final_violations
                 out.append(
-                    f"- Design variables that ended on their bounds (final design): {names}. The bound is "
-                    f"active: widening it may improve the objective."
+                    f"- Design variables that ended on their bounds (final design): {names}. "
+                    + (
+                        "The bound is active: widening it may improve the objective."
+                        if feasible
+                        else "The final design is not a feasible optimum (see above): resolve that first."
+                    )
                 )
             else:
                 out.append(f"- Design variables that start on their bounds (initial design): {names}.")
@@ -354,11 +361,23 @@ def _active_summary(result: Result, tag: str) -> str:
         rows = c.interference.initial if tag == "initial" else c.interference.final
         parts.append("interference " + (", ".join(_active_interference(c.interference, rows)) or "none"))
     if c.joint_cones is not None and getattr(c.joint_cones, tag) is not None:
-        joints = [j.joint for j in getattr(c.joint_cones, tag).joints if j.active_poses]
-        parts.append("joint cones " + (", ".join(joints) if joints else "none"))
+        cone_rows = getattr(c.joint_cones, tag).joints
+        joints = [j.joint for j in cone_rows if j.active_poses]
+        beyond = [f"{j.joint} ({len(j.violated_poses)} pose(s))" for j in cone_rows if j.violated_poses]
+        parts.append(
+            "joint cones "
+            + (", ".join(joints) if joints else "none")
+            + (f" (**beyond their cone**: {', '.join(beyond)})" if beyond else "")
+        )
     if c.leg_clearance is not None and getattr(c.leg_clearance, tag) is not None:
-        pairs = [f"{p.pair[0]}-{p.pair[1]}" for p in getattr(c.leg_clearance, tag).pairs if p.active_poses]
-        parts.append("leg clearance " + (", ".join(pairs) if pairs else "none"))
+        pair_rows = getattr(c.leg_clearance, tag).pairs
+        pairs = [f"{p.pair[0]}-{p.pair[1]}" for p in pair_rows if p.active_poses]
+        closer = [f"{p.pair[0]}-{p.pair[1]} ({len(p.violated_poses)} pose(s))" for p in pair_rows if p.violated_poses]
+        parts.append(
+            "leg clearance "
+            + (", ".join(pairs) if pairs else "none")
+            + (f" (**closer than the clearance**: {', '.join(closer)})" if closer else "")
+        )
     return f"Active at the {tag} design: " + "; ".join(parts) + "." if parts else ""
 
 
@@ -505,8 +524,7 @@ def render(result: Result, plots=()) -> str:
     lines = [f"# {result.problem}: {kind}", ""]
     if result.units_note:
         lines += [
-            f"Units: {result.units_note}. Design values are as the file writes them; result.json holds the "
-            "platform's Euler angles and the joint values in radians.",
+            f"Units: {result.units_note}. Design values are as the file writes them.",
             "",
         ]
     warn = warnings(result)

@@ -418,6 +418,9 @@ class Diagnostics(Record):
     at_limits: Optional[Dict[str, List[Violation]]] = _omit_none()
     # with tolerances: where the first-order error budget is not to be trusted (Monte Carlo)
     precision_warnings: Optional[List[str]] = _omit_none()
+    # what the checks before the solve found (design/cone_reach.py, design/reachability.py,
+    # degree-looking angles): printed on stderr then, kept here and in report.md
+    before_solve: Optional[List[str]] = _omit_none()
 
 
 # ----------------------------------------------------------------------------- the result

@@ -33,6 +33,8 @@ class Optimum(Record):
     tasks: int  # how many tasks reached it
     members: List[List[int]]  # [start, mode] of each
     best_task: List[int]  # [start, mode] of the member with the lowest objective
+    # of the members, those stopped in its basin before converging (search/basin.py)
+    in_basin: List[List[int]] = field(default_factory=list)
 
 
 @dataclass
@@ -53,7 +55,7 @@ class SearchSummary(Record):
     workers: int
     tasks_run: int
     tasks_succeeded: int
-    tasks_failed: int  # not converged, the stopped over budget included
+    tasks_failed: int  # not converged, the stopped over budget included, the stopped in a basin not
     starts_without_assembly: int
     design_tol: float
     objective_tol: float
@@ -71,7 +73,7 @@ class SearchSummary(Record):
     # the counts and optima then cover the tasks finished until then only
     incomplete: Optional[str] = field(default=None, metadata={"omit_none": True})
     tasks_stopped: int = 0  # stopped over budget (search/budget.py), counted in tasks_failed too
-    tasks_in_basins: int = 0  # stopped in a known optimum's basin (search/basin.py), in tasks_failed too
+    tasks_in_basins: int = 0  # stopped in a known optimum's basin (search/basin.py), counted for that optimum
     budget: str = ""  # the budget rule, in words
 
 
@@ -95,19 +97,25 @@ def cluster_optima(problem, tasks: List[TaskRecord], design_tol=DESIGN_TOL, obje
                 break
         else:
             groups.append({"x": x, "objective": t.objective, "members": [t]})
+    # a task stopped in a known optimum's basin (search/basin.py) counts for that optimum
+    owner = {(t.start, t.mode): g for g in groups for t in g["members"]}
+    for t in tasks:
+        if getattr(t, "basin", None) is not None and tuple(t.basin) in owner:
+            owner[tuple(t.basin)].setdefault("basin", []).append(t)
     optima = []
     for rank, g in enumerate(groups, start=1):
         best = g["members"][0]
-        for t in g["members"]:
+        for t in g["members"] + g.get("basin", []):
             t.optimum = rank - 1
         optima.append(
             Optimum(
                 rank,
                 float(best.objective),
                 dict(best.final_design),
-                len(g["members"]),
-                sorted([t.start, t.mode] for t in g["members"]),
+                len(g["members"]) + len(g.get("basin", [])),
+                sorted([t.start, t.mode] for t in g["members"] + g.get("basin", [])),
                 [best.start, best.mode],
+                sorted([t.start, t.mode] for t in g.get("basin", [])),
             )
         )
     return optima
@@ -129,9 +137,9 @@ def render_markdown(summary: SearchSummary, problem_name: str, top: int = 10) ->
         f"points in the design box), modes per start: {s.modes_per_start or 'all'}; engine: {s.engine}, "
         f"{s.workers} workers.",
         "",
-        f"{s.tasks_run} tasks (start, assembly mode): {s.tasks_succeeded} converged, {s.tasks_failed} failed or "
-        f"not converged ({s.tasks_stopped} of them stopped over budget, {s.tasks_in_basins} stopped in the basin "
-        f"of an optimum already found); {s.starts_without_assembly} starts "
+        f"{s.tasks_run} tasks (start, assembly mode): {s.tasks_succeeded} converged, {s.tasks_in_basins} stopped "
+        f"in the basin of an optimum already found (counted for it), {s.tasks_failed} failed or not converged "
+        f"({s.tasks_stopped} of them stopped over budget); {s.starts_without_assembly} starts "
         f"without assembly.  {len(s.optima)} distinct local optima (design within {s.design_tol:g} of the box, "
         f"objective within {s.objective_tol:g} relative).  "
         f"Wall time {s.wall_s:.1f} s, {s.tasks_per_second:.3f} tasks/s.",
@@ -171,7 +179,12 @@ def render_markdown(summary: SearchSummary, problem_name: str, top: int = 10) ->
     bad = [r for r in s.start_records if r.reason]
     if bad:
         lines += ["Starts without a task:", ""] + [f"- start {r.start}: {r.reason}" for r in bad] + [""]
-    failed = [t for t in s.tasks if not t.success]
+    in_basin = [t for t in s.tasks if getattr(t, "basin", None) is not None]
+    if in_basin:
+        lines += ["Tasks stopped in the basin of an optimum already found (counted for it):", ""]
+        lines += [f"- start {t.start} mode {t.mode}: {t.stopped}" for t in in_basin]
+        lines.append("")
+    failed = [t for t in s.tasks if not t.success and getattr(t, "basin", None) is None]
     if failed:
         lines += ["Tasks that failed or did not converge:", ""]
         lines += [
@@ -313,7 +326,8 @@ def summary_lines(summary, top: int = 5) -> List[str]:
     s = summary
     lines = [
         f"search: {s.starts} starts (seed {s.seed}), {s.tasks_run} tasks on {s.engine}: {s.tasks_succeeded} "
-        f"converged, {s.tasks_failed} failed, {s.starts_without_assembly} starts without assembly; "
+        f"converged, {s.tasks_in_basins} stopped in a known optimum's basin, {s.tasks_failed} failed, "
+        f"{s.starts_without_assembly} starts without assembly; "
         f"{len(s.optima)} distinct optima ({s.wall_s:.1f} s, {s.tasks_per_second:.3g} tasks/s)"
     ]
     for o in s.optima[:top]:

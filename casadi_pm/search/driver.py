@@ -87,7 +87,7 @@ def run_search(
         workers=run.workers,
         tasks_run=len(tasks),
         tasks_succeeded=sum(t.success for t in tasks),
-        tasks_failed=sum(not t.success for t in tasks),
+        tasks_failed=sum(not t.success and t.basin is None for t in tasks),
         starts_without_assembly=sum(1 for r in records if r.tasks == 0),
         design_tol=aggregate.DESIGN_TOL,
         objective_tol=aggregate.OBJECTIVE_TOL,

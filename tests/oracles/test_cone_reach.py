@@ -90,3 +90,18 @@ def test_an_orientation_workspace_beyond_the_cones_is_warned_with_true_numbers()
 
 def test_wider_cones_and_strokes_give_no_warning():
     assert check_cones_reachable(_oriented(cone_deg=50)) == []
+
+
+def test_the_warning_is_kept_in_the_result_and_the_report():
+    """What the check said on stderr before the solve stays with the result (the trial's
+    infeasible run had it only on stderr) and the report marks the cones beyond their limit."""
+    import casadi_pm
+    from casadi_pm.results import report
+
+    problem = _oriented()
+    expected = check_cones_reachable(problem)
+    result = casadi_pm.optimize(problem, quiet=True, max_iter=3)
+    assert result.diagnostics.before_solve == expected
+    text = "\n".join(report.warnings(result))
+    assert "**Before the solve**: no design found keeps every joint in its cone" in text
+    assert "not a feasible optimum" in text or "Design variables that ended on their bounds" not in text

@@ -48,3 +48,20 @@ def test_tasks_in_a_known_basin_stop_and_count_for_it(tiny_mapping, monkeypatch)
     saved = sum(u.iterations for u in without.tasks) - sum(t.iterations for t in with_stop.tasks)
     assert saved > 0  # measured on this problem: 13 of 15 tasks stopped, 1-2 iterations of 6-17 each
     assert abs(with_stop.optima[0].objective - without.optima[0].objective) <= 1e-9 * without.optima[0].objective
+
+
+def test_basin_tasks_count_for_their_optimum_not_as_failures(tiny_mapping):
+    problem = casadi_pm.load_problem(tiny_mapping)
+    summary, _ = run_search(problem, starts=6, seed=1, workers=1)
+    in_basin = [t for t in summary.tasks if t.basin is not None]
+    assert in_basin
+    assert summary.tasks_failed == sum(not t.success and t.basin is None for t in summary.tasks)
+    assert summary.tasks_succeeded + summary.tasks_in_basins + summary.tasks_failed == summary.tasks_run
+    for o in summary.optima:  # members: the converged and the basin-stopped tasks of that optimum
+        assert o.tasks == len(o.members)
+        assert all(m in o.members for m in o.in_basin)
+    by_task = {(t.start, t.mode): t for t in summary.tasks}
+    for t in in_basin:
+        owner = summary.optima[by_task[tuple(t.basin)].optimum]
+        assert [t.start, t.mode] in owner.in_basin and t.optimum == by_task[tuple(t.basin)].optimum
+    assert sum(o.tasks for o in summary.optima) == summary.tasks_succeeded + summary.tasks_in_basins
