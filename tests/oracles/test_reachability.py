@@ -76,10 +76,9 @@ def test_unreachable_workspace_is_refused_with_the_numbers():
         for x in np.linspace(-0.2, 0.2, 5)
     ]
     need = max(_numpy_legs(1.0, 0.6, 0.6, 0.6, p, np.eye(3))[0] for p in grid)
-    assert f"q1 needs {min(_numpy_legs(1.0, 0.6, 0.6, 0.6, p, np.eye(3))[0] for p in grid):.6g} .. {need:.6g}" in (
-        err.value.message
-    )
-    assert "stroke [0.9, 1.9]: 100 pose(s) outside" in err.value.message and "designs checked" in err.value.message
+    low = min(_numpy_legs(1.0, 0.6, 0.6, 0.6, p, np.eye(3))[0] for p in grid)
+    assert f"q1 needs {low:.6g} .. {need:.6g} m" in err.value.message  # with the file's length unit
+    assert "stroke [0.9, 1.9] m: 100 pose(s) outside" in err.value.message and "designs checked" in err.value.message
 
 
 def test_cli_refuses_an_unreachable_workspace_before_compiling(tmp_path):

@@ -133,7 +133,9 @@ def test_ctrl_c_of_a_local_cluster_search_and_the_worker_cap(wide, tmp_path):
     the process group (as a terminal does) gives one line and exit 130."""
     cores = len(os.sched_getaffinity(0))  # the cores this process may use
     proc = _cli(
-        [str(wide[1]), "--starts", "24", "--workers", "999", "-o", str(tmp_path / "out"), "--no-plots"],
+        # 200 starts: the search is surely still running at the Ctrl-C (24 could finish first,
+        # then the Ctrl-C lands in the shutdown, which exits 130 without a line by design)
+        [str(wide[1]), "--starts", "200", "--workers", "999", "-o", str(tmp_path / "out"), "--no-plots"],
         tmp_path,
         start_new_session=True,
     )

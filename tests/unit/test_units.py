@@ -104,7 +104,10 @@ def test_length_unit_labels_report_and_result():
     result = build.analysis_result(problem, an, an.analyze_design(p), p)
     plain = result.to_dict()
     assert plain["units"] == "mm" and plain["angle_units"] == "deg"
-    assert "Units: lengths in mm (units.length), angles in deg (units.angle)." in report.render(result)
+    assert (
+        "Units: lengths in mm (units.length), angles in deg (units.angle); Euler angles and joint values in "
+        "result.json are in rad." in report.render(result)
+    )
     default = problem_from_dict(semi_regular_hexapod(poses=[{"point": [0, 0, 1.1]}], units={"length": "mm"}))
     assert default.units.describe() == "lengths in mm (units.length), angles in rad (the default)"
 
