@@ -153,7 +153,8 @@ def run_tasks(
             engine = f"Dask LocalCluster ({n} single-threaded worker processes)"
         n_workers = len(client.scheduler_info().get("workers", {}))
         prog = Progress(len(designs), n_workers, report)
-        plans, tasks, incomplete = _run_dask(client, problem, designs, modes_per_start, max_iter, say, way_in, prog)
+        with _dask_tracebacks_dropped():
+            plans, tasks, incomplete = _run_dask(client, problem, designs, modes_per_start, max_iter, say, way_in, prog)
     except KeyboardInterrupt:
         interrupted = True
         raise
@@ -168,6 +169,29 @@ def run_tasks(
             if cluster is not None:
                 cluster.close()
     return EngineRun(plans, tasks, engine, n_workers, time.perf_counter() - t0, notes, incomplete)
+
+
+class _NoTraceback(logging.Filter):
+    """Keeps a log record's line, drops its traceback: while a scheduler is lost, Dask's
+    client logs a traceback per reconnection attempt (20 s of them) before the engine can
+    say "search incomplete" in one line."""
+
+    def filter(self, record):
+        record.exc_info, record.exc_text, record.stack_info = None, None, None
+        return True
+
+
+@contextlib.contextmanager
+def _dask_tracebacks_dropped():
+    handlers = {h for name in ("distributed", "tornado", "asyncio", "") for h in logging.getLogger(name).handlers}
+    drop = _NoTraceback()
+    for h in handlers:
+        h.addFilter(drop)
+    try:
+        yield
+    finally:
+        for h in handlers:
+            h.removeFilter(drop)
 
 
 @contextlib.contextmanager
