@@ -16,6 +16,7 @@ from .tasks import StartPlan, TaskRecord
 
 DESIGN_TOL = 1e-3  # two optima are one when every design variable agrees to this fraction of its range
 OBJECTIVE_TOL = 1e-6  # ... and the objectives agree to this, relative (of the larger |objective|)
+BOUND_TOL = 1e-6  # an optimum's design value this close to a bound (share of the range) is on it
 
 
 def same_objective(a: float, b: float, objective_tol: float = OBJECTIVE_TOL) -> bool:
@@ -35,6 +36,8 @@ class Optimum(Record):
     best_task: List[int]  # [start, mode] of the member with the lowest objective
     # of the members, those stopped in its basin before converging (search/basin.py)
     in_basin: List[List[int]] = field(default_factory=list)
+    # design variables on a bound (within BOUND_TOL of its range): "name lower" / "name upper"
+    on_bounds: List[str] = field(default_factory=list)
 
 
 @dataclass
@@ -116,9 +119,23 @@ def cluster_optima(problem, tasks: List[TaskRecord], design_tol=DESIGN_TOL, obje
                 sorted([t.start, t.mode] for t in g["members"] + g.get("basin", [])),
                 [best.start, best.mode],
                 sorted([t.start, t.mode] for t in g.get("basin", [])),
+                _on_bounds(problem, best.final_design),
             )
         )
     return optima
+
+
+def _on_bounds(problem, design) -> List[str]:
+    """The design variables of ``design`` on a bound, as "name lower|upper" (the trials' search
+    optima on a bound were unmarked in search.md)."""
+    out = []
+    for d in problem.design:
+        span = d.upper - d.lower
+        tol = BOUND_TOL * (span if np.isfinite(span) and span > 0 else max(abs(design[d.name]), 1.0))
+        for side, b in (("lower", d.lower), ("upper", d.upper)):
+            if np.isfinite(b) and abs(design[d.name] - b) <= tol:
+                out.append(f"{d.name} {side}")
+    return out
 
 
 def start_records(plans: List[StartPlan], tasks: List[TaskRecord]) -> List[StartSummary]:
@@ -126,6 +143,11 @@ def start_records(plans: List[StartPlan], tasks: List[TaskRecord]) -> List[Start
     for t in tasks:
         counts[t.start] = counts.get(t.start, 0) + 1
     return [StartSummary(p.start, p.design, p.modes_found, counts.get(p.start, 0), p.reason) for p in plans]
+
+
+def _bound_mark(optimum, name) -> str:
+    sides = [b.split()[-1] for b in optimum.on_bounds if b.rsplit(" ", 1)[0] == name]
+    return f" (on its {sides[0]} bound)" if sides else ""
 
 
 def render_markdown(summary: SearchSummary, problem_name: str, top: int = 10) -> str:
@@ -160,7 +182,7 @@ def render_markdown(summary: SearchSummary, problem_name: str, top: int = 10) ->
         for o in s.optima[:top]:
             lines.append(
                 f"| {o.rank} | {o.objective:.7g} | {o.tasks} | {tuple(o.best_task)} | "
-                + " | ".join(f"{o.design[n]:.6g}" for n in names)
+                + " | ".join(f"{o.design[n]:.6g}" + _bound_mark(o, n) for n in names)
                 + " |"
             )
         lines.append("")

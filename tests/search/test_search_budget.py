@@ -123,3 +123,17 @@ def test_search_figure_labels_carry_the_units():
     problem = casadi_pm.load_problem(mapping)
     assert aggregate.design_labels(problem) == ["platform_radius [mm]", "base_spacing [rad]", "platform_spacing [rad]"]
     assert aggregate.objective_label(problem) == "objective: max |dX/dq| [mm/mm]"
+
+
+def test_optima_on_a_bound_are_marked():
+    """search.md marks an optimum's design value that sits on a bound (the trials' optima at
+    base_spacing = 110 = its upper bound were unmarked)."""
+    problem = casadi_pm.load_problem(Path(__file__).resolve().parents[1] / "tiny_valid.yaml")
+    (d,) = problem.design
+    mk = {"start_design": {d.name: d.lower}, "success": True, "iterations": 5, "wall_s": 0.1}
+    on = TaskRecord(start=0, mode=0, final_design={d.name: d.upper}, objective=1.0, **mk)
+    inside = TaskRecord(start=1, mode=0, final_design={d.name: 0.5 * (d.lower + d.upper)}, objective=2.0, **mk)
+    optima = aggregate.cluster_optima(problem, [on, inside])
+    assert optima[0].on_bounds == [f"{d.name} upper"] and optima[1].on_bounds == []
+    assert aggregate._bound_mark(optima[0], d.name) == " (on its upper bound)"
+    assert aggregate._bound_mark(optima[1], d.name) == ""
