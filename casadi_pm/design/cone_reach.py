@@ -21,42 +21,22 @@ from typing import List
 import casadi as ca
 import numpy as np
 
-from ..model.hexapod import joint_point
-from ..model.rotations import rotation_from_euler
-from ..spec.expr import resolve_all
 from .joint_cones import cone_angles
-from .reachability import candidate_designs
+from .reachability import candidate_designs, leg_joints, pose_arrays
 
 TOLERANCE = 1e-9  # rad beyond a cone (and relative stroke width) still counted inside
 
 
-def leg_joints(problem) -> ca.Function:
-    """``leg_joints(p, point, rotation) -> (base, platform)``: the joint centres (3 x m each,
-    in the base frame) with the platform point at ``point`` and ``rotation`` (column-major)."""
-    p = ca.SX.sym("p", len(problem.design))
-    point = ca.SX.sym("point", 3)
-    r9 = ca.SX.sym("rotation", 9)
-    rot = ca.reshape(r9, 3, 3)
-    env = {n: p[i] for i, n in enumerate(problem.design_names)}
-    resolve_all(problem.parameters, env)
-    origin = point - ca.mtimes(rot, ca.DM(problem.platform.point))
-    base = [joint_point(leg.base, env) for leg in problem.mechanism.legs]
-    plat = [origin + ca.mtimes(rot, joint_point(leg.platform, env)) for leg in problem.mechanism.legs]
-    return ca.Function(
-        "leg_joints", [p, point, r9], [ca.horzcat(*base), ca.horzcat(*plat)], ["p", "point", "rotation"], ["b", "c"]
-    )
-
-
 class _Workspace:
-    """The poses as arrays and the batched joint centres of one design."""
+    """The poses as arrays, the closed-form joint centres (built once) and their batched
+    evaluation at one design."""
 
     def __init__(self, problem):
         self.problem = problem
         self.n = problem.n_poses
-        self.points = np.array([pose.point for pose in problem.poses], float).T
-        self.rot = np.array([rotation_from_euler(pose.euler, problem.platform.euler) for pose in problem.poses])
-        self.r9 = np.array([r.ravel(order="F") for r in self.rot]).T
-        self.fn = leg_joints(problem).map(self.n)
+        self.points, self.rot, self.r9 = pose_arrays(problem)
+        self.leg_joints = leg_joints(problem)
+        self.fn = self.leg_joints.map(self.n)
 
     def joints(self, design):
         """(base, platform) joint centres, (K, m, 3) each."""
@@ -66,21 +46,27 @@ class _Workspace:
         return (x.reshape(3, m, self.n, order="F").transpose(2, 1, 0) for x in (b, c))
 
 
-def _excess(problem, ws: _Workspace, design):
-    """(largest cone excess in rad, largest stroke excess in widths, worst cone index): <= 0 inside."""
+def _beyond(problem, ws: _Workspace, design):
+    """(cone excess in rad (K, cones), stroke excess in stroke widths (K,), -inf without
+    strokes), each <= 0 inside, nan where a leg has no length: at every pose of ``design``."""
     cones = problem.constraints.joint_cones
     base, plat = ws.joints(design)
-    ang = cone_angles(cones, ws.rot, base, plat)  # (K, cones)
-    lim = np.array([c.max_angle for c in cones])
-    over = ang - lim
+    over = cone_angles(cones, ws.rot, base, plat) - np.array([c.max_angle for c in cones])
     stroke = problem.constraints.stroke
-    s_ex = -np.inf
-    if stroke:
-        lo, hi = np.array(stroke, float).T
-        legs = problem.mechanism.legs
-        length = np.linalg.norm(plat - base, axis=2)  # (K, m)
-        q = length * np.array([leg.sign for leg in legs]) - np.array([leg.offset for leg in legs])
-        s_ex = float(np.max(np.maximum(lo - q, q - hi) / (hi - lo)))
+    if not stroke:
+        return over, np.full(ws.n, -np.inf)
+    lo, hi = np.array(stroke, float).T
+    legs = problem.mechanism.legs
+    q = np.linalg.norm(plat - base, axis=2) * np.array([leg.sign for leg in legs]) - np.array(
+        [leg.offset for leg in legs]
+    )
+    return over, np.max(np.maximum(lo - q, q - hi) / (hi - lo), axis=1)
+
+
+def _excess(problem, ws: _Workspace, design):
+    """(largest cone excess in rad, largest stroke excess in widths, worst cone index): <= 0 inside."""
+    over, s_over = _beyond(problem, ws, design)
+    s_ex = float(np.max(s_over))
     if not np.all(np.isfinite(over)):
         return np.inf, s_ex, 0
     k = int(np.argmax(over.max(axis=0)))
@@ -126,13 +112,14 @@ def check_cones_reachable(problem) -> List[str]:
     ]
 
 
-def _pose_rows(problem) -> ca.Function:
+def _pose_rows(problem, joints: ca.Function) -> ca.Function:
     """``cone_stroke_rows(p, point, rotation) -> (cos deficit per cone, q per leg)`` at one
-    pose: ``cos(max) - cos(angle)`` (<= 0 inside the cone) and the actuator values."""
+    pose: ``cos(max) - cos(angle)`` (<= 0 inside the cone) and the actuator values, from
+    the joint centres ``joints`` (:func:`.reachability.leg_joints`)."""
     p = ca.SX.sym("p", len(problem.design))
     point = ca.SX.sym("point", 3)
     r9 = ca.SX.sym("rotation", 9)
-    b, c = leg_joints(problem)(p, point, r9)
+    b, c = joints(p, point, r9)
     rot = ca.reshape(r9, 3, 3)
     deficit = []
     for cone in problem.constraints.joint_cones:
@@ -156,18 +143,9 @@ SUBSET_ROUNDS = 4
 
 def _pose_excess(problem, ws: _Workspace, design) -> np.ndarray:
     """Per pose: the largest of the cone excess (rad) and the stroke excess (widths)."""
-    cones = problem.constraints.joint_cones
-    base, plat = ws.joints(design)
-    over = (cone_angles(cones, ws.rot, base, plat) - np.array([c.max_angle for c in cones])).max(axis=1)
-    stroke = problem.constraints.stroke
-    if stroke:
-        lo, hi = np.array(stroke, float).T
-        legs = problem.mechanism.legs
-        q = np.linalg.norm(plat - base, axis=2) * np.array([leg.sign for leg in legs]) - np.array(
-            [leg.offset for leg in legs]
-        )
-        over = np.maximum(over, np.max(np.maximum(lo - q, q - hi) / (hi - lo), axis=1))
-    return np.where(np.isfinite(over), over, np.inf)
+    over, s_over = _beyond(problem, ws, design)
+    worst = np.maximum(over.max(axis=1), s_over)
+    return np.where(np.isfinite(worst), worst, np.inf)
 
 
 def _least_excess_design(problem, ws: _Workspace, start):
@@ -175,7 +153,7 @@ def _least_excess_design(problem, ws: _Workspace, start):
     stroke row (in widths) <= s, from ``start``; the better of it and ``start``.  Solved on
     the :data:`SUBSET_POSES` poses nearest to violation, grown by the worst pose outside
     while one is beyond the subset's optimum (thousands of rows cost 11-18 s as one NLP)."""
-    rows_fn = _pose_rows(problem)
+    rows_fn = _pose_rows(problem, ws.leg_joints)
     design = np.asarray(start, float)
     subset = set(np.argsort(-_pose_excess(problem, ws, design))[:SUBSET_POSES].tolist())
     best = design

@@ -87,9 +87,10 @@ class Reachability:
         ]
 
 
-def leg_actuators(problem) -> ca.Function:
-    """``leg_actuators(p, point, rotation) -> q``: the actuator values placing the platform
-    point at ``point`` with ``rotation`` (3 x 3, column-major), for design ``p``."""
+def leg_joints(problem) -> ca.Function:
+    """``leg_joints(p, point, rotation) -> (base, platform)``: the joint centres (3 x m each,
+    in the base frame) with the platform point at ``point`` and ``rotation`` (3 x 3,
+    column-major), for design ``p``."""
     p = ca.SX.sym("p", len(problem.design))
     point = ca.SX.sym("point", 3)
     r9 = ca.SX.sym("rotation", 9)
@@ -97,11 +98,30 @@ def leg_actuators(problem) -> ca.Function:
     env = {n: p[i] for i, n in enumerate(problem.design_names)}
     resolve_all(problem.parameters, env)
     origin = point - ca.mtimes(rot, ca.DM(problem.platform.point))
-    q = []
-    for leg in problem.mechanism.legs:
-        c = origin + ca.mtimes(rot, joint_point(leg.platform, env))
-        q.append(ca.norm_2(c - joint_point(leg.base, env)) * leg.sign - leg.offset)
+    base = [joint_point(leg.base, env) for leg in problem.mechanism.legs]
+    plat = [origin + ca.mtimes(rot, joint_point(leg.platform, env)) for leg in problem.mechanism.legs]
+    return ca.Function(
+        "leg_joints", [p, point, r9], [ca.horzcat(*base), ca.horzcat(*plat)], ["p", "point", "rotation"], ["b", "c"]
+    )
+
+
+def leg_actuators(problem, joints: Optional[ca.Function] = None) -> ca.Function:
+    """``leg_actuators(p, point, rotation) -> q``: the actuator values placing the platform
+    point at ``point`` with ``rotation`` (3 x 3, column-major), for design ``p``: the leg
+    lengths between :func:`leg_joints` (given, or built here)."""
+    p = ca.SX.sym("p", len(problem.design))
+    point = ca.SX.sym("point", 3)
+    r9 = ca.SX.sym("rotation", 9)
+    b, c = (joints or leg_joints(problem))(p, point, r9)
+    q = [ca.norm_2(c[:, k] - b[:, k]) * leg.sign - leg.offset for k, leg in enumerate(problem.mechanism.legs)]
     return ca.Function("leg_actuators", [p, point, r9], [ca.vertcat(*q)], ["p", "point", "rotation"], ["q"])
+
+
+def pose_arrays(problem):
+    """(points (3, K), rotations (K, 3, 3), rotations column-major (9, K)) of the platform poses."""
+    points = np.array([pose.point for pose in problem.poses], float).T
+    rot = np.array([rotation_from_euler(pose.euler, problem.platform.euler) for pose in problem.poses])
+    return points, rot, np.array([r.ravel(order="F") for r in rot]).T
 
 
 def candidate_designs(problem, n_poses: int) -> np.ndarray:
@@ -135,10 +155,7 @@ def check_reachable(problem) -> Reachability:
     if stroke is None or not problem.platform_poses or problem.model != "hexapod":
         return Reachability(0)
     n = problem.n_poses
-    points = np.array([pose.point for pose in problem.poses], float).T
-    rots = np.array(
-        [rotation_from_euler(pose.euler, problem.platform.euler).ravel(order="F") for pose in problem.poses]
-    ).T
+    points, _, rots = pose_arrays(problem)
     designs = candidate_designs(problem, n)
     lo = np.array([s[0] for s in stroke])[:, None]
     hi = np.array([s[1] for s in stroke])[:, None]

@@ -10,8 +10,9 @@ import pytest
 import yaml
 
 from casadi_pm import load_problem
-from casadi_pm.design.cone_reach import check_cones_reachable, leg_joints
+from casadi_pm.design.cone_reach import check_cones_reachable
 from casadi_pm.design.joint_cones import cone_angles
+from casadi_pm.design.reachability import leg_joints
 from casadi_pm.model.rotations import rotation_from_euler
 from casadi_pm.numeric.analysis import Analyzer
 
