@@ -112,13 +112,18 @@ class Heartbeat(ca.Callback):
             return ca.Sparsity.dense(self.ng)
         return ca.Sparsity(0, 0)
 
+    def _violation(self, arg) -> float:
+        """The iterate's largest constraint violation (IPOPT's g against its bounds)."""
+        g = np.asarray(arg[ca.nlpsol_out().index("g")], float).ravel()
+        return max(float(np.max(self.lbg - g, initial=0)), float(np.max(g - self.ubg, initial=0)))
+
     def eval(self, arg):
         self.iteration += 1
+        t = float(arg[ca.nlpsol_out().index("f")])
+        viol = self._violation(arg) if self.stop_when is not None else None
         if self.stop_when is not None:
             x = np.asarray(arg[ca.nlpsol_out().index("x")], float).ravel()
-            g = np.asarray(arg[ca.nlpsol_out().index("g")], float).ravel()
-            viol = max(float(np.max(self.lbg - g, initial=0)), float(np.max(g - self.ubg, initial=0)))
-            reason = self.stop_when(x, float(arg[ca.nlpsol_out().index("f")]), viol)
+            reason = self.stop_when(x, t, viol)
             if reason:
                 self.stop_reason = reason
                 return [1]  # nonzero: IPOPT stops with User_Requested_Stop
@@ -129,9 +134,7 @@ class Heartbeat(ca.Callback):
                 self.last = now
                 self.lines += 1
         if due:
-            g = np.asarray(arg[ca.nlpsol_out().index("g")], float).ravel()
-            viol = max(float(np.max(self.lbg - g, initial=0)), float(np.max(g - self.ubg, initial=0)))
-            t = float(arg[ca.nlpsol_out().index("f")])
+            viol = self._violation(arg) if viol is None else viol
             notice(
                 f"{self.label}: IPOPT iteration {self.iteration}, {elapsed_text(now - self.start)}, "
                 f"objective (epigraph t) {t:.7g}, max constraint violation {viol:.2e}"

@@ -431,6 +431,17 @@ class ScaledDesign:
         scaled = scaling.apply(problem)
         return cls(scaling, scaled, Analyzer(scaled, codegen=codegen))
 
+    def divided(self, original, design, configurations):
+        """(design, configurations) of ``original``'s units divided by theirs: the
+        dimensionless values, not solved again."""
+        s = self.scaling
+        p = np.array([s.down(v, s.exponents[n]) for v, n in zip(design, original.design_names)])
+        tf, qf = s.factors(original.joints), s.factors(original.actuators)
+        plain = [
+            replace(c, theta=np.asarray(c.theta, float) / tf, q=np.asarray(c.q, float) / qf) for c in configurations
+        ]
+        return p, plain
+
     def start(self, original, design, configurations):
         """(design, configurations, sensitivities) of the start in the dimensionless problem.
 
@@ -439,12 +450,7 @@ class ScaledDesign:
         same problem in metres and in millimetres then starts IPOPT from the same bits (the
         two analyses agree only to rounding, and IPOPT's path can turn on 1e-15: measured on
         the H-811 workspace, 113 against 86 iterations from starts 3e-15 apart)."""
-        s = self.scaling
-        p = np.array([s.down(v, s.exponents[n]) for v, n in zip(design, original.design_names)])
-        tf, qf = s.factors(original.joints), s.factors(original.actuators)
-        plain = [
-            replace(c, theta=np.asarray(c.theta, float) / tf, q=np.asarray(c.q, float) / qf) for c in configurations
-        ]
+        p, plain = self.divided(original, design, configurations)
         rounded = [(np.round(c.theta, START_DECIMALS), np.round(c.q, START_DECIMALS)) for c in plain]
         tracked = rounded if original.platform_poses else [th for th, _ in rounded]
         try:

@@ -61,13 +61,7 @@ def solve_design_nlp(
 
 
 def _plain_start(scaled, original, design, configurations):
-    """The start divided by its units (not re-solved: a subset's poses are not the scaled
-    analyser's whole pose list)."""
-    s = scaled.scaling
-    p = np.array([s.down(v, s.exponents[n]) for v, n in zip(design, original.design_names)])
-    tf, qf = s.factors(original.joints), s.factors(original.actuators)
-    confs = [
-        dataclasses.replace(c, theta=np.asarray(c.theta, float) / tf, q=np.asarray(c.q, float) / qf)
-        for c in configurations
-    ]
+    """The start divided by its units (:meth:`.scaling.ScaledDesign.divided`), not solved
+    again: a subset's poses are not the scaled analyser's whole pose list."""
+    p, confs = scaled.divided(original, design, configurations)
     return p, confs, [scaled.analyzer.kin.sensitivity(c.theta, c.q, p) for c in confs]
