@@ -22,7 +22,7 @@ import casadi as ca
 import numpy as np
 
 from .joint_cones import cone_angles
-from .reachability import candidate_designs, leg_joints, pose_arrays
+from .reachability import candidate_designs, least_excess, leg_joints, pose_arrays, stroke_rows
 
 TOLERANCE = 1e-9  # rad beyond a cone (and relative stroke width) still counted inside
 
@@ -172,19 +172,17 @@ def _least_excess_design(problem, ws: _Workspace, start):
 
 
 def _solve_on(problem, ws: _Workspace, rows_fn, idx, start):
-    nd = len(problem.design)
-    x = ca.MX.sym("x", nd + 1)
-    n = len(idx)
-    deficit, q = rows_fn.map(n)(x[:nd], ca.DM(ws.points[:, idx]), ca.DM(ws.r9[:, idx]))
-    rows = [ca.vec(deficit) - x[nd]]
+    """The feasibility phase (:func:`.reachability.least_excess`) on the poses ``idx``: cone
+    rows (cosine deficits) and stroke rows (in widths) below one s."""
     stroke = problem.constraints.stroke
-    if stroke:
-        lo, hi = (ca.repmat(ca.DM(v), 1, n) for v in np.array(stroke, float).T)
-        width = hi - lo
-        rows += [ca.vec((q - hi) / width) - x[nd], ca.vec((lo - q) / width) - x[nd]]
-    lbx = [d.lower for d in problem.design] + [-np.inf]
-    ubx = [d.upper for d in problem.design] + [np.inf]
-    opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 200}
-    solver = ca.nlpsol("cone_feasibility", "ipopt", {"x": x, "f": x[nd], "g": ca.vertcat(*rows)}, opts)
-    res = solver(x0=np.append(start, 1.0), lbx=lbx, ubx=ubx, ubg=0)
-    return np.clip(np.asarray(res["x"]).ravel()[:nd], lbx[:nd], ubx[:nd])
+    points, r9 = ca.DM(ws.points[:, idx]), ca.DM(ws.r9[:, idx])
+
+    def rows_of(p):
+        deficit, q = rows_fn.map(len(idx))(p, points, r9)
+        rows = [ca.vec(deficit)]
+        if stroke:
+            lo, hi = np.array(stroke, float).T
+            rows.append(stroke_rows(q, lo, hi))
+        return ca.vertcat(*rows)
+
+    return least_excess(problem, "cone_feasibility", rows_of, 1.0, start)

@@ -220,28 +220,42 @@ def _largest_excess(q, lo, hi) -> float:
     return float(np.max(np.maximum(lo - q, q - hi)))
 
 
-def _least_excess_design(problem, fn, points, rots, lo, hi, start):
-    """The feasibility phase: min s over the design box s.t. lo - s <= q_k(p, pose) <= hi + s
-    at every pose, from ``start`` (closed-form q: one small IPOPT solve, no pose unknowns).
-    Returns (design, its largest excess, recomputed)."""
+def stroke_rows(q, lo, hi):
+    """The stroke rows of actuator values ``q`` (m x K, CasADi) in widths of each stroke
+    (legs of any size weigh alike): ``(q - hi) / w`` and ``(lo - q) / w``, one column, each
+    <= 0 inside; ``lo``, ``hi``: (m,) or (m, 1)."""
+    n = q.shape[1]
+    lo, hi = (ca.repmat(ca.DM(np.asarray(v, float).reshape(-1, 1)), 1, n) for v in (lo, hi))
+    width = hi - lo
+    return ca.vertcat(ca.vec((q - hi) / width), ca.vec((lo - q) / width))
+
+
+def least_excess(problem, name: str, rows_of, s_start: float, start) -> np.ndarray:
+    """The feasibility phase: min s over the design box s.t. ``rows_of(p) <= s`` (every row,
+    a CasADi column of the design ``p``), from ``start``: one small IPOPT solve, no pose
+    unknowns.  The design found, clipped to the box (IPOPT keeps bounds to its tolerance)."""
     nd = len(problem.design)
     x = ca.MX.sym("x", nd + 1)
-    q = fn(x[:nd], ca.DM(points), ca.DM(rots))
-    n = points.shape[1]
-    width = ca.repmat(ca.DM(hi - lo), 1, n)  # rows in widths of each stroke: legs of any size weigh alike
-    above = (q - ca.repmat(ca.DM(hi), 1, n)) / width - x[nd]
-    below = (ca.repmat(ca.DM(lo), 1, n) - q) / width - x[nd]
-    g = ca.vertcat(ca.vec(above), ca.vec(below))
     lbx = [d.lower for d in problem.design] + [-np.inf]
     ubx = [d.upper for d in problem.design] + [np.inf]
     opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 200}
-    solver = ca.nlpsol("stroke_feasibility", "ipopt", {"x": x, "f": x[nd], "g": g}, opts)
-    s0 = _largest_excess(np.asarray(fn(start, points, rots), float), lo, hi)
-    q0 = np.asarray(fn(start, points, rots), float)
-    s_start = float(np.max(np.maximum(lo - q0, q0 - hi) / (hi - lo))) if np.isfinite(s0) else 1.0
+    solver = ca.nlpsol(name, "ipopt", {"x": x, "f": x[nd], "g": rows_of(x[:nd]) - x[nd]}, opts)
     res = solver(x0=np.append(start, s_start), lbx=lbx, ubx=ubx, ubg=0)
-    design = np.clip(
-        np.asarray(res["x"]).ravel()[:nd], [d.lower for d in problem.design], [d.upper for d in problem.design]
+    return np.clip(np.asarray(res["x"]).ravel()[:nd], lbx[:nd], ubx[:nd])
+
+
+def _least_excess_design(problem, fn, points, rots, lo, hi, start):
+    """The strokes' feasibility phase (:func:`least_excess`) from ``start``.  Returns
+    (design, its largest excess, recomputed)."""
+    q0 = np.asarray(fn(start, points, rots), float)
+    s0 = _largest_excess(q0, lo, hi)
+    s_start = float(np.max(np.maximum(lo - q0, q0 - hi) / (hi - lo))) if np.isfinite(s0) else 1.0
+    design = least_excess(
+        problem,
+        "stroke_feasibility",
+        lambda p: stroke_rows(fn(p, ca.DM(points), ca.DM(rots)), lo, hi),
+        s_start,
+        start,
     )
     excess = _largest_excess(np.asarray(fn(design, points, rots), float), lo, hi)
     if excess > s0:  # IPOPT made it worse (or failed): keep the sampled best
