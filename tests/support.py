@@ -73,3 +73,25 @@ def paper_centres(a, alpha_16, alpha_1_12):
     )
     plat = 0.5 * np.column_stack([np.zeros(6), np.sin(c), -np.cos(c)])
     return base, plat
+
+
+def edited_csv(source, tmp_path, edit, row: int):
+    """A copy of the measurement CSV ``source`` with ``edit(fields, header, k)`` applied to
+    every data row k (1-based; comments and blank lines kept); returns (path, the 1-based
+    file line of data row ``row``)."""
+    out, header, k, line = [], None, 0, None
+    for n, text in enumerate(source.read_text().splitlines(), start=1):
+        if text.startswith("#") or not text.strip():
+            out.append(text)
+        elif header is None:
+            header = text.split(",")
+            out.append(text)
+        else:
+            k += 1
+            fields = text.split(",")
+            edit(fields, header, k)
+            line = n if k == row else line
+            out.append(",".join(fields))
+    path = tmp_path / "m.csv"
+    path.write_text("\n".join(out) + "\n")
+    return path, line

@@ -13,6 +13,7 @@ import pytest
 import casadi_pm
 from casadi_pm.calibrate_cli import main
 from casadi_pm.spec.measurements import read_measurements
+from support import edited_csv
 
 ROOT = Path(__file__).resolve().parents[2]
 PROBLEM = ROOT / "problems" / "hexapod_calibration.yaml"
@@ -26,23 +27,12 @@ def _no_compiled_code(monkeypatch):
 
 def with_outlier(tmp_path, column, delta, row=1):
     """The shipped CSV with ``delta`` added to ``column`` of data row ``row``; (path, its file line)."""
-    out, header, k, where = [], None, 0, None
-    for n, line in enumerate(CSV.read_text().splitlines(), start=1):
-        if line.startswith("#") or not line.strip():
-            out.append(line)
-        elif header is None:
-            header = line.split(",")
-            out.append(line)
-        else:
-            k += 1
-            fields = line.split(",")
-            if k == row:
-                fields[header.index(column)] = repr(float(fields[header.index(column)]) + delta)
-                where = n
-            out.append(",".join(fields))
-    path = tmp_path / "m.csv"
-    path.write_text("\n".join(out) + "\n")
-    return path, where
+
+    def shift(fields, header, k):
+        if k == row:
+            fields[header.index(column)] = repr(float(fields[header.index(column)]) + delta)
+
+    return edited_csv(CSV, tmp_path, shift, row)
 
 
 # problems/hexapod_calibration.yaml written out again: the semi-regular layout of

@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 import casadi_pm
+from support import edited_csv
 
 ROOT = Path(__file__).resolve().parents[2]
 PROBLEM = ROOT / "problems" / "hexapod_calibration.yaml"
@@ -23,22 +24,7 @@ def _no_compiled_code(monkeypatch):
 def _edited(tmp_path, edit) -> tuple:
     """A copy of the shipped CSV with ``edit(fields, header, k)`` applied to data row k;
     returns (path, the 1-based file line of data row 7)."""
-    out, header, k, line7 = [], None, 0, None
-    for n, line in enumerate(CSV.read_text().splitlines(), start=1):
-        if line.startswith("#") or not line.strip():
-            out.append(line)
-        elif header is None:
-            header = line.split(",")
-            out.append(line)
-        else:
-            k += 1
-            fields = line.split(",")
-            edit(fields, header, k)
-            line7 = n if k == 7 else line7
-            out.append(",".join(fields))
-    path = tmp_path / "m.csv"
-    path.write_text("\n".join(out) + "\n")
-    return path, line7
+    return edited_csv(CSV, tmp_path, edit, 7)
 
 
 def test_shipped_measurements_raise_no_warning():
