@@ -180,6 +180,12 @@ def _tracked(problem, poses):
     return [(c.theta, c.q) for c in confs] if problem.platform_poses else [c.theta for c in confs]
 
 
+def _solved_into(problem, tracked, subset, sol) -> None:
+    """Put the subset NLP's configurations (``sol``) into the all-pose ``tracked`` list."""
+    for j, k in enumerate(subset):
+        tracked[k] = (sol.thetas[j], sol.qs[j]) if problem.platform_poses else sol.thetas[j]
+
+
 def _round_line(rec, n_poses, objective, n_violating, rounds) -> str:
     """One round in a sentence: what was solved, how the objective moved, what was added and why."""
     line = f"exchange round {rec.round}: {rec.poses} of {n_poses} poses solved, objective {rec.objective_start:.6g} -> "
@@ -260,8 +266,7 @@ def solve_by_exchange(
             )
             break
         tracked = _tracked(problem, poses)
-        for j, k in enumerate(subset):
-            tracked[k] = (sol.thetas[j], sol.qs[j]) if problem.platform_poses else sol.thetas[j]
+        _solved_into(problem, tracked, subset, sol)
         try:
             poses = analyzer.analyze_design(sol.design, tracked=tracked)
         except KinematicsError as exc:
@@ -296,8 +301,7 @@ def solve_by_exchange(
             tracked = _tracked(problem, poses)
         except KinematicsError:
             pass  # the caller's own re-analysis says why; the previous configurations stay
-        for j, k in enumerate(subset):
-            tracked[k] = (sol.thetas[j], sol.qs[j]) if problem.platform_poses else sol.thetas[j]
+        _solved_into(problem, tracked, subset, sol)
     final_poses = poses if analysed else None  # None: the caller re-analyses (unless final_error says why not)
     thetas = [t[0] for t in tracked] if problem.platform_poses else tracked
     qs = [t[1] for t in tracked] if problem.platform_poses else [pa.q for pa in poses]
