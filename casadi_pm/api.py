@@ -183,13 +183,22 @@ def optimize(problem, outdir=None, quiet=False, max_iter=None, plots=True, expor
         initial = analyzer.analyze_design(np.asarray(problem.design_initial, float))
         if problem.design:
             _notice_start_violations(problem, analyzer, initial)
+        box = None
         with _sigint_noted() as interrupted:
-            outcome = optimize_design(problem, analyzer, initial, quiet=quiet, max_iter=max_iter)
+            if problem.workspace_box is not None and problem.design:
+                from .design.box_exchange import solve_box
+
+                box = solve_box(problem, analyzer, quiet=quiet, max_iter=max_iter)
+                problem, analyzer, initial, outcome = box.problem, box.analyzer, box.initial, box.outcome
+            else:
+                outcome = optimize_design(problem, analyzer, initial, quiet=quiet, max_iter=max_iter)
         if interrupted or outcome.solution.status == "User_Requested_Stop":  # Ctrl-C inside IPOPT: stop here
             raise KeyboardInterrupt(f"during the IPOPT solve, status {outcome.solution.status}; nothing written")
         result = build.optimization_result(problem, analyzer, initial, outcome, time.perf_counter() - t0)
         if before_solve and result.diagnostics is not None:
             result.diagnostics.before_solve = before_solve
+        if box is not None:
+            result.workspace_box = box.summary()
         if export_dir is not None:
             poses = outcome.final_poses or initial
             design = outcome.design if outcome.final_poses else np.asarray(problem.design_initial, float)

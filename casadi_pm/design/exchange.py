@@ -114,18 +114,9 @@ def pose_maxima(problem, analyzer, nlp_block, design, poses) -> np.ndarray:
 def constraint_margins(problem, analyzer, poses, design) -> dict:
     """Per constraint kind, a relative slack per pose (smaller: nearer to active; negative:
     violated); only the kinds the problem has."""
-    from ..spec.schema import default_pairs
-    from .interference import paper_rule_batch
-    from .joint_cones import cone_angles
-
     kin = analyzer.kin
-    out = {}
     confs = [pa.configuration for pa in poses]
-    stroke = problem.constraints.stroke
-    if stroke and problem.platform_poses:
-        lo, hi = np.array(stroke, float).T
-        q = np.array([c.q for c in confs], float)
-        out["stroke"] = np.min(np.minimum(q - lo, hi - q) / (hi - lo), axis=1)
+    out = {}
     limits = [j for j in problem.constraints.joint_limits if j.name in problem.joints]
     if limits:
         idx = [list(problem.joints).index(j.name) for j in limits]
@@ -136,6 +127,25 @@ def constraint_margins(problem, analyzer, poses, design) -> dict:
         out["joint_limit"] = np.min(np.minimum(th - lo, hi - th) / span, axis=1)
     frames = [kin.pose(c.theta, c.q, design) for c in confs]
     rot, base, plat = (np.array([np.asarray(f[i], float) for f in frames]) for i in (1, 3, 4))
+    q = np.array([c.q for c in confs], float) if problem.platform_poses else None
+    shared = frame_margins(problem, q, rot, base, plat)
+    first = {"stroke": shared.pop("stroke")} if "stroke" in shared else {}
+    return {**first, **out, **shared}
+
+
+def frame_margins(problem, q, rot, base, plat) -> dict:
+    """The relative slacks of :func:`constraint_margins` that follow from the actuator values
+    ``q`` (K, m; None: no stroke check) and the frames: ``rot`` (K, 3, 3), joint centres
+    ``base``, ``plat`` (K, m, 3).  Shared with the box search (design/box_exchange.py)."""
+    from ..spec.schema import default_pairs
+    from .interference import paper_rule_batch
+    from .joint_cones import cone_angles
+
+    out = {}
+    stroke = problem.constraints.stroke
+    if stroke and q is not None:
+        lo, hi = np.array(stroke, float).T
+        out["stroke"] = np.min(np.minimum(q - lo, hi - q) / (hi - lo), axis=1)
     cones = problem.constraints.joint_cones
     if cones:
         lim = np.array([c.max_angle for c in cones])
@@ -148,7 +158,7 @@ def constraint_margins(problem, analyzer, poses, design) -> dict:
         out["leg_clearance"] = (np.min(gaps, axis=1) - lc.clearance) / max(lc.clearance, 1e-12)
     inter = problem.constraints.interference
     if inter is not None and inter.d_min:
-        slack = np.full(len(poses), np.inf)
+        slack = np.full(base.shape[0], np.inf)
         for a, b in inter.pairs or default_pairs(base.shape[1]):
             d, applies = paper_rule_batch(base[:, a], plat[:, a], base[:, b], plat[:, b])
             slack = np.where(applies, np.minimum(slack, (d - inter.d_min) / inter.d_min), slack)

@@ -65,6 +65,18 @@ class PoseMap:
         return self._function("pose_entries", e, "e")
 
     @cached_property
+    def entries_jacobian(self) -> ca.Function:
+        """``entries_jacobian(p, x) -> de`` (n_entries x 6): de/dx, for the worst-pose search."""
+        e = self.entries(self.p, self.x)
+        return self._function("pose_entries_jacobian", ca.jacobian(e, self.x), "de")
+
+    @cached_property
+    def cones_jacobian(self) -> ca.Function:
+        """``cones_jacobian(p, x) -> dg`` (n_cones x 6): dg/dx, for the worst-pose search."""
+        g = self.cones(self.p, self.x)
+        return self._function("pose_cones_jacobian", ca.jacobian(g, self.x), "dg")
+
+    @cached_property
     def cones(self) -> ca.Function:
         """``cones(p, x) -> g``: per joint cone, u.n/|u| - cos(max angle) (>= 0 inside)."""
         cones = self.problem.constraints.joint_cones

@@ -457,6 +457,9 @@ class Result(Record):
     precision: Optional[Dict[str, Precision]] = _omit_none()  # per design, with tolerances
     diagnostics: Optional[Diagnostics] = _omit_none()
     search: Optional[Record] = _omit_none()  # casadi_pm.search.aggregate.SearchSummary of a global search
+    # a continuous workspace (workspace.box): the rounds of the semi-infinite exchange and the
+    # largest entry the box search found (design/box_exchange.py BoxSolve.summary)
+    workspace_box: Optional[dict] = _omit_none()
     units: str = "m"  # the length unit of the problem file (``units.length``), for every label
     angle_units: str = "rad"  # the unit the FILE writes angles in (``units.angle``): design values use it;
     # the Euler angles and joint values in result.json are radians whatever it says

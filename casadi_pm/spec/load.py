@@ -271,10 +271,13 @@ def problem_from_dict(data, source=None, default_name="problem") -> Problem:
         platform = _platform(data["platform"], ("frame",))
         mech = dh_loops.mechanism(data, owners, joints, actuators)
     poses = workspace.poses(data["poses"], len(actuators), model, unit)
+    box = None
     if data.get("workspace") is not None:
         if poses:
             raise ProblemError("workspace", "a workspace (platform poses) cannot be combined with poses")
         poses = workspace.workspace(data["workspace"], model, unit)
+        if isinstance(data["workspace"], dict) and "box" in data["workspace"]:
+            box = workspace.workspace_box(data["workspace"], unit)
     if not poses:
         raise ProblemError("poses", "no poses: give poses (q or platform poses) or a workspace")
     constraints = sections.constraints(data.get("constraints", {}) or {}, len(actuators), joints)
@@ -304,6 +307,7 @@ def problem_from_dict(data, source=None, default_name="problem") -> Problem:
             data.get("tolerances"), mech, len(poses), (data.get("objective") or {}).get("kind", "precision")
         ),
         units=unit,
+        workspace_box=box,
         description=description,
         source=source,
     )

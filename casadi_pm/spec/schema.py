@@ -282,6 +282,20 @@ class Search:
 
 
 @dataclass(frozen=True)
+class WorkspaceBox:
+    """A continuous workspace: every pose x = (X, Y, Z, phi, psi, theta) with lo <= x <= hi
+    (lengths in the file's unit, angles in rad), designed by semi-infinite exchange
+    (design/box_exchange.py): ``samples`` Sobol poses per round, stop when no pose of the box
+    beats the pose set by more than ``rtol`` (relative), at most ``max_rounds`` rounds."""
+
+    lo: Tuple[float, ...]
+    hi: Tuple[float, ...]
+    samples: int = 1024
+    rtol: float = 1e-3
+    max_rounds: int = 12
+
+
+@dataclass(frozen=True)
 class Accuracy:
     """Accuracy and singularity report settings."""
 
@@ -308,6 +322,7 @@ class Problem:
     search: Optional[Search] = None
     tolerances: Optional[Tolerances] = None  # geometric tolerances (spec/tolerances.py)
     units: Units = field(default_factory=Units)  # what the file's lengths and angles are written in
+    workspace_box: Optional[WorkspaceBox] = None  # a continuous workspace; poses are then its current pose set
     description: str = ""
     source: Optional[str] = None
 

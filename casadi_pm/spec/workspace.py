@@ -6,12 +6,15 @@ Sizes are checked before any pose is built: at most :data:`MAX_POSES` in all.
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..errors import ProblemError
 from .checks import mapping, number, show, type_name, vector
 from .magnitudes import angles, lengths
-from .schema import ActuatorPose, PlatformPose
+from .schema import ActuatorPose, PlatformPose, WorkspaceBox
 from .units import RADIAN_METRES, Units, euler_angles
 
+MAX_BOX_SAMPLES = 65_536  # Sobol samples per round of a box search: batched, ~1 ms per 1000 poses
 MAX_POSES = 20_000  # the NLP assembled from pose blocks solves 10,000 poses in minutes (benchmarks)
 
 
@@ -60,13 +63,21 @@ def poses(node, n_act, model, unit: Units = RADIAN_METRES) -> tuple:
 
 
 def workspace(node, model, unit: Units = RADIAN_METRES) -> tuple:
-    """Platform poses of a workspace: a grid of points times a list of orientations, or a
-    trajectory through waypoints (pose = point + Euler angles, linearly interpolated)."""
-    mapping(node, "workspace", (), ("grid", "euler", "orientations", "trajectory"))
+    """Platform poses of a workspace: a grid of points times a list of orientations, a
+    trajectory through waypoints (pose = point + Euler angles, linearly interpolated), or a
+    continuous box (its starting pose set: :func:`box_start_poses`)."""
+    mapping(node, "workspace", (), ("grid", "euler", "orientations", "trajectory", "box", "box_search"))
     if model != "hexapod":
         raise ProblemError("workspace", "a workspace of platform poses needs model: hexapod")
-    if ("grid" in node) == ("trajectory" in node):
-        raise ProblemError("workspace", "give exactly one of grid or trajectory")
+    kinds = [k for k in ("grid", "trajectory", "box") if k in node]
+    if len(kinds) != 1:
+        raise ProblemError("workspace", f"give exactly one of grid, trajectory or box, found {kinds or 'none'}")
+    if "box_search" in node and "box" not in node:
+        raise ProblemError("workspace.box_search", "box_search sets how a box workspace is searched; give box")
+    if "box" in node:
+        if "euler" in node or "orientations" in node:
+            raise ProblemError("workspace", "a box sets its orientations by phi, psi, theta ranges; drop euler")
+        return box_start_poses(workspace_box(node, unit))
     if "trajectory" in node:
         return _trajectory(node["trajectory"], unit)
     return _grid(node, unit)
@@ -134,3 +145,53 @@ def _grid(node, unit) -> tuple:
         raise ProblemError("workspace.grid", f"{count} poses; at most {MAX_POSES} are supported")
     axes = [[lo] if n == 1 else [lo + (hi - lo) * i / (n - 1) for i in range(n)] for lo, hi, n in ranges]
     return tuple(PlatformPose((x, y, z), e) for e in eulers for z in axes[2] for y in axes[1] for x in axes[0])
+
+
+BOX_AXES = ("x", "y", "z", "phi", "psi", "theta")
+BOX_START_MAX_CORNERS = 64  # 2^6: every corner of a 6-D box
+
+
+def workspace_box(node, unit: Units = RADIAN_METRES) -> WorkspaceBox:
+    """``workspace.box: {x: [lo, hi], y, z, phi, psi, theta}`` (an angle left out is fixed at
+    0; lengths in the file's unit, angles in its angle unit) and ``workspace.box_search``."""
+    box = mapping(node["box"], "workspace.box", ("x", "y", "z"), ("phi", "psi", "theta"))
+    lo, hi = [], []
+    for k in BOX_AXES:
+        path = f"workspace.box.{k}"
+        a, b = vector(box.get(k, [0, 0]), path, 2)
+        if k in ("x", "y", "z"):
+            a, b = lengths((a, b), path)
+        else:
+            a, b = euler_angles(angles((a, b, 0), path), path, unit)[:2]
+        if a > b:
+            raise ProblemError(path, f"lo {a} is above hi {b}")
+        lo.append(float(a))
+        hi.append(float(b))
+    search = mapping(node.get("box_search") or {}, "workspace.box_search", (), ("samples", "rtol", "max_rounds"))
+    samples = number(search.get("samples", 1024), "workspace.box_search.samples", positive=True, integer=True)
+    if not 16 <= samples <= MAX_BOX_SAMPLES:
+        raise ProblemError(
+            "workspace.box_search.samples", f"expected 16 .. {MAX_BOX_SAMPLES} samples per round, found {samples}"
+        )
+    rtol = number(search.get("rtol", 1e-3), "workspace.box_search.rtol", positive=True)
+    if not rtol < 1:
+        raise ProblemError("workspace.box_search.rtol", f"expected a relative tolerance below 1, found {rtol}")
+    rounds = number(search.get("max_rounds", 12), "workspace.box_search.max_rounds", positive=True, integer=True)
+    if rounds > 100:
+        raise ProblemError("workspace.box_search.max_rounds", f"expected at most 100 rounds, found {rounds}")
+    return WorkspaceBox(tuple(lo), tuple(hi), int(samples), float(rtol), int(rounds))
+
+
+def box_start_poses(box: WorkspaceBox) -> tuple:
+    """The starting pose set of a box: its centre and every corner of its non-degenerate axes."""
+    import itertools
+
+    lo, hi = np.array(box.lo), np.array(box.hi)
+    free = np.flatnonzero(hi > lo)
+    centre = (lo + hi) / 2
+    out = [centre]
+    for signs in itertools.product((0, 1), repeat=free.size):
+        x = centre.copy()
+        x[free] = np.where(np.array(signs, bool), hi[free], lo[free])
+        out.append(x)
+    return tuple(PlatformPose(tuple(map(float, x[:3])), tuple(map(float, x[3:]))) for x in out)

@@ -1,0 +1,334 @@
+"""Semi-infinite design over a continuous workspace box (``workspace.box``).
+
+A designer's requirement is a region, not a grid: every pose x = (X, Y, Z, phi, psi,
+theta) with lo <= x <= hi.  The min-max optimum over a region is set by a handful of
+active poses, so the design is found by exchange (a cutting-plane method for
+semi-infinite programs), with the usual design NLP on a finite pose set S:
+
+1. S starts as the box's centre and corners (spec/workspace.py ``box_start_poses``);
+2. solve the min-max NLP on S (:func:`.optimize.optimize_design`, itself by the subset
+   exchange of design/exchange.py when S is large), warm from the previous design;
+3. at the new design, look for the worst poses of the whole box (:class:`BoxSearch`):
+   ``samples`` scrambled Sobol poses evaluated in one batched call of the closed-form maps
+   (design/pose_map.py), then local maximisation (L-BFGS-B within the box, exact
+   gradients) from the worst samples, for the objective entries and for the strokes and
+   the joint cones; leg clearance and the interference rule are checked on the samples and
+   the maximisers (no local search of their own: their rows are not smooth in x);
+4. add the poses that beat S's objective by more than ``rtol`` (relative) or violate a
+   constraint (violations first, at most :data:`MAX_ADDED_PER_ROUND`), and go back to 2;
+5. stop when none is found: no pose the search finds beats S by more than ``rtol``.
+
+The search is evidence, not a proof (a maximum the samples miss and no local search
+reaches stays unseen); the interval certificate (casadi_pm/certify) is the proof.  A
+near-singular pose needs no separate test: the entries of J = A^-1 grow without bound
+there, so it is the objective's worst pose and the search finds it as such.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+from typing import List, Optional
+
+import numpy as np
+
+from ..errors import ProblemError
+from ..model.rotations import rotation_from_euler
+from ..notices import notice
+from ..spec.schema import PlatformPose
+from .exchange import VIOLATION_RTOL, frame_margins
+from .pose_map import PoseMap, pose_vector
+
+MAX_ADDED_PER_ROUND = 8  # poses added per round, the worst first
+REFINED_PER_KIND = 4  # local maximisations per round and kind, from the worst samples
+SAME_POSE = 1e-3  # two poses closer than this (in box widths, max norm) are one
+
+
+@dataclass
+class BoxCandidate:
+    """A pose the search found: what it is worst for, its value there (an entry's |value|,
+    or a constraint's relative slack, negative when violated) and the pose."""
+
+    kind: str  # "entry" or a constraint kind (stroke, joint_cone, leg_clearance, interference)
+    value: float
+    x: np.ndarray
+
+    def violates(self) -> bool:
+        return self.kind != "entry" and self.value < -VIOLATION_RTOL
+
+
+@dataclass
+class BoxRound:
+    """One round: the pose set solved, the objective over it before and after, the largest
+    entry the box search found at the new design, and what was added."""
+
+    round: int
+    poses: int
+    objective_start: Optional[float]
+    objective: Optional[float]
+    iterations: int
+    status: str
+    largest_found: Optional[float] = None
+    largest_pose: Optional[List[float]] = None
+    worst_slack: dict = field(default_factory=dict)  # per constraint kind, the smallest slack found
+    added: int = 0
+    violating: int = 0
+    wall_s: float = 0.0
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+class BoxSearch:
+    """The worst poses of a box for a design (module docstring, step 3); Functions built once."""
+
+    def __init__(self, problem):
+        box = problem.workspace_box
+        self.problem = problem
+        self.lo, self.hi = np.array(box.lo, float), np.array(box.hi, float)
+        self.free = np.flatnonzero(self.hi > self.lo)
+        self.maps = PoseMap(problem)
+        self.n = box.samples
+        self._entries = self.maps.entries.map(self.n)
+        self._joints = self.maps.joints.map(self.n)
+        self._q = self.maps.actuators.map(self.n)
+        from scipy.stats import qmc
+
+        self._sobol = qmc.Sobol(len(self.free), scramble=True, seed=0) if self.free.size else None
+
+    # ------------------------------------------------------------------ evaluation
+
+    def _x(self, u) -> np.ndarray:
+        """Poses (K, 6) from unit coordinates of the free axes (K, n_free)."""
+        x = np.tile((self.lo + self.hi) / 2, (len(u), 1))
+        x[:, self.free] = self.lo[self.free] + u * (self.hi - self.lo)[self.free]
+        return x
+
+    def samples(self) -> np.ndarray:
+        """The next ``samples`` points of one scrambled Sobol sequence (a new set each round)."""
+        if self._sobol is None:
+            return ((self.lo + self.hi) / 2)[None, :]
+        import warnings
+
+        with warnings.catch_warnings():  # a count that is not a power of 2 is still a fine sample
+            warnings.simplefilter("ignore")
+            return self._x(self._sobol.random(self.n))
+
+    def evaluate(self, design, xs) -> tuple:
+        """(largest |entry| per pose (K,), constraint slacks {kind: (K,)}) at poses ``xs``."""
+        xs = np.asarray(xs, float)
+        k, n = len(xs), self.n
+        chunks = -(-k // n)
+        pad = np.vstack([xs, np.repeat(xs[-1:], chunks * n - k, axis=0)])  # the mapped Functions take n poses
+        ent, q, b, c = [], [], [], []
+        for i in range(chunks):
+            chunk = pad[i * n : (i + 1) * n].T
+            ent.append(np.abs(np.asarray(self._entries(design, chunk))).max(axis=0))
+            q.append(np.asarray(self._q(design, chunk)))
+            bj, cj = self._joints(design, chunk)
+            b.append(np.asarray(bj))
+            c.append(np.asarray(cj))
+        m = self.maps.n_act
+        entries = np.concatenate(ent)[:k]
+        qs = np.hstack(q)[:, :k].T
+        base = np.hstack(b)[:, : k * m].T.reshape(k, m, 3)
+        plat = np.hstack(c)[:, : k * m].T.reshape(k, m, 3)
+        rot = np.array([rotation_from_euler(x[3:], self.problem.platform.euler) for x in xs])
+        return entries, frame_margins(self.problem, qs, rot, base, plat)
+
+    # ------------------------------------------------------------------ local maximisation
+
+    def _refine(self, fun_grad, x0) -> np.ndarray:
+        """Minimise ``fun_grad(x) -> (f, df/dx)`` over the box from ``x0`` (L-BFGS-B in unit
+        coordinates of the free axes, so mm and rad weigh alike)."""
+        from scipy.optimize import minimize
+
+        if not self.free.size:
+            return x0
+        width = (self.hi - self.lo)[self.free]
+
+        def f(u):
+            x = self._x(u[None, :])[0]
+            val, grad = fun_grad(x)
+            return float(val), np.asarray(grad, float).ravel()[self.free] * width
+
+        u0 = (x0[self.free] - self.lo[self.free]) / width
+        res = minimize(f, np.clip(u0, 0, 1), jac=True, method="L-BFGS-B", bounds=[(0, 1)] * self.free.size)
+        return self._x(np.clip(res.x, 0, 1)[None, :])[0]
+
+    def _refine_entry(self, design, x0) -> np.ndarray:
+        i = int(np.argmax(np.abs(np.asarray(self.maps.entries(design, x0)).ravel())))
+
+        def fun_grad(x):
+            e = float(self.maps.entries(design, x)[i])
+            de = np.asarray(self.maps.entries_jacobian(design, x))[i]
+            return -0.5 * e * e, -e * de
+
+        return self._refine(fun_grad, x0)
+
+    def _refine_stroke(self, design, x0) -> np.ndarray:
+        lo, hi = np.array(self.problem.constraints.stroke, float).T
+        q = np.asarray(self.maps.actuators(design, x0)).ravel()
+        slack = np.concatenate([(q - lo), (hi - q)]) / np.concatenate([hi - lo, hi - lo])
+        j = int(np.argmin(slack))
+        leg, sign = j % len(lo), (1.0 if j < len(lo) else -1.0)
+
+        def fun_grad(x):
+            qx = float(self.maps.actuators(design, x)[leg])
+            row = np.asarray(self.maps.inverse_jacobian(design, x))[leg]
+            return sign * qx / (hi[leg] - lo[leg]), sign * row / (hi[leg] - lo[leg])
+
+        return self._refine(fun_grad, x0)
+
+    def _refine_cone(self, design, x0) -> np.ndarray:
+        j = int(np.argmin(np.asarray(self.maps.cones(design, x0)).ravel()))
+
+        def fun_grad(x):
+            return float(self.maps.cones(design, x)[j]), np.asarray(self.maps.cones_jacobian(design, x))[j]
+
+        return self._refine(fun_grad, x0)
+
+    def worst(self, design, objective: float, rtol: float) -> tuple:
+        """(candidates to add, worst first; the largest entry found and its pose; the smallest
+        slack found per constraint kind) at ``design`` over the box."""
+        design = np.asarray(design, float)
+        xs = self.samples()
+        ent, slack = self.evaluate(design, xs)
+        starts = [("entry", xs[i]) for i in np.argsort(-ent)[:REFINED_PER_KIND]]
+        refine = {"stroke": self._refine_stroke, "joint_cone": self._refine_cone}
+        for kind, s in slack.items():
+            if kind in refine:
+                starts += [(kind, xs[i]) for i in np.argsort(s)[:REFINED_PER_KIND]]
+        refined = []
+        for kind, x0 in starts:
+            fn = self._refine_entry if kind == "entry" else refine[kind]
+            try:
+                refined.append(fn(design, x0))
+            except (RuntimeError, ValueError, FloatingPointError):
+                continue  # a failed local search leaves its sample, which is in xs already
+        pts = np.vstack([xs] + ([np.array(refined)] if refined else []))
+        ent_r, slack_r = self.evaluate(design, pts) if refined else (ent, slack)
+        found = []
+        for i in np.flatnonzero(ent_r > objective * (1 + rtol)):
+            found.append(BoxCandidate("entry", float(ent_r[i]), pts[i]))
+        for kind, s in slack_r.items():
+            for i in np.flatnonzero(s < -VIOLATION_RTOL):
+                found.append(BoxCandidate(kind, float(s[i]), pts[i]))
+        top = int(np.argmax(ent_r))
+        worst_slack = {kind: float(np.min(s)) for kind, s in slack_r.items()}
+        return _ranked(found, self.lo, self.hi), (float(ent_r[top]), pts[top]), worst_slack
+
+
+def _ranked(found: List[BoxCandidate], lo, hi) -> List[BoxCandidate]:
+    """Violations first (largest first), then entries (largest first), one per place."""
+    order = sorted(found, key=lambda c: (0, c.value) if c.violates() else (1, -c.value))
+    width = np.where(hi > lo, hi - lo, 1.0)
+    kept: List[BoxCandidate] = []
+    for c in order:
+        if all(np.max(np.abs(c.x - k.x) / width) > SAME_POSE for k in kept):
+            kept.append(c)
+    return kept
+
+
+@dataclass
+class BoxSolve:
+    """What :func:`solve_box` hands back: the last round's problem (its poses: the final pose
+    set), analyzer, the start design analysed on that set, the last outcome and the rounds."""
+
+    problem: object
+    analyzer: object
+    initial: list
+    outcome: object
+    rounds: List[BoxRound]
+    converged: bool
+    stop_reason: str
+    largest_found: Optional[float]
+    largest_pose: Optional[List[float]]
+
+    def summary(self) -> dict:
+        """The ``workspace_box`` section of result.json."""
+        box = self.problem.workspace_box
+        return {
+            "lo": list(box.lo),
+            "hi": list(box.hi),
+            "samples_per_round": box.samples,
+            "rtol": box.rtol,
+            "converged": self.converged,
+            "stop_reason": self.stop_reason,
+            "final_poses": self.problem.n_poses,
+            "largest_found": self.largest_found,
+            "largest_pose": self.largest_pose,
+            "rounds": [r.to_dict() for r in self.rounds],
+        }
+
+
+def _with_poses(problem, xs, design):
+    poses = tuple(PlatformPose(tuple(map(float, x[:3])), tuple(map(float, x[3:]))) for x in xs)
+    lo = np.array([d.lower for d in problem.design], float)
+    hi = np.array([d.upper for d in problem.design], float)
+    return dataclasses.replace(problem, poses=poses).with_design(list(np.clip(design, lo, hi)))
+
+
+def solve_box(problem, analyzer, quiet=False, max_iter=None) -> BoxSolve:
+    """The semi-infinite exchange over ``problem.workspace_box`` (module docstring)."""
+    from ..numeric.analysis import Analyzer
+    from .optimize import optimize_design
+
+    box = problem.workspace_box
+    if problem.objective.kind not in ("precision", "force"):
+        raise ProblemError(
+            "objective.kind",
+            f"a box workspace is designed for objective precision or force, found {problem.objective.kind}",
+        )
+    search = BoxSearch(problem)
+    xs = [pose_vector(p) for p in problem.poses]
+    design = np.asarray(problem.design_initial, float)
+    rounds: List[BoxRound] = []
+    converged, reason = False, f"{box.max_rounds} rounds without convergence"
+    current, an, outcome, largest = problem, analyzer, None, (None, None)
+    for r in range(1, box.max_rounds + 1):
+        t0 = time.perf_counter()
+        current = _with_poses(problem, xs, design)
+        an = Analyzer(current, model=analyzer.model)
+        start = an.analyze_design(np.asarray(current.design_initial, float))
+        outcome = optimize_design(current, an, start, quiet=quiet, max_iter=max_iter)
+        start_obj = float(search.evaluate(design, np.array(xs))[0].max())
+        rec = BoxRound(r, len(xs), start_obj, outcome.objective, outcome.solution.iterations, outcome.solution.status)
+        rounds.append(rec)
+        if not outcome.solution.success or outcome.objective is None:
+            reason = f"round {r}: the solve on {len(xs)} poses stopped ({outcome.solution.status})"
+            rec.wall_s = time.perf_counter() - t0
+            notice(f"box round {r}: {len(xs)} poses, IPOPT stopped: {outcome.solution.status}")
+            break
+        design = np.asarray(outcome.design, float)
+        found, (top, top_x), worst_slack = search.worst(design, outcome.objective, box.rtol)
+        largest = (top, [float(v) for v in top_x])
+        rec.largest_found, rec.largest_pose, rec.worst_slack = top, largest[1], worst_slack
+        added = found[:MAX_ADDED_PER_ROUND]
+        rec.added, rec.violating = len(added), sum(c.violates() for c in added)
+        rec.wall_s = time.perf_counter() - t0
+        notice(_round_line(rec, search.n, box.rtol))
+        if not added:
+            converged, reason = True, f"no pose of the box found beats the pose set by more than {box.rtol:g}"
+            break
+        xs += [c.x for c in added]
+    assert outcome is not None
+    # the start design on the final pose set: the report's "initial" is judged on the same poses
+    initial = an.analyze_design(np.asarray(problem.design_initial, float))
+    return BoxSolve(current, an, initial, outcome, rounds, converged, reason, largest[0], largest[1])
+
+
+def _round_line(rec: BoxRound, samples: int, rtol: float) -> str:
+    line = (
+        f"box round {rec.round}: {rec.poses} poses solved ({rec.iterations} iterations), objective "
+        f"{rec.objective_start:.6g} -> {rec.objective:.6g}; the box search ({samples} samples and local maxima) "
+        f"finds {rec.largest_found:.6g}"
+    )
+    if not rec.added:
+        return line + f" (within {rtol:g} of the objective, no constraint violated): done"
+    above = rec.added - rec.violating
+    why = ", ".join(
+        t for t in (f"{rec.violating} violating a constraint" if rec.violating else "", f"{above} above" if above else "") if t
+    )
+    return line + f"; {rec.added} poses added ({why})"
