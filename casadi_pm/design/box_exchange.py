@@ -29,7 +29,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from dataclasses import dataclass, field
-from typing import List, Optional
+from typing import TYPE_CHECKING, List, Optional
 
 import numpy as np
 
@@ -39,6 +39,11 @@ from ..notices import notice
 from ..spec.schema import PlatformPose
 from .exchange import VIOLATION_RTOL, frame_margins
 from .pose_map import PoseMap, pose_vector
+
+if TYPE_CHECKING:
+    from ..numeric.analysis import Analyzer
+    from ..spec.schema import Problem
+    from .optimize import DesignOutcome
 
 MAX_ADDED_PER_ROUND = 8  # poses added per round, the worst first
 REFINED_PER_KIND = 4  # local maximisations per round and kind, from the worst samples
@@ -190,8 +195,8 @@ class BoxSearch:
         return self._refine(fun_grad, x0)
 
     def worst(self, design, objective: float, rtol: float) -> tuple:
-        """(candidates to add, worst first; the largest entry found and its pose; the smallest
-        slack found per constraint kind) at ``design`` over the box."""
+        """(at most MAX_ADDED_PER_ROUND candidates to add, worst first; the largest entry found
+        and its pose; the smallest slack found per constraint kind) at ``design`` over the box."""
         design = np.asarray(design, float)
         xs = self.samples()
         ent, slack = self.evaluate(design, xs)
@@ -217,16 +222,19 @@ class BoxSearch:
                 found.append(BoxCandidate(kind, float(s[i]), pts[i]))
         top = int(np.argmax(ent_r))
         worst_slack = {kind: float(np.min(s)) for kind, s in slack_r.items()}
-        return _ranked(found, self.lo, self.hi), (float(ent_r[top]), pts[top]), worst_slack
+        return _ranked(found, self.lo, self.hi, MAX_ADDED_PER_ROUND), (float(ent_r[top]), pts[top]), worst_slack
 
 
-def _ranked(found: List[BoxCandidate], lo, hi) -> List[BoxCandidate]:
-    """Violations first (largest first), then entries (largest first), one per place."""
+def _ranked(found: List[BoxCandidate], lo, hi, limit: int) -> List[BoxCandidate]:
+    """At most ``limit``: violations first (largest first), then entries (largest first),
+    one per place."""
     order = sorted(found, key=lambda c: (0, c.value) if c.violates() else (1, -c.value))
     width = np.where(hi > lo, hi - lo, 1.0)
     kept: List[BoxCandidate] = []
     for c in order:
-        if all(np.max(np.abs(c.x - k.x) / width) > SAME_POSE for k in kept):
+        if len(kept) == limit:
+            break
+        if not kept or np.min(np.max(np.abs(np.array([k.x for k in kept]) - c.x) / width, axis=1)) > SAME_POSE:
             kept.append(c)
     return kept
 
@@ -236,10 +244,10 @@ class BoxSolve:
     """What :func:`solve_box` hands back: the last round's problem (its poses: the final pose
     set), analyzer, the start design analysed on that set, the last outcome and the rounds."""
 
-    problem: object
-    analyzer: object
+    problem: Problem
+    analyzer: Analyzer
     initial: list
-    outcome: object
+    outcome: DesignOutcome
     rounds: List[BoxRound]
     converged: bool
     stop_reason: str
@@ -305,7 +313,7 @@ def solve_box(problem, analyzer, quiet=False, max_iter=None) -> BoxSolve:
         found, (top, top_x), worst_slack = search.worst(design, outcome.objective, box.rtol)
         largest = (top, [float(v) for v in top_x])
         rec.largest_found, rec.largest_pose, rec.worst_slack = top, largest[1], worst_slack
-        added = found[:MAX_ADDED_PER_ROUND]
+        added = found
         rec.added, rec.violating = len(added), sum(c.violates() for c in added)
         rec.wall_s = time.perf_counter() - t0
         notice(_round_line(rec, search.n, box.rtol))
@@ -329,6 +337,8 @@ def _round_line(rec: BoxRound, samples: int, rtol: float) -> str:
         return line + f" (within {rtol:g} of the objective, no constraint violated): done"
     above = rec.added - rec.violating
     why = ", ".join(
-        t for t in (f"{rec.violating} violating a constraint" if rec.violating else "", f"{above} above" if above else "") if t
+        t
+        for t in (f"{rec.violating} violating a constraint" if rec.violating else "", f"{above} above" if above else "")
+        if t
     )
     return line + f"; {rec.added} poses added ({why})"

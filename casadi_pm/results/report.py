@@ -18,6 +18,7 @@ import math
 
 import numpy as np
 
+from .box_report import box_paragraph
 from .precision import report_lines as precision_lines
 from .types import EulerAngles, PoseDesign, PoseFailure, Result, SingularPose
 from .units import with_unit
@@ -542,6 +543,7 @@ def render(result: Result, plots=()) -> str:
             "",
         ]
         lines += _exchange_paragraph(s.exchange)
+    lines += box_paragraph(result.workspace_box, result.units)
     lines += _design_table(result) + [""]
     if result.optimized:
         what = (

@@ -1,0 +1,59 @@
+"""report.md's paragraph on a continuous workspace (``workspace.box``): how the
+semi-infinite exchange went (design/box_exchange.py) and, when present, the interval
+certificate over the box."""
+
+from __future__ import annotations
+
+import math
+
+AXES = ("x", "y", "z", "phi", "psi", "theta")
+
+
+def _pose(x, length: str) -> str:
+    """A box pose as the designer reads it: lengths in the file's unit, angles in degrees."""
+    if x is None:
+        return "-"
+    point = ", ".join(f"{v:.6g}" for v in x[:3])
+    angles = ", ".join(f"{math.degrees(v):.4g}" for v in x[3:])
+    return f"({point}) {length}, (phi, psi, theta) = ({angles}) deg"
+
+
+def box_paragraph(summary, length: str) -> list:
+    """The lines of report.md on ``result.workspace_box`` (empty without one)."""
+    if not summary:
+        return []
+    ranges = "; ".join(
+        f"{k} {lo:.6g} .. {hi:.6g}" + ("" if i < 3 else f" rad ({math.degrees(lo):.4g} .. {math.degrees(hi):.4g} deg)")
+        for i, (k, lo, hi) in enumerate(zip(AXES, summary["lo"], summary["hi"]))
+        if hi > lo
+    )
+    rounds = summary["rounds"]
+    parts = [
+        f"round {r['round']}: {r['poses']} poses, objective {r['objective_start']:.6g} -> "
+        + (f"{r['objective']:.6g}" if r["objective"] is not None else "-")
+        + (f", largest found {r['largest_found']:.6g}" if r["largest_found"] is not None else "")
+        + f", {r['added']} added"
+        + (f" ({r['violating']} violating a constraint)" if r["violating"] else "")
+        for r in rounds
+    ]
+    verdict = (
+        f"converged: {summary['stop_reason']}"
+        if summary["converged"]
+        else f"**not converged**: {summary['stop_reason']}"
+    )
+    lines = [
+        "## Continuous workspace",
+        "",
+        f"The workspace is the box {ranges} ({length} for lengths), not a grid. Designed by semi-infinite "
+        f"exchange (design/box_exchange.py): the NLP on a pose set grown by the poses of the box that beat "
+        f"its objective or violate a constraint, found each round by {summary['samples_per_round']} Sobol "
+        f"samples and local maximisation from the worst of them; {verdict}. Rounds: {'; '.join(parts)}. "
+        f"The final pose set has {summary['final_poses']} poses (the pose table below lists them).",
+        "",
+        "Largest entry the search found over the box at the final design: "
+        + (f"{summary['largest_found']:.6g}" if summary["largest_found"] is not None else "-")
+        + f" at {_pose(summary['largest_pose'], length)}. The search is evidence, not a proof: "
+        + ("see the certificate below." if summary.get("certificate") else "no interval certificate was computed."),
+        "",
+    ]
+    return lines

@@ -1,0 +1,114 @@
+"""The semi-infinite exchange over a workspace box (casadi_pm/design/box_exchange.py).
+
+Oracles: the grid problem's optimum (the same hexapod with the box's range as a 5 x 5 x 4
+grid, solved by the usual NLP: the translation-only optimum sits at the corners, which the
+grid holds), and the DH-chain analysis (closure equations and Newton, numeric/analysis.py)
+of poses the search did not choose: a dense grid at the final design, and the neighbours of
+a local maximiser.
+"""
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from casadi_pm.api import load_problem
+from casadi_pm.design.box_exchange import BoxSearch, solve_box
+from casadi_pm.design.exchange import constraint_margins
+from casadi_pm.design.objectives import objective_entries
+from casadi_pm.design.optimize import optimize_design
+from casadi_pm.numeric.analysis import Analyzer
+from casadi_pm.spec.schema import PlatformPose
+
+ROOT = Path(__file__).resolve().parents[2]
+SHIPPED = ROOT / "problems" / "hexapod_workspace.yaml"
+RANGE = {"x": [-0.2, 0.2], "y": [-0.2, 0.2], "z": [1.0, 1.3]}
+
+
+@pytest.fixture(autouse=True)
+def no_compiler(monkeypatch):
+    """The same numbers without gcc: the compiled paths have their own tests (test_codegen.py)."""
+    monkeypatch.setenv("CASADI_PM_CODEGEN", "0")
+
+
+def box_problem(box=RANGE, **search):
+    data = yaml.safe_load(SHIPPED.read_text())
+    data["workspace"] = {"box": box, **({"box_search": search} if search else {})}
+    return load_problem(data)
+
+
+def analysed_maxima(problem, design, points, eulers=((0, 0, 0),)):
+    """max |entry| per pose and the constraint slacks, by the DH-chain analysis."""
+    poses = tuple(PlatformPose(tuple(p), tuple(e)) for e in eulers for p in points)
+    grid = dataclasses.replace(problem, poses=poses)
+    analyzer = Analyzer(grid)
+    analysed = analyzer.analyze_design(np.asarray(design, float))
+    ent = [
+        np.max(
+            np.abs(
+                objective_entries(
+                    analyzer.kin.jacobian(a.configuration.theta, a.configuration.q, design),
+                    problem.objective,
+                    problem.load,
+                )
+            )
+        )
+        for a in analysed
+    ]
+    return np.array(ent), constraint_margins(grid, analyzer, analysed, np.asarray(design, float))
+
+
+def test_from_the_centre_alone_the_exchange_finds_the_grid_optimum():
+    problem = box_problem()
+    centre_only = dataclasses.replace(problem, poses=problem.poses[:1])
+    analyzer = Analyzer(centre_only)
+    box = solve_box(centre_only, analyzer, quiet=True)
+    assert box.converged and len(box.rounds) >= 2  # the corners had to be found by the search
+    assert box.rounds[0].added > 0
+    grid = yaml.safe_load(SHIPPED.read_text())  # the shipped 5 x 5 x 4 grid spans the same range
+    grid_problem = load_problem(grid)
+    grid_analyzer = Analyzer(grid_problem)
+    grid_start = grid_analyzer.analyze_design(np.asarray(grid_problem.design_initial, float))
+    grid_outcome = optimize_design(grid_problem, grid_analyzer, grid_start, quiet=True)
+    assert box.outcome.objective == pytest.approx(grid_outcome.objective, rel=1e-6)
+    # a dense grid the search never saw, analysed by the DH chains at the final design
+    axes = [np.linspace(lo, hi, 6) for lo, hi in RANGE.values()]
+    points = np.array(np.meshgrid(*axes, indexing="ij")).reshape(3, -1).T
+    ent, slack = analysed_maxima(problem, box.outcome.design, points)
+    assert ent.max() <= box.outcome.objective * (1 + problem.workspace_box.rtol)
+    assert ent.max() == pytest.approx(box.outcome.objective, rel=1e-6)  # the grid holds the corners
+    assert all(s.min() >= -1e-7 for s in slack.values())
+
+
+def test_the_local_search_ends_at_a_local_maximum_of_the_analysed_entries():
+    problem = box_problem({"x": [-0.5, 0.3], "y": [-0.1, 0.1], "z": [1.1, 1.2], "phi": [-0.3, 0.2]}, samples=64)
+    search = BoxSearch(problem)
+    design = np.asarray(problem.design_initial, float)
+    x0 = np.array([0.0, 0.0, 1.15, 0.0, 0.0, 0.0])
+    x = search._refine_entry(design, x0)
+    steps = []
+    for k, h in ((0, 1e-3), (1, 1e-3), (2, 1e-3), (3, 1e-3)):
+        for s in (-h, h):
+            y = x.copy()
+            y[k] = np.clip(y[k] + s, search.lo[k], search.hi[k])
+            steps.append(y)
+    ent, _ = analysed_maxima(problem, design, [x[:3]], [x[3:]])
+    nb = np.array([analysed_maxima(problem, design, [y[:3]], [y[3:]])[0][0] for y in steps])
+    assert nb.max() <= ent[0] * (1 + 1e-7)
+    assert ent[0] > np.max(np.abs(np.asarray(search.maps.entries(design, x0))))  # it climbed
+
+
+def test_the_box_search_beats_a_dense_grid_on_every_kind():
+    problem = box_problem({"x": [-0.2, 0.2], "y": [-0.2, 0.2], "z": [1.0, 1.3], "psi": [-0.1, 0.1]}, samples=256)
+    search = BoxSearch(problem)
+    design = np.asarray(problem.design_initial, float)
+    _, (top, _), worst_slack = search.worst(design, np.inf, 1e-3)
+    axes = [np.linspace(lo, hi, 5) for lo, hi in list(RANGE.values())]
+    points = np.array(np.meshgrid(*axes, indexing="ij")).reshape(3, -1).T
+    eulers = [(0, v, 0) for v in np.linspace(-0.1, 0.1, 5)]
+    ent, slack = analysed_maxima(problem, design, points, eulers)
+    assert top >= ent.max() * (1 - 1e-9)
+    for kind in ("stroke", "joint_cone"):
+        assert worst_slack[kind] <= slack[kind].min() + 1e-9

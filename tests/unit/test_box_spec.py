@@ -1,0 +1,69 @@
+"""``workspace.box`` and ``workspace.box_search`` of a problem file (spec/workspace.py):
+ranges in the file's units, the starting pose set, and refusals with their key paths."""
+
+import math
+from pathlib import Path
+
+import pytest
+import yaml
+
+from casadi_pm.api import load_problem
+from casadi_pm.errors import ProblemError
+
+ROOT = Path(__file__).resolve().parents[2]
+WORKSPACE = ROOT / "problems" / "hexapod_workspace.yaml"
+
+
+def with_workspace(workspace, **extra):
+    data = yaml.safe_load(WORKSPACE.read_text())
+    data["workspace"] = workspace
+    data.update(extra)
+    return data
+
+
+def test_box_in_degrees_and_its_start_poses():
+    box = {"x": [-0.1, 0.1], "y": [-0.1, 0.1], "z": [1.0, 1.2], "phi": [-10, 10]}
+    problem = load_problem(with_workspace({"box": box}, units={"angle": "deg"}))
+    b = problem.workspace_box
+    assert b.lo == pytest.approx((-0.1, -0.1, 1.0, -math.radians(10), 0, 0))
+    assert b.hi == pytest.approx((0.1, 0.1, 1.2, math.radians(10), 0, 0))
+    assert (b.samples, b.rtol, b.max_rounds) == (1024, 1e-3, 12)
+    # the centre and the 2^4 corners of the four non-degenerate axes
+    assert problem.n_poses == 17
+    assert problem.poses[0].point == pytest.approx((0, 0, 1.1))
+    corners = {(p.point, p.euler) for p in problem.poses[1:]}
+    assert len(corners) == 16
+    assert all(abs(p.euler[0]) == pytest.approx(math.radians(10)) and p.euler[1:] == (0, 0) for p in problem.poses[1:])
+
+
+def test_box_search_options():
+    node = {"box": {"x": [0, 0], "y": [0, 0], "z": [1, 1.2]}, "box_search": {"samples": 256, "rtol": 1e-4}}
+    b = load_problem(with_workspace(node)).workspace_box
+    assert (b.samples, b.rtol) == (256, 1e-4)
+
+
+@pytest.mark.parametrize(
+    "workspace, path, words",
+    [
+        ({"box": {"x": [0.1, -0.1], "y": [0, 0], "z": [1, 1.2]}}, "workspace.box.x", "above"),
+        ({"box": {"x": [0, 0], "z": [1, 1.2]}}, "workspace.box.y", "required"),
+        ({"box": {"x": [0, 0], "y": [0, 0], "z": [1, 1.2], "phi": [-20, 20]}}, "workspace.box.phi[0]", "degrees"),
+        (
+            {"box": {"x": [0, 0], "y": [0, 0], "z": [1, 1.2]}, "grid": {"x": [0, 0, 1]}},
+            "workspace",
+            "exactly one",
+        ),
+        (
+            {"box": {"x": [0, 0], "y": [0, 0], "z": [1, 1.2]}, "box_search": {"samples": 10**6}},
+            "workspace.box_search.samples",
+            "samples per round",
+        ),
+        ({"grid": {"x": [0, 0, 1], "y": [0, 0, 1], "z": [1, 1, 1]}, "box_search": {}}, "workspace.box_search", "box"),
+        ({"box": {"x": [0, 0], "y": [0, 0], "z": [1, 1.2]}, "euler": [0, 0, 0]}, "workspace", "phi, psi, theta"),
+    ],
+)
+def test_box_refusals_name_the_key(workspace, path, words):
+    with pytest.raises(ProblemError) as err:
+        load_problem(with_workspace(workspace))
+    assert err.value.path == path
+    assert words in str(err.value)
