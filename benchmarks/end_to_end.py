@@ -36,6 +36,7 @@ H811_MM = ROOT / "tests" / "problems" / "h811_mm.yaml"
 PAPER_RUNS = 5
 PREVIOUS_TIMEOUT = 300.0  # s: a previous-main run longer than this is killed and said so
 REPEAT_OVER = 60.0  # s: a previous-main first (compiling) run longer than this is the row, not repeated
+NO_BOX = "previous main: no workspace.box (new in this tree)"
 NOT_RUN_SLOW = "previous main: not run (took > 900 s in issue 21)"
 H811_ORIENTATIONS = (
     "[[0, 0, 0], [0.1745, 0, 0], [-0.1745, 0, 0], [0, 0.1745, 0], [0, -0.1745, 0], [0, 0, 0.1745], [0, 0, -0.1745]]"
@@ -79,6 +80,19 @@ def grid(n: tuple, euler="  euler: [0, 0, 0]\n") -> str:
 def orientation_grid() -> str:
     """27 orientations: each Euler angle in {-0.15, 0, 0.15} rad."""
     e = (-0.15, 0.0, 0.15)
+    return "  orientations:\n" + "".join(f"    - [{a}, {b}, {c}]\n" for a in e for b in e for c in e)
+
+
+def box(angles: float = 0.0) -> str:
+    """The shipped workspace's range as a continuous box (workspace.box), with every Euler
+    angle in [-angles, angles] rad when ``angles`` is given."""
+    turn = f", phi: [-{angles}, {angles}], psi: [-{angles}, {angles}], theta: [-{angles}, {angles}]" if angles else ""
+    return f"  box: {{x: [-0.2, 0.2], y: [-0.2, 0.2], z: [1.0, 1.3]{turn}}}\n"
+
+
+def small_orientation_grid() -> str:
+    """27 orientations: each Euler angle in {-0.05, 0, 0.05} rad."""
+    e = (-0.05, 0.0, 0.05)
     return "  orientations:\n" + "".join(f"    - [{a}, {b}, {c}]\n" for a in e for b in e for c in e)
 
 
@@ -293,6 +307,25 @@ def cases(tmp: Path, quick: bool) -> list:
             "the shipped file, only the workspace changed (each Euler angle in {-0.15, 0, 0.15} rad): "
             "strokes, interference, joint cones, leg clearance (target <= 60 s, <= 1.5 GB, converged)",
             variant(tmp, SHIPPED, "workspace_729_orientations", grid((3, 3, 3), orientation_grid())),
+            previous=NOT_RUN_SLOW,
+        ),
+        Case(
+            "continuous workspace: hexapod_workspace as a box (x, y +-0.2 m, z 1.0..1.3 m)",
+            "the shipped file, only the workspace changed to workspace.box: strokes, interference, joint cones, "
+            "leg clearance; semi-infinite exchange (compare the 10x10x10 grid row)",
+            variant(tmp, SHIPPED, "workspace_box", box()),
+            previous=NO_BOX,
+        ),
+        Case(
+            "continuous workspace with orientations: the box above, every Euler angle in [-0.05, 0.05] rad",
+            "as the row above, a 6-D box (65 start poses: centre and corners)",
+            variant(tmp, SHIPPED, "workspace_box_6d", box(0.05)),
+            previous=NO_BOX,
+        ),
+        Case(
+            "the same region as a grid: 5x5x4 points x 27 orientations in {-0.05, 0, 0.05} rad (2700 poses)",
+            "the shipped file, only the workspace changed: strokes, interference, joint cones, leg clearance",
+            variant(tmp, SHIPPED, "workspace_2700_orientations", grid((5, 5, 4), small_orientation_grid())),
             previous=NOT_RUN_SLOW,
         ),
     ]
