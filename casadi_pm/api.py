@@ -156,15 +156,21 @@ def optimize(problem, outdir=None, quiet=False, max_iter=None, plots=True, expor
     (``result.converged``, ``result.solver.status``) and is written all the same, with the
     last iterate and its constraint violation.
     """
+    problem = _problem(problem)
+    max_iter = _int_option(max_iter, "max_iter")
+    if outdir is not None:
+        check_outdir(outdir, problem, force=force, plots=plots)
+    return _optimized(problem, outdir, quiet, max_iter, plots, export_dir, force)[0]
+
+
+def _optimized(problem, outdir, quiet, max_iter, plots, export_dir, force) -> tuple:
+    """:func:`optimize` after its argument checks: (the Result, the problem its poses are
+    those of: a box workspace's final pose set, else ``problem``)."""
     from .design.cone_reach import check_cones_reachable
     from .design.optimize import optimize_design
     from .design.reachability import check_reachable
     from .spec.units import degree_like_euler
 
-    problem = _problem(problem)
-    max_iter = _int_option(max_iter, "max_iter")
-    if outdir is not None:
-        check_outdir(outdir, problem, force=force, plots=plots)
     if export_dir is not None:
         check_writable(export_dir)
     _check_export_dir(export_dir, force)
@@ -205,7 +211,7 @@ def optimize(problem, outdir=None, quiet=False, max_iter=None, plots=True, expor
             _export(problem, analyzer, design, poses[0].configuration, export_dir, force)
         if outdir is not None:
             write_outputs(result, problem, Path(outdir), plots=plots, pool=pool, force=force)
-    return result
+    return result, problem
 
 
 def _notice_start_violations(problem, analyzer, initial) -> None:
@@ -390,9 +396,24 @@ def search(
         progress=progress,
         way_in=way_in,
     )
+    if problem.workspace_box is not None and result.design.final is not None:
+        # the tasks solved on the box's start poses (centre and corners); the box exchange
+        # (design/box_exchange.py) goes on from the best of them over the whole box
+        notice("search: the box workspace's exchange goes on from the best task's design")
+        summary = result.search
+        summary.final += "; then the box exchange over the whole box from its design, in this process"
+        result, problem = _optimized(
+            problem.with_design(_within_bounds(problem, result.design.final)), None, quiet, max_iter, plots, None, force
+        )
+        result.search = summary
     if outdir is not None:
         write_outputs(result, problem, Path(outdir), plots=plots, force=force)
     return result
+
+
+def _within_bounds(problem, values: dict) -> dict:
+    """Design values clipped to their bounds (IPOPT keeps them to its tolerance)."""
+    return {d.name: min(max(values[d.name], d.lower), d.upper) for d in problem.design}
 
 
 def export(problem, outdir, design=None, force=False) -> Path:

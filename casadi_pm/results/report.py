@@ -146,8 +146,13 @@ def warnings(result: Result) -> list:
         # the best task is re-run from ITS start (a point of the search), so "initial" is not the
         # file's design and "worse than the start" compares with a random point (the trial's report
         # said "worse than the start: 0.73 -> 1.22" against a file start at 4.44)
+        what = (
+            "the search's best design on the box's start poses, from which the box exchange went on"
+            if result.workspace_box
+            else "the start of the search's best task"
+        )
         out.append(
-            f"- The 'initial' design in this report is the start of the search's best task ({search.final}), "
+            f"- The 'initial' design in this report is {what} ({search.final}), "
             "not the file's design; search.md lists every start and the optima they reached."
         )
     elif d.worse_than_start:

@@ -112,3 +112,17 @@ def test_the_box_search_beats_a_dense_grid_on_every_kind():
     assert top >= ent.max() * (1 - 1e-9)
     for kind in ("stroke", "joint_cone"):
         assert worst_slack[kind] <= slack[kind].min() + 1e-9
+
+
+def test_a_search_over_a_box_goes_on_by_exchange_from_its_best(tmp_path):
+    """The search's tasks solve on the box's start poses; the result is the box exchange from
+    the best of them, with the search's records kept."""
+    from casadi_pm.api import optimize, search
+
+    problem = box_problem()
+    found = search(problem, starts=2, workers=1, outdir=tmp_path / "s", plots=False)
+    assert found.workspace_box is not None and found.workspace_box["converged"]
+    assert found.search is not None and len(found.search.tasks) >= 2
+    alone = optimize(problem, plots=False, quiet=True)
+    assert found.objective.final == pytest.approx(alone.objective.final, rel=1e-6)
+    assert "box exchange" in (tmp_path / "s" / "report.md").read_text()
