@@ -11,9 +11,10 @@ semi-infinite programs), with the usual design NLP on a finite pose set S:
 3. at the new design, look for the worst poses of the whole box (:class:`BoxSearch`):
    ``samples`` scrambled Sobol poses evaluated in one batched call of the closed-form maps
    (design/pose_map.py), then local maximisation (L-BFGS-B within the box, exact
-   gradients) from the worst samples, for the objective entries and for the strokes and
-   the joint cones; leg clearance and the interference rule are checked on the samples and
-   the maximisers (no local search of their own: their rows are not smooth in x);
+   gradients; finite differences for the leg clearance's segment distances) from the worst
+   samples, for the objective entries, the strokes, the joint cones and the leg clearance;
+   the interference rule is checked on the samples and the maximisers (its rows switch on
+   and off with where the common normal falls, no local search of its own);
 4. add the poses that beat S's objective by more than ``rtol`` (relative) or violate a
    constraint (violations first, at most :data:`MAX_ADDED_PER_ROUND`), and go back to 2;
 5. stop when none is found: no pose the search finds beats S by more than ``rtol``.
@@ -144,8 +145,9 @@ class BoxSearch:
 
     # ------------------------------------------------------------------ local maximisation
 
-    def _refine(self, fun_grad, x0) -> np.ndarray:
-        """Minimise ``fun_grad(x) -> (f, df/dx)`` over the box from ``x0`` (L-BFGS-B in unit
+    def _refine(self, fun_grad, x0, exact: bool = True) -> np.ndarray:
+        """Minimise ``fun_grad(x) -> (f, df/dx)`` (``exact``; else ``fun_grad(x) -> f``, its
+        gradient by finite differences) over the box from ``x0`` (L-BFGS-B in unit
         coordinates of the free axes, so mm and rad weigh alike)."""
         from scipy.optimize import minimize
 
@@ -155,11 +157,13 @@ class BoxSearch:
 
         def f(u):
             x = self._x(u[None, :])[0]
+            if not exact:
+                return float(fun_grad(x))
             val, grad = fun_grad(x)
             return float(val), np.asarray(grad, float).ravel()[self.free] * width
 
         u0 = (x0[self.free] - self.lo[self.free]) / width
-        res = minimize(f, np.clip(u0, 0, 1), jac=True, method="L-BFGS-B", bounds=[(0, 1)] * self.free.size)
+        res = minimize(f, np.clip(u0, 0, 1), jac=exact, method="L-BFGS-B", bounds=[(0, 1)] * self.free.size)
         return self._x(np.clip(res.x, 0, 1)[None, :])[0]
 
     def _refine_entry(self, design, x0) -> np.ndarray:
@@ -194,6 +198,20 @@ class BoxSearch:
 
         return self._refine(fun_grad, x0)
 
+    def _refine_clearance(self, design, x0) -> np.ndarray:
+        """The gap of the pair nearest to touching at ``x0``, minimised with finite-difference
+        gradients (the segment distance has no CasADi form here)."""
+        from .clearance import pair_gaps
+
+        lc = self.problem.constraints.leg_clearance
+
+        def gaps(x):
+            b, c = (np.asarray(v) for v in self.maps.joints(design, x))
+            return pair_gaps(lc, b.T[None], c.T[None])[0][0]
+
+        row = int(np.argmin(gaps(x0)))
+        return self._refine(lambda x: gaps(x)[row], x0, exact=False)
+
     def worst(self, design, objective: float, rtol: float) -> tuple:
         """(at most MAX_ADDED_PER_ROUND candidates to add, worst first; the largest entry found
         and its pose; the smallest slack found per constraint kind) at ``design`` over the box."""
@@ -201,7 +219,11 @@ class BoxSearch:
         xs = self.samples()
         ent, slack = self.evaluate(design, xs)
         starts = [("entry", xs[i]) for i in np.argsort(-ent)[:REFINED_PER_KIND]]
-        refine = {"stroke": self._refine_stroke, "joint_cone": self._refine_cone}
+        refine = {
+            "stroke": self._refine_stroke,
+            "joint_cone": self._refine_cone,
+            "leg_clearance": self._refine_clearance,
+        }
         for kind, s in slack.items():
             if kind in refine:
                 starts += [(kind, xs[i]) for i in np.argsort(s)[:REFINED_PER_KIND]]

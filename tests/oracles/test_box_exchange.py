@@ -110,7 +110,7 @@ def test_the_box_search_beats_a_dense_grid_on_every_kind():
     eulers = [(0, v, 0) for v in np.linspace(-0.1, 0.1, 5)]
     ent, slack = analysed_maxima(problem, design, points, eulers)
     assert top >= ent.max() * (1 - 1e-9)
-    for kind in ("stroke", "joint_cone"):
+    for kind in ("stroke", "joint_cone", "leg_clearance"):
         assert worst_slack[kind] <= slack[kind].min() + 1e-9
 
 
