@@ -142,6 +142,10 @@ def analyze(problem, outdir=None, export_dir=None, design=None, plots=True, forc
         analyzer = Analyzer(problem)
         poses = analyzer.analyze_design(p, singular="record")
         result = build.analysis_result(problem, analyzer, poses, p)
+        if problem.workspace_box is not None:  # the pose set is a sample: what lies beyond it
+            from .design.box_exchange import box_analysis
+
+            result.workspace_box = box_analysis(problem, p)
         if export_dir is not None:
             _export(problem, analyzer, p, poses[0].configuration, export_dir, force)
         if outdir is not None:

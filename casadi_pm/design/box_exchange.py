@@ -364,3 +364,34 @@ def _round_line(rec: BoxRound, samples: int, rtol: float) -> str:
         if t
     )
     return line + f"; {rec.added} poses added ({why})"
+
+
+def box_analysis(problem, design) -> dict:
+    """The ``workspace_box`` section for a fixed design (``--analyze-only``): what one box
+    search finds at ``design`` over the whole box, beyond the pose set analysed."""
+    box = problem.workspace_box
+    search = BoxSearch(problem)
+    design = np.asarray(design, float)
+    on_set = float(search.evaluate(design, np.array([pose_vector(p) for p in problem.poses]))[0].max())
+    found, (top, top_x), worst_slack = search.worst(design, on_set, box.rtol)
+    beyond = [c for c in found if c.violates()]
+    reason = (
+        f"analysis only: one box search at this design; the pose set's largest entry {on_set:.6g}, "
+        f"the box's largest found {top:.6g}"
+        + (f"; {len(beyond)} pose(s) found violating a constraint" if beyond else "; no constraint violation found")
+    )
+    notice(f"box search at the analysed design: {reason.split(': ', 1)[1]}")
+    return {
+        "lo": list(box.lo),
+        "hi": list(box.hi),
+        "samples_per_round": box.samples,
+        "rtol": box.rtol,
+        "converged": None,
+        "stop_reason": reason,
+        "final_poses": problem.n_poses,
+        "largest_found": top,
+        "largest_pose": [float(v) for v in top_x],
+        "worst_slack": worst_slack,
+        "violations_found": [{"kind": c.kind, "slack": c.value, "pose": [float(v) for v in c.x]} for c in beyond],
+        "rounds": [],
+    }

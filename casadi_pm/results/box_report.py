@@ -36,6 +36,16 @@ def box_paragraph(summary, length: str) -> list:
         + (f" ({r['violating']} violating a constraint)" if r["violating"] else "")
         for r in rounds
     ]
+    if summary["converged"] is None:  # an analysis: no design was solved
+        return [
+            "## Continuous workspace",
+            "",
+            f"The workspace is the box {ranges} ({length} for lengths). The poses analysed below are its "
+            f"centre and corners; a box search ({summary['samples_per_round']} Sobol samples and local "
+            f"maximisation) at this design: {summary['stop_reason'].split(': ', 1)[1]}; the largest at "
+            f"{_pose(summary['largest_pose'], length)}. Evidence, not a proof.",
+            "",
+        ]
     verdict = (
         f"converged: {summary['stop_reason']}"
         if summary["converged"]

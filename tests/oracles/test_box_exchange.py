@@ -126,3 +126,17 @@ def test_a_search_over_a_box_goes_on_by_exchange_from_its_best(tmp_path):
     alone = optimize(problem, plots=False, quiet=True)
     assert found.objective.final == pytest.approx(alone.objective.final, rel=1e-6)
     assert "box exchange" in (tmp_path / "s" / "report.md").read_text()
+
+
+def test_an_analysis_of_a_box_says_what_lies_beyond_its_pose_set():
+    """--analyze-only: the box's centre and corners are analysed and one box search looks
+    beyond them; its largest entry is at least the pose set's (the DH-chain analysis's)."""
+    from casadi_pm.api import analyze
+
+    problem = box_problem({"x": [-0.2, 0.2], "y": [-0.2, 0.2], "z": [1.0, 1.3], "phi": [-0.05, 0.05]}, samples=128)
+    result = analyze(problem, plots=False)
+    box = result.workspace_box
+    assert box is not None and box["converged"] is None and box["rounds"] == []
+    # objective.initial: the DH-chain analysis over the pose set; the search reaches at least that
+    assert box["largest_found"] >= result.objective.initial * (1 - 1e-9)
+    assert box["largest_pose"] is not None and len(box["largest_pose"]) == 6
