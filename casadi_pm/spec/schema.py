@@ -286,13 +286,18 @@ class WorkspaceBox:
     """A continuous workspace: every pose x = (X, Y, Z, phi, psi, theta) with lo <= x <= hi
     (lengths in the file's unit, angles in rad), designed by semi-infinite exchange
     (design/box_exchange.py): ``samples`` Sobol poses per round, stop when no pose of the box
-    beats the pose set by more than ``rtol`` (relative), at most ``max_rounds`` rounds."""
+    beats the pose set by more than ``rtol`` (relative), at most ``max_rounds`` rounds; then
+    the final design is certified over the box within ``certify_seconds`` / ``certify_boxes``."""
 
     lo: Tuple[float, ...]
     hi: Tuple[float, ...]
     samples: int = 1024
     rtol: float = 1e-3
     max_rounds: int = 12
+    # the interval certificate of the final design over the box (casadi_pm/certify): its
+    # budget; 0 seconds: none
+    certify_seconds: float = 60.0
+    certify_boxes: int = 200_000
 
 
 @dataclass(frozen=True)

@@ -15,6 +15,7 @@ from .schema import ActuatorPose, PlatformPose, WorkspaceBox
 from .units import RADIAN_METRES, Units, euler_angles
 
 MAX_BOX_SAMPLES = 65_536  # Sobol samples per round of a box search: batched, ~1 ms per 1000 poses
+MAX_CERTIFY_BOXES = 10_000_000  # boxes of a certificate's branch and bound (~200 bytes each when open)
 MAX_POSES = 20_000  # the NLP assembled from pose blocks solves 10,000 poses in minutes (benchmarks)
 
 
@@ -167,7 +168,12 @@ def workspace_box(node, unit: Units = RADIAN_METRES) -> WorkspaceBox:
             raise ProblemError(path, f"lo {a} is above hi {b}")
         lo.append(float(a))
         hi.append(float(b))
-    search = mapping(node.get("box_search") or {}, "workspace.box_search", (), ("samples", "rtol", "max_rounds"))
+    search = mapping(
+        node.get("box_search") or {},
+        "workspace.box_search",
+        (),
+        ("samples", "rtol", "max_rounds", "certify_seconds", "certify_boxes"),
+    )
     samples = number(search.get("samples", 1024), "workspace.box_search.samples", positive=True, integer=True)
     if not 16 <= samples <= MAX_BOX_SAMPLES:
         raise ProblemError(
@@ -179,7 +185,19 @@ def workspace_box(node, unit: Units = RADIAN_METRES) -> WorkspaceBox:
     rounds = number(search.get("max_rounds", 12), "workspace.box_search.max_rounds", positive=True, integer=True)
     if rounds > 100:
         raise ProblemError("workspace.box_search.max_rounds", f"expected at most 100 rounds, found {rounds}")
-    return WorkspaceBox(tuple(lo), tuple(hi), int(samples), float(rtol), int(rounds))
+    seconds = number(search.get("certify_seconds", 60), "workspace.box_search.certify_seconds")
+    if not 0 <= seconds <= 86_400:
+        raise ProblemError(
+            "workspace.box_search.certify_seconds", f"expected 0 (no certificate) .. 86400 s, found {seconds}"
+        )
+    boxes = number(
+        search.get("certify_boxes", 200_000), "workspace.box_search.certify_boxes", positive=True, integer=True
+    )
+    if boxes > MAX_CERTIFY_BOXES:  # each open box is kept in memory: bounded before the run
+        raise ProblemError(
+            "workspace.box_search.certify_boxes", f"expected at most {MAX_CERTIFY_BOXES} boxes, found {boxes}"
+        )
+    return WorkspaceBox(tuple(lo), tuple(hi), int(samples), float(rtol), int(rounds), float(seconds), int(boxes))
 
 
 def box_start_poses(box: WorkspaceBox) -> tuple:

@@ -67,3 +67,17 @@ def test_box_refusals_name_the_key(workspace, path, words):
         load_problem(with_workspace(workspace))
     assert err.value.path == path
     assert words in str(err.value)
+
+
+def test_certificate_budget_options():
+    node = {"box": {"x": [0, 0], "y": [0, 0], "z": [1, 1.2]}, "box_search": {"certify_seconds": 0}}
+    b = load_problem(with_workspace(node)).workspace_box
+    assert (b.certify_seconds, b.certify_boxes) == (0, 200_000)
+    node["box_search"] = {"certify_boxes": 10**9}
+    with pytest.raises(ProblemError) as err:
+        load_problem(with_workspace(node))
+    assert err.value.path == "workspace.box_search.certify_boxes"
+    node["box_search"] = {"certify_seconds": -1}
+    with pytest.raises(ProblemError) as err:
+        load_problem(with_workspace(node))
+    assert err.value.path == "workspace.box_search.certify_seconds"
