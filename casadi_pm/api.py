@@ -28,6 +28,7 @@ from .atomic import special_kind, write_atomic
 from .errors import OutputError, ProblemError
 from .notices import notice
 from .numeric.analysis import Analyzer
+from .progress import quiet as progress_quiet
 from .results import build
 from .results.io import write_json
 from .results.outputs import check_ownership, check_target, output_set
@@ -177,7 +178,7 @@ def optimize(problem, outdir=None, quiet=False, max_iter=None, plots=True, expor
             before_solve += reach.lines()
         before_solve += check_cones_reachable(problem)  # a warning only: the solve runs all the same
         notice(*(f"warning: {line}" for line in before_solve))
-    with _figure_pool(outdir, plots) as pool:
+    with _figure_pool(outdir, plots) as pool, progress_quiet(quiet):  # quiet: progress as lines, no bar
         t0 = time.perf_counter()
         analyzer = Analyzer(problem)
         initial = analyzer.analyze_design(np.asarray(problem.design_initial, float))
@@ -369,18 +370,19 @@ def search(
     problem = _problem(problem)
     if outdir is not None:
         check_outdir(outdir, problem, force=force, plots=plots, search=True)
-    result = _search(
-        problem,
-        starts=starts,
-        seed=seed,
-        modes_per_start=modes_per_start,
-        workers=workers,
-        scheduler=scheduler,
-        quiet=quiet,
-        max_iter=_int_option(max_iter, "max_iter"),
-        progress=progress,
-        way_in=way_in,
-    )
+    with progress_quiet():  # the search's progress is its task lines: no bar inside a task
+        result = _search(
+            problem,
+            starts=starts,
+            seed=seed,
+            modes_per_start=modes_per_start,
+            workers=workers,
+            scheduler=scheduler,
+            quiet=quiet,
+            max_iter=_int_option(max_iter, "max_iter"),
+            progress=progress,
+            way_in=way_in,
+        )
     if outdir is not None:
         write_outputs(result, problem, Path(outdir), plots=plots, force=force)
     return result

@@ -80,6 +80,9 @@ def _parser():
     )
     ap.add_argument("--max-iter", type=_non_negative_int, default=None, help="Gauss-Newton iterations (default 30)")
     ap.add_argument(
+        "--quiet", action="store_true", help="no progress bar: a progress line a minute on stderr for long work"
+    )
+    ap.add_argument(
         "--select-poses",
         type=_non_negative_int,
         default=None,

@@ -124,7 +124,11 @@ def _parser():
     ap.add_argument("problem", help="problem file (YAML)")
     ap.add_argument("-o", "--outdir", help=f"output folder (default: {api.DEFAULT_OUTPUT_ROOT}/<problem name>/)")
     ap.add_argument("--analyze-only", action="store_true", help="analyse the initial design, do not optimise")
-    ap.add_argument("--quiet", action="store_true", help="no solver progress on the terminal")
+    ap.add_argument(
+        "--quiet",
+        action="store_true",
+        help="no solver progress on the terminal, no progress bar: a progress line a minute on stderr for long work",
+    )
     ap.add_argument("--max-iter", type=_non_negative_int, default=None, help="override solver.max_iter")
     ap.add_argument("--no-plots", action="store_true", help="do not write the PNG plots")
     ap.add_argument(
@@ -424,10 +428,11 @@ def main(argv=None) -> int:
 def run_guarded(prog, run_fn, args, input_kind, report_with) -> int:
     """``run_fn(args)`` with every failure turned into one line on stderr and its exit code
     (the table in README.md); shared by ``pm-optimize`` and ``pm-calibrate``."""
+    from .progress import quiet as progress_quiet
     from .startup import run_phase
 
     single_threaded_blas()
-    with run_phase():
+    with run_phase(), progress_quiet(getattr(args, "quiet", False)):  # --quiet: progress as lines, no bar
         return _run_reported(prog, run_fn, args, input_kind, report_with)
 
 

@@ -9,12 +9,15 @@ from __future__ import annotations
 
 import sys
 
+from .progress import paused
+
 
 def notice(*lines: str) -> None:
     """Print ``lines`` to stderr at once (flushed: a line is seen before a long computation)."""
     try:
-        for line in lines:
-            print(f"casadi_pm: {line}", file=sys.stderr)
-        sys.stderr.flush()
+        with paused():  # a progress bar on the screen is cleared first and redrawn after
+            for line in lines:
+                print(f"casadi_pm: {line}", file=sys.stderr)
+            sys.stderr.flush()
     except (OSError, ValueError):  # a closed or full stderr must not stop the run
         pass

@@ -6,7 +6,7 @@ minutes (a 729-pose orientation workspace: no callback for 18 min at iteration 5
 MUMPS grew to 4 GB), so a watch thread (CasADi releases the GIL during the solve,
 measured) says so when no line came for an interval.  :class:`Heartbeat` is that callback (a CasADi ``Callback``
 named ``iteration_heartbeat``, given to ``nlpsol`` as ``iteration_callback``): at most one
-line per :data:`INTERVAL_S` (default 60 s; ``CASADI_PM_PROGRESS_INTERVAL`` overrides it,
+line per interval (:func:`casadi_pm.progress.interval_s`: 60 s; ``CASADI_PM_PROGRESS_INTERVAL`` overrides it,
 for tests and impatient designers) with the iteration, the elapsed time, the epigraph
 objective t and the iterate's largest constraint violation, on stderr even under
 ``--quiet``.  A short solve prints nothing.
@@ -14,7 +14,6 @@ objective t and the iterate's largest constraint violation, on stderr even under
 
 from __future__ import annotations
 
-import os
 import threading
 import time
 
@@ -22,25 +21,7 @@ import casadi as ca
 import numpy as np
 
 from ..notices import notice
-
-INTERVAL_S = 60.0
-
-
-def interval_s() -> float:
-    """The heartbeat's period: ``CASADI_PM_PROGRESS_INTERVAL`` seconds if set and valid, else 60."""
-    text = os.environ.get("CASADI_PM_PROGRESS_INTERVAL", "")
-    try:
-        value = float(text)
-    except ValueError:
-        return INTERVAL_S
-    return value if 0 <= value < 1e9 else INTERVAL_S
-
-
-def elapsed_text(seconds: float) -> str:
-    """``45 s``, ``3 min 05 s``."""
-    if seconds < 60:
-        return f"{seconds:.0f} s"
-    return f"{int(seconds // 60)} min {int(seconds % 60):02d} s"
+from ..progress import elapsed_text, interval_s
 
 
 class Heartbeat(ca.Callback):

@@ -52,6 +52,7 @@ from ..errors import AssemblyError, SingularPoseError
 from ..model import ModelFunctions, build_model
 from ..model.frontends import initial_guess
 from ..model.rotations import rotation_from_euler
+from ..progress import Progress
 from ..spec.schema import PlatformPose
 from .distance_legs import DistanceLegs
 from .homotopy import solve_distance_fk
@@ -172,34 +173,38 @@ class Analyzer:
 
     def _analyze_actuator_poses(self, p, tracked):
         a = self.problem.assembly
-        out = []
-        for k, pose in enumerate(self.problem.poses):
-            q = np.asarray(pose.q, float)
-            try:
-                if tracked is not None:
-                    conf = self.kin.solve_fk(q, p, tracked[k])
-                    out.append(PoseAnalysis(q, [conf], 0, {"method": "tracked from the optimiser's solution"}))
-                    continue
-                modes, stats = self.enumerate_modes(q, p, seed=a.seed + k)
-                if k == 0:
-                    if not modes:
-                        how = (
-                            f"among the {stats['complex']} complex solutions of the forward kinematics"
-                            if "complex" in stats
-                            else f"with {stats['starts']} starts (seed {a.seed})"
-                        )
-                        raise AssemblyError(f"no assembly mode found at q = {q.tolist()} {how}; check the dimensions")
-                    sel = self._first_selection(modes, p)
-                else:
-                    prev = out[-1].configuration
-                    conf = self.kin.continuation(q, p, prev.theta, prev.q, steps=20)
-                    sel = self._index_of(modes, conf, p)
-            except SingularPoseError as exc:  # name the pose; the user gave q here, so q names it too
-                raise SingularPoseError(
-                    f"pose {k + 1}: {exc}", condition=exc.condition, sigma_min=exc.sigma_min
-                ) from None
-            out.append(PoseAnalysis(q, modes, sel, stats))
+        out: list = []
+        what = "direct kinematics" if tracked is not None else "assembly modes"
+        with Progress(f"analysis ({what})", len(self.problem.poses), "pose") as prog:
+            for k, pose in enumerate(self.problem.poses):
+                out.append(self._actuator_pose(k, pose, p, tracked, a, out))
+                prog.step()
         return out
+
+    def _actuator_pose(self, k, pose, p, tracked, a, out) -> PoseAnalysis:
+        """Pose ``k``'s analysis, ``out`` the poses before it (continuation from the last)."""
+        q = np.asarray(pose.q, float)
+        try:
+            if tracked is not None:
+                conf = self.kin.solve_fk(q, p, tracked[k])
+                return PoseAnalysis(q, [conf], 0, {"method": "tracked from the optimiser's solution"})
+            modes, stats = self.enumerate_modes(q, p, seed=a.seed + k)
+            if k == 0:
+                if not modes:
+                    how = (
+                        f"among the {stats['complex']} complex solutions of the forward kinematics"
+                        if "complex" in stats
+                        else f"with {stats['starts']} starts (seed {a.seed})"
+                    )
+                    raise AssemblyError(f"no assembly mode found at q = {q.tolist()} {how}; check the dimensions")
+                sel = self._first_selection(modes, p)
+            else:
+                prev = out[-1].configuration
+                conf = self.kin.continuation(q, p, prev.theta, prev.q, steps=20)
+                sel = self._index_of(modes, conf, p)
+        except SingularPoseError as exc:  # name the pose; the user gave q here, so q names it too
+            raise SingularPoseError(f"pose {k + 1}: {exc}", condition=exc.condition, sigma_min=exc.sigma_min) from None
+        return PoseAnalysis(q, modes, sel, stats)
 
     def enumerate_modes(self, q, p, seed=0):
         """(modes, stats) at actuator values ``q``: every real assembly mode.
@@ -354,25 +359,14 @@ class Analyzer:
             starts = [(np.asarray(th, float), np.asarray(q, float)) for th, q in tracked]
         else:
             starts = [(initial_guess(self.problem, pose.point, rot), np.zeros(na)) for pose, rot in zip(poses, rots)]
-        # every pose in one batch; a pose it does not answer (or a singular one) goes the per-pose way
-        batch = self.kin.solve_ik_batch(
-            [pose.point for pose in poses], rots, p, [s[0] for s in starts], [s[1] for s in starts]
-        )
-        for k, pose in enumerate(poses):
-            rot = rots[k]
-            theta0, q0 = starts[k]
-            try:
-                conf = batch[k] or self.kin.solve_ik(pose.point, rot, p, theta0, q0)
-            except SingularPoseError as exc:
-                info = self._singular_info(k, pose, exc, (pose.point, rot, p, theta0, q0), reached=record)
-                if not record:
-                    raise SingularPoseError(info.message, condition=info.condition, sigma_min=info.sigma_min) from None
-                q = info.configuration.q if info.configuration is not None else np.full(na, np.nan)
-                out.append(
-                    PoseAnalysis(q, [], -1, {"method": "inverse kinematics", "target_point": pose.point}, singular=info)
-                )
-                continue
-            out.append(PoseAnalysis(conf.q, [conf], 0, {"method": "inverse kinematics", "target_point": pose.point}))
+        with Progress("analysis (inverse kinematics)", len(poses), "pose") as prog:
+            # every pose in one batch; a pose it does not answer (or a singular one) goes the per-pose way
+            batch = self.kin.solve_ik_batch(
+                [pose.point for pose in poses], rots, p, [s[0] for s in starts], [s[1] for s in starts]
+            )
+            for k, pose in enumerate(poses):
+                out.append(self._platform_pose(k, pose, p, rots[k], starts[k], batch[k], record))
+                prog.step()
         if out and all(pa.singular is not None for pa in out):
             first = out[0].singular
             raise SingularPoseError(
@@ -381,6 +375,20 @@ class Analyzer:
                 sigma_min=first.sigma_min,
             )
         return out
+
+    def _platform_pose(self, k, pose, p, rot, start, solved, record) -> PoseAnalysis:
+        """Pose ``k`` by inverse kinematics (``solved``: the batch's configuration, or None)."""
+        theta0, q0 = start
+        how = {"method": "inverse kinematics", "target_point": pose.point}
+        try:
+            conf = solved or self.kin.solve_ik(pose.point, rot, p, theta0, q0)
+        except SingularPoseError as exc:
+            info = self._singular_info(k, pose, exc, (pose.point, rot, p, theta0, q0), reached=record)
+            if not record:
+                raise SingularPoseError(info.message, condition=info.condition, sigma_min=info.sigma_min) from None
+            q = info.configuration.q if info.configuration is not None else np.full(self.model.n_actuators, np.nan)
+            return PoseAnalysis(q, [], -1, how, singular=info)
+        return PoseAnalysis(conf.q, [conf], 0, how)
 
     def _singular_info(self, k, pose, exc, ik_args, reached) -> SingularPoseInfo:
         """The named record of a singular platform pose; with ``reached``, IK is solved

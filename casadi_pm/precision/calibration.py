@@ -87,6 +87,7 @@ from ..model.geometric_errors import DH_FIELDS, error_names
 from ..model.rotations import euler_angles, rotation
 from ..numeric.evaluate import NumericFunction
 from ..numeric.kinematics import Configuration, Kinematics
+from ..progress import Progress
 from ..spec.expr import resolve_all
 from ..spec.measurements import Measurements
 from .calibration_inputs import check_magnitudes, copied_rows_warning
@@ -780,41 +781,43 @@ def calibrate(
     z = np.zeros(len(cols))
     cost = float(res_w @ res_w)
     converged, it = False, 0
-    for it in range(1, max_iter + 1):
-        ur = u[:, :rank].T @ res_w
-        if np.linalg.norm(ur) <= max(
-            ORTHOGONALITY_TOL * float(np.linalg.norm(res_w)), STD_TOL * math.sqrt(cost / (m_eq - rank)), 1e-300
-        ):
-            converged, it = True, it - 1
-            break
-        dz = -vt[:rank].T @ (ur / s[:rank])
-        if np.linalg.norm(dz) <= STEP_TOL * (1 + np.linalg.norm(z)):  # rounding level (exact data): done
-            converged, it = True, it - 1
-            break
-        lam = 1.0
-        while lam > 1e-6:
-            zc = z + lam * dz
-            ec = e.copy()
-            ec[cols] = zc * scale
-            # the weights of this iterate held fixed: the step is a Gauss-Newton step of this cost, so
-            # halving it finds a decrease (with the weights re-computed at each trial point it need not,
-            # and near the fit it did not, an outlier's weight changing more than the cost)
-            rc, rwc, jc, _ = fun(ec, weights)
-            cc = float(rwc @ rwc)
-            if cc <= cost or lam * np.linalg.norm(dz) < 1e-14 * (1 + np.linalg.norm(z)):
+    with Progress("calibration (Gauss-Newton)", max_iter, "iteration", bound=True) as prog:
+        for it in range(1, max_iter + 1):
+            ur = u[:, :rank].T @ res_w
+            if np.linalg.norm(ur) <= max(
+                ORTHOGONALITY_TOL * float(np.linalg.norm(res_w)), STD_TOL * math.sqrt(cost / (m_eq - rank)), 1e-300
+            ):
+                converged, it = True, it - 1
                 break
-            lam /= 2
-        else:
-            break
-        step = np.linalg.norm(zc - z)
-        z, e, res, res_w, jac = zc, ec, rc, rwc, jc
-        if weights is not None:  # the next outer iteration: the weights of the new iterate
-            res, res_w, jac, weights = fun(e)
-        cost = float(res_w @ res_w)
-        u, s, vt = np.linalg.svd(jac, full_matrices=False)
-        if step <= 1e-13 * (1 + np.linalg.norm(z)):
-            converged = True
-            break
+            dz = -vt[:rank].T @ (ur / s[:rank])
+            if np.linalg.norm(dz) <= STEP_TOL * (1 + np.linalg.norm(z)):  # rounding level (exact data): done
+                converged, it = True, it - 1
+                break
+            lam = 1.0
+            while lam > 1e-6:
+                zc = z + lam * dz
+                ec = e.copy()
+                ec[cols] = zc * scale
+                # the weights of this iterate held fixed: the step is a Gauss-Newton step of this cost, so
+                # halving it finds a decrease (with the weights re-computed at each trial point it need not,
+                # and near the fit it did not, an outlier's weight changing more than the cost)
+                rc, rwc, jc, _ = fun(ec, weights)
+                cc = float(rwc @ rwc)
+                if cc <= cost or lam * np.linalg.norm(dz) < 1e-14 * (1 + np.linalg.norm(z)):
+                    break
+                lam /= 2
+            else:
+                break
+            step = np.linalg.norm(zc - z)
+            z, e, res, res_w, jac = zc, ec, rc, rwc, jc
+            if weights is not None:  # the next outer iteration: the weights of the new iterate
+                res, res_w, jac, weights = fun(e)
+            cost = float(res_w @ res_w)
+            u, s, vt = np.linalg.svd(jac, full_matrices=False)
+            prog.step(cost=f"{cost:.6g}")
+            if step <= 1e-13 * (1 + np.linalg.norm(z)):
+                converged = True
+                break
     if not (np.all(np.isfinite(res_w)) and math.isfinite(cost)):  # never a "converged" fit of inf residuals
         rows = np.abs(res_w.reshape(measurements.n, -1))
         k = int(np.argmax(np.where(np.isfinite(rows), rows, np.inf).max(axis=1)))
@@ -1148,24 +1151,29 @@ def select_poses(
 
     chosen: List[int] = list(range(n)) if n == usable.size else []  # every usable pose: nothing to choose
     total = info.sum(axis=0) if chosen else np.zeros((r, r))
-    for _ in range(n - len(chosen)):
-        best = max((i for i in range(usable.size) if i not in chosen), key=lambda i: logdet(total + info[i]))
-        chosen.append(best)
-        total += info[best]
-    # exchange: swap a chosen pose for an unchosen one while it raises det (none left when every
-    # usable pose is chosen)
-    for _ in range(passes if n < usable.size else 0):
-        improved = False
-        for j in range(n):
-            current = logdet(total)
-            base = total - info[chosen[j]]
-            cand = max((i for i in range(usable.size) if i not in chosen), key=lambda i: logdet(base + info[i]))
-            if logdet(base + info[cand]) > current + 1e-12 * abs(current):
-                total = base + info[cand]
-                chosen[j] = cand
-                improved = True
-        if not improved:
-            break
+    exchanges = passes if n < usable.size else 0
+    # a step: one pose chosen, then one chosen pose offered for exchange (at most `passes` rounds of n)
+    with Progress("calibration pose selection", n - len(chosen) + exchanges * n, "step", bound=True) as prog:
+        for _ in range(n - len(chosen)):
+            best = max((i for i in range(usable.size) if i not in chosen), key=lambda i: logdet(total + info[i]))
+            chosen.append(best)
+            total += info[best]
+            prog.step()
+        # exchange: swap a chosen pose for an unchosen one while it raises det (none left when every
+        # usable pose is chosen)
+        for _ in range(exchanges):
+            improved = False
+            for j in range(n):
+                current = logdet(total)
+                base = total - info[chosen[j]]
+                cand = max((i for i in range(usable.size) if i not in chosen), key=lambda i: logdet(base + info[i]))
+                if logdet(base + info[cand]) > current + 1e-12 * abs(current):
+                    total = base + info[cand]
+                    chosen[j] = cand
+                    improved = True
+                prog.step()
+            if not improved:
+                break
     idx = tuple(int(usable[i]) for i in chosen)
     poses = problem.poses
     return PoseSelection(

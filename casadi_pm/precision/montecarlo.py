@@ -32,6 +32,9 @@ from ..numeric.kinematics import Kinematics
 from .budget import ErrorBudget, PoseBudget
 
 RESIDUAL_TOL = 1e-10  # a batched Newton solution with a larger closure residual is solved again, alone
+# samples per batched call: the progress a chunk (about 0.2 s on the workspace hexapod); the samples
+# are independent, so the chunks give the figures of one call (at most two sizes of mapped Function)
+CHUNK = 5000
 
 
 def rotation_vector(r) -> np.ndarray:
@@ -126,8 +129,9 @@ class MonteCarlo:
         dp = point.T - np.asarray(point0, float)[None, :]
         return np.hstack([dp, rotation_vector(rots @ np.asarray(rot0, float).T)])
 
-    def run(self, conf, design, samples, seed, pose=0, budget=None) -> MonteCarloResult:
-        """``samples`` seeded perturbed machines at the nominal configuration ``conf``."""
+    def run(self, conf, design, samples, seed, pose=0, budget=None, progress=None) -> MonteCarloResult:
+        """``samples`` seeded perturbed machines at the nominal configuration ``conf``, solved
+        :data:`CHUNK` at a time (each chunk a step of ``progress``, a :class:`~casadi_pm.progress.Progress`)."""
         b = self.budget
         pb = budget or b.at(conf.theta, conf.q, design)
         rng = np.random.default_rng(seed)
@@ -140,8 +144,14 @@ class MonteCarlo:
         p_ext = np.vstack([np.tile(np.asarray(design, float)[:, None], (1, samples)), e.T])
         q = np.asarray(conf.q, float)[:, None] + dq.T
         point0, rot0 = self.kin.pose(conf.theta, conf.q, b.p_ext(design))[:2]
-        theta, ok = self.solve(conf.theta, q, p_ext)
-        err = self.errors(theta, q, p_ext, point0, rot0)[ok]
+        err, ok = np.zeros((samples, 6)), np.zeros(samples, bool)
+        for lo in range(0, samples, CHUNK):
+            part = slice(lo, min(lo + CHUNK, samples))
+            theta, ok[part] = self.solve(conf.theta, q[:, part], p_ext[:, part])
+            err[part] = self.errors(theta, q[:, part], p_ext[:, part], point0, rot0)
+            if progress is not None:
+                progress.step(part.stop - part.start)
+        err = err[ok]
         linear = (e @ pb.dX_de.T + dq @ pb.dX_dq.T)[ok]
         vertex = np.zeros(6)
         for i in range(6):

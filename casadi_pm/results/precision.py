@@ -10,6 +10,7 @@ import numpy as np
 from ..precision.budget import POSITION, ErrorBudget
 from ..precision.montecarlo import MonteCarlo
 from ..precision.sensitivity import OUT_ROWS
+from ..progress import Progress
 from ..spec.tolerances import classes_of
 from . import types as T
 
@@ -60,26 +61,28 @@ def precision_report(problem, budget, mc, kin, poses, design):
             chosen = list(range(len(regular)))
         else:
             chosen = [i for i, (k, _) in enumerate(regular) if k in settings.poses]
-        for i in chosen:
-            k, conf = regular[i]
-            r = mc.run(conf, design, settings.samples, settings.seed, pose=k, budget=budgets[i])
-            mc_records.append(
-                T.PrecisionMonteCarlo(
-                    pose=k + 1,
-                    samples=r.samples,
-                    seed=r.seed,
-                    failed=r.failed,
-                    std=_axes(r.std),
-                    linear_sigma=_axes(r.budget.sigma),
-                    std_rel_error=_axes(r.std_rel_error),
-                    nonlinearity=_axes(r.nonlinearity),
-                    mean=_axes(r.mean),
-                    max_abs=_axes(r.max_abs),
-                    worst_case=_axes(r.budget.worst),
-                    vertex_error=_axes(r.vertex_error),
-                    vertex_rel_error=_axes(r.vertex_rel_error),
+        with Progress("Monte Carlo", len(chosen) * settings.samples, "sample") as prog:
+            for i in chosen:
+                k, conf = regular[i]
+                prog.note(pose=k + 1)
+                r = mc.run(conf, design, settings.samples, settings.seed, k, budgets[i], prog)
+                mc_records.append(
+                    T.PrecisionMonteCarlo(
+                        pose=k + 1,
+                        samples=r.samples,
+                        seed=r.seed,
+                        failed=r.failed,
+                        std=_axes(r.std),
+                        linear_sigma=_axes(r.budget.sigma),
+                        std_rel_error=_axes(r.std_rel_error),
+                        nonlinearity=_axes(r.nonlinearity),
+                        mean=_axes(r.mean),
+                        max_abs=_axes(r.max_abs),
+                        worst_case=_axes(r.budget.worst),
+                        vertex_error=_axes(r.vertex_error),
+                        vertex_rel_error=_axes(r.vertex_rel_error),
+                    )
                 )
-            )
     return T.Precision(
         distribution=budget.tolerances.distribution,
         actuator_resolution=budget.resolution,

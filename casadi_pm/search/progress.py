@@ -7,8 +7,8 @@ so far) and how many starts are planned.  The estimate left is the mean wall tim
 finished tasks times the tasks not finished, over the workers.  With a ``say`` callable
 (the command line without ``--quiet``) a line follows every finished task; without one
 (``--quiet``, a script) the line goes to stderr as a notice at most once per interval
-(60 s, ``CASADI_PM_PROGRESS_INTERVAL`` seconds if set, as the IPOPT heartbeat's), also
-while no task finishes."""
+(60 s, ``CASADI_PM_PROGRESS_INTERVAL`` seconds if set: :func:`casadi_pm.progress.interval_s`,
+as the IPOPT heartbeat's and every long loop's), also while no task finishes."""
 
 from __future__ import annotations
 
@@ -16,8 +16,8 @@ import math
 import time
 from typing import Callable, Optional
 
-from ..design.heartbeat import elapsed_text, interval_s
 from ..notices import notice
+from ..progress import elapsed_text, interval_s, rough_text
 
 
 class Progress:
@@ -77,15 +77,5 @@ class Progress:
         left = self.known - self.done
         if self.done and left > 0:
             est = self.task_s / self.done * math.ceil(left / self.workers)
-            parts.append(("" if all_planned else "at least ") + f"~{_rough(est)} left")
+            parts.append(("" if all_planned else "at least ") + f"~{rough_text(est)} left")
         return ", ".join(parts)
-
-
-def _rough(seconds: float) -> str:
-    """An estimate's words: ``40 s``, ``3 min``, ``1 h 20 min``."""
-    if seconds < 60:
-        return f"{max(1, round(seconds / 5) * 5):.0f} s"
-    minutes = round(seconds / 60)
-    if minutes < 60:
-        return f"{minutes} min"
-    return f"{minutes // 60} h {minutes % 60:02d} min"
