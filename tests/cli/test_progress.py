@@ -34,11 +34,15 @@ def test_quiet_run_prints_a_heartbeat_per_interval(tmp_path):
     # interval 0: one line per IPOPT iteration callback, iteration 0 (the start) included
     assert [int(b) for b in beats] == list(range(result["solver"]["iterations"] + 1))
     assert "objective (epigraph t)" in run.stderr and "max constraint violation" in run.stderr
+    # the analyses before and after the solve: a line per pose (casadi_pm/progress.py), one pose here
+    assert "casadi_pm: analysis (assembly modes): 1 of 1 poses, " in run.stderr
+    assert "casadi_pm: analysis (direct kinematics): 1 of 1 poses, " in run.stderr  # the final design, tracked
 
 
 def test_short_quiet_run_is_quiet_and_verbose_run_says_what_it_solves(tmp_path):
     run, _ = _run(tmp_path, "--quiet")
     assert "IPOPT iteration" not in run.stderr  # 60 s by default: the paper solves in about a second
+    assert "casadi_pm: analysis" not in run.stderr  # nor a progress line of its analyses
     run, result = _run(tmp_path)
     line = "casadi_pm: paper_example: solving the design NLP with IPOPT:"
     assert line in run.stderr and "1 pose(s)" in run.stderr
