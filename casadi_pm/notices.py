@@ -7,9 +7,13 @@ so it stands apart from IPOPT's own output.
 
 from __future__ import annotations
 
+import contextlib
 import sys
+from typing import Callable, ContextManager
 
-from .progress import paused
+# set by casadi_pm.progress when imported: clears the progress bars on the screen for the
+# lines written inside it and redraws them after (no bar can exist before that import)
+paused: Callable[[], ContextManager] = contextlib.nullcontext
 
 
 def notice(*lines: str) -> None:

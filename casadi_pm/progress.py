@@ -31,11 +31,15 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import math
+import multiprocessing
 import os
 import sys
 import threading
 import time
 from typing import Any, Dict, Iterator, Optional
+
+import casadi_pm.notices as notices  # (as a module: its `paused` hook is set below)
 
 INTERVAL_S = 60.0  # a line at most this often (and at least this often while work runs) off a terminal
 BAR_DELAY_S = 3.0  # a bar only for work that has run this long
@@ -112,7 +116,15 @@ def _bar_class():
     return Bar
 
 
+notices.paused = paused  # a notice clears the bars and redraws them
+
+
 def _stderr_is_terminal() -> bool:
+    """stderr is a terminal of this process's own: not a worker process started by another
+    (a Dask worker of a search shares its parent's terminal, where the search writes its
+    lines; its progress goes as lines)."""
+    if multiprocessing.parent_process() is not None:
+        return False
     try:
         return sys.stderr is not None and sys.stderr.isatty()
     except (AttributeError, ValueError, OSError):  # replaced or closed stderr
@@ -153,7 +165,8 @@ class Progress:
             self._watch.join(timeout=5)
         with self._lock:
             if self._bar is not None:
-                self._close_bar()
+                with contextlib.suppress(OSError, ValueError):  # a closed stderr: nothing to clear
+                    self._close_bar()
 
     def step(self, n: int = 1, **info) -> None:
         """``n`` more steps done; ``info``: words to show with the count (name: value)."""
@@ -179,8 +192,13 @@ class Progress:
             return
         if self.bar_mode:
             with self._lock:
-                if not self._stop.is_set():
+                if self._stop.is_set():
+                    return
+                try:
                     self._draw_bar()
+                except (OSError, ValueError):  # a closed or full stderr must not stop the work
+                    self.bar_mode = False
+                    self.delay = self.last = math.inf  # nor turn into lines on it
             return
         with self._lock:
             if now - self.last < self.interval:
@@ -188,9 +206,7 @@ class Progress:
             self.last = now
             self.lines += 1
             text = self.line(now)
-        from .notices import notice
-
-        notice(text)
+        notices.notice(text)
 
     def line(self, now: Optional[float] = None) -> str:
         """``Monte Carlo: 4,000 of 10,000 samples, 1 min 05 s elapsed, ~1 min left``."""
@@ -234,8 +250,7 @@ class Progress:
 
     def _close_bar(self) -> None:
         global _bars
-        assert self._bar is not None
-        self._bar.close()
-        self._bar = None
+        bar, self._bar = self._bar, None
         with _bars_lock:
             _bars -= 1
+        bar.close()

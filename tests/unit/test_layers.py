@@ -13,6 +13,7 @@ RANK = {
     "errors": 0,
     "atomic": 0,
     "notices": 0,  # lines on stderr: any layer may speak
+    "progress": 0,  # progress of long loops (a bar or lines on stderr): any layer may show it
     "startup": 0,  # the CLI's signal handling: standard library only
     "data": 0,
     "spec": 1,

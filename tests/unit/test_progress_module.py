@@ -130,3 +130,20 @@ def test_monte_carlo_chunks_give_the_figures_of_one_call(monkeypatch):
     assert whole.samples == parts.samples == 60
     np.testing.assert_array_equal(parts.errors, whole.errors)
     np.testing.assert_array_equal(parts.linear, whole.linear)
+
+
+def test_a_broken_terminal_does_not_stop_the_work(monkeypatch):
+    class Full(io.StringIO):
+        def isatty(self):
+            return True
+
+        def write(self, text):
+            raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(progress, "_stderr_is_terminal", lambda: True)
+    monkeypatch.setattr("sys.stderr", Full())
+    monkeypatch.setenv("CASADI_PM_PROGRESS_INTERVAL", "0")
+    with progress.Progress("analysis (inverse kinematics)", 3, "pose") as prog:
+        for _ in range(3):
+            prog.step()
+    assert prog.n == 3 and not prog.bar_mode and progress._bars == 0
