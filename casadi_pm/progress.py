@@ -236,8 +236,11 @@ class Progress:
                 mininterval=0.2,
                 smoothing=0.3,
                 postfix=postfix or None,
+                delay=math.inf,  # drawn below, once its clock is set
             )
             self._bar.start_t -= time.monotonic() - self.t0  # elapsed (and the first rate) from the work's start
+            self._bar.delay = 0
+            self._bar.refresh()
             with _bars_lock:
                 _bars += 1
             return
