@@ -238,11 +238,11 @@ class Progress:
                 postfix=postfix or None,
                 delay=math.inf,  # drawn below, once its clock is set
             )
+            with _bars_lock:
+                _bars += 1
             self._bar.start_t -= time.monotonic() - self.t0  # elapsed (and the first rate) from the work's start
             self._bar.delay = 0
             self._bar.refresh()
-            with _bars_lock:
-                _bars += 1
             return
         if postfix:
             self._bar.set_postfix_str(postfix, refresh=False)
