@@ -44,6 +44,7 @@ import casadi_pm.notices as notices  # (as a module: its `paused` hook is set be
 INTERVAL_S = 60.0  # a line at most this often (and at least this often while work runs) off a terminal
 BAR_DELAY_S = 3.0  # a bar only for work that has run this long
 BAR_REDRAW_S = 1.0  # a shown bar redrawn at least this often, also while one step lasts
+WATCH_MIN_S = 0.05  # the watch wakes at most this often (a tiny test interval must not spin a core)
 
 _quiet = False
 _bars = 0  # bars on the screen now (a notice clears them first)
@@ -154,6 +155,7 @@ class Progress:
     def __enter__(self) -> Progress:
         period = min(BAR_REDRAW_S, self.interval / 4) if self.bar_mode else self.interval / 4
         if period > 0:  # interval 0: a line per step, nothing to watch
+            period = max(period, WATCH_MIN_S)
             self._watch = threading.Thread(target=self._watching, args=(period,), name="casadi_pm-progress")
             self._watch.daemon = True
             self._watch.start()
