@@ -28,6 +28,7 @@ from .atomic import special_kind, write_atomic
 from .errors import OutputError, ProblemError
 from .notices import notice
 from .numeric.analysis import Analyzer
+from .progress import quiet as progress_quiet
 from .results import build
 from .results.io import write_json
 from .results.outputs import check_ownership, check_target, output_set
@@ -187,7 +188,7 @@ def _optimized(problem, outdir, quiet, max_iter, plots, export_dir, force) -> tu
             before_solve += reach.lines()
         before_solve += check_cones_reachable(problem)  # a warning only: the solve runs all the same
         notice(*(f"warning: {line}" for line in before_solve))
-    with _figure_pool(outdir, plots) as pool:
+    with _figure_pool(outdir, plots) as pool, progress_quiet(quiet):  # quiet: progress as lines, no bar
         t0 = time.perf_counter()
         analyzer = Analyzer(problem)
         initial = analyzer.analyze_design(np.asarray(problem.design_initial, float))
@@ -388,18 +389,19 @@ def search(
     problem = _problem(problem)
     if outdir is not None:
         check_outdir(outdir, problem, force=force, plots=plots, search=True)
-    result = _search(
-        problem,
-        starts=starts,
-        seed=seed,
-        modes_per_start=modes_per_start,
-        workers=workers,
-        scheduler=scheduler,
-        quiet=quiet,
-        max_iter=_int_option(max_iter, "max_iter"),
-        progress=progress,
-        way_in=way_in,
-    )
+    with progress_quiet():  # the search's progress is its task lines: no bar inside a task
+        result = _search(
+            problem,
+            starts=starts,
+            seed=seed,
+            modes_per_start=modes_per_start,
+            workers=workers,
+            scheduler=scheduler,
+            quiet=quiet,
+            max_iter=_int_option(max_iter, "max_iter"),
+            progress=progress,
+            way_in=way_in,
+        )
     if problem.workspace_box is not None and result.design.final is not None:
         # the tasks solved on the box's start poses (centre and corners); the box exchange
         # (design/box_exchange.py) goes on from the best of them over the whole box
