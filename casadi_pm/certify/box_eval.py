@@ -1,0 +1,250 @@
+"""What one batch of pose boxes proves about a design: the work of each branch-and-bound step.
+
+For every box ``X = [lo, hi]`` of poses (and its midpoint ``m``) this encloses, by interval
+arithmetic (certify/interval_graph.py, certify/interval_linalg.py):
+
+- the actuator values ``q(X)``, the matrix ``A(X) = dq/dx`` and the joint-cone rows ``g(X)``,
+  each as the intersection of the natural extension and the centred (mean-value) form
+  ``f(m) + [f'](X) (X - m)``;
+- the inverse ``J = A^-1`` over the box, which proves ``A`` regular on all of it
+  (``||I - C A||_inf < 1``, ``C = mid(A)^-1``);
+- the objective entries ``e = W J`` (``W`` the objective's linear map: selected rows of J
+  scaled by the characteristic length, or ``-w^T`` for driving forces), as the intersection of
+  ``W [J](X)`` and the mean-value form ``W J(m) + sum_i W [dJ/dx_i](X) (x_i - m_i)`` with
+  ``dJ/dx_i = -J (dA/dx_i) J``; so the box's upper bound of ``max |e|`` tends to the true
+  maximum with the square of the box width, not the width.
+
+At the midpoint, point enclosures (degenerate boxes) give rigorous verdicts: a stroke or cone
+row certainly violated there, the value ``min |e|`` certainly reached there (a lower bound of
+the maximum), and the sign of ``det A`` where ``A(m)`` is proved regular (``det(C A) > 0`` when
+``||I - C A|| < 1``, so ``sign det A = sign det C``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..spec.schema import OUTPUT_ROWS
+from . import interval_linalg as il
+from .interval_graph import IntervalGraph
+
+
+def objective_map(problem) -> np.ndarray:
+    """``W`` with ``entries = (W J).ravel()`` (rows of W J, then actuators), as in design/objectives.py."""
+    objective = problem.objective
+    if objective.kind == "force":
+        w = np.concatenate([np.asarray(problem.load.force, float), np.asarray(problem.load.moment, float)])
+        return -w[None, :]
+    if objective.kind != "precision":
+        raise ValueError(f"objective.kind: {objective.kind} has no closed-form entries over a box (precision, force)")
+    rows = [OUTPUT_ROWS.index(r) for r in objective.rows]
+    w = np.zeros((len(rows), 6))
+    for i, r in enumerate(rows):
+        w[i, r] = 1.0 if r < 3 else objective.characteristic_length
+    return w
+
+
+@dataclass
+class BoxVerdicts:
+    """Per box of a batch (arrays of length n, or (n, 6) for poses)."""
+
+    mid: np.ndarray  # midpoint poses
+    regular: np.ndarray  # A proved regular on the whole box
+    bound: np.ndarray  # upper bound of max |e| over the box (inf where not regular)
+    smear: np.ndarray  # (n, 6): how much each pose coordinate widens the worst entry's bound
+    reached: np.ndarray  # a value of max |e| certainly reached in the box (-inf: unknown)
+    reached_pose: np.ndarray  # (n, 6): where
+    mid_sign: np.ndarray  # sign of det A at the midpoint (0: not proved)
+    strokes_hold: np.ndarray  # every q within its stroke on the whole box
+    strokes_fail_mid: np.ndarray  # some q certainly outside its stroke at the midpoint
+    stroke_smear: np.ndarray
+    cones_hold: np.ndarray
+    cones_fail_mid: np.ndarray
+    cone_smear: np.ndarray
+
+
+class BoxEvaluator:
+    """The interval maps of one design (``p``) of a hexapod problem, built once."""
+
+    def __init__(self, pose_map, design, length: float = 1.0):
+        """``length``: the problem's characteristic length (e.g. the mean leg length). The
+        inverse is enclosed in the norm weighted by ``d = (1, 1, 1, 1/L, 1/L, 1/L)``, the
+        magnitudes of J's rows (interval_linalg.inverse), so that its tests do not depend on
+        the length unit: in metres the angle rows of J are 1000 times those in millimetres,
+        and the plain infinity norm proved regularity in metres and not in millimetres
+        (measured on h811: 2773 boxes in m, undecided after 20000 in mm), and in metres made
+        the position rows' radii those of the angle rows (20000 boxes, bound 3.2 for 1.25)."""
+        problem = pose_map.problem
+        if pose_map.n_act != 6:
+            raise ValueError(f"mechanism.legs: certifying a box needs 6 actuators (A square), got {pose_map.n_act}")
+        if not (np.isfinite(length) and length > 0):
+            raise ValueError(f"certify: the characteristic length must be positive, got {length}")
+        self.problem = problem
+        self.weights = np.array([1.0, 1.0, 1.0, 1 / length, 1 / length, 1 / length])
+        self.w = objective_map(problem)
+        p, x = pose_map.p, pose_map.x
+        q = pose_map.actuators(p, x)
+        a = pose_map.inverse_jacobian(p, x)
+        g = pose_map.cones(p, x)
+        self.n_cones = g.numel()
+        values = ca.Function("certify_values", [p, x], [q, a, g], ["p", "x"], ["q", "A", "g"])
+        slopes = ca.Function(
+            "certify_slopes", [p, x], [ca.jacobian(ca.vec(a), x), ca.jacobian(g, x)], ["p", "x"], ["dA", "dg"]
+        )
+        design = np.asarray(design, float)
+        self.values = IntervalGraph(values, design)
+        self.slopes = IntervalGraph(slopes, design)
+        stroke = problem.constraints.stroke
+        self.stroke = None if not stroke else np.asarray(stroke, float)
+
+    def evaluate(self, lo, hi) -> BoxVerdicts:
+        lo, hi = np.atleast_2d(lo), np.atleast_2d(hi)
+        n = lo.shape[0]
+        mid = np.clip(0.5 * lo + 0.5 * hi, lo, hi)
+        rad = il.round_up(np.maximum(mid - lo, hi - mid), 1)  # |x - m| <= rad on the box
+        (q_lo, q_hi), (a_lo, a_hi), (g_lo, g_hi) = self.values.eval(np.vstack([lo, mid]), np.vstack([hi, mid]))
+        (da_lo, da_hi), (dg_lo, dg_hi) = self.slopes.eval(lo, hi)
+        da_lo = da_lo.reshape(n, 6, 6, 6).transpose(0, 3, 2, 1)  # (box, x_k, row, col) from vec(A) column-major
+        da_hi = da_hi.reshape(n, 6, 6, 6).transpose(0, 3, 2, 1)
+        da_m, da_r = il.from_bounds(da_lo, da_hi)
+        da_mag = il.mag(da_m, da_r)
+
+        # A over the box: natural ∩ centred
+        a_c = _centred(a_lo[n:], a_hi[n:], da_mag.transpose(0, 2, 3, 1), rad[:, None, None, :])
+        a_box = _intersect((a_lo[:n], a_hi[:n]), a_c)
+        a_m, a_r = il.from_bounds(*a_box)
+        regular, _, _, j_m, j_r = il.inverse(a_m, a_r, self.weights)
+        pm_m, pm_r = il.from_bounds(a_lo[n:], a_hi[n:])
+        regular_mid, _, c_mid, jm_m, jm_r = il.inverse(pm_m, pm_r, self.weights)
+        sign = np.where(regular_mid, np.linalg.slogdet(c_mid)[0], 0.0)
+
+        bound, smear, reached, reached_pose = self._entries(
+            lo, hi, mid, rad, regular, (j_m, j_r), (jm_m, jm_r), (da_m, da_r)
+        )
+        bound = np.where(regular_mid, bound, np.inf)
+
+        verdicts = BoxVerdicts(
+            mid=mid,
+            regular=regular,
+            bound=bound,
+            smear=smear,
+            reached=reached,
+            reached_pose=reached_pose,
+            mid_sign=sign,
+            strokes_hold=np.ones(n, bool),
+            strokes_fail_mid=np.zeros(n, bool),
+            stroke_smear=np.zeros((n, 6)),
+            cones_hold=np.ones(n, bool),
+            cones_fail_mid=np.zeros(n, bool),
+            cone_smear=np.zeros((n, 6)),
+        )
+        a_mag = il.mag(a_m, a_r)
+        if self.stroke is not None:
+            s_lo, s_hi = self.stroke[:, 0], self.stroke[:, 1]
+            q_box = _intersect((q_lo[:n], q_hi[:n]), _centred(q_lo[n:], q_hi[n:], a_mag, rad[:, None, :]))
+            verdicts.strokes_hold = np.all((q_box[0] >= s_lo) & (q_box[1] <= s_hi), axis=1)
+            verdicts.strokes_fail_mid = np.any((q_lo[n:] > s_hi) | (q_hi[n:] < s_lo), axis=1)
+            slack = np.minimum(q_box[0] - s_lo, s_hi - q_box[1]) / (s_hi - s_lo)
+            verdicts.stroke_smear = _row_smear(a_mag, rad, slack)
+        if self.n_cones:
+            dg_m, dg_r = il.from_bounds(dg_lo, dg_hi)
+            dg_mag = il.mag(dg_m, dg_r)
+            g_box = _intersect((g_lo[:n], g_hi[:n]), _centred(g_lo[n:], g_hi[n:], dg_mag, rad[:, None, :]))
+            verdicts.cones_hold = np.all(g_box[0] >= 0, axis=1)
+            verdicts.cones_fail_mid = np.any(g_hi[n:] < 0, axis=1)
+            verdicts.cone_smear = _row_smear(dg_mag, rad, g_box[0])
+        return verdicts
+
+    def _entries(self, lo, hi, mid, rad, regular, j, j_mid, da):
+        """Upper bounds of max |e| over the boxes, the smear of the worst entry, and values
+        certainly reached (with their poses)."""
+        n, w = lo.shape[0], self.w
+        nat_m, nat_r = il.point_matmul(w, *j)  # (n, nw, 6)
+        ub_nat = il.mag(nat_m, nat_r).reshape(n, -1)
+        # de/dx_k = -W J (dA/dx_k) J over the box
+        jb_m, jb_r = j[0][:, None], j[1][:, None]
+        p_m, p_r = il.matmul(da[0], da[1], jb_m, jb_r)
+        g_m, g_r = il.matmul(jb_m, jb_r, p_m, p_r)
+        de_m, de_r = il.point_matmul(w, -g_m, g_r)
+        de_m, de_r = de_m.reshape(n, 6, -1), de_r.reshape(n, 6, -1)  # (box, x_k, entry)
+        contrib = il.mag(de_m, de_r) * rad[:, :, None]
+        spread = il.round_up(contrib.sum(axis=1), 6)
+        e_m, e_r = (v.reshape(n, -1) for v in il.point_matmul(w, *j_mid))
+        ub_mv = il.round_up(np.abs(e_m) + e_r + spread, 3)
+        ub = np.minimum(ub_nat, ub_mv)
+        ub = np.where(regular[:, None] & np.isfinite(ub), ub, np.inf)
+        rows = np.arange(n)
+        worst = np.argmax(ub, axis=1)
+        # the worst entry again, in Baumann's optimal centred form: centred at the corner-most
+        # point the derivative signs allow, so a coordinate in which the entry is monotone adds
+        # nothing and a box where it is monotone in all of them gets its exact corner value
+        d_lo, d_hi = il.bounds(de_m[rows, :, worst], de_r[rows, :, worst])
+        c_up, t_up = _baumann(lo, hi, d_lo, d_hi)
+        c_dn, t_dn = _baumann(lo, hi, -d_hi, -d_lo)
+        (ec_m, ec_r), regular_c = self.point_entries(np.vstack([c_up, c_dn]))
+        upper = il.round_up(ec_m[:n][rows, worst] + ec_r[:n][rows, worst] + t_up, 3)
+        lower = il.round_up(-ec_m[n:][rows, worst] + ec_r[n:][rows, worst] + t_dn, 3)  # of -e
+        corner = np.where(regular & regular_c[:n] & regular_c[n:], np.maximum(upper, lower), np.inf)
+        ub[rows, worst] = np.minimum(ub[rows, worst], np.where(np.isnan(corner), np.inf, corner))
+        worst = np.argmax(ub, axis=1)
+        bound = ub[rows, worst]
+        smear = np.where(np.isfinite(contrib[rows, :, worst]), contrib[rows, :, worst], 0.0)
+        # values reached: min |e| over the point enclosures at the midpoint and the two corners
+        candidates = np.stack(
+            [
+                np.max(np.abs(e_m) - e_r, axis=1),
+                np.max(np.abs(ec_m[:n]) - ec_r[:n], axis=1),
+                np.max(np.abs(ec_m[n:]) - ec_r[n:], axis=1),
+            ],
+            axis=1,
+        )
+        candidates = np.where(np.isfinite(candidates), candidates, -np.inf)
+        best = np.argmax(candidates, axis=1)
+        reached = candidates[rows, best]
+        reached_pose = np.stack([mid, c_up, c_dn], axis=1)[rows, best]
+        return bound, smear, reached, reached_pose
+
+    def point_entries(self, x):
+        """Enclosures ``(e_m, e_r)`` (n, entries) of the entries at poses ``x`` (n, 6), and
+        where A is proved regular there."""
+        (_, (a_lo, a_hi), _) = self.values.eval(x, x)
+        a_m, a_r = il.from_bounds(a_lo, a_hi)
+        regular, _, _, jm, jr = il.inverse(a_m, a_r, self.weights)
+        e_m, e_r = il.point_matmul(self.w, jm, jr)
+        n = x.shape[0]
+        return (e_m.reshape(n, -1), e_r.reshape(n, -1)), regular
+
+
+def _baumann(lo, hi, d_lo, d_hi):
+    """The centre ``c`` and the spread ``t`` with ``f(x) <= f(c) + t`` on the box for a
+    function whose derivatives lie in ``[d_lo, d_hi]`` (Baumann 1988, optimal for the upper
+    bound): per coordinate ``t_i = max(d_hi+ (hi - c), d_lo- (c - lo))``, zero at the end
+    where f is largest when f is monotone."""
+    up = np.maximum(d_hi, 0.0)
+    down = np.maximum(-d_lo, 0.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        c = (up * hi + down * lo) / (up + down)
+    c = np.where(np.isfinite(c), np.clip(c, lo, hi), 0.5 * lo + 0.5 * hi)
+    c = np.where(down == 0, hi, np.where(up == 0, lo, c))
+    t = np.maximum(up * il.round_out(hi - c, hi - c)[1], down * il.round_out(c - lo, c - lo)[1])
+    return c, il.round_up(t.sum(axis=1), 12)
+
+
+def _centred(f_lo, f_hi, d_mag, rad):
+    """``[f(m)] ± sum_k |f'_k| rad_k`` (the last axis of ``d_mag`` and ``rad`` is the pose coordinate)."""
+    spread = il.round_up((d_mag * rad).sum(axis=-1), 6)
+    return il.round_out(f_lo - spread, f_hi + spread)
+
+
+def _intersect(a, b):
+    return np.maximum(a[0], b[0]), np.minimum(a[1], b[1])
+
+
+def _row_smear(d_mag, rad, slack):
+    """Smear of the row with the least slack: which coordinate to bisect to decide it."""
+    rows = np.argmin(np.where(np.isnan(slack), -np.inf, slack), axis=1)
+    sm = d_mag[np.arange(d_mag.shape[0]), rows] * rad
+    return np.where(np.isfinite(sm), sm, 0.0)

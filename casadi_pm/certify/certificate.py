@@ -1,0 +1,271 @@
+"""A certificate over a box of poses for one design: branch and bound on interval enclosures.
+
+:func:`certify_box` proves, over the whole continuous box ``lo <= x <= hi`` of platform poses
+``x = (X, Y, Z, phi, psi, theta)``, for the design ``p``:
+
+- ``objective``: ``max |e(x)| <= target (1 + rtol)`` for the objective entries ``e`` of
+  ``J = A^-1`` (the reported ``bound`` is a rigorous upper bound of the maximum over the box);
+  without a target, the target is the largest value certainly reached at a box midpoint, so the
+  bound is proved within ``rtol`` of the true maximum;
+- ``strokes``: every actuator value within its stroke; ``joint_cones``: every cone row >= 0;
+- ``regularity``: ``A = dq/dx`` nonsingular everywhere.
+
+Boxes are kept in a priority queue, worst upper bound first; each batch is enclosed at once
+(certify/box_eval.py) and a box whose properties are all decided is dropped, the others are
+bisected along the coordinate that widens the deciding enclosure most (its smear
+``|df/dx_i| rad_i``, unit-free), or the widest coordinate with angles scaled by the mean leg
+length. A property violated at a midpoint (rigorously: the midpoint's enclosure lies outside)
+is disproved with that pose; regularity is disproved by two midpoints whose ``det A`` signs
+differ (``det A`` is continuous, so it vanishes on the segment between them, which the box
+contains). What the budget (boxes, seconds) leaves open is reported: the undecided boxes with
+their location and size, never dropped.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Optional
+
+import numpy as np
+
+from ..design.pose_map import PoseMap
+from .box_eval import BoxEvaluator
+from .verdicts import Certificate, cone_violation, locate_sign_change, stroke_violation
+
+OBJECTIVE, REGULARITY, STROKES, CONES = 1, 2, 4, 8
+NAMES = {OBJECTIVE: "objective", REGULARITY: "regularity", STROKES: "strokes", CONES: "joint_cones"}
+MIN_SCALED_WIDTH = 1e-9  # relative to the characteristic length: a box this small is not bisected
+BATCH = 64  # boxes per interval evaluation (measured: fastest per box on this graph size)
+
+
+@dataclass
+class _Search:
+    """The state of one certification run."""
+
+    lo: np.ndarray
+    hi: np.ndarray
+    target: Optional[float]
+    rtol: float
+    scale: np.ndarray  # per coordinate: length per unit (angles times the mean leg length)
+    heap: list = field(default_factory=list)
+    counter: itertools.count = field(default_factory=itertools.count)
+    boxes: int = 0
+    reached: float = -np.inf  # max |e| certainly reached somewhere
+    reached_pose: Optional[np.ndarray] = None
+    decided_bound: float = 0.0  # max of the bounds of the boxes dropped as decided
+    disproved: dict = field(default_factory=dict)  # property -> counterexample
+    sign: int = 0
+    sign_pose: Optional[np.ndarray] = None
+    undecided: list = field(default_factory=list)  # (bound, lo, hi, pending) of boxes too small to bisect
+
+    def threshold(self) -> float:
+        """A box whose bound is at most this is decided for the objective: the target's
+        tolerance, or (no target, or the target disproved) the tolerance of the largest value
+        reached, so that the bound is then refined to within rtol of the true maximum."""
+        if self.target is not None and self.reached <= self.target * (1 + self.rtol):
+            return self.target * (1 + self.rtol)
+        return self.reached * (1 + self.rtol) if np.isfinite(self.reached) else -np.inf
+
+    def push(self, key, lo, hi, pending):
+        heapq.heappush(self.heap, (-key, next(self.counter), lo, hi, pending))
+
+    def live(self, pending: int) -> int:
+        """The pending properties not already disproved (nothing more to learn about those)."""
+        for bit, name in NAMES.items():
+            if name in self.disproved:
+                pending &= ~bit
+        if "regularity" in self.disproved:
+            pending &= ~OBJECTIVE
+        return pending
+
+
+def certify_box(
+    problem,
+    design,
+    lo,
+    hi,
+    *,
+    target: Optional[float] = None,
+    rtol: float = 1e-3,
+    max_boxes: int = 20000,
+    max_seconds: float = 60.0,
+    progress: Optional[Callable[[dict], None]] = None,
+) -> Certificate:
+    """Certify ``design`` over the pose box ``[lo, hi]`` (see the module doc); never raises
+    for an unproved property: what is not proved is reported as disproved or undecided."""
+    lo, hi = np.asarray(lo, float).ravel(), np.asarray(hi, float).ravel()
+    if lo.shape != (6,) or hi.shape != (6,) or not np.all(lo <= hi) or not np.all(np.isfinite(lo + hi)):
+        raise ValueError(f"certify: the box needs finite lo <= hi with 6 coordinates each, got lo={lo}, hi={hi}")
+    if not rtol >= 0:
+        raise ValueError(f"certify: rtol must be >= 0, got {rtol}")
+    if target is not None and not (np.isfinite(target) and target > 0):
+        raise ValueError(f"certify: target must be a positive number, got {target}")
+    start = time.perf_counter()
+    maps = PoseMap(problem)
+    design = np.asarray(design, float)
+    centre = 0.5 * (lo + hi)
+    b, c = (np.asarray(v) for v in maps.joints(design, centre))
+    leg = float(np.mean(np.linalg.norm(c - b, axis=0)))
+    evaluator = BoxEvaluator(maps, design, leg)
+    properties = OBJECTIVE | REGULARITY
+    if evaluator.stroke is not None:
+        properties |= STROKES
+    if evaluator.n_cones:
+        properties |= CONES
+    search = _Search(lo, hi, target, rtol, np.array([1.0, 1.0, 1.0, leg, leg, leg]))
+    search.push(np.inf, lo, hi, properties)
+    exhausted = False
+    last_report = start
+    while search.heap:
+        if search.boxes >= max_boxes or time.perf_counter() - start >= max_seconds:
+            exhausted = True
+            break
+        batch = _pop_batch(search, min(BATCH, max_boxes - search.boxes))
+        if not batch:
+            continue
+        verdicts = evaluator.evaluate(np.array([b[1] for b in batch]), np.array([b[2] for b in batch]))
+        search.boxes += len(batch)
+        _learn(search, maps, design, batch, verdicts)
+        _split(search, batch, verdicts)
+        now = time.perf_counter()
+        if progress is not None and now - last_report >= 1.0:
+            last_report = now
+            progress(_progress(search, now - start))
+    seconds = time.perf_counter() - start
+    return _certificate(problem, search, properties, exhausted, seconds, leg)
+
+
+def _pop_batch(search: _Search, size: int) -> list:
+    batch: list = []
+    while search.heap and len(batch) < size:
+        neg_key, _, lo, hi, pending = heapq.heappop(search.heap)
+        pending = search.live(pending)
+        if pending & OBJECTIVE and -neg_key <= search.threshold():
+            search.decided_bound = max(search.decided_bound, -neg_key)
+            pending &= ~OBJECTIVE
+        if pending:
+            batch.append((-neg_key, lo, hi, pending))
+    return batch
+
+
+def _learn(search: _Search, maps, design, batch, v) -> None:
+    """Midpoint verdicts: values reached, violations, det A signs."""
+    k = int(np.argmax(v.reached))
+    if v.reached[k] > search.reached:
+        search.reached, search.reached_pose = float(v.reached[k]), v.reached_pose[k].copy()
+    for name, fails, describe in (
+        ("strokes", v.strokes_fail_mid, stroke_violation),
+        ("joint_cones", v.cones_fail_mid, cone_violation),
+    ):
+        if name not in search.disproved and fails.any():
+            search.disproved[name] = describe(maps, design, v.mid[int(np.argmax(fails))])
+    if "regularity" in search.disproved:
+        return
+    for i in np.flatnonzero(v.mid_sign):
+        s = int(v.mid_sign[i])
+        if search.sign == 0:
+            search.sign, search.sign_pose = s, v.mid[i].copy()
+        elif s != search.sign:
+            search.disproved["regularity"] = locate_sign_change(maps, design, search.sign_pose, v.mid[i])
+            return
+
+
+def _split(search: _Search, batch, v) -> None:
+    threshold = search.threshold()
+    for i, (_, lo, hi, pending) in enumerate(batch):
+        pending = search.live(pending)
+        bound = float(v.bound[i])
+        if v.regular[i]:
+            pending &= ~REGULARITY
+        if pending & STROKES and v.strokes_hold[i]:
+            pending &= ~STROKES
+        if pending & CONES and v.cones_hold[i]:
+            pending &= ~CONES
+        if pending & OBJECTIVE and bound <= threshold:
+            search.decided_bound = max(search.decided_bound, bound)
+            pending &= ~OBJECTIVE
+        if not pending:
+            continue
+        scaled = (hi - lo) * search.scale
+        if scaled.max() <= MIN_SCALED_WIDTH * search.scale[3]:
+            search.undecided.append((bound, lo, hi, pending))
+            continue
+        smear = v.smear[i] if pending & OBJECTIVE else v.stroke_smear[i] if pending & STROKES else v.cone_smear[i]
+        smear = np.where(hi > lo, smear, 0.0)
+        dim = int(np.argmax(smear)) if smear.max() > 0 else int(np.argmax(scaled))
+        cut = 0.5 * (lo[dim] + hi[dim])
+        left_hi, right_lo = hi.copy(), lo.copy()
+        left_hi[dim] = right_lo[dim] = cut
+        key = bound if np.isfinite(bound) else np.inf
+        search.push(key, lo, left_hi, pending)
+        search.push(key, right_lo, hi, pending)
+
+
+def _progress(search: _Search, seconds: float) -> dict:
+    open_bound = max((-k for k, *_ in search.heap), default=-np.inf)
+    return {
+        "boxes": search.boxes,
+        "open": len(search.heap),
+        "bound": max(open_bound, search.decided_bound),
+        "reached": search.reached,
+        "seconds": seconds,
+    }
+
+
+def _certificate(problem, search: _Search, properties, exhausted, seconds, leg) -> Certificate:
+    open_boxes = []
+    for neg_key, _, lo, hi, pending in search.heap:
+        pending = search.live(pending)
+        if pending:
+            open_boxes.append((-neg_key, lo, hi, pending))
+        elif np.isfinite(-neg_key):
+            search.decided_bound = max(search.decided_bound, -neg_key)
+    open_boxes += [(b, lo, hi, search.live(p)) for b, lo, hi, p in search.undecided if search.live(p)]
+    bound = search.decided_bound
+    for b, _, _, pending in open_boxes:
+        bound = max(bound, b if pending & OBJECTIVE else bound)
+    if "regularity" in search.disproved or any(p & REGULARITY for *_, p in open_boxes):
+        bound = np.inf
+    status = {}
+    for bit, name in NAMES.items():
+        if not properties & bit:
+            continue
+        if name in search.disproved:
+            status[name] = "disproved"
+        elif any(p & bit for *_, p in open_boxes):
+            status[name] = "undecided"
+        else:
+            status[name] = "proved"
+    counterexamples = dict(search.disproved)
+    if "regularity" in search.disproved:
+        status["objective"] = "disproved"
+        counterexamples["objective"] = {"pose": search.disproved["regularity"]["pose"], "value": float("inf")}
+    elif (
+        search.target is not None
+        and search.reached_pose is not None
+        and search.reached > search.target * (1 + search.rtol)
+    ):
+        status["objective"] = "disproved"
+        counterexamples["objective"] = {"pose": list(map(float, search.reached_pose)), "value": search.reached}
+    elif search.target is not None and bound > search.target * (1 + search.rtol):
+        status["objective"] = "undecided"
+    return Certificate(
+        problem=problem.name,
+        lo=search.lo,
+        hi=search.hi,
+        target=search.target,
+        rtol=search.rtol,
+        bound=float(bound),
+        reached=float(search.reached),
+        reached_pose=None if search.reached_pose is None else search.reached_pose.tolist(),
+        status=status,
+        counterexamples=counterexamples,
+        open_boxes=[(b, lo, hi, [NAMES[k] for k in NAMES if p & k]) for b, lo, hi, p in open_boxes],
+        boxes=search.boxes,
+        seconds=seconds,
+        budget_exhausted=exhausted,
+        leg_length=leg,
+    )

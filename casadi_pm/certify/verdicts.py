@@ -1,0 +1,184 @@
+"""What a certificate over a box of poses says: the dataclass, its result.json form, its
+report sentences, and the counterexamples (a stroke or cone violated at a pose, a singular
+pose between two poses whose ``det A`` signs differ)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Optional
+
+import numpy as np
+
+MAX_LISTED_BOXES = 20
+COORDINATES = ("X", "Y", "Z", "phi", "psi", "theta")
+
+
+@dataclass
+class Certificate:
+    """The outcome of :func:`casadi_pm.certify.certify_box`.
+
+    ``status[name]`` is ``proved`` (holds on the whole box), ``disproved`` (a counterexample
+    pose in ``counterexamples[name]``) or ``undecided`` (some box in ``open_boxes`` neither
+    proved nor disproved within the budget), for ``objective`` (max |entry| <= target (1 +
+    rtol); without a target: the bound within rtol of the value reached), ``regularity``,
+    ``strokes`` and ``joint_cones`` (the last two only when the problem has them).
+    ``bound`` is a rigorous upper bound of max |entry| over the box (inf when A may be singular).
+    """
+
+    problem: str
+    lo: np.ndarray
+    hi: np.ndarray
+    target: Optional[float]
+    rtol: float
+    bound: float
+    reached: float  # max |entry| certainly reached at some pose (a lower bound of the maximum)
+    reached_pose: Optional[list]
+    status: dict
+    counterexamples: dict
+    open_boxes: list  # (bound, lo, hi, [pending property names]), all of them
+    boxes: int
+    seconds: float
+    budget_exhausted: bool
+    leg_length: float  # scales angles to lengths when choosing the widest coordinate
+    notes: list = field(default_factory=list)
+
+    @property
+    def proved(self) -> bool:
+        return all(s == "proved" for s in self.status.values())
+
+    def open_volume_fraction(self) -> float:
+        """Share of the box's volume (over its non-degenerate coordinates) still undecided."""
+        free = self.hi > self.lo
+        if not free.any():
+            return 1.0 if self.open_boxes else 0.0
+        total = float(np.prod((self.hi - self.lo)[free]))
+        return float(sum(np.prod((hi - lo)[free]) for _, lo, hi, _ in self.open_boxes) / total)
+
+    def listed_boxes(self) -> list:
+        """The worst open boxes (largest bound, then largest), at most ``MAX_LISTED_BOXES``."""
+        ranked = sorted(self.open_boxes, key=lambda b: (-b[0], -float(np.sum(b[2] - b[1]))))
+        return [
+            {
+                "lo": lo.tolist(),
+                "hi": hi.tolist(),
+                "widths": (hi - lo).tolist(),
+                "bound": _finite(b),
+                "undecided": names,
+            }
+            for b, lo, hi, names in ranked[:MAX_LISTED_BOXES]
+        ]
+
+    def to_dict(self) -> dict:
+        return {
+            "problem": self.problem,
+            "box": {"lo": self.lo.tolist(), "hi": self.hi.tolist(), "coordinates": list(COORDINATES)},
+            "target": self.target,
+            "rtol": self.rtol,
+            "bound": _finite(self.bound),
+            "reached": _finite(self.reached),
+            "reached_pose": self.reached_pose,
+            "status": dict(self.status),
+            "proved": self.proved,
+            "counterexamples": self.counterexamples,
+            "undecided_boxes": {
+                "count": len(self.open_boxes),
+                "volume_fraction": self.open_volume_fraction(),
+                "listed": self.listed_boxes(),
+            },
+            "boxes_processed": self.boxes,
+            "seconds": self.seconds,
+            "boxes_per_second": self.boxes / self.seconds if self.seconds > 0 else None,
+            "budget_exhausted": self.budget_exhausted,
+        }
+
+    def lines(self) -> list:
+        """Report sentences."""
+        box = ", ".join(f"{n} in [{a:.6g}, {b:.6g}]" for n, a, b in zip(COORDINATES, self.lo, self.hi))
+        out = [f"Certificate over the pose box {box} ({self.boxes} boxes, {self.seconds:.1f} s)."]
+        if np.isfinite(self.bound):
+            out.append(
+                f"max |objective entry| over the box <= {self.bound:.6g} (rigorous); "
+                f"{self.reached:.6g} reached at pose {_pose(self.reached_pose)}."
+            )
+        else:
+            out.append("No finite bound of the objective entries: A = dq/dx is not proved regular on the whole box.")
+        target = "" if self.target is None else f" <= {self.target:.6g} (1 + {self.rtol:g})"
+        for name, state in self.status.items():
+            what = {"objective": f"objective{target}", "regularity": "regularity of A"}.get(name, name)
+            sentence = f"{what}: {state}"
+            cx = self.counterexamples.get(name)
+            if state == "disproved" and cx:
+                sentence += f", at pose {_pose(cx['pose'])}"
+                if "detail" in cx:
+                    sentence += f" ({cx['detail']})"
+            out.append(sentence + ".")
+        if self.open_boxes:
+            out.append(
+                f"{len(self.open_boxes)} boxes undecided ({100 * self.open_volume_fraction():.3g} % of the volume)"
+                + (", budget exhausted" if self.budget_exhausted else "")
+                + "; the worst:"
+            )
+            for b in self.listed_boxes()[:5]:
+                centre = 0.5 * (np.array(b["lo"]) + np.array(b["hi"]))
+                out.append(
+                    f"  centre {_pose(centre)}, widths {_pose(b['widths'])}: {', '.join(b['undecided'])} undecided"
+                )
+        return out + list(self.notes)
+
+
+def _finite(v):
+    return float(v) if np.isfinite(v) else None
+
+
+def _pose(x) -> str:
+    return "(" + ", ".join(f"{v:.6g}" for v in x) + ")"
+
+
+def stroke_violation(maps, design, pose) -> dict:
+    q = np.asarray(maps.actuators(design, pose), float).ravel()
+    stroke = np.asarray(maps.problem.constraints.stroke, float)
+    excess = np.maximum(stroke[:, 0] - q, q - stroke[:, 1])
+    k = int(np.argmax(excess))
+    return {
+        "pose": list(map(float, pose)),
+        "leg": k + 1,
+        "q": float(q[k]),
+        "stroke": stroke[k].tolist(),
+        "detail": f"q{k + 1} = {q[k]:.6g} outside [{stroke[k, 0]:.6g}, {stroke[k, 1]:.6g}]",
+    }
+
+
+def cone_violation(maps, design, pose) -> dict:
+    g = np.asarray(maps.cones(design, pose), float).ravel()
+    k = int(np.argmin(g))
+    return {
+        "pose": list(map(float, pose)),
+        "row": k + 1,
+        "value": float(g[k]),
+        "detail": f"cone row {k + 1} = {g[k]:.3g} < 0",
+    }
+
+
+def locate_sign_change(maps, design, pose_a, pose_b, steps: int = 60) -> dict:
+    """A singular pose between two poses whose ``det A`` signs differ (proved by intervals):
+    bisection of the segment on the floating-point determinant."""
+    pose_a, pose_b = np.asarray(pose_a, float), np.asarray(pose_b, float)
+
+    def det(t):
+        return float(np.linalg.det(np.asarray(maps.inverse_jacobian(design, pose_a + t * (pose_b - pose_a)))))
+
+    d_a, d_b = det(0.0), det(1.0)
+    t0, t1 = 0.0, 1.0
+    for _ in range(steps):
+        t = 0.5 * (t0 + t1)
+        if np.sign(det(t)) == np.sign(d_a):
+            t0 = t
+        else:
+            t1 = t
+    pose = pose_a + 0.5 * (t0 + t1) * (pose_b - pose_a)
+    return {
+        "pose": pose.tolist(),
+        "between": [pose_a.tolist(), pose_b.tolist()],
+        "det": [d_a, d_b],
+        "detail": f"det A changes sign between two poses of the box ({d_a:.3g} and {d_b:.3g})",
+    }

@@ -1,0 +1,41 @@
+"""Interval matrix products and inverses (certify/interval_linalg.py) against NumPy on sampled
+matrices of the interval matrices."""
+
+import numpy as np
+
+from casadi_pm.certify import interval_linalg as il
+
+
+def _sample(m, r, rng, k):
+    return m + r * rng.uniform(-1, 1, (k, *m.shape))
+
+
+def test_products_enclose_sampled_products():
+    rng = np.random.default_rng(11)
+    am, bm = rng.normal(size=(5, 6, 6)), rng.normal(size=(5, 6, 6))
+    ar, br = 0.1 * rng.uniform(size=(5, 6, 6)), 0.1 * rng.uniform(size=(5, 6, 6))
+    cm, cr = il.matmul(am, ar, bm, br)
+    pm, pr = il.point_matmul(am[0], bm, br)
+    for a, b in zip(_sample(am, ar, rng, 200), _sample(bm, br, rng, 200)):
+        assert np.all(np.abs(a @ b - cm) <= cr)
+        assert np.all(np.abs(am[0] @ b - pm) <= pr)
+
+
+def test_inverse_encloses_sampled_inverses_and_proves_regularity():
+    rng = np.random.default_rng(5)
+    am = np.eye(6) * 3 + rng.normal(size=(4, 6, 6))
+    ar = np.full((4, 6, 6), 1e-3)
+    regular, beta, c, jm, jr = il.inverse(am, ar)
+    assert regular.all() and np.all(beta < 1)
+    for a in _sample(am, ar, rng, 200):
+        assert np.all(np.abs(np.linalg.inv(a) - jm) <= jr)
+    # the refined enclosure is tight for a narrow box: radius about |A^-1| |dA| |A^-1|
+    estimate = np.abs(c) @ ar @ np.abs(c)
+    assert np.all(jr <= 3 * estimate + 1e-12)
+
+
+def test_a_box_containing_a_singular_matrix_is_not_proved_regular():
+    singular = np.diag([1.0, 2.0, 3.0, 4.0, 5.0, 0.0])
+    regular, beta, _, _, jr = il.inverse(singular[None] + 0.01, np.full((1, 6, 6), 0.02))
+    assert not regular[0] and beta[0] >= 1 and np.all(np.isinf(jr))
+    assert not il.inverse(singular[None], np.zeros((1, 6, 6)))[0][0]
