@@ -6,13 +6,14 @@ arithmetic (certify/interval_graph.py, certify/interval_linalg.py):
 - the actuator values ``q(X)``, the matrix ``A(X) = dq/dx`` and the joint-cone rows ``g(X)``,
   each as the intersection of the natural extension and the centred (mean-value) form
   ``f(m) + [f'](X) (X - m)``;
-- the inverse ``J = A^-1`` over the box, which proves ``A`` regular on all of it
-  (``||I - C A||_inf < 1``, ``C = mid(A)^-1``);
+- the inverse ``J = A^-1`` over the box as a perturbation of ``J(m)`` (``A(x) = A(m) (I + M)``
+  with ``M = J(m) sum_k D_k (x_k - m_k)``, ``D_k`` enclosing dA/dx_k over the box), which
+  proves ``A`` regular on all of it when ``||M|| < 1`` (in the norm weighted by J's row
+  magnitudes);
 - the objective entries ``e = W J`` (``W`` the objective's linear map: selected rows of J
-  scaled by the characteristic length, or ``-w^T`` for driving forces), as the intersection of
-  ``W [J](X)`` and the mean-value form ``W J(m) + sum_i W [dJ/dx_i](X) (x_i - m_i)`` with
-  ``dJ/dx_i = -J (dA/dx_i) J``; so the box's upper bound of ``max |e|`` tends to the true
-  maximum with the square of the box width, not the width.
+  scaled by the characteristic length, or ``-w^T`` for driving forces) as ``e(m)`` plus a
+  first-order term ``sum_k |W J(m) D_k J(m)| r_k`` and a second-order remainder, so the box's
+  upper bound of ``max |e|`` tends to the true maximum with the square of the box width.
 
 At the midpoint, point enclosures (degenerate boxes) give rigorous verdicts: a stroke or cone
 row certainly violated there, the value ``min |e|`` certainly reached there (a lower bound of
@@ -116,15 +117,12 @@ class BoxEvaluator:
         a_c = _centred(a_lo[n:], a_hi[n:], da_mag.transpose(0, 2, 3, 1), rad[:, None, None, :])
         a_box = _intersect((a_lo[:n], a_hi[:n]), a_c)
         a_m, a_r = il.from_bounds(*a_box)
-        regular, _, _, j_m, j_r = il.inverse(a_m, a_r, self.weights)
         pm_m, pm_r = il.from_bounds(a_lo[n:], a_hi[n:])
         regular_mid, _, c_mid, jm_m, jm_r = il.inverse(pm_m, pm_r, self.weights)
         sign = np.where(regular_mid, np.linalg.slogdet(c_mid)[0], 0.0)
-
-        bound, smear, reached, reached_pose = self._entries(
-            lo, hi, mid, rad, regular, (j_m, j_r), (jm_m, jm_r), (da_m, da_r)
+        regular, bound, smear, reached, reached_pose = self._entries(
+            lo, hi, mid, rad, regular_mid, (jm_m, jm_r), (da_m, da_r)
         )
-        bound = np.where(regular_mid, bound, np.inf)
 
         verdicts = BoxVerdicts(
             mid=mid,
@@ -158,54 +156,55 @@ class BoxEvaluator:
             verdicts.cone_smear = _row_smear(dg_mag, rad, g_box[0])
         return verdicts
 
-    def _entries(self, lo, hi, mid, rad, regular, j, j_mid, da):
-        """Upper bounds of max |e| over the boxes, the smear of the worst entry, and values
-        certainly reached (with their poses)."""
-        n, w = lo.shape[0], self.w
-        nat_m, nat_r = il.point_matmul(w, *j)  # (n, nw, 6)
-        ub_nat = il.mag(nat_m, nat_r).reshape(n, -1)
-        # de/dx_k = -W J (dA/dx_k) J over the box
-        jb_m, jb_r = j[0][:, None], j[1][:, None]
-        p_m, p_r = il.matmul(da[0], da[1], jb_m, jb_r)
-        g_m, g_r = il.matmul(jb_m, jb_r, p_m, p_r)
-        de_m, de_r = il.point_matmul(w, -g_m, g_r)
-        de_m, de_r = de_m.reshape(n, 6, -1), de_r.reshape(n, 6, -1)  # (box, x_k, entry)
-        contrib = il.mag(de_m, de_r) * rad[:, :, None]
-        spread = il.round_up(contrib.sum(axis=1), 6)
+    def _entries(self, lo, hi, mid, rad, regular_mid, j_mid, da):
+        """Regularity of A on the boxes, upper bounds of max |e| over them, the smear of the
+        worst entry, and values certainly reached (with their poses).
+
+        With ``A(x) = A(m) + sum_k D_k t_k`` (``t = x - m``, ``D_k`` in the enclosure of
+        dA/dx_k over the box, mean-value theorem) and ``M = J(m) (A(x) - A(m))``,
+        ``A(x) = A(m) (I + M)``: ``||M|| <= mu < 1`` proves A regular on the box, and
+        ``Delta = J(x) - J(m) = -M J(m) - M Delta``, so ``|Delta| <= sum_k |F_k| r_k + |M| |Delta|``
+        with ``F_k = J(m) D_k J(m)``: the first-order term keeps the correlation of the entries
+        of A through each coordinate (an interval inverse over the box does not: measured 21x
+        the sampled width of J on a 6-D box, this 1.5x) and only the small second-order term
+        is bounded crudely. Then ``e(x) - e(m) = W Delta`` the same way.
+        """
+        n, w, d = lo.shape[0], self.w, self.weights
+        jb = (j_mid[0][:, None], j_mid[1][:, None])
+        m_m, m_r = il.matmul(jb[0], jb[1], *da)  # M_k = J(m) D_k, (n, k, 6, 6)
+        m_abs = il.round_up((il.mag(m_m, m_r) * rad[:, :, None, None]).sum(axis=1), 6)  # |M| <= this
+        mu = il.round_up(il.round_up(m_abs @ d, 6) / d, 1).max(axis=-1)  # ||D^-1 |M| D||_inf
+        regular = regular_mid & np.isfinite(mu) & (mu < 1)
+        f_m, f_r = il.matmul(m_m, m_r, *jb)  # F_k = M_k J(m)
+        f_abs = il.round_up((il.mag(f_m, f_r) * rad[:, :, None, None]).sum(axis=1), 6)
+        denom = np.where(regular, 1 - mu, 1.0) * (1 - 4 * il.U)
+        # |Delta| by the norm (Neumann series), then once more entrywise through Delta = -F t - M Delta
+        col = (il.round_up(f_abs, 1) / d[:, None]).max(axis=-2) / denom[:, None]
+        delta = il.round_up(d[:, None] * il.round_up(col, 2)[:, None, :], 1)
+        delta = np.minimum(delta, il.round_up(f_abs + m_abs @ delta, 7))
+        # entries: e(x) = W J(m) - sum_k (W F_k) t_k - W M Delta
+        wf_m, wf_r = il.point_matmul(w, f_m, f_r)
+        contrib = il.mag(wf_m, wf_r).reshape(n, 6, -1) * rad[:, :, None]  # (box, x_k, entry)
+        second = il.round_up(np.abs(w) @ il.round_up(m_abs @ delta, 6), 6).reshape(n, -1)
         e_m, e_r = (v.reshape(n, -1) for v in il.point_matmul(w, *j_mid))
-        ub_mv = il.round_up(np.abs(e_m) + e_r + spread, 3)
-        ub = np.minimum(ub_nat, ub_mv)
-        ub = np.where(regular[:, None] & np.isfinite(ub), ub, np.inf)
+        ub_first = il.round_up(np.abs(e_m) + e_r + contrib.sum(axis=1) + second, 10)
+        nat = il.round_up(np.abs(w) @ il.round_up(np.abs(j_mid[0]) + j_mid[1] + delta, 2), 6).reshape(n, -1)
+        ub = np.minimum(ub_first, nat)
+        ub = np.where(regular[:, None] & ~np.isnan(ub), ub, np.inf)
         rows = np.arange(n)
-        worst = np.argmax(ub, axis=1)
-        # the worst entry again, in Baumann's optimal centred form: centred at the corner-most
-        # point the derivative signs allow, so a coordinate in which the entry is monotone adds
-        # nothing and a box where it is monotone in all of them gets its exact corner value
-        d_lo, d_hi = il.bounds(de_m[rows, :, worst], de_r[rows, :, worst])
-        c_up, t_up = _baumann(lo, hi, d_lo, d_hi)
-        c_dn, t_dn = _baumann(lo, hi, -d_hi, -d_lo)
-        (ec_m, ec_r), regular_c = self.point_entries(np.vstack([c_up, c_dn]))
-        upper = il.round_up(ec_m[:n][rows, worst] + ec_r[:n][rows, worst] + t_up, 3)
-        lower = il.round_up(-ec_m[n:][rows, worst] + ec_r[n:][rows, worst] + t_dn, 3)  # of -e
-        corner = np.where(regular & regular_c[:n] & regular_c[n:], np.maximum(upper, lower), np.inf)
-        ub[rows, worst] = np.minimum(ub[rows, worst], np.where(np.isnan(corner), np.inf, corner))
         worst = np.argmax(ub, axis=1)
         bound = ub[rows, worst]
         smear = np.where(np.isfinite(contrib[rows, :, worst]), contrib[rows, :, worst], 0.0)
-        # values reached: min |e| over the point enclosures at the midpoint and the two corners
-        candidates = np.stack(
-            [
-                np.max(np.abs(e_m) - e_r, axis=1),
-                np.max(np.abs(ec_m[:n]) - ec_r[:n], axis=1),
-                np.max(np.abs(ec_m[n:]) - ec_r[n:], axis=1),
-            ],
-            axis=1,
-        )
-        candidates = np.where(np.isfinite(candidates), candidates, -np.inf)
-        best = np.argmax(candidates, axis=1)
-        reached = candidates[rows, best]
-        reached_pose = np.stack([mid, c_up, c_dn], axis=1)[rows, best]
-        return bound, smear, reached, reached_pose
+        # values reached: at the midpoint, and at the corner where the worst entry's linear
+        # part is largest in magnitude
+        slope = -(wf_m.reshape(n, 6, -1)[rows, :, worst]) * np.sign(e_m[rows, worst])[:, None]
+        corner = np.where(slope > 0, hi, np.where(slope < 0, lo, mid))
+        (ec_m, ec_r), regular_c = self.point_entries(corner)
+        at_mid = np.where(regular_mid, np.max(np.abs(e_m) - e_r, axis=1), -np.inf)
+        at_corner = np.where(regular_c, np.max(np.abs(ec_m) - ec_r, axis=1), -np.inf)
+        reached = np.maximum(at_mid, at_corner)
+        reached_pose = np.where((at_corner > at_mid)[:, None], corner, mid)
+        return regular, bound, smear, reached, reached_pose
 
     def point_entries(self, x):
         """Enclosures ``(e_m, e_r)`` (n, entries) of the entries at poses ``x`` (n, 6), and
@@ -216,21 +215,6 @@ class BoxEvaluator:
         e_m, e_r = il.point_matmul(self.w, jm, jr)
         n = x.shape[0]
         return (e_m.reshape(n, -1), e_r.reshape(n, -1)), regular
-
-
-def _baumann(lo, hi, d_lo, d_hi):
-    """The centre ``c`` and the spread ``t`` with ``f(x) <= f(c) + t`` on the box for a
-    function whose derivatives lie in ``[d_lo, d_hi]`` (Baumann 1988, optimal for the upper
-    bound): per coordinate ``t_i = max(d_hi+ (hi - c), d_lo- (c - lo))``, zero at the end
-    where f is largest when f is monotone."""
-    up = np.maximum(d_hi, 0.0)
-    down = np.maximum(-d_lo, 0.0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        c = (up * hi + down * lo) / (up + down)
-    c = np.where(np.isfinite(c), np.clip(c, lo, hi), 0.5 * lo + 0.5 * hi)
-    c = np.where(down == 0, hi, np.where(up == 0, lo, c))
-    t = np.maximum(up * il.round_out(hi - c, hi - c)[1], down * il.round_out(c - lo, c - lo)[1])
-    return c, il.round_up(t.sum(axis=1), 12)
 
 
 def _centred(f_lo, f_hi, d_mag, rad):
