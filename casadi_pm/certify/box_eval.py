@@ -119,7 +119,10 @@ class BoxEvaluator:
         a_m, a_r = il.from_bounds(*a_box)
         pm_m, pm_r = il.from_bounds(a_lo[n:], a_hi[n:])
         regular_mid, _, c_mid, jm_m, jm_r = il.inverse(pm_m, pm_r, self.weights)
-        sign = np.where(regular_mid, np.linalg.slogdet(c_mid)[0], 0.0)
+        # sign det A(m) = sign det C when ||I - C A(m)|| < 1; taken only where the
+        # floating-point determinants of C and of mid A(m) agree (their product is about 1)
+        sign_c, sign_a = np.linalg.slogdet(c_mid)[0], np.linalg.slogdet(pm_m)[0]
+        sign = np.where(regular_mid & (sign_c == sign_a), sign_c, 0.0)
         regular, bound, smear, reached, reached_pose = self._entries(
             lo, hi, mid, rad, regular_mid, (jm_m, jm_r), (da_m, da_r)
         )

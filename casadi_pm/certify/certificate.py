@@ -38,7 +38,10 @@ from .verdicts import Certificate, cone_violation, locate_sign_change, stroke_vi
 OBJECTIVE, REGULARITY, STROKES, CONES = 1, 2, 4, 8
 NAMES = {OBJECTIVE: "objective", REGULARITY: "regularity", STROKES: "strokes", CONES: "joint_cones"}
 MIN_SCALED_WIDTH = 1e-9  # relative to the characteristic length: a box this small is not bisected
-BATCH = 64  # boxes per interval evaluation (measured: fastest per box on this graph size)
+# boxes per interval evaluation: measured 2400-4800 boxes/s at 256, 1300-1600 at 64, 2000 at 1024
+# (6-D workspace box, 8000 boxes, 2 shared cores); larger batches also bisect boxes a
+# smaller one would have decided first
+BATCH = 256
 
 
 @dataclass

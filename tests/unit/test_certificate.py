@@ -134,3 +134,24 @@ def test_force_entries_enclose_the_driving_forces():
     for k in range(2):
         expected = np.asarray(maps.entries(p, x[k])).ravel()
         assert np.all(np.abs(expected - e_m[k]) <= e_r[k] + 1e-12 * np.abs(expected).max())
+
+
+def test_what_the_budget_leaves_open_is_reported_with_location_and_size():
+    problem = load_problem(WORKSPACE)
+    p = np.asarray(problem.design_initial, float)
+    lo = np.array([-0.2, -0.2, 1.0, -0.05, -0.05, -0.05])
+    hi = np.array([0.2, 0.2, 1.3, 0.05, 0.05, 0.05])
+    cert = certify_box(problem, p, lo, hi, max_boxes=200, max_seconds=30)
+    assert cert.budget_exhausted and cert.boxes <= 200
+    assert cert.status["objective"] == "undecided"
+    assert cert.bound >= _sampled_max(problem, lo, hi, n=500)
+    record = cert.to_dict()["undecided_boxes"]
+    assert record["count"] == len(cert.open_boxes) > 0
+    assert 0 < record["volume_fraction"] <= 1 + 1e-12
+    assert 0 < len(record["listed"]) <= 20
+    for box in record["listed"]:
+        b_lo, b_hi = np.array(box["lo"]), np.array(box["hi"])
+        assert np.all(lo <= b_lo) and np.all(b_hi <= hi) and np.all(b_lo <= b_hi)
+        np.testing.assert_allclose(box["widths"], b_hi - b_lo)
+        assert "objective" in box["undecided"]
+    assert any("undecided" in line for line in cert.lines())
