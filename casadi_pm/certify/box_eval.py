@@ -203,8 +203,8 @@ class BoxEvaluator:
         slope = -(wf_m.reshape(n, 6, -1)[rows, :, worst]) * np.sign(e_m[rows, worst])[:, None]
         corner = np.where(slope > 0, hi, np.where(slope < 0, lo, mid))
         (ec_m, ec_r), regular_c = self.point_entries(corner)
-        at_mid = np.where(regular_mid, np.max(np.abs(e_m) - e_r, axis=1), -np.inf)
-        at_corner = np.where(regular_c, np.max(np.abs(ec_m) - ec_r, axis=1), -np.inf)
+        at_mid = np.where(regular_mid, np.max(_below(np.abs(e_m) - e_r), axis=1), -np.inf)
+        at_corner = np.where(regular_c, np.max(_below(np.abs(ec_m) - ec_r), axis=1), -np.inf)
         reached = np.maximum(at_mid, at_corner)
         reached_pose = np.where((at_corner > at_mid)[:, None], corner, mid)
         return regular, bound, smear, reached, reached_pose
@@ -218,6 +218,11 @@ class BoxEvaluator:
         e_m, e_r = il.point_matmul(self.w, jm, jr)
         n = x.shape[0]
         return (e_m.reshape(n, -1), e_r.reshape(n, -1)), regular
+
+
+def _below(v):
+    """``v`` (one rounded subtraction) moved below its exact value."""
+    return il.round_out(v, v)[0]
 
 
 def _centred(f_lo, f_hi, d_mag, rad):

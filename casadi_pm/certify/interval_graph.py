@@ -219,10 +219,10 @@ def _scale(scale, al, ah):
     c, r = scale
     pl, ph = c * al, c * ah
     lo, hi = np.minimum(pl, ph), np.maximum(pl, ph)
-    if r.any():
-        spread = r * np.maximum(np.abs(al), np.abs(ah))
-        lo, hi = lo - spread, hi + spread
-    return _down(lo), _up(hi)
+    if not r.any():
+        return _down(lo), _up(hi)  # one rounded product
+    spread = _up(r * np.maximum(np.abs(al), np.abs(ah)))
+    return _down(_down(lo) - spread), _up(_up(hi) + spread)  # a rounded product, then a rounded sum
 
 
 class IntervalGraph:
