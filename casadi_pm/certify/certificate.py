@@ -108,7 +108,12 @@ def certify_box(
         raise ValueError(f"certify: target must be a positive number, got {target}")
     start = time.perf_counter()
     maps = PoseMap(problem)
-    design = np.asarray(design, float)
+    design = np.asarray(design, float).ravel()
+    if design.shape != (len(problem.design),) or not np.all(np.isfinite(design)):
+        raise ValueError(
+            f"certify: the design needs {len(problem.design)} finite values ({', '.join(problem.design_names)}), "
+            f"got {design.tolist()}"
+        )
     centre = 0.5 * (lo + hi)
     b, c = (np.asarray(v) for v in maps.joints(design, centre))
     leg = float(np.mean(np.linalg.norm(c - b, axis=0)))
@@ -220,13 +225,14 @@ def _progress(search: _Search, seconds: float) -> dict:
 
 def _certificate(problem, search: _Search, properties, exhausted, seconds, leg) -> Certificate:
     open_boxes = []
-    for neg_key, _, lo, hi, pending in search.heap:
+    threshold = search.threshold()
+    for key, lo, hi, pending in [(-k, lo, hi, p) for k, _, lo, hi, p in search.heap] + search.undecided:
         pending = search.live(pending)
+        if pending & OBJECTIVE and key <= threshold:  # decided by a threshold raised after it was queued
+            search.decided_bound = max(search.decided_bound, key)
+            pending &= ~OBJECTIVE
         if pending:
-            open_boxes.append((-neg_key, lo, hi, pending))
-        elif np.isfinite(-neg_key):
-            search.decided_bound = max(search.decided_bound, -neg_key)
-    open_boxes += [(b, lo, hi, search.live(p)) for b, lo, hi, p in search.undecided if search.live(p)]
+            open_boxes.append((key, lo, hi, pending))
     bound = search.decided_bound
     for b, _, _, pending in open_boxes:
         bound = max(bound, b if pending & OBJECTIVE else bound)

@@ -102,9 +102,12 @@ class Certificate:
             )
         else:
             out.append("No finite bound of the objective entries: A = dq/dx is not proved regular on the whole box.")
-        target = "" if self.target is None else f" <= {self.target:.6g} (1 + {self.rtol:g})"
+        if self.target is None:
+            objective = f"objective bound within {self.rtol:g} (relative) of the value reached"
+        else:
+            objective = f"objective <= {self.target:.6g} (1 + {self.rtol:g})"
         for name, state in self.status.items():
-            what = {"objective": f"objective{target}", "regularity": "regularity of A"}.get(name, name)
+            what = {"objective": objective, "regularity": "regularity of A"}.get(name, name)
             sentence = f"{what}: {state}"
             cx = self.counterexamples.get(name)
             if state == "disproved" and cx:

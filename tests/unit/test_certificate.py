@@ -44,7 +44,7 @@ def test_bound_covers_and_approaches_the_sampled_maximum():
     assert cert.bound <= cert.reached * (1 + 1e-3)
     record = json.loads(json.dumps(cert.to_dict()))
     assert record["status"]["objective"] == "proved" and record["undecided_boxes"]["count"] == 0
-    assert any("objective: proved" in line for line in cert.lines())
+    assert any(line.startswith("objective bound within 0.001") and line.endswith(": proved.") for line in cert.lines())
 
 
 def test_a_target_below_the_maximum_is_disproved_at_a_pose_exceeding_it():
@@ -155,3 +155,15 @@ def test_what_the_budget_leaves_open_is_reported_with_location_and_size():
         np.testing.assert_allclose(box["widths"], b_hi - b_lo)
         assert "objective" in box["undecided"]
     assert any("undecided" in line for line in cert.lines())
+
+
+def test_bad_inputs_are_refused_with_the_key():
+    problem = load_problem(WORKSPACE)
+    p = np.asarray(problem.design_initial, float)
+    lo, hi = np.zeros(6), np.ones(6)
+    with pytest.raises(ValueError, match="design needs 3 finite values"):
+        certify_box(problem, p[:2], lo, hi)
+    with pytest.raises(ValueError, match="lo <= hi"):
+        certify_box(problem, p, hi, lo)
+    with pytest.raises(ValueError, match="target must be a positive number"):
+        certify_box(problem, p, lo, hi, target=-1.0)
