@@ -26,6 +26,7 @@ from __future__ import annotations
 import heapq
 import itertools
 import time
+from collections import deque
 from dataclasses import dataclass, field
 from typing import Callable, Optional
 
@@ -33,6 +34,7 @@ import numpy as np
 
 from ..design.pose_map import PoseMap
 from .box_eval import BoxEvaluator
+from .runners import DaskRunner, LocalRunner
 from .verdicts import Certificate, cone_violation, locate_sign_change, stroke_violation
 
 OBJECTIVE, REGULARITY, STROKES, CONES = 1, 2, 4, 8
@@ -96,9 +98,14 @@ def certify_box(
     max_boxes: int = 20000,
     max_seconds: float = 60.0,
     progress: Optional[Callable[[dict], None]] = None,
+    client=None,
 ) -> Certificate:
     """Certify ``design`` over the pose box ``[lo, hi]`` (see the module doc); never raises
-    for an unproved property: what is not proved is reported as disproved or undecided."""
+    for an unproved property: what is not proved is reported as disproved or undecided.
+
+    ``progress``: called about once a second with a dict (boxes, open, bound, reached,
+    seconds). ``client``: a Dask ``distributed.Client`` whose workers enclose the batches
+    (certify/runners.py); without it, this process does."""
     lo, hi = np.asarray(lo, float).ravel(), np.asarray(hi, float).ravel()
     if lo.shape != (6,) or hi.shape != (6,) or not np.all(lo <= hi) or not np.all(np.isfinite(lo + hi)):
         raise ValueError(f"certify: the box needs finite lo <= hi with 6 coordinates each, got lo={lo}, hi={hi}")
@@ -125,23 +132,36 @@ def certify_box(
         properties |= CONES
     search = _Search(lo, hi, target, rtol, np.array([1.0, 1.0, 1.0, leg, leg, leg]))
     search.push(np.inf, lo, hi, properties)
+    runner = LocalRunner(evaluator) if client is None else DaskRunner(client, problem, design, leg)
     exhausted = False
     last_report = start
-    while search.heap:
-        if search.boxes >= max_boxes or time.perf_counter() - start >= max_seconds:
-            exhausted = True
-            break
-        batch = _pop_batch(search, min(BATCH, max_boxes - search.boxes))
-        if not batch:
-            continue
-        verdicts = evaluator.evaluate(np.array([b[1] for b in batch]), np.array([b[2] for b in batch]))
-        search.boxes += len(batch)
-        _learn(search, maps, design, batch, verdicts)
-        _split(search, batch, verdicts)
-        now = time.perf_counter()
-        if progress is not None and now - last_report >= 1.0:
-            last_report = now
-            progress(_progress(search, now - start))
+    in_flight: deque = deque()
+    submitted = 0
+    try:
+        while True:
+            while len(in_flight) < runner.depth and search.heap:
+                if submitted >= max_boxes or time.perf_counter() - start >= max_seconds:
+                    exhausted = True
+                    break
+                batch = _pop_batch(search, min(BATCH, max_boxes - submitted))
+                if batch:
+                    submitted += len(batch)
+                    box_lo, box_hi = np.array([b[1] for b in batch]), np.array([b[2] for b in batch])
+                    in_flight.append((batch, runner.submit(box_lo, box_hi)))
+            if not in_flight:
+                break
+            batch, handle = in_flight.popleft()
+            verdicts = runner.result(handle)
+            search.boxes += len(batch)
+            _learn(search, maps, design, batch, verdicts)
+            _split(search, batch, verdicts)
+            now = time.perf_counter()
+            if progress is not None and now - last_report >= 1.0:
+                last_report = now
+                progress(_progress(search, now - start))
+    finally:
+        runner.close()
+    exhausted = exhausted and bool(search.heap)
     seconds = time.perf_counter() - start
     return _certificate(problem, search, properties, exhausted, seconds, leg)
 

@@ -167,3 +167,19 @@ def test_bad_inputs_are_refused_with_the_key():
         certify_box(problem, p, hi, lo)
     with pytest.raises(ValueError, match="target must be a positive number"):
         certify_box(problem, p, lo, hi, target=-1.0)
+
+
+def test_a_dask_client_gives_the_same_certificate():
+    from distributed import Client, LocalCluster
+
+    problem = load_problem(WORKSPACE)
+    p = np.asarray(problem.design_initial, float)
+    lo = np.array([0.05, -0.1, 1.1, -0.01, 0.0, -0.01])
+    hi = np.array([0.1, -0.05, 1.15, 0.01, 0.01, 0.0])
+    here = certify_box(problem, p, lo, hi)
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None)
+    with cluster, Client(cluster) as client:
+        there = certify_box(problem, p, lo, hi, client=client)
+    assert there.status == here.status
+    assert there.bound == pytest.approx(here.bound, rel=1e-3)
+    assert there.bound >= _sampled_max(problem, lo, hi, n=500)
