@@ -16,10 +16,11 @@ graphs, so a shared subexpression is evaluated once per use. ``e = e + e`` ten t
 (segmentation fault). The SX graphs here share heavily (A is a reverse-mode derivative).
 
 Rounding: every result is widened outward. ``+ - * /`` and ``sqrt`` are correctly rounded in
-IEEE 754, so one ulp outward (``nextafter``) encloses the exact result. ``sin``, ``cos``,
-``exp``, ``log``, ``atan`` come from the C library, whose error is a few ulp at most (glibc
-documents <= 1-2 ulp for these in double); their endpoint values are widened by
-``TRANSCENDENTAL_ULPS`` ulp. Extremes inside an interval (``cos`` at multiples of pi, ...)
+IEEE 754, so one ulp outward (``v -+ (|v| 2^-52 + 2^-1074)``, at least an ulp) encloses the
+exact result. ``sin``, ``cos``, ``exp``, ``log``, ``atan`` come from NumPy / the C library,
+not correctly rounded: measured against mpmath here at most 0.505 ulp (a test checks the
+platform stays below half the allowance); their endpoint values are widened by
+``TRANSCENDENTAL_ULPS`` = 8 ulp. Extremes inside an interval (``cos`` at multiples of pi, ...)
 are found with a test that errs towards including them. The design's numbers enter as
 exact degenerate intervals; the constants CasADi holds in the graph are taken as exact
 (they are the model's own floats). A NaN (0 * inf and the like) becomes the whole line.

@@ -110,3 +110,27 @@ def test_an_mx_function_is_refused():
     x = ca.MX.sym("x", 2)
     with pytest.raises(ValueError, match="not an SX Function"):
         IntervalGraph(ca.Function("mx_map", [p, x], [x * p]), np.array([1.0]))
+
+
+def test_the_c_library_meets_the_error_the_enclosures_allow():
+    """sin, cos, exp, log, atan are widened by TRANSCENDENTAL_ULPS ulp: on this platform
+    their error (against mpmath at 120 bits) must stay well inside that."""
+    mpmath = pytest.importorskip("mpmath")
+    from casadi_pm.certify.interval_graph import TRANSCENDENTAL_ULPS
+
+    mpmath.mp.prec = 120
+    rng = np.random.default_rng(2)
+    x = np.concatenate([rng.uniform(-4, 4, 300), rng.uniform(-1e-3, 1e-3, 100)])
+    for f, exact, args in [
+        (np.sin, mpmath.sin, x),
+        (np.cos, mpmath.cos, x),
+        (np.exp, mpmath.exp, x),
+        (np.log, mpmath.log, np.abs(x) + 1e-3),
+        (np.arctan, mpmath.atan, x),
+    ]:
+        values = f(args)
+        worst = max(
+            abs(float((mpmath.mpf(float(v)) - exact(mpmath.mpf(float(a)))) / mpmath.mpf(float(np.spacing(abs(v))))))
+            for a, v in zip(args, values)
+        )
+        assert worst < TRANSCENDENTAL_ULPS / 2, f"{f.__name__}: {worst:.2f} ulp"
