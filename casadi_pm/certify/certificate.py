@@ -44,6 +44,7 @@ MIN_SCALED_WIDTH = 1e-9  # relative to the characteristic length: a box this sma
 # (6-D workspace box, 8000 boxes, 2 shared cores); larger batches also bisect boxes a
 # smaller one would have decided first
 BATCH = 256
+PROGRESS_SECONDS = 1.0  # between two calls of the progress callback
 
 
 @dataclass
@@ -156,7 +157,7 @@ def certify_box(
             _learn(search, maps, design, batch, verdicts)
             _split(search, batch, verdicts)
             now = time.perf_counter()
-            if progress is not None and now - last_report >= 1.0:
+            if progress is not None and now - last_report >= PROGRESS_SECONDS:
                 last_report = now
                 progress(_progress(search, now - start))
     finally:

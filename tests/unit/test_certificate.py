@@ -183,3 +183,20 @@ def test_a_dask_client_gives_the_same_certificate():
     assert there.status == here.status
     assert there.bound == pytest.approx(here.bound, rel=1e-3)
     assert there.bound >= _sampled_max(problem, lo, hi, n=500)
+
+
+def test_progress_reports_boxes_and_a_bound_above_the_final_one(monkeypatch):
+    import casadi_pm.certify.certificate as certificate
+
+    monkeypatch.setattr(certificate, "PROGRESS_SECONDS", 0.0)
+    monkeypatch.setattr(certificate, "BATCH", 16)
+    problem = load_problem(WORKSPACE)
+    p = np.asarray(problem.design_initial, float)
+    lo = np.array([0.05, -0.1, 1.1, -0.01, 0.0, -0.01])
+    hi = np.array([0.1, -0.05, 1.15, 0.01, 0.01, 0.0])
+    seen = []
+    cert = certify_box(problem, p, lo, hi, progress=seen.append)
+    assert len(seen) >= 2
+    assert [s["boxes"] for s in seen] == sorted(s["boxes"] for s in seen) and seen[-1]["boxes"] <= cert.boxes
+    assert all(s["bound"] >= cert.bound * (1 - 1e-12) for s in seen)
+    assert all(s["reached"] <= cert.reached for s in seen)
