@@ -60,10 +60,12 @@ class BoxVerdicts:
     reached_pose: np.ndarray  # (n, 6): where
     mid_sign: np.ndarray  # sign of det A at the midpoint (0: not proved)
     strokes_hold: np.ndarray  # every q within its stroke on the whole box
-    strokes_fail_mid: np.ndarray  # some q certainly outside its stroke at the midpoint
+    strokes_fail: np.ndarray  # some q certainly outside its stroke at strokes_fail_pose
+    strokes_fail_pose: np.ndarray  # (n, 6): the midpoint, or the corner that pushes the tightest leg
     stroke_smear: np.ndarray
     cones_hold: np.ndarray
-    cones_fail_mid: np.ndarray
+    cones_fail: np.ndarray  # some cone row certainly < 0 at cones_fail_pose
+    cones_fail_pose: np.ndarray
     cone_smear: np.ndarray
 
 
@@ -136,27 +138,47 @@ class BoxEvaluator:
             reached_pose=reached_pose,
             mid_sign=sign,
             strokes_hold=np.ones(n, bool),
-            strokes_fail_mid=np.zeros(n, bool),
+            strokes_fail=np.zeros(n, bool),
+            strokes_fail_pose=mid,
             stroke_smear=np.zeros((n, 6)),
             cones_hold=np.ones(n, bool),
-            cones_fail_mid=np.zeros(n, bool),
+            cones_fail=np.zeros(n, bool),
+            cones_fail_pose=mid,
             cone_smear=np.zeros((n, 6)),
         )
         a_mag = il.mag(a_m, a_r)
+        rows = np.arange(n)
         if self.stroke is not None:
             s_lo, s_hi = self.stroke[:, 0], self.stroke[:, 1]
             q_box = _intersect((q_lo[:n], q_hi[:n]), _centred(q_lo[n:], q_hi[n:], a_mag, rad[:, None, :]))
             verdicts.strokes_hold = np.all((q_box[0] >= s_lo) & (q_box[1] <= s_hi), axis=1)
-            verdicts.strokes_fail_mid = np.any((q_lo[n:] > s_hi) | (q_hi[n:] < s_lo), axis=1)
-            slack = np.minimum(q_box[0] - s_lo, s_hi - q_box[1]) / (s_hi - s_lo)
+            slack_lo, slack_hi = q_box[0] - s_lo, s_hi - q_box[1]
+            slack = np.minimum(slack_lo, slack_hi) / (s_hi - s_lo)
             verdicts.stroke_smear = _row_smear(a_mag, rad, slack)
+            # the corner that moves the tightest leg towards its nearer end (by the signs of A(m))
+            leg = np.argmin(np.where(np.isnan(slack), -np.inf, slack), axis=1)
+            up = (slack_hi < slack_lo)[rows, leg]
+            rising = pm_m[rows, leg] > 0
+            corner = np.where(rising == up[:, None], hi, lo)
+            (qc_lo, qc_hi), _, _ = self.values.eval(corner, corner)
+            fail_mid = np.any((q_lo[n:] > s_hi) | (q_hi[n:] < s_lo), axis=1)
+            fail_corner = np.any((qc_lo > s_hi) | (qc_hi < s_lo), axis=1)
+            verdicts.strokes_fail = fail_mid | fail_corner
+            verdicts.strokes_fail_pose = np.where(fail_mid[:, None], mid, corner)
         if self.n_cones:
             dg_m, dg_r = il.from_bounds(dg_lo, dg_hi)
             dg_mag = il.mag(dg_m, dg_r)
             g_box = _intersect((g_lo[:n], g_hi[:n]), _centred(g_lo[n:], g_hi[n:], dg_mag, rad[:, None, :]))
             verdicts.cones_hold = np.all(g_box[0] >= 0, axis=1)
-            verdicts.cones_fail_mid = np.any(g_hi[n:] < 0, axis=1)
             verdicts.cone_smear = _row_smear(dg_mag, rad, g_box[0])
+            # the corner that lowers the tightest cone row (by the signs of its slope's midpoint)
+            row = np.argmin(np.where(np.isnan(g_box[0]), -np.inf, g_box[0]), axis=1)
+            corner = np.where(dg_m[rows, row] > 0, lo, hi)
+            _, _, (gc_lo, gc_hi) = self.values.eval(corner, corner)
+            fail_mid = np.any(g_hi[n:] < 0, axis=1)
+            fail_corner = np.any(gc_hi < 0, axis=1)
+            verdicts.cones_fail = fail_mid | fail_corner
+            verdicts.cones_fail_pose = np.where(fail_mid[:, None], mid, corner)
         return verdicts
 
     def _entries(self, lo, hi, mid, rad, regular_mid, j_mid, da):

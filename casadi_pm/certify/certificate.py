@@ -188,16 +188,16 @@ def _pop_batch(search: _Search, size: int) -> list:
 
 
 def _learn(search: _Search, maps, design, batch, v) -> None:
-    """Midpoint verdicts: values reached, violations, det A signs."""
+    """Point verdicts (midpoints and corners): values reached, violations, det A signs."""
     k = int(np.argmax(v.reached))
     if v.reached[k] > search.reached:
         search.reached, search.reached_pose = float(v.reached[k]), v.reached_pose[k].copy()
-    for name, fails, describe in (
-        ("strokes", v.strokes_fail_mid, stroke_violation),
-        ("joint_cones", v.cones_fail_mid, cone_violation),
+    for name, fails, poses, describe in (
+        ("strokes", v.strokes_fail, v.strokes_fail_pose, stroke_violation),
+        ("joint_cones", v.cones_fail, v.cones_fail_pose, cone_violation),
     ):
         if name not in search.disproved and fails.any():
-            search.disproved[name] = describe(maps, design, v.mid[int(np.argmax(fails))])
+            search.disproved[name] = describe(maps, design, poses[int(np.argmax(fails))])
     if "regularity" in search.disproved:
         return
     for i in np.flatnonzero(v.mid_sign):

@@ -200,3 +200,19 @@ def test_progress_reports_boxes_and_a_bound_above_the_final_one(monkeypatch):
     assert [s["boxes"] for s in seen] == sorted(s["boxes"] for s in seen) and seen[-1]["boxes"] <= cert.boxes
     assert all(s["bound"] >= cert.bound * (1 - 1e-12) for s in seen)
     assert all(s["reached"] <= cert.reached for s in seen)
+
+
+def test_a_stroke_exceeded_only_near_a_corner_is_disproved_there():
+    problem = load_problem(WORKSPACE)
+    p = np.asarray(problem.design_initial, float)
+    maps = PoseMap(problem)
+    lo = np.array([-0.2, -0.2, 1.0, 0, 0, 0])
+    hi = np.array([0.2, 0.2, 1.3, 0, 0, 0])
+    corners = np.array([[lo[i] if (k >> i) & 1 else hi[i] for i in range(6)] for k in range(8)])
+    longest = float(np.max(np.asarray(maps.actuators.map(8)(p, corners.T))))
+    narrowed = tuple((0.9, longest - 1e-6) for _ in range(6))  # exceeded within ~1e-6 of a corner
+    problem = replace(problem, constraints=replace(problem.constraints, stroke=narrowed))
+    cert = certify_box(problem, p, lo, hi, max_boxes=1)  # the whole box, once: its midpoint is inside
+    assert cert.status["strokes"] == "disproved"
+    q_at = np.asarray(maps.actuators(p, cert.counterexamples["strokes"]["pose"])).ravel()
+    assert q_at.max() > longest - 1e-6
