@@ -69,6 +69,10 @@ class Certificate:
         ]
 
     def to_dict(self) -> dict:
+        """For result.json: plain types, infinities as None (JSON has none)."""
+        return _plain(self._record())
+
+    def _record(self) -> dict:
         return {
             "problem": self.problem,
             "box": {"lo": self.lo.tolist(), "hi": self.hi.tolist(), "coordinates": list(COORDINATES)},
@@ -127,6 +131,20 @@ class Certificate:
                     f"  centre {_pose(centre)}, widths {_pose(b['widths'])}: {', '.join(b['undecided'])} undecided"
                 )
         return out + list(self.notes)
+
+
+def _plain(v):
+    if isinstance(v, dict):
+        return {k: _plain(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_plain(x) for x in v]
+    if isinstance(v, (float, np.floating)):
+        return float(v) if np.isfinite(v) else None
+    if isinstance(v, np.integer):
+        return int(v)
+    if isinstance(v, np.bool_):
+        return bool(v)
+    return v
 
 
 def _finite(v):

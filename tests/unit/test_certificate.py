@@ -98,6 +98,8 @@ def test_a_box_around_a_singular_pose_is_not_proved_regular():
     cert = certify_box(problem, p, lo, hi, max_seconds=20, max_boxes=4000)
     assert cert.status["regularity"] != "proved"
     assert cert.bound == np.inf and cert.status["objective"] != "proved"
+    record = json.loads(json.dumps(cert.to_dict(), allow_nan=False))  # result.json: no Infinity
+    assert record["bound"] is None and record["status"]["regularity"] == cert.status["regularity"]
     if cert.status["regularity"] == "disproved":
         cx = cert.counterexamples["regularity"]
         a, b = (np.asarray(maps.inverse_jacobian(p, x)) for x in cx["between"])
