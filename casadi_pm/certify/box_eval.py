@@ -56,6 +56,7 @@ class BoxVerdicts:
     regular: np.ndarray  # A proved regular on the whole box
     bound: np.ndarray  # upper bound of max |e| over the box (inf where not regular)
     smear: np.ndarray  # (n, 6): how much each pose coordinate widens the worst entry's bound
+    # (where A is not proved regular: how much it adds to ||M||, the regularity test)
     reached: np.ndarray  # a value of max |e| certainly reached in the box (-inf: unknown)
     reached_pose: np.ndarray  # (n, 6): where
     mid_sign: np.ndarray  # sign of det A at the midpoint (0: not proved)
@@ -197,7 +198,11 @@ class BoxEvaluator:
         n, w, d = lo.shape[0], self.w, self.weights
         jb = (j_mid[0][:, None], j_mid[1][:, None])
         m_m, m_r = il.matmul(jb[0], jb[1], *da)  # M_k = J(m) D_k, (n, k, 6, 6)
-        m_abs = il.round_up((il.mag(m_m, m_r) * rad[:, :, None, None]).sum(axis=1), 6)  # |M| <= this
+        m_parts = il.mag(m_m, m_r) * rad[:, :, None, None]  # |M_k| r_k
+        m_abs = il.round_up(m_parts.sum(axis=1), 6)  # |M| <= this
+        # what each coordinate adds to ||M||: the coordinate to bisect for regularity
+        regular_smear = ((m_parts @ d) / d).max(axis=-1)
+        regular_smear = np.where(np.isfinite(regular_smear), regular_smear, 0.0)
         mu = il.round_up(il.round_up(m_abs @ d, 6) / d, 1).max(axis=-1)  # ||D^-1 |M| D||_inf
         regular = regular_mid & np.isfinite(mu) & (mu < 1)
         f_m, f_r = il.matmul(m_m, m_r, *jb)  # F_k = M_k J(m)
@@ -220,6 +225,7 @@ class BoxEvaluator:
         worst = np.argmax(ub, axis=1)
         bound = ub[rows, worst]
         smear = np.where(np.isfinite(contrib[rows, :, worst]), contrib[rows, :, worst], 0.0)
+        smear = np.where(regular[:, None], smear, regular_smear)
         # values reached: at the midpoint, and at the corner where the worst entry's linear
         # part is largest in magnitude
         slope = -(wf_m.reshape(n, 6, -1)[rows, :, worst]) * np.sign(e_m[rows, worst])[:, None]

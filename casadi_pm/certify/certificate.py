@@ -229,7 +229,10 @@ def _split(search: _Search, batch, v) -> None:
         if scaled.max() <= MIN_SCALED_WIDTH * search.scale[3]:
             search.undecided.append((bound, lo, hi, pending))
             continue
-        smear = v.smear[i] if pending & OBJECTIVE else v.stroke_smear[i] if pending & STROKES else v.cone_smear[i]
+        if pending & (OBJECTIVE | REGULARITY):
+            smear = v.smear[i]
+        else:
+            smear = v.stroke_smear[i] if pending & STROKES else v.cone_smear[i]
         smear = np.where(hi > lo, smear, 0.0)
         dim = int(np.argmax(smear)) if smear.max() > 0 else int(np.argmax(scaled))
         cut = 0.5 * (lo[dim] + hi[dim])
