@@ -1,0 +1,311 @@
+"""A certificate over a box of poses for one design: branch and bound on interval enclosures.
+
+:func:`certify_box` proves, over the whole continuous box ``lo <= x <= hi`` of platform poses
+``x = (X, Y, Z, phi, psi, theta)``, for the design ``p``:
+
+- ``objective``: ``max |e(x)| <= target (1 + rtol)`` for the objective entries ``e`` of
+  ``J = A^-1`` (the reported ``bound`` is a rigorous upper bound of the maximum over the box);
+  without a target (or once the target is disproved), the target is the largest value
+  certainly reached at a box's midpoint or corner, so the bound is refined to within ``rtol``
+  of the true maximum; with a target, a box whose bound is below ``target (1 + rtol)`` is not
+  refined further, so the bound of a proved target is not the maximum;
+- ``strokes``: every actuator value within its stroke; ``joint_cones``: every cone row >= 0;
+- ``regularity``: ``A = dq/dx`` nonsingular everywhere.
+
+Boxes are kept in a priority queue, worst upper bound first; each batch is enclosed at once
+(certify/box_eval.py) and a box whose properties are all decided is dropped, the others are
+bisected along the coordinate that widens the deciding enclosure most (its smear
+``|df/dx_i| rad_i``, unit-free), or the widest coordinate with angles scaled by the mean leg
+length. A property violated at a midpoint (rigorously: the midpoint's enclosure lies outside)
+is disproved with that pose; regularity is disproved by two midpoints whose ``det A`` signs
+differ (``det A`` is continuous, so it vanishes on the segment between them, which the box
+contains; A is continuous wherever no leg has zero length). What the budget (boxes, seconds)
+leaves open is reported: the undecided boxes with their location and size, never dropped.
+
+Measured (problems/hexapod_workspace.yaml, initial design, rtol 1e-3, no target): the grid's
+box (x, y in [-0.2, 0.2], z in [1.0, 1.3], zero orientation) is proved in 283 boxes, 0.6 s,
+bound 1.15235 for 1.15123 reached; with +-0.05 rad orientations in 13571 boxes, 5-12 s,
+bound 1.1923 for 1.19111 reached (about 1200-2700 boxes/s on the shared 2 cores).
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Callable, Optional
+
+import numpy as np
+
+from ..design.pose_map import PoseMap
+from .box_eval import BoxEvaluator
+from .runners import DaskRunner, LocalRunner
+from .verdicts import Certificate, cone_violation, locate_sign_change, stroke_violation
+
+OBJECTIVE, REGULARITY, STROKES, CONES = 1, 2, 4, 8
+NAMES = {OBJECTIVE: "objective", REGULARITY: "regularity", STROKES: "strokes", CONES: "joint_cones"}
+MIN_SCALED_WIDTH = 1e-9  # relative to the characteristic length: a box this small is not bisected
+# boxes per interval evaluation: measured 2400-4800 boxes/s at 256, 1300-1600 at 64, 2000 at 1024
+# (6-D workspace box, 8000 boxes, 2 shared cores); larger batches also bisect boxes a
+# smaller one would have decided first
+BATCH = 256
+PROGRESS_SECONDS = 1.0  # between two calls of the progress callback
+
+
+@dataclass
+class _Search:
+    """The state of one certification run."""
+
+    lo: np.ndarray
+    hi: np.ndarray
+    target: Optional[float]
+    rtol: float
+    scale: np.ndarray  # per coordinate: length per unit (angles times the mean leg length)
+    heap: list = field(default_factory=list)
+    counter: itertools.count = field(default_factory=itertools.count)
+    boxes: int = 0
+    reached: float = -np.inf  # max |e| certainly reached somewhere
+    reached_pose: Optional[np.ndarray] = None
+    decided_bound: float = 0.0  # max of the bounds of the boxes dropped as decided
+    disproved: dict = field(default_factory=dict)  # property -> counterexample
+    sign: int = 0
+    sign_pose: Optional[np.ndarray] = None
+    undecided: list = field(default_factory=list)  # (bound, lo, hi, pending) of boxes too small to bisect
+
+    def threshold(self) -> float:
+        """A box whose bound is at most this is decided for the objective: the target's
+        tolerance, or (no target, or the target disproved) the tolerance of the largest value
+        reached, so that the bound is then refined to within rtol of the true maximum."""
+        if self.target is not None and self.reached <= self.target * (1 + self.rtol):
+            return self.target * (1 + self.rtol)
+        return self.reached * (1 + self.rtol) if np.isfinite(self.reached) else -np.inf
+
+    def push(self, key, lo, hi, pending):
+        heapq.heappush(self.heap, (-key, next(self.counter), lo, hi, pending))
+
+    def live(self, pending: int) -> int:
+        """The pending properties not already disproved (nothing more to learn about those)."""
+        for bit, name in NAMES.items():
+            if name in self.disproved:
+                pending &= ~bit
+        if "regularity" in self.disproved:
+            pending &= ~OBJECTIVE
+        return pending
+
+
+def certify_box(
+    problem,
+    design,
+    lo,
+    hi,
+    *,
+    target: Optional[float] = None,
+    rtol: float = 1e-3,
+    max_boxes: int = 20000,
+    max_seconds: float = 60.0,
+    progress: Optional[Callable[[dict], None]] = None,
+    client=None,
+) -> Certificate:
+    """Certify ``design`` over the pose box ``[lo, hi]`` (see the module doc); never raises
+    for an unproved property: what is not proved is reported as disproved or undecided.
+
+    ``progress``: called about once a second with a dict (boxes, open, bound, reached,
+    seconds). ``client``: a Dask ``distributed.Client`` whose workers enclose the batches
+    (certify/runners.py); without it, this process does."""
+    lo, hi = np.asarray(lo, float).ravel(), np.asarray(hi, float).ravel()
+    if lo.shape != (6,) or hi.shape != (6,) or not np.all(lo <= hi) or not np.all(np.isfinite(lo + hi)):
+        raise ValueError(f"certify: the box needs finite lo <= hi with 6 coordinates each, got lo={lo}, hi={hi}")
+    if not rtol >= 0:
+        raise ValueError(f"certify: rtol must be >= 0, got {rtol}")
+    if target is not None and not (np.isfinite(target) and target > 0):
+        raise ValueError(f"certify: target must be a positive number, got {target}")
+    start = time.perf_counter()
+    maps = PoseMap(problem)
+    design = np.asarray(design, float).ravel()
+    if design.shape != (len(problem.design),) or not np.all(np.isfinite(design)):
+        raise ValueError(
+            f"certify: the design needs {len(problem.design)} finite values ({', '.join(problem.design_names)}), "
+            f"got {design.tolist()}"
+        )
+    centre = 0.5 * (lo + hi)
+    b, c = (np.asarray(v) for v in maps.joints(design, centre))
+    leg = float(np.mean(np.linalg.norm(c - b, axis=0)))
+    evaluator = BoxEvaluator(maps, design, leg)
+    properties = OBJECTIVE | REGULARITY
+    if evaluator.stroke is not None:
+        properties |= STROKES
+    if evaluator.n_cones:
+        properties |= CONES
+    search = _Search(lo, hi, target, rtol, np.array([1.0, 1.0, 1.0, leg, leg, leg]))
+    search.push(np.inf, lo, hi, properties)
+    runner = LocalRunner(evaluator) if client is None else DaskRunner(client, problem, design, leg)
+    exhausted = False
+    last_report = start
+    in_flight: deque = deque()
+    submitted = 0
+    try:
+        while True:
+            while len(in_flight) < runner.depth and search.heap:
+                if submitted >= max_boxes or time.perf_counter() - start >= max_seconds:
+                    exhausted = True
+                    break
+                batch = _pop_batch(search, min(BATCH, max_boxes - submitted))
+                if batch:
+                    submitted += len(batch)
+                    box_lo, box_hi = np.array([b[1] for b in batch]), np.array([b[2] for b in batch])
+                    in_flight.append((batch, runner.submit(box_lo, box_hi)))
+            if not in_flight:
+                break
+            batch, handle = in_flight.popleft()
+            verdicts = runner.result(handle)
+            search.boxes += len(batch)
+            _learn(search, maps, design, batch, verdicts)
+            _split(search, batch, verdicts)
+            now = time.perf_counter()
+            if progress is not None and now - last_report >= PROGRESS_SECONDS:
+                last_report = now
+                progress(_progress(search, now - start))
+    finally:
+        runner.close()
+    exhausted = exhausted and bool(search.heap)
+    seconds = time.perf_counter() - start
+    return _certificate(problem, search, properties, exhausted, seconds, leg)
+
+
+def _pop_batch(search: _Search, size: int) -> list:
+    batch: list = []
+    while search.heap and len(batch) < size:
+        neg_key, _, lo, hi, pending = heapq.heappop(search.heap)
+        pending = search.live(pending)
+        if pending & OBJECTIVE and -neg_key <= search.threshold():
+            search.decided_bound = max(search.decided_bound, -neg_key)
+            pending &= ~OBJECTIVE
+        if pending:
+            batch.append((-neg_key, lo, hi, pending))
+    return batch
+
+
+def _learn(search: _Search, maps, design, batch, v) -> None:
+    """Point verdicts (midpoints and corners): values reached, violations, det A signs."""
+    k = int(np.argmax(v.reached))
+    if v.reached[k] > search.reached:
+        search.reached, search.reached_pose = float(v.reached[k]), v.reached_pose[k].copy()
+    for name, fails, poses, describe in (
+        ("strokes", v.strokes_fail, v.strokes_fail_pose, stroke_violation),
+        ("joint_cones", v.cones_fail, v.cones_fail_pose, cone_violation),
+    ):
+        if name not in search.disproved and fails.any():
+            search.disproved[name] = describe(maps, design, poses[int(np.argmax(fails))])
+    if "regularity" in search.disproved:
+        return
+    for i in np.flatnonzero(v.mid_sign):
+        s = int(v.mid_sign[i])
+        if search.sign == 0:
+            search.sign, search.sign_pose = s, v.mid[i].copy()
+        elif s != search.sign:
+            search.disproved["regularity"] = locate_sign_change(maps, design, search.sign_pose, v.mid[i])
+            return
+
+
+def _split(search: _Search, batch, v) -> None:
+    threshold = search.threshold()
+    for i, (_, lo, hi, pending) in enumerate(batch):
+        pending = search.live(pending)
+        bound = float(v.bound[i])
+        if v.regular[i]:
+            pending &= ~REGULARITY
+        if pending & STROKES and v.strokes_hold[i]:
+            pending &= ~STROKES
+        if pending & CONES and v.cones_hold[i]:
+            pending &= ~CONES
+        if pending & OBJECTIVE and bound <= threshold:
+            search.decided_bound = max(search.decided_bound, bound)
+            pending &= ~OBJECTIVE
+        if not pending:
+            continue
+        scaled = (hi - lo) * search.scale
+        if scaled.max() <= MIN_SCALED_WIDTH * search.scale[3]:
+            search.undecided.append((bound, lo, hi, pending))
+            continue
+        if pending & (OBJECTIVE | REGULARITY):
+            smear = v.smear[i]
+        else:
+            smear = v.stroke_smear[i] if pending & STROKES else v.cone_smear[i]
+        smear = np.where(hi > lo, smear, 0.0)
+        dim = int(np.argmax(smear)) if smear.max() > 0 else int(np.argmax(scaled))
+        cut = 0.5 * (lo[dim] + hi[dim])
+        left_hi, right_lo = hi.copy(), lo.copy()
+        left_hi[dim] = right_lo[dim] = cut
+        key = bound if np.isfinite(bound) else np.inf
+        search.push(key, lo, left_hi, pending)
+        search.push(key, right_lo, hi, pending)
+
+
+def _progress(search: _Search, seconds: float) -> dict:
+    open_bound = max((-k for k, *_ in search.heap), default=-np.inf)
+    return {
+        "boxes": search.boxes,
+        "open": len(search.heap),
+        "bound": max(open_bound, search.decided_bound),
+        "reached": search.reached,
+        "seconds": seconds,
+    }
+
+
+def _certificate(problem, search: _Search, properties, exhausted, seconds, leg) -> Certificate:
+    open_boxes = []
+    threshold = search.threshold()
+    for key, lo, hi, pending in [(-k, lo, hi, p) for k, _, lo, hi, p in search.heap] + search.undecided:
+        pending = search.live(pending)
+        if pending & OBJECTIVE and key <= threshold:  # decided by a threshold raised after it was queued
+            search.decided_bound = max(search.decided_bound, key)
+            pending &= ~OBJECTIVE
+        if pending:
+            open_boxes.append((key, lo, hi, pending))
+    bound = search.decided_bound
+    for b, _, _, pending in open_boxes:
+        bound = max(bound, b if pending & OBJECTIVE else bound)
+    if "regularity" in search.disproved or any(p & REGULARITY for *_, p in open_boxes):
+        bound = np.inf
+    status = {}
+    for bit, name in NAMES.items():
+        if not properties & bit:
+            continue
+        if name in search.disproved:
+            status[name] = "disproved"
+        elif any(p & bit for *_, p in open_boxes):
+            status[name] = "undecided"
+        else:
+            status[name] = "proved"
+    counterexamples = dict(search.disproved)
+    if "regularity" in search.disproved:
+        status["objective"] = "disproved"
+        counterexamples["objective"] = {"pose": search.disproved["regularity"]["pose"], "value": float("inf")}
+    elif (
+        search.target is not None
+        and search.reached_pose is not None
+        and search.reached > search.target * (1 + search.rtol)
+    ):
+        status["objective"] = "disproved"
+        counterexamples["objective"] = {"pose": list(map(float, search.reached_pose)), "value": search.reached}
+    elif search.target is not None and bound > search.target * (1 + search.rtol):
+        status["objective"] = "undecided"
+    return Certificate(
+        problem=problem.name,
+        lo=search.lo,
+        hi=search.hi,
+        target=search.target,
+        rtol=search.rtol,
+        bound=float(bound),
+        reached=float(search.reached),
+        reached_pose=None if search.reached_pose is None else search.reached_pose.tolist(),
+        status=status,
+        counterexamples=counterexamples,
+        open_boxes=[(b, lo, hi, [NAMES[k] for k in NAMES if p & k]) for b, lo, hi, p in open_boxes],
+        boxes=search.boxes,
+        seconds=seconds,
+        budget_exhausted=exhausted,
+        leg_length=leg,
+    )
