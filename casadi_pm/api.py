@@ -144,9 +144,11 @@ def analyze(problem, outdir=None, export_dir=None, design=None, plots=True, forc
         poses = analyzer.analyze_design(p, singular="record")
         result = build.analysis_result(problem, analyzer, poses, p)
         if problem.workspace_box is not None:  # the pose set is a sample: what lies beyond it
+            from .certify.section import certificate_section
             from .design.box_exchange import box_analysis
 
             result.workspace_box = box_analysis(problem, p)
+            result.workspace_box["certificate"] = certificate_section(problem, p, None)
         if export_dir is not None:
             _export(problem, analyzer, p, poses[0].configuration, export_dir, force)
         if outdir is not None:
@@ -201,6 +203,10 @@ def _optimized(problem, outdir, quiet, max_iter, plots, export_dir, force) -> tu
 
                 box = solve_box(problem, analyzer, quiet=quiet, max_iter=max_iter)
                 problem, analyzer, initial, outcome = box.problem, box.analyzer, box.initial, box.outcome
+                if box.converged:  # the search is evidence; the certificate over the box is the proof
+                    from .certify.section import certificate_section
+
+                    box.certificate = certificate_section(problem, outcome.design, outcome.objective)
             else:
                 outcome = optimize_design(problem, analyzer, initial, quiet=quiet, max_iter=max_iter)
         if interrupted or outcome.solution.status == "User_Requested_Stop":  # Ctrl-C inside IPOPT: stop here

@@ -275,6 +275,7 @@ class BoxSolve:
     stop_reason: str
     largest_found: Optional[float]
     largest_pose: Optional[List[float]]
+    certificate: Optional[dict] = None  # casadi_pm/certify/section.py, set by the caller
 
     def summary(self) -> dict:
         """The ``workspace_box`` section of result.json."""
@@ -290,6 +291,7 @@ class BoxSolve:
             "largest_found": self.largest_found,
             "largest_pose": self.largest_pose,
             "rounds": [r.to_dict() for r in self.rounds],
+            "certificate": self.certificate,
         }
 
 

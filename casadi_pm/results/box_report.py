@@ -18,6 +18,16 @@ def _pose(x, length: str) -> str:
     return f"({point}) {length}, (phi, psi, theta) = ({angles}) deg"
 
 
+def certificate_lines(cert) -> list:
+    """The certificate's sentences (casadi_pm/certify), or why there is none."""
+    if not cert:
+        return ["No interval certificate was computed (workspace.box_search.certify_seconds: 0)."]
+    if not cert.get("computed"):
+        return [f"No interval certificate: {cert.get('why', 'not computed')}."]
+    verdict = "**proved**" if cert.get("proved") else "**not proved**"
+    return [f"Interval certificate ({verdict} on the whole box): " + " ".join(cert.get("lines", []))]
+
+
 def box_paragraph(summary, length: str) -> list:
     """The lines of report.md on ``result.workspace_box`` (empty without one)."""
     if not summary:
@@ -45,6 +55,8 @@ def box_paragraph(summary, length: str) -> list:
             f"maximisation) at this design: {summary['stop_reason'].split(': ', 1)[1]}; the largest at "
             f"{_pose(summary['largest_pose'], length)}. Evidence, not a proof.",
             "",
+            *certificate_lines(summary.get("certificate")),
+            "",
         ]
     verdict = (
         f"converged: {summary['stop_reason']}"
@@ -62,8 +74,10 @@ def box_paragraph(summary, length: str) -> list:
         "",
         "Largest entry the search found over the box at the final design: "
         + (f"{summary['largest_found']:.6g}" if summary["largest_found"] is not None else "-")
-        + f" at {_pose(summary['largest_pose'], length)}. The search is evidence, not a proof: "
-        + ("see the certificate below." if summary.get("certificate") else "no interval certificate was computed."),
+        + f" at {_pose(summary['largest_pose'], length)}. The search is evidence, not a proof; the certificate "
+        "below is one where it says proved.",
+        "",
+        *certificate_lines(summary.get("certificate")),
         "",
     ]
     return lines

@@ -140,3 +140,22 @@ def test_an_analysis_of_a_box_says_what_lies_beyond_its_pose_set():
     # objective.initial: the DH-chain analysis over the pose set; the search reaches at least that
     assert box["largest_found"] >= result.objective.initial * (1 - 1e-9)
     assert box["largest_pose"] is not None and len(box["largest_pose"]) == 6
+
+
+def test_the_optimum_over_a_box_is_certified_against_a_dense_analysis():
+    """The certificate of the box optimum (casadi_pm/certify): proved, its rigorous bound at
+    least the largest entry of a dense grid analysed by the DH chains and at most the
+    objective (1 + rtol)."""
+    from casadi_pm.api import optimize
+
+    result = optimize(box_problem(), plots=False, quiet=True)
+    cert = result.workspace_box["certificate"]
+    assert cert["computed"] and cert["proved"], cert["status"]
+    assert set(cert["status"]) == {"objective", "regularity", "strokes", "joint_cones"}
+    assert "leg clearance" in cert["not_certified"]
+    design = [result.design.final[n] for n in box_problem().design_names]
+    axes = [np.linspace(lo, hi, 7) for lo, hi in RANGE.values()]
+    points = np.array(np.meshgrid(*axes, indexing="ij")).reshape(3, -1).T
+    ent, _ = analysed_maxima(box_problem(), design, points)
+    assert ent.max() <= cert["bound"]
+    assert cert["bound"] <= result.objective.final * (1 + 1e-3) * (1 + 1e-12)

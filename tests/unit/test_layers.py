@@ -22,6 +22,7 @@ RANK = {
     "numeric": 4,
     "precision": 4.5,  # tolerances: after the kinematics it evaluates, before robust design and the results
     "design": 5,
+    "certify": 5.5,  # interval certificates over a pose box: of the closed-form maps of design/pose_map.py
     "results": 6,
     "search": 7,
     "api": 8,

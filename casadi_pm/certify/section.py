@@ -1,0 +1,69 @@
+"""The certificate of a design over its problem's workspace box, as result.json and the
+run's lines say it: :func:`certify_box` within the file's budget (``workspace.box_search``:
+``certify_seconds``, ``certify_boxes``) with progress on stderr."""
+
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+
+from ..notices import notice
+from ..progress import Progress
+from .certificate import certify_box
+
+
+def certificate_section(problem, design, target: Optional[float]) -> Optional[dict]:
+    """The interval certificate (casadi_pm/certify) of ``design`` over ``problem``'s box within
+    its budget (``box_search.certify_seconds``, ``certify_boxes``; 0 s: none), with progress;
+    the ``certificate`` entry of the ``workspace_box`` section, its report lines included."""
+    box = problem.workspace_box
+    if box.certify_seconds <= 0:
+        return None
+    notice(
+        f"certificate over the box (interval branch and bound, casadi_pm/certify): at most "
+        f"{box.certify_seconds:g} s, {box.certify_boxes:,} boxes"
+    )
+    with Progress("certificate", box.certify_boxes, "box", bound=True) as bar:
+        done = [0]
+
+        def step(info: dict) -> None:
+            bar.step(int(info["boxes"]) - done[0], open=f"{int(info['open']):,}", bound=f"{info['bound']:.6g}")
+            done[0] = int(info["boxes"])
+
+        try:
+            cert = certify_box(
+                problem,
+                np.asarray(design, float),
+                box.lo,
+                box.hi,
+                target=target,
+                rtol=box.rtol,
+                max_boxes=box.certify_boxes,
+                max_seconds=box.certify_seconds,
+                progress=step,
+            )
+        except ValueError as exc:  # what the certificate cannot treat (an op, a non-hexapod, robust)
+            notice(f"certificate: not computed: {exc}")
+            return {"computed": False, "why": str(exc)}
+    out = cert.to_dict()
+    out["computed"] = True
+    c = problem.constraints
+    uncovered = [
+        name
+        for name, present in (
+            ("leg clearance", c.leg_clearance is not None),
+            ("the interference rule", c.interference is not None and bool(c.interference.d_min)),
+            ("joint limits", bool(c.joint_limits)),
+        )
+        if present
+    ]
+    out["not_certified"] = uncovered
+    out["lines"] = cert.lines() + (
+        [f"Not covered by the certificate (checked by the box search only): {', '.join(uncovered)}."]
+        if uncovered
+        else []
+    )
+    states = ", ".join(f"{k} {v}" for k, v in cert.status.items())
+    notice(f"certificate: {states}; bound {cert.bound:.6g} ({cert.boxes:,} boxes, {cert.seconds:.1f} s)")
+    return out
