@@ -319,12 +319,14 @@ def solve_box(problem, analyzer, quiet=False, max_iter=None) -> BoxSolve:
     rounds: List[BoxRound] = []
     converged, reason = False, f"{box.max_rounds} rounds without convergence"
     current, an, outcome, largest = problem, analyzer, None, (None, None)
+    solved: list = []
     for r in range(1, box.max_rounds + 1):
         t0 = time.perf_counter()
         current = _with_poses(problem, xs, design)
         an = Analyzer(current, model=analyzer.model)
         start = an.analyze_design(np.asarray(current.design_initial, float))
         outcome = optimize_design(current, an, start, quiet=quiet, max_iter=max_iter)
+        solved.append(outcome.solution)
         start_obj = float(search.evaluate(design, np.array(xs))[0].max())
         rec = BoxRound(r, len(xs), start_obj, outcome.objective, outcome.solution.iterations, outcome.solution.status)
         rounds.append(rec)
@@ -346,9 +348,25 @@ def solve_box(problem, analyzer, quiet=False, max_iter=None) -> BoxSolve:
             break
         xs += [c.x for c in added]
     assert outcome is not None
-    # the start design on the final pose set: the report's "initial" is judged on the same poses
+    # the file's start design on the final pose set: the report's "initial" is the file's
+    # design (each round's problem started from the round before's), judged on the same poses
+    final = dataclasses.replace(problem, poses=current.poses)
+    an = Analyzer(final, model=analyzer.model)
     initial = an.analyze_design(np.asarray(problem.design_initial, float))
-    return BoxSolve(current, an, initial, outcome, rounds, converged, reason, largest[0], largest[1])
+    return BoxSolve(final, an, initial, _over_rounds(outcome, solved), rounds, converged, reason, *largest)
+
+
+def _over_rounds(outcome, solved: list):
+    """The last round's outcome with IPOPT's iterations, wall and history summed over every
+    round (``solved``: each round's NLPSolution)."""
+    history = {key: [v for sol in solved for v in sol.history.get(key, [])] for key in outcome.solution.history}
+    solution = dataclasses.replace(
+        outcome.solution,
+        iterations=sum(sol.iterations for sol in solved),
+        wall_s=sum(sol.wall_s for sol in solved),
+        history=history,
+    )
+    return dataclasses.replace(outcome, solution=solution)
 
 
 def _round_line(rec: BoxRound, samples: int, rtol: float) -> str:

@@ -105,7 +105,7 @@ def check_cones_reachable(problem) -> List[str]:
         where += f" and a leg leaves its stroke by {stroke_ex:.3g} of the stroke's width"
     return [
         f"no design found keeps every joint in its cone and every leg in its stroke at all "
-        f"{ws.n} poses: {len(designs)} designs of the box checked, and the design least beyond them "
+        f"{ws.n} poses: {len(designs)} designs within the design bounds checked, and the design least beyond them "
         f"({values}; a local minimum: evidence, not a proof) {where}. The problem is probably infeasible "
         "(IPOPT runs all the same): widen constraints.joint_cones or constraints.stroke, or shrink the "
         "workspace's orientations"

@@ -82,8 +82,8 @@ class Reachability:
             return []
         values = ", ".join(f"{k} = {v:.6g}" for k, v in self.feasible_design.items())
         return [
-            f"the start puts {len(self.shortfalls)} leg(s) outside their strokes; a design of the box keeps every "
-            f"leg in its stroke at every pose ({values}); IPOPT starts from the file's design all the same"
+            f"the start puts {len(self.shortfalls)} leg(s) outside their strokes; a design within the design "
+            f"bounds keeps every leg in its stroke at every pose ({values}); IPOPT starts from the file's design all the same"
         ]
 
 

@@ -36,7 +36,7 @@ def box_paragraph(summary, length: str) -> list:
         f"{k} {lo:.6g} .. {hi:.6g}" + ("" if i < 3 else f" rad ({math.degrees(lo):.4g} .. {math.degrees(hi):.4g} deg)")
         for i, (k, lo, hi) in enumerate(zip(AXES, summary["lo"], summary["hi"]))
         if hi > lo
-    )
+    ) or "of the single pose " + _pose(summary["lo"], length)
     rounds = summary["rounds"]
     parts = [
         f"round {r['round']}: {r['poses']} poses, objective {r['objective_start']:.6g} -> "
@@ -70,7 +70,7 @@ def box_paragraph(summary, length: str) -> list:
         f"exchange (design/box_exchange.py): the NLP on a pose set grown by the poses of the box that beat "
         f"its objective or violate a constraint, found each round by {summary['samples_per_round']} Sobol "
         f"samples and local maximisation from the worst of them; {verdict}. Rounds: {'; '.join(parts)}. "
-        f"The final pose set has {summary['final_poses']} poses (the pose table below lists them).",
+        f"The final pose set has {summary['final_poses']} poses (result.json lists every one).",
         "",
         "Largest entry the search found over the box at the final design: "
         + (f"{summary['largest_found']:.6g}" if summary["largest_found"] is not None else "-")

@@ -387,9 +387,16 @@ def last_iterate_violations(problem, kin, sol) -> list:
         frames = [(np.asarray(rot, float), np.asarray(base, float), np.asarray(plat, float))]
         cones, clear = cone_set(problem, frames), clearance_set(problem, frames)
         tol_deg = math.degrees(LAST_ITERATE_TOL)
-        out += [dataclasses.replace(v, pose=pose) for v in _cone_violations(cones, tol_deg)]
-        out += [dataclasses.replace(v, pose=pose) for v in _clearance_violations(problem, clear, LAST_ITERATE_TOL)]
+        # the one-frame sets number their pose 1: renumbered, in the message too (it said "pose 1" for every pose)
+        one = _cone_violations(cones, tol_deg) + _clearance_violations(problem, clear, LAST_ITERATE_TOL)
+        out += [_as_pose(v, pose) for v in one]
     return out
+
+
+def _as_pose(v: T.Violation, pose: int) -> T.Violation:
+    """A violation found on a one-pose set, renumbered as ``pose``."""
+    message = f"pose {pose}:" + v.message[len("pose 1:") :] if v.message.startswith("pose 1:") else v.message
+    return dataclasses.replace(v, pose=pose, message=message)
 
 
 def _diagnostics(problem, result) -> T.Diagnostics:

@@ -160,12 +160,12 @@ def workspace_box(node, unit: Units = RADIAN_METRES) -> WorkspaceBox:
     for k in BOX_AXES:
         path = f"workspace.box.{k}"
         a, b = vector(box.get(k, [0, 0]), path, 2)
+        if a > b:  # said in the numbers as written (degrees in a degree file)
+            raise ProblemError(path, f"lo {a:g} is above hi {b:g}")
         if k in ("x", "y", "z"):
             a, b = lengths((a, b), path)
         else:
             a, b = euler_angles(angles((a, b, 0), path), path, unit)[:2]
-        if a > b:
-            raise ProblemError(path, f"lo {a} is above hi {b}")
         lo.append(float(a))
         hi.append(float(b))
     search = mapping(
@@ -208,7 +208,7 @@ def box_start_poses(box: WorkspaceBox) -> tuple:
     free = np.flatnonzero(hi > lo)
     centre = (lo + hi) / 2
     out = [centre]
-    for signs in itertools.product((0, 1), repeat=free.size):
+    for signs in itertools.product((0, 1), repeat=free.size) if free.size else ():  # a point box: its centre
         x = centre.copy()
         x[free] = np.where(np.array(signs, bool), hi[free], lo[free])
         out.append(x)

@@ -67,6 +67,9 @@ def test_from_the_centre_alone_the_exchange_finds_the_grid_optimum():
     box = solve_box(centre_only, analyzer, quiet=True)
     assert box.converged and len(box.rounds) >= 2  # the corners had to be found by the search
     assert box.rounds[0].added > 0
+    # the result's "initial" is the file's design, its iterations those of every round
+    assert box.problem.design_initial == problem.design_initial
+    assert box.outcome.solution.iterations == sum(r.iterations for r in box.rounds)
     grid = yaml.safe_load(SHIPPED.read_text())  # the shipped 5 x 5 x 4 grid spans the same range
     grid_problem = load_problem(grid)
     grid_analyzer = Analyzer(grid_problem)

@@ -74,3 +74,18 @@ def test_the_reported_violation_is_the_returned_iterates(failed_solve):
     head = next(line for line in report.warnings(result) if "IPOPT did not converge" in line)
     printed = float(re.search(r"max constraint violation ([-+.\deE]+)\)", head).group(1))
     assert printed == float(f"{worst:.2e}")
+
+
+def test_last_iterate_cone_violations_name_their_own_pose(monkeypatch):
+    """The trial's desk simulator: every joint-cone message of the last iterate said "pose 1"
+    whatever its pose; each now names the pose its record holds."""
+
+    from casadi_pm.api import load_problem, optimize
+
+    monkeypatch.setenv("CASADI_PM_CODEGEN", "0")
+    data = yaml.safe_load((ROOT / "problems" / "hexapod_workspace.yaml").read_text())
+    data["constraints"]["joint_cones"] = {"base": {"max_angle_deg": 25, "axis": "normal"}}
+    result = optimize(load_problem(data), max_iter=1, plots=False, quiet=True)
+    cones = [v for v in result.diagnostics.last_iterate_violations if v.kind == "joint_cone"]
+    assert len({v.pose for v in cones}) > 1
+    assert all(v.message.startswith(f"pose {v.pose}:") for v in cones)

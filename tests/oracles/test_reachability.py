@@ -114,7 +114,7 @@ def test_start_outside_its_strokes_is_said_before_the_solve(capsys):
     assert all(v.kind == "stroke" for v in listed) and listed[0].message in err
     # the feasible design the check names does keep every leg in its stroke (independent NumPy check)
     d = report.feasible_design
-    assert "a design of the box keeps every leg in its stroke" in report.lines()[0]
+    assert "a design within the design bounds keeps every leg in its stroke" in report.lines()[0]
     for pose in problem.poses:
         q = _numpy_legs(1.0, d["platform_radius"], d["base_spacing"], d["platform_spacing"], pose.point, np.eye(3))
         assert np.all((q >= 0.9 - 1e-9) & (q <= 1.42 + 1e-9))

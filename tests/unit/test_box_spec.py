@@ -81,3 +81,20 @@ def test_certificate_budget_options():
     with pytest.raises(ProblemError) as err:
         load_problem(with_workspace(node))
     assert err.value.path == "workspace.box_search.certify_seconds"
+
+
+def test_trial_findings_on_box_input():
+    """The new-user trial: lo > hi said in the degrees written; a point box is one pose; a
+    robust objective over a box is refused when the file is read."""
+    node = {"box": {"x": [0, 0], "y": [0, 0], "z": [1, 1.2], "psi": [6, -6]}}
+    with pytest.raises(ProblemError) as err:
+        load_problem(with_workspace(node, units={"angle": "deg"}))
+    assert str(err.value).endswith("lo 6 is above hi -6")
+    point = load_problem(with_workspace({"box": {"x": [0, 0], "y": [0, 0], "z": [1.1, 1.1]}}))
+    assert point.n_poses == 1
+    data = with_workspace({"box": {"x": [0, 0], "y": [0, 0], "z": [1, 1.2]}})
+    data["objective"] = {"kind": "robust"}
+    data["tolerances"] = {"classes": {"joint_centres": 2.0e-5}}
+    with pytest.raises(ProblemError) as err:
+        load_problem(data)
+    assert err.value.path == "objective.kind" and "box workspace" in str(err.value)

@@ -193,3 +193,28 @@ def test_failed_solve_names_what_the_last_iterate_violates():
     text = report.render(r)
     assert "**IPOPT did not converge** (status " in text and f"{off[1]:.3g} off its target" in text
     assert f"pose {at_top[0][0]}: actuator {at_top[0][1]} = 1.5 on its upper stroke limit 1.5" in text
+
+
+def test_the_active_line_says_which_strokes_the_start_leaves(monkeypatch):
+    """The trial's optics hexapod: "strokes none" stood beside 4 listed stroke violations.
+    The legs the start puts outside their strokes are named there, with their pose counts
+    (counted here from the violation records, which the NumPy checks of build.py make)."""
+    from pathlib import Path
+
+    import yaml
+
+    from casadi_pm.api import analyze, load_problem
+
+    monkeypatch.setenv("CASADI_PM_CODEGEN", "0")
+    data = yaml.safe_load((Path(__file__).resolve().parents[2] / "problems" / "hexapod_workspace.yaml").read_text())
+    data["constraints"]["stroke"] = [[1.1, 1.9]] * 6
+    result = analyze(load_problem(data), plots=False)
+    line = next(t for t in report.render(result).splitlines() if t.startswith("Active at the initial design"))
+    outside = {}
+    for v in result.diagnostics.initial_violations:
+        if v.kind == "stroke":
+            outside.setdefault(v.what, set()).add(v.pose)
+    assert outside
+    for name, poses in outside.items():
+        assert f"{name} ({len(poses)} pose(s))" in line
+    assert "beyond their stroke" in line
