@@ -83,7 +83,8 @@ class Reachability:
         values = ", ".join(f"{k} = {v:.6g}" for k, v in self.feasible_design.items())
         return [
             f"the start puts {len(self.shortfalls)} leg(s) outside their strokes; a design within the design "
-            f"bounds keeps every leg in its stroke at every pose ({values}); IPOPT starts from the file's design all the same"
+            f"bounds keeps every leg in its stroke at every pose ({values}); IPOPT starts from the file's "
+            "design all the same"
         ]
 
 
