@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..design.exchange import VIOLATION_RTOL
 from ..spec.schema import OUTPUT_ROWS
 from . import interval_linalg as il
 from .interval_graph import IntervalGraph
@@ -103,6 +104,13 @@ class BoxEvaluator:
         self.slopes = IntervalGraph(slopes, design)
         stroke = problem.constraints.stroke
         self.stroke = None if not stroke else np.asarray(stroke, float)
+        # An optimum sits ON its active constraints, to IPOPT's tolerance (the trial's optics
+        # hexapod: q5 = 130 - 6e-11 mm at a corner): strokes and cones are proved to the same
+        # relative tolerance the exchange judges violations by (VIOLATION_RTOL of a stroke's
+        # width; of a cone's angle, as a change of its cosine row), not to the last ulp.
+        self.stroke_tol = None if self.stroke is None else VIOLATION_RTOL * (self.stroke[:, 1] - self.stroke[:, 0])
+        limits = np.array([c.max_angle for c in problem.constraints.joint_cones], float)
+        self.cone_tol = VIOLATION_RTOL * limits * np.sin(limits)
 
     def evaluate(self, lo, hi) -> BoxVerdicts:
         lo, hi = np.atleast_2d(lo), np.atleast_2d(hi)
@@ -150,7 +158,7 @@ class BoxEvaluator:
         a_mag = il.mag(a_m, a_r)
         rows = np.arange(n)
         if self.stroke is not None:
-            s_lo, s_hi = self.stroke[:, 0], self.stroke[:, 1]
+            s_lo, s_hi = self.stroke[:, 0] - self.stroke_tol, self.stroke[:, 1] + self.stroke_tol
             q_box = _intersect((q_lo[:n], q_hi[:n]), _centred(q_lo[n:], q_hi[n:], a_mag, rad[:, None, :]))
             verdicts.strokes_hold = np.all((q_box[0] >= s_lo) & (q_box[1] <= s_hi), axis=1)
             slack_lo, slack_hi = q_box[0] - s_lo, s_hi - q_box[1]
@@ -170,12 +178,16 @@ class BoxEvaluator:
             dg_m, dg_r = il.from_bounds(dg_lo, dg_hi)
             dg_mag = il.mag(dg_m, dg_r)
             g_box = _intersect((g_lo[:n], g_hi[:n]), _centred(g_lo[n:], g_hi[n:], dg_mag, rad[:, None, :]))
+            # rows >= -tol: shifted by it (rounded outward)
+            g_box = il.round_out(g_box[0] + self.cone_tol, g_box[1] + self.cone_tol)
+            g_lo, g_hi = il.round_out(g_lo + self.cone_tol, g_hi + self.cone_tol)
             verdicts.cones_hold = np.all(g_box[0] >= 0, axis=1)
             verdicts.cone_smear = _row_smear(dg_mag, rad, g_box[0])
             # the corner that lowers the tightest cone row (by the signs of its slope's midpoint)
             row = np.argmin(np.where(np.isnan(g_box[0]), -np.inf, g_box[0]), axis=1)
             corner = np.where(dg_m[rows, row] > 0, lo, hi)
             _, _, (gc_lo, gc_hi) = self.values.eval(corner, corner)
+            gc_hi = il.round_out(gc_lo + self.cone_tol, gc_hi + self.cone_tol)[1]
             fail_mid = np.any(g_hi[n:] < 0, axis=1)
             fail_corner = np.any(gc_hi < 0, axis=1)
             verdicts.cones_fail = fail_mid | fail_corner

@@ -9,6 +9,8 @@ from typing import Optional
 
 import numpy as np
 
+from ..design.exchange import VIOLATION_RTOL
+
 MAX_LISTED_BOXES = 20
 COORDINATES = ("X", "Y", "Z", "phi", "psi", "theta")
 
@@ -111,7 +113,12 @@ class Certificate:
         else:
             objective = f"objective <= {self.target:.6g} (1 + {self.rtol:g})"
         for name, state in self.status.items():
-            what = {"objective": objective, "regularity": "regularity of A"}.get(name, name)
+            what = {
+                "objective": objective,
+                "regularity": "regularity of A",
+                "strokes": f"strokes (to {VIOLATION_RTOL:g} of each stroke's width)",
+                "joint_cones": f"joint cones (to {VIOLATION_RTOL:g} of each cone's angle)",
+            }.get(name, name)
             sentence = f"{what}: {state}"
             cx = self.counterexamples.get(name)
             if state == "disproved" and cx:

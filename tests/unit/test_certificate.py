@@ -218,3 +218,28 @@ def test_a_stroke_exceeded_only_near_a_corner_is_disproved_there():
     assert cert.status["strokes"] == "disproved"
     q_at = np.asarray(maps.actuators(p, cert.counterexamples["strokes"]["pose"])).ravel()
     assert q_at.max() > longest - 1e-6
+
+
+def test_a_stroke_met_to_the_solvers_tolerance_is_proved_and_one_beyond_it_is_not():
+    """An optimum sits on its active strokes to IPOPT's tolerance (the trial's optics
+    hexapod: q5 = 130 - 6e-11 mm at a corner was "disproved"): a stroke ending 1e-9 of its
+    width inside the largest leg length over the box (at a corner: a leg length is a convex
+    function of the platform's translation) is proved, one ending 1e-4 of its width inside
+    it is disproved."""
+    from casadi_pm.design.exchange import VIOLATION_RTOL
+
+    problem = load_problem(WORKSPACE)
+    p = np.asarray(problem.design_initial, float)
+    maps = PoseMap(problem)
+    lo = np.array([-0.05, -0.05, 1.0, 0, 0, 0])
+    hi = np.array([0.05, 0.05, 1.3, 0, 0, 0])
+    corners = np.array([[lo[i] if (k >> i) & 1 else hi[i] for i in range(6)] for k in range(64)])
+    q_max = float(np.max(np.asarray(maps.actuators.map(64)(p, corners.T))))
+    width = q_max - 0.9
+    assert 1e-9 < VIOLATION_RTOL < 1e-4
+    for inside, status in ((1e-9, "proved"), (1e-4, "disproved")):
+        top = q_max - inside * width
+        stroke = tuple((0.9, top) for _ in range(6))
+        narrowed = replace(problem, constraints=replace(problem.constraints, stroke=stroke))
+        cert = certify_box(narrowed, p, lo, hi, max_seconds=20)
+        assert cert.status["strokes"] == status, (inside, cert.status)
