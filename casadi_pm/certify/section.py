@@ -67,3 +67,50 @@ def certificate_section(problem, design, target: Optional[float]) -> Optional[di
     states = ", ".join(f"{k} {v}" for k, v in cert.status.items())
     notice(f"certificate: {states}; bound {cert.bound:.6g} ({cert.boxes:,} boxes, {cert.seconds:.1f} s)")
     return out
+
+
+def certificate_record(problem, design, section: dict, box_summary: dict, pose_set_objective) -> dict:
+    """result.json's ``certificate``: what is proved over which region, in the names the
+    designer reads (issue 22), from the certificate ``section`` and the box search's summary.
+
+    ``singularity.margin`` is evidence, not proved: the smallest singular value of A = dq/dx
+    (in the file's units, angle columns per rad) over the box search's sample at ``design``;
+    the proof of regularity is ``singularity.certified``."""
+    from ..design.box_exchange import BoxSearch
+
+    status = section.get("status", {})
+    box = problem.workspace_box
+    search = BoxSearch(problem)
+    xs = search.samples()
+    a = np.asarray(search.maps.inverse_jacobian.map(len(xs))(np.asarray(design, float), xs.T))
+    sigma = np.linalg.svd(a.reshape(6, len(xs), 6).transpose(1, 0, 2), compute_uv=False)[:, -1]
+    undecided = section.get("undecided_boxes", {}).get("count", 0)
+    c = problem.constraints
+    return {
+        "region": {
+            "lo": list(box.lo),
+            "hi": list(box.hi),
+            "coordinates": ["x", "y", "z", "phi", "psi", "theta"],
+            "units": f"{problem.units.length} for x, y, z; rad for phi, psi, theta",
+        },
+        "objective_bound": section.get("bound"),
+        "objective_sampled_max": box_summary.get("largest_found"),
+        "objective_pose_set": pose_set_objective,
+        "certified": bool(section.get("proved")),
+        "constraints": {
+            "stroke": status.get("strokes", "none in the problem"),
+            "joint_cones": status.get("joint_cones", "none in the problem"),
+            "clearance": "not certified (box search only)" if c.leg_clearance is not None else "none in the problem",
+            "singularity": {
+                "certified": status.get("regularity") == "proved",
+                "status": status.get("regularity"),
+                "margin": float(sigma.min()),
+                "margin_is": "the smallest singular value of dq/dx over the box search's samples (evidence)",
+            },
+        },
+        "boxes_proven": int(section.get("boxes_processed", 0)) - int(undecided),
+        "boxes_undecided": int(undecided),
+        "rounds": len(box_summary.get("rounds", [])),
+        "poses_used": problem.n_poses,
+        "wall_s": section.get("seconds"),
+    }

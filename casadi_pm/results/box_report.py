@@ -24,8 +24,20 @@ def certificate_lines(cert) -> list:
         return ["No interval certificate was computed (workspace.box_search.certify_seconds: 0)."]
     if not cert.get("computed"):
         return [f"No interval certificate: {cert.get('why', 'not computed')}."]
-    verdict = "**proved**" if cert.get("proved") else "**not proved**"
-    return [f"Interval certificate ({verdict} on the whole box): " + " ".join(cert.get("lines", []))]
+    status = cert.get("status", {})
+    names = {"objective": "max |entry| <= the objective (1 + rtol)", "regularity": "regularity of dq/dx"}
+    proved = [names.get(k, k.replace("_", " ")) for k, v in status.items() if v == "proved"]
+    other = [f"{names.get(k, k.replace('_', ' '))} {v}" for k, v in status.items() if v != "proved"]
+    bound = cert.get("bound")
+    one = (
+        "**Certified over the whole box**"
+        if cert.get("proved")
+        else "**Not certified over the whole box**" + (f" ({', '.join(other)})" if other else "")
+    )
+    one += (f": proved {', '.join(proved)}" if proved else "") + (
+        f"; rigorous bound of max |entry| {bound:.6g}" if bound is not None else "; no finite bound of max |entry|"
+    )
+    return [one + ".", "", "Interval certificate: " + " ".join(cert.get("lines", []))]
 
 
 def box_paragraph(summary, length: str) -> list:

@@ -460,6 +460,9 @@ class Result(Record):
     # a continuous workspace (workspace.box): the rounds of the semi-infinite exchange and the
     # largest entry the box search found (design/box_exchange.py BoxSolve.summary)
     workspace_box: Optional[dict] = _omit_none()
+    # what the interval certificate proved over the box (casadi_pm/certify/section.py
+    # certificate_record); with ``certified`` true, objective.final is its bound
+    certificate: Optional[dict] = _omit_none()
     units: str = "m"  # the length unit of the problem file (``units.length``), for every label
     angle_units: str = "rad"  # the unit the FILE writes angles in (``units.angle``): design values use it;
     # the Euler angles and joint values in result.json are radians whatever it says

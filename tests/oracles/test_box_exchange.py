@@ -162,3 +162,22 @@ def test_the_optimum_over_a_box_is_certified_against_a_dense_analysis():
     ent, _ = analysed_maxima(box_problem(), design, points)
     assert ent.max() <= cert["bound"]
     assert cert["bound"] <= result.objective.final * (1 + 1e-3) * (1 + 1e-12)
+
+
+def test_result_json_certificate_record_and_the_certified_objective(tmp_path):
+    """result.json ``certificate`` (issue 22's names); objective.final is the certified bound,
+    not less than the largest entry of the final pose set (the DH-chain analysis's)."""
+    import json
+
+    from casadi_pm.api import optimize
+
+    problem = box_problem({**RANGE, "psi": [-0.05, 0.05]}, samples=256)
+    optimize(problem, outdir=tmp_path / "r", plots=False, quiet=True)
+    data = json.loads((tmp_path / "r" / "result.json").read_text())
+    cert = data["certificate"]
+    assert cert["certified"] and cert["constraints"]["singularity"]["certified"]
+    assert cert["boxes_undecided"] == 0 and cert["boxes_proven"] > 0 and cert["poses_used"] == len(data["poses"])
+    assert data["objective"]["final"] == cert["objective_bound"]
+    assert cert["objective_pose_set"] <= cert["objective_bound"] <= cert["objective_pose_set"] * (1 + 1e-3)
+    assert cert["objective_sampled_max"] <= cert["objective_bound"]
+    assert "Certified over the whole box" in (tmp_path / "r" / "report.md").read_text()

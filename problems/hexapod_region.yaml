@@ -11,7 +11,7 @@
 # rigorous bound of the objective and proofs of the strokes, the joint cones and the
 # regularity of dq/dx everywhere in the box.  report.md's "Continuous workspace" says how
 # both went.
-name: hexapod_box
+name: hexapod_region
 model: hexapod
 description: >-
   Semi-regular 6-6 hexapod in mm and deg, 3 design variables, min-max precision over a
