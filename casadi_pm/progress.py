@@ -68,6 +68,11 @@ def elapsed_text(seconds: float) -> str:
     return f"{int(seconds // 60)} min {int(seconds % 60):02d} s"
 
 
+def plural(unit: str) -> str:
+    """``sample`` -> ``samples``, ``box`` -> ``boxes``."""
+    return unit + ("es" if unit.endswith(("s", "x", "sh", "ch")) else "s")
+
+
 def rough_text(seconds: float) -> str:
     """An estimate's words: ``40 s``, ``3 min``, ``1 h 20 min``."""
     if seconds < 60:
@@ -214,7 +219,7 @@ class Progress:
         """``Monte Carlo: 4,000 of 10,000 samples, 1 min 05 s elapsed, ~1 min left``."""
         elapsed = (time.monotonic() if now is None else now) - self.t0
         total = f"<={self.total:,}" if self.bound else f"{self.total:,}"
-        parts = [f"{self.label}: {self.n:,} of {total} {self.unit}s"]
+        parts = [f"{self.label}: {self.n:,} of {total} {plural(self.unit)}"]
         parts += [f"{k} {v}" for k, v in self.info.items()]
         parts.append(f"{elapsed_text(elapsed)} elapsed")
         if not self.bound and 0 < self.n < self.total:
@@ -226,7 +231,7 @@ class Progress:
         global _bars
         postfix = ", ".join(f"{k} {v}" for k, v in self.info.items())
         if self._bar is None:
-            desc = f"{self.label}, <={self.total:,} {self.unit}s" if self.bound else self.label
+            desc = f"{self.label}, <={self.total:,} {plural(self.unit)}" if self.bound else self.label
             self._bar = _bar_class()(
                 total=None if self.bound else self.total,
                 initial=self.n,

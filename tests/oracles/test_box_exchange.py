@@ -181,3 +181,28 @@ def test_result_json_certificate_record_and_the_certified_objective(tmp_path):
     assert cert["objective_pose_set"] <= cert["objective_bound"] <= cert["objective_pose_set"] * (1 + 1e-3)
     assert cert["objective_sampled_max"] <= cert["objective_bound"]
     assert "Certified over the whole box" in (tmp_path / "r" / "report.md").read_text()
+
+
+def test_a_stroke_violated_off_the_pose_set_is_found_and_fixed():
+    """Strokes [0.9, 1.5] m, the exchange started from the box's centre alone: the centre's
+    optimum puts legs beyond 1.5 m elsewhere in the box; the search finds those poses, the
+    next round's design keeps every leg in its stroke over a dense grid the DH chains analyse,
+    and its objective is the 5 x 5 x 4 grid problem's with the same strokes."""
+    data = yaml.safe_load(SHIPPED.read_text())
+    data["constraints"]["stroke"] = [[0.9, 1.5]] * 6
+    grid_problem = load_problem(data)
+    data["workspace"] = {"box": RANGE}
+    problem = load_problem(data)
+    centre_only = dataclasses.replace(problem, poses=problem.poses[:1])
+    box = solve_box(centre_only, Analyzer(centre_only), quiet=True)
+    assert box.converged
+    first = box.rounds[0]
+    assert first.worst_slack["stroke"] < -0.1 and first.violating > 0
+    axes = [np.linspace(lo, hi, 6) for lo, hi in RANGE.values()]
+    points = np.array(np.meshgrid(*axes, indexing="ij")).reshape(3, -1).T
+    _, slack = analysed_maxima(problem, box.outcome.design, points)
+    assert slack["stroke"].min() >= -1e-7
+    grid_analyzer = Analyzer(grid_problem)
+    start = grid_analyzer.analyze_design(np.asarray(grid_problem.design_initial, float))
+    grid_outcome = optimize_design(grid_problem, grid_analyzer, start, quiet=True)
+    assert box.outcome.objective == pytest.approx(grid_outcome.objective, rel=1e-6)
