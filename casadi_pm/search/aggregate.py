@@ -78,6 +78,9 @@ class SearchSummary(Record):
     tasks_stopped: int = 0  # stopped over budget (search/budget.py), counted in tasks_failed too
     tasks_in_basins: int = 0  # stopped in a known optimum's basin (search/basin.py), counted for that optimum
     budget: str = ""  # the budget rule, in words
+    # where the search's wall went: the engine's cluster_start_s, tasks_s, close_s (engine.EngineRun)
+    # and final_rerun_s (the best task's re-run with the full analysis, driver.final_result)
+    timing: Optional[dict] = field(default=None, metadata={"omit_none": True})
 
 
 def cluster_optima(problem, tasks: List[TaskRecord], design_tol=DESIGN_TOL, objective_tol=OBJECTIVE_TOL):

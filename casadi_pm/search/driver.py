@@ -105,6 +105,7 @@ def run_search(
         tasks_stopped=sum(t.stopped is not None and t.basin is None for t in tasks),
         tasks_in_basins=sum(t.basin is not None for t in tasks),
         budget=budgets.describe(),
+        timing=dict(run.timing),
     )
     return summary, best
 
@@ -164,7 +165,9 @@ def search(
         p = np.asarray(problem.design_initial, float)
         result = build.analysis_result(problem, analyzer, analyzer.analyze_design(p, singular="record"), p)
     else:
+        t0 = time.perf_counter()
         result = final_result(problem, best, quiet=quiet, max_iter=max_iter)
+        summary.timing = {**(summary.timing or {}), "final_rerun_s": round(time.perf_counter() - t0, 3)}
         if result.objective.final is not None and abs(result.objective.final - best.objective) > 1e-8 * max(
             1.0, abs(best.objective)
         ):

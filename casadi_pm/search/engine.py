@@ -57,6 +57,19 @@ class EngineRun:
     wall_s: float
     notes: List[str] = field(default_factory=list)
     incomplete: Optional[str] = None  # why the engine stopped before every task finished
+    # where the engine's wall went: cluster_start_s (LocalCluster and Client), tasks_s (from the
+    # first submission to the last result), close_s (client and cluster closed)
+    timing: dict = field(default_factory=dict)
+
+
+def stamped(tasks, epoch0: float) -> None:
+    """Each task's ``timing.ran_s``: [start, end] in seconds since ``epoch0`` (time.time() at
+    the engine's start; the workers' clocks are this machine's, or a cluster's hosts')."""
+    for t in tasks:
+        tm = t.timing or {}
+        began = tm.pop("epoch_s", None)
+        if began is not None:
+            tm["ran_s"] = [round(began - epoch0, 3), round(began - epoch0 + t.wall_s, 3)]
 
 
 def available_cores() -> int:
@@ -106,7 +119,7 @@ def run_tasks(
     (:func:`~.tasks.run_way_in`, mode -1)."""
     say = progress or (lambda line: None)
     report = progress  # None: the progress lines go to stderr at most once per interval
-    t0 = time.perf_counter()
+    t0, epoch0 = time.perf_counter(), time.time()
     if scheduler is None and workers is not None and int(workers) < 1:
         raise ProblemError("search.workers", f"expected a positive integer, found {workers}")
     notes: List[str] = []
@@ -118,7 +131,9 @@ def run_tasks(
     if scheduler is None and (workers or default_workers()) == 1:
         prog = Progress(len(designs), 1, report)
         plans, tasks = _run_in_process(problem, designs, modes_per_start, max_iter, say, way_in, prog)
-        return EngineRun(plans, tasks, "in-process (no Dask)", 1, time.perf_counter() - t0, notes)
+        stamped(tasks, epoch0)
+        wall = time.perf_counter() - t0
+        return EngineRun(plans, tasks, "in-process (no Dask)", 1, wall, notes, timing={"tasks_s": round(wall, 3)})
     try:
         from distributed import Client, LocalCluster
     except ImportError as exc:  # pragma: no cover - a dependency of the package
@@ -128,6 +143,7 @@ def run_tasks(
     cluster = client = None
     interrupted = False
     incomplete: Optional[str] = None
+    timing: dict = {}
     try:
         if scheduler is not None:
             try:
@@ -152,9 +168,11 @@ def run_tasks(
             client = Client(cluster)
             engine = f"Dask LocalCluster ({n} single-threaded worker processes)"
         n_workers = len(client.scheduler_info().get("workers", {}))
+        timing["cluster_start_s"] = round(time.perf_counter() - t0, 3)
         prog = Progress(len(designs), n_workers, report)
         with _dask_tracebacks_dropped():
             plans, tasks, incomplete = _run_dask(client, problem, designs, modes_per_start, max_iter, say, way_in, prog)
+        timing["tasks_s"] = round(time.perf_counter() - t0 - timing["cluster_start_s"], 3)
     except KeyboardInterrupt:
         interrupted = True
         raise
@@ -163,12 +181,15 @@ def run_tasks(
         # ``incomplete``: the cancelled futures often come before the client's status changes),
         # only logs errors about connections nobody needs to read
         lost = incomplete is not None or (client is not None and client.status != "running")
+        closing = time.perf_counter()
         with _dask_logs_silenced(interrupted or lost):
             if client is not None:
                 client.close()
             if cluster is not None:
                 cluster.close()
-    return EngineRun(plans, tasks, engine, n_workers, time.perf_counter() - t0, notes, incomplete)
+        timing["close_s"] = round(time.perf_counter() - closing, 3)
+    stamped(tasks, epoch0)
+    return EngineRun(plans, tasks, engine, n_workers, time.perf_counter() - t0, notes, incomplete, timing)
 
 
 class _NoTraceback(logging.Filter):

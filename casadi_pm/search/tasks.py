@@ -74,6 +74,10 @@ class TaskRecord(Record):
     stopped: Optional[str] = field(default=None, metadata={"omit_none": True})  # "stopped: over budget (...)"
     # stopped in the basin of a known optimum (search/basin.py): [start, mode] of the task that found it
     basin: Optional[List[int]] = field(default=None, metadata={"omit_none": True})
+    # where the task's wall went (:func:`run_task`): setup_s (the worker's Analyzer and the start's
+    # configurations), ipopt_s (inside IPOPT, every exchange round), rest_s (NLP construction,
+    # exchange analyses, the final analysis); ran_s [start, end] in seconds since the search began
+    timing: Optional[dict] = field(default=None, metadata={"omit_none": True})
 
 
 def digest(problem) -> str:
@@ -283,6 +287,7 @@ def run_task(
         budget=budget,
     )
     file_iter, file_wall = file_limits(problem, max_iter)
+    epoch, setup_s, ipopt_s = time.time(), None, None
     try:
         analyzer = analyzer_for(problem)
         local = problem.with_design(list(np.asarray(design, float)))
@@ -294,8 +299,10 @@ def run_task(
             local = dataclasses.replace(local, solver=solver)
             max_iter = min(int(budget["iterations"]), file_iter)
         poses = initial_poses(local, analyzer, design, mode.get("theta"))
+        setup_s = time.perf_counter() - t0
         stop = BasinStop(problem, basins) if basins else None
         outcome = optimize_design(local, analyzer, poses, quiet=True, max_iter=max_iter, stop_when=stop)
+        ipopt_s = float(outcome.solution.wall_s)
         _fill(rec, problem, outcome)
         if stop is not None and stop.hit is not None:
             rec.stopped = f"stopped: {outcome.solution.stop_reason}"
@@ -305,9 +312,20 @@ def run_task(
         if len(rec.error) < 40:
             rec.error += " | " + traceback.format_exc(limit=2)[-300:]
     rec.wall_s = time.perf_counter() - t0
+    rec.timing = _timing(rec.wall_s, setup_s, ipopt_s, epoch)
     if rec.basin is None and budgets.over_budget(rec, budget, file_iter, file_wall):
         rec.stopped = budgets.stopped_text(rec, budget)
     return rec
+
+
+def _timing(wall_s: float, setup_s, ipopt_s, epoch: float) -> dict:
+    """A task's ``timing``; ``epoch_s`` (when it began, time.time()) becomes ``ran_s`` in the engine."""
+    out = {"setup_s": None if setup_s is None else round(setup_s, 4), "ipopt_s": None, "rest_s": None}
+    if setup_s is not None and ipopt_s is not None:
+        out["ipopt_s"] = round(ipopt_s, 4)
+        out["rest_s"] = round(max(wall_s - setup_s - ipopt_s, 0.0), 4)
+    out["epoch_s"] = epoch
+    return out
 
 
 def _method(stats) -> str:
