@@ -351,6 +351,7 @@ def search(
     progress=None,
     way_in=False,
     force=False,
+    mlsl=None,
 ) -> Result:
     """Global design search (:mod:`casadi_pm.search`): ``starts`` start designs (0: the file's
     initial design, then scrambled Sobol points, ``seed``), every assembly mode at the first
@@ -363,7 +364,9 @@ def search(
     assembly also runs the NLP from its least-squares configuration (``result.search.way_in``
     records whether that reached a design that assembles).  Dask starts its local workers
     by spawn: a script calling this with more than one worker needs ``if __name__ == "__main__":``.
-    ``force``: replace files of the same name in ``outdir`` that casadi_pm did not write."""
+    ``force``: replace files of the same name in ``outdir`` that casadi_pm did not write.
+    ``mlsl``: best starts first and near starts skipped (:mod:`casadi_pm.search.mlsl`; None:
+    the problem's ``search.mlsl``, default on; False runs every start)."""
     from .search import search as _search
 
     problem = _problem(problem)
@@ -380,6 +383,7 @@ def search(
         max_iter=_int_option(max_iter, "max_iter"),
         progress=progress,
         way_in=way_in,
+        mlsl=mlsl,
     )
     if outdir is not None:
         write_outputs(result, problem, Path(outdir), plots=plots, force=force)

@@ -170,6 +170,12 @@ def _parser():
         action="store_true",
         help="search: a start without assembly also runs the NLP from its least-squares configuration",
     )
+    ap.add_argument(
+        "--no-mlsl",
+        action="store_true",
+        help="search: run every start's tasks in (start, mode) order (default: best starts first, a task "
+        "within the critical distance of a better start that converged is skipped; search.mlsl)",
+    )
     engine = ap.add_mutually_exclusive_group()
     engine.add_argument(
         "--workers",
@@ -326,6 +332,7 @@ def run(args, out=None) -> int:
             progress=None if args.quiet else progress_printer(),
             way_in=args.way_in,
             force=args.force,
+            mlsl=False if args.no_mlsl else None,
         )
         for line in summary_lines(result.search):
             print(line, file=out)

@@ -47,6 +47,7 @@ class StartSummary(Record):
     modes_found: int
     tasks: int
     reason: Optional[str] = None  # why no task ran from this start (no assembly, ...)
+    skipped: int = 0  # its tasks skipped by the order and skip rule (search/mlsl.py)
 
 
 @dataclass
@@ -81,6 +82,9 @@ class SearchSummary(Record):
     # where the search's wall went: the engine's cluster_start_s, tasks_s, close_s (engine.EngineRun)
     # and final_rerun_s (the best task's re-run with the full analysis, driver.final_result)
     timing: Optional[dict] = field(default=None, metadata={"omit_none": True})
+    tasks_skipped: int = 0  # not run (search/mlsl.py: near a better start that converged), in ``skipped``
+    skipped: List[TaskRecord] = field(default_factory=list)  # their records, each with its reason
+    mlsl: str = ""  # the order and skip rule, in words
 
 
 def cluster_optima(problem, tasks: List[TaskRecord], design_tol=DESIGN_TOL, objective_tol=OBJECTIVE_TOL):
@@ -141,11 +145,17 @@ def _on_bounds(problem, design) -> List[str]:
     return out
 
 
-def start_records(plans: List[StartPlan], tasks: List[TaskRecord]) -> List[StartSummary]:
+def start_records(plans: List[StartPlan], tasks: List[TaskRecord], skipped=()) -> List[StartSummary]:
     counts: Dict[int, int] = {}
     for t in tasks:
         counts[t.start] = counts.get(t.start, 0) + 1
-    return [StartSummary(p.start, p.design, p.modes_found, counts.get(p.start, 0), p.reason) for p in plans]
+    skips: Dict[int, int] = {}
+    for t in skipped:
+        skips[t.start] = skips.get(t.start, 0) + 1
+    return [
+        StartSummary(p.start, p.design, p.modes_found, counts.get(p.start, 0), p.reason, skips.get(p.start, 0))
+        for p in plans
+    ]
 
 
 def _bound_mark(optimum, name) -> str:
@@ -164,7 +174,8 @@ def render_markdown(summary: SearchSummary, problem_name: str, top: int = 10) ->
         "",
         f"{s.tasks_run} tasks (start, assembly mode): {s.tasks_succeeded} converged, {s.tasks_in_basins} stopped "
         f"in the basin of an optimum already found (counted for it), {s.tasks_failed} failed or not converged "
-        f"({s.tasks_stopped} of them stopped over budget); {s.starts_without_assembly} starts "
+        f"({s.tasks_stopped} of them stopped over budget); {s.tasks_skipped} not run (skipped near a better "
+        f"start that converged); {s.starts_without_assembly} starts "
         f"without assembly.  {len(s.optima)} distinct local optima (design within {s.design_tol:g} of the box, "
         f"objective within {s.objective_tol:g} relative).  "
         f"Wall time {s.wall_s:.1f} s, {s.tasks_per_second:.3f} tasks/s.",
@@ -174,6 +185,8 @@ def render_markdown(summary: SearchSummary, problem_name: str, top: int = 10) ->
     ]
     if s.budget:
         lines += [f"Budget: {s.budget}.", ""]
+    if s.mlsl:
+        lines += [f"Order and skip rule: {s.mlsl}.", ""]
     if s.incomplete:
         lines[2:2] = [f"**Incomplete search**: {s.incomplete}.", ""]
     if s.optima:
@@ -209,6 +222,11 @@ def render_markdown(summary: SearchSummary, problem_name: str, top: int = 10) ->
         lines += ["Tasks stopped in the basin of an optimum already found (counted for it):", ""]
         lines += [f"- start {t.start} mode {t.mode}: {t.stopped}" for t in in_basin]
         lines.append("")
+    if s.skipped:
+        optimum = {(t.start, t.mode): t.optimum for t in s.tasks}
+        lines += ["Tasks not run (skipped near a better start that converged; not counted for any optimum):", ""]
+        lines += [f"- start {t.start} mode {t.mode}: {t.skipped}{_optimum_of(optimum, t.near)}" for t in s.skipped]
+        lines.append("")
     failed = [t for t in s.tasks if not t.success and getattr(t, "basin", None) is None]
     if failed:
         lines += ["Tasks that failed or did not converge:", ""]
@@ -218,6 +236,12 @@ def render_markdown(summary: SearchSummary, problem_name: str, top: int = 10) ->
         ]
         lines.append("")
     return "\n".join(lines)
+
+
+def _optimum_of(optimum: dict, near) -> str:
+    """`` (to optimum 2)``: where the better start of a skipped task went."""
+    k = optimum.get(tuple(near)) if near else None
+    return "" if k is None else f" (to optimum {k + 1})"
 
 
 def _padded(var, frac=0.04):
@@ -352,6 +376,7 @@ def summary_lines(summary, top: int = 5) -> List[str]:
     lines = [
         f"search: {s.starts} starts (seed {s.seed}), {s.tasks_run} tasks on {s.engine}: {s.tasks_succeeded} "
         f"converged, {s.tasks_in_basins} stopped in a known optimum's basin, {s.tasks_failed} failed, "
+        f"{s.tasks_skipped} skipped near a better start, "
         f"{s.starts_without_assembly} starts without assembly; "
         f"{len(s.optima)} distinct optima ({s.wall_s:.1f} s, {s.tasks_per_second:.3g} tasks/s)"
     ]

@@ -21,7 +21,7 @@ from .starts import design_starts
 from .tasks import analyzer_for, initial_poses
 
 
-def settings(problem, starts=None, seed=None, modes_per_start=None, workers=None):
+def settings(problem, starts=None, seed=None, modes_per_start=None, workers=None, mlsl=None):
     """The search settings: arguments first, then the problem's ``search:`` section, then
     defaults; every value checked here, before any start design is made, with the caps of
     the problem file (``search.starts`` at most :data:`~.spec.sections.MAX_SEARCH_STARTS`)."""
@@ -47,6 +47,9 @@ def settings(problem, starts=None, seed=None, modes_per_start=None, workers=None
         out[key] = int(v)
     if out["starts"] is not None and out["starts"] > MAX_SEARCH_STARTS:
         raise ProblemError("search.starts", f"expected at most {MAX_SEARCH_STARTS} starts, found {out['starts']}")
+    out["mlsl"] = base.mlsl if mlsl is None else mlsl
+    if not isinstance(out["mlsl"], bool):
+        raise ProblemError("search.mlsl", f"expected true or false, found {out['mlsl']!r:.60}")
     return out
 
 
@@ -60,21 +63,25 @@ def run_search(
     max_iter=None,
     progress=None,
     way_in=False,
+    mlsl=None,
 ):
     """(SearchSummary, the best task or None): every task, the optima; nothing written.
     ``way_in``: try the NLP from the least-squares configuration of each start without
-    assembly (recorded in ``summary.way_in``, kept out of the optima)."""
+    assembly (recorded in ``summary.way_in``, kept out of the optima).  ``mlsl``: the
+    order and skip rule of :mod:`.mlsl` (None: the problem's ``search.mlsl``, default on)."""
     if not problem.design:
         raise ProblemError(
             "design", "no design variables: there is nothing to search; declare at least one under design"
         )
-    cfg = settings(problem, starts, seed, modes_per_start, workers)
+    cfg = settings(problem, starts, seed, modes_per_start, workers, mlsl)
     designs = design_starts(problem, cfg["starts"], cfg["seed"])
-    run = run_tasks(problem, designs, cfg["modes_per_start"], cfg["workers"], scheduler, max_iter, progress, way_in)
+    run = run_tasks(
+        problem, designs, cfg["modes_per_start"], cfg["workers"], scheduler, max_iter, progress, way_in, cfg["mlsl"]
+    )
     tasks = [t for t in run.tasks if not t.way_in]
     ways = [t for t in run.tasks if t.way_in]
     optima = aggregate.cluster_optima(problem, tasks)
-    records = aggregate.start_records(run.plans, tasks)
+    records = aggregate.start_records(run.plans, tasks, run.skipped)
     best = None
     if optima:
         start, mode = optima[0].best_task
@@ -88,7 +95,7 @@ def run_search(
         tasks_run=len(tasks),
         tasks_succeeded=sum(t.success for t in tasks),
         tasks_failed=sum(not t.success and t.basin is None for t in tasks),
-        starts_without_assembly=sum(1 for r in records if r.tasks == 0),
+        starts_without_assembly=sum(1 for r in records if r.tasks == 0 and r.skipped == 0),
         design_tol=aggregate.DESIGN_TOL,
         objective_tol=aggregate.OBJECTIVE_TOL,
         optima=optima,
@@ -106,6 +113,9 @@ def run_search(
         tasks_in_basins=sum(t.basin is not None for t in tasks),
         budget=budgets.describe(),
         timing=dict(run.timing),
+        tasks_skipped=len(run.skipped),
+        skipped=list(run.skipped),
+        mlsl=run.mlsl,
     )
     return summary, best
 
@@ -152,11 +162,14 @@ def search(
     max_iter=None,
     progress=None,
     way_in=False,
+    mlsl=None,
 ):
     """Global search; the Result of the best task's re-run with ``result.search`` set.
     Without any converged task, the Result of the file's initial design analysis carries the
     search section.  Nothing is written (:func:`casadi_pm.api.search` writes the outputs)."""
-    summary, best = run_search(problem, starts, seed, modes_per_start, workers, scheduler, max_iter, progress, way_in)
+    summary, best = run_search(
+        problem, starts, seed, modes_per_start, workers, scheduler, max_iter, progress, way_in, mlsl
+    )
     if best is None:
         from ..numeric.analysis import Analyzer
         from ..results import build

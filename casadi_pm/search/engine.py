@@ -34,8 +34,10 @@ from typing import Callable, List, Optional
 from ..errors import ProblemError, SetupError
 from . import budget as budgets
 from .basin import basins_from
+from .early_plans import EarlyPlans
+from .mlsl import Schedule
 from .progress import Progress
-from .tasks import StartPlan, TaskRecord, file_limits, plan_start, run_task, run_way_in
+from .tasks import StartPlan, TaskRecord, file_limits, plan_start, run_task, run_way_in, skipped_record
 
 RETRIES = 3
 STALL_REPORT_S = 30.0  # a wait this long without a finished task is reported, and again every as long
@@ -60,6 +62,8 @@ class EngineRun:
     # where the engine's wall went: cluster_start_s (LocalCluster and Client), tasks_s (from the
     # first submission to the last result), close_s (client and cluster closed)
     timing: dict = field(default_factory=dict)
+    skipped: List[TaskRecord] = field(default_factory=list)  # tasks not run (search/mlsl.py), with why
+    mlsl: str = ""  # the order and skip rule, in words (mlsl.Schedule.describe)
 
 
 def stamped(tasks, epoch0: float) -> None:
@@ -94,6 +98,8 @@ def progress_printer(stream=None) -> Callable[[str], None]:
 
 
 def describe(rec: TaskRecord) -> str:
+    if rec.skipped:
+        return f"start {rec.start} mode {rec.mode}: {rec.skipped}"
     if rec.stopped:
         obj = "" if rec.objective is None else f", objective {rec.objective:.7g} where it stopped"
         return f"start {rec.start} mode {rec.mode}: {rec.stopped}{obj}"
@@ -113,10 +119,12 @@ def run_tasks(
     max_iter=None,
     progress: Optional[Callable[[str], None]] = None,
     way_in: bool = False,
+    mlsl: bool = True,
 ) -> EngineRun:
-    """Plan every start design of ``designs`` and solve every (start, mode) task; with
-    ``way_in``, a start without assembly gets one task from its least-squares configuration
-    (:func:`~.tasks.run_way_in`, mode -1)."""
+    """Plan every start design of ``designs`` and solve the (start, mode) tasks in the order
+    and with the skip rule of :class:`~.mlsl.Schedule` (``mlsl`` False: every task, in
+    (start, mode) order); with ``way_in``, a start without assembly gets one task from its
+    least-squares configuration (:func:`~.tasks.run_way_in`, mode -1)."""
     say = progress or (lambda line: None)
     report = progress  # None: the progress lines go to stderr at most once per interval
     t0, epoch0 = time.perf_counter(), time.time()
@@ -130,10 +138,20 @@ def run_tasks(
         workers = available_cores()
     if scheduler is None and (workers or default_workers()) == 1:
         prog = Progress(len(designs), 1, report)
-        plans, tasks = _run_in_process(problem, designs, modes_per_start, max_iter, say, way_in, prog)
-        stamped(tasks, epoch0)
+        plans, tasks, sched = _run_in_process(problem, designs, modes_per_start, max_iter, say, way_in, prog, mlsl)
+        stamped(tasks.ran, epoch0)
         wall = time.perf_counter() - t0
-        return EngineRun(plans, tasks, "in-process (no Dask)", 1, wall, notes, timing={"tasks_s": round(wall, 3)})
+        return EngineRun(
+            plans,
+            tasks.ran,
+            "in-process (no Dask)",
+            1,
+            wall,
+            notes,
+            timing={"tasks_s": round(wall, 3)},
+            skipped=tasks.skipped,
+            mlsl=sched.describe() if sched else "",
+        )
     try:
         from distributed import Client, LocalCluster
     except ImportError as exc:  # pragma: no cover - a dependency of the package
@@ -144,7 +162,9 @@ def run_tasks(
     interrupted = False
     incomplete: Optional[str] = None
     timing: dict = {}
+    early = EarlyPlans(problem, designs, modes_per_start)  # the first starts planned here meanwhile
     try:
+        early.__enter__()
         if scheduler is not None:
             try:
                 client = Client(scheduler, timeout="20s")
@@ -169,14 +189,19 @@ def run_tasks(
             engine = f"Dask LocalCluster ({n} single-threaded worker processes)"
         n_workers = len(client.scheduler_info().get("workers", {}))
         timing["cluster_start_s"] = round(time.perf_counter() - t0, 3)
+        pre = early.stop()
+        timing["planned_here"] = len(pre)
         prog = Progress(len(designs), n_workers, report)
         with _dask_tracebacks_dropped():
-            plans, tasks, incomplete = _run_dask(client, problem, designs, modes_per_start, max_iter, say, way_in, prog)
+            plans, tasks, incomplete, sched = _run_dask(
+                client, problem, designs, modes_per_start, max_iter, say, way_in, prog, mlsl, pre
+            )
         timing["tasks_s"] = round(time.perf_counter() - t0 - timing["cluster_start_s"], 3)
     except KeyboardInterrupt:
         interrupted = True
         raise
     finally:
+        early.__exit__(None, None, None)
         # an interrupted cluster's shutdown, or a client's whose scheduler is gone (said in
         # ``incomplete``: the cancelled futures often come before the client's status changes),
         # only logs errors about connections nobody needs to read
@@ -188,8 +213,20 @@ def run_tasks(
             if cluster is not None:
                 cluster.close()
         timing["close_s"] = round(time.perf_counter() - closing, 3)
-    stamped(tasks, epoch0)
-    return EngineRun(plans, tasks, engine, n_workers, time.perf_counter() - t0, notes, incomplete, timing)
+    stamped(tasks.ran, epoch0)
+    wall = time.perf_counter() - t0
+    return EngineRun(
+        plans,
+        tasks.ran,
+        engine,
+        n_workers,
+        wall,
+        notes,
+        incomplete,
+        timing,
+        skipped=tasks.skipped,
+        mlsl=sched.describe() if sched else "",
+    )
 
 
 class _NoTraceback(logging.Filter):
@@ -235,34 +272,92 @@ def _dask_logs_silenced(silenced: bool):
             lg.setLevel(level)
 
 
-def _run_in_process(problem, designs, modes_per_start, max_iter, say, way_in=False, prog=None):
-    """Every start planned first (the number of tasks is then known), then the tasks in order."""
+class _Finished:
+    """The tasks finished so far: those run (``ran``) and those skipped, told to the schedule."""
+
+    def __init__(self, problem, designs, say, prog):
+        self.problem, self.designs, self.say, self.prog = problem, designs, say, prog
+        self.ran: List[TaskRecord] = []
+        self.skipped: List[TaskRecord] = []
+        self.schedule: Optional[Schedule] = None
+        self.modes: dict = {}  # (start, mode) -> the plan's mode dict
+
+    def plan(self, plans, enabled: bool) -> None:
+        """Schedule the tasks of ``plans``: with the rule, every plan at once; without, as
+        they come (the schedule then keeps their order)."""
+        if self.schedule is None:
+            self.schedule = Schedule(self.problem, len(self.designs), enabled)
+        cands = []
+        for plan in sorted(plans, key=lambda p: p.start):
+            for m in plan.modes:
+                self.modes[(plan.start, int(m["mode"]))] = m
+                cands.append((plan.start, int(m["mode"]), self.designs[plan.start], m.get("merit")))
+        self.schedule.add(cands)
+
+    def take(self, limit: int) -> list:
+        """Up to ``limit`` (start, mode dict) to run now; the skipped ones recorded and said."""
+        if self.schedule is None or limit <= 0:
+            return []
+        keys, skipped = self.schedule.take(limit)
+        for key, decision in skipped:
+            rec = skipped_record(
+                self.problem, key[0], self.designs[key[0]], self.modes[key], decision.reason, decision.near
+            )
+            self.skipped.append(rec)
+            self.say(f"search: {describe(rec)}")
+            self.prog.finished(rec)
+        return [(key[0], self.modes[key]) for key in keys]
+
+    def add(self, rec: TaskRecord) -> None:
+        self.ran.append(rec)
+        if self.schedule is not None and not rec.way_in:
+            self.schedule.finished((rec.start, rec.mode), rec.success or rec.basin is not None)
+        _say_task(self.say, len(self.ran), rec)
+        self.prog.finished(rec)
+
+    def waiting(self) -> bool:
+        """Scheduled tasks not yet run nor skipped."""
+        return self.schedule is not None and bool(self.schedule.pending)
+
+
+def _run_in_process(problem, designs, modes_per_start, max_iter, say, way_in=False, prog=None, mlsl=True):
+    """Every start planned first (the number of tasks is then known), then the tasks in the
+    schedule's order, one at a time (so every decision sees the tasks ranked before it)."""
     prog = prog or Progress(len(designs), 1, None)
-    plans, tasks = [], []
+    plans = []
     for i, design in enumerate(designs):
         plan = plan_start(problem, i, design, modes_per_start)
         plans.append(plan)
         _say_plan(say, plan)
         prog.planned_start(len(plan.modes) + (1 if way_in and not plan.modes else 0))
     file_iter, file_wall = file_limits(problem, max_iter)
-    for i, (design, plan) in enumerate(zip(designs, plans)):
-        for mode in plan.modes:
-            budget = budgets.budget_from(tasks, file_iter, file_wall)
-            rec = run_task(problem, i, design, mode, max_iter, budget, basins_from(tasks))
-            if rec.stopped and budgets.near_best(rec, tasks):
-                say(f"search: {describe(rec)}; run again without budget: {_near_text(rec, tasks)}")
-                first = rec
-                rec = run_task(problem, i, design, mode, max_iter, None)
-                _rerun_record(rec, first, tasks)
-            tasks.append(rec)
-            _say_task(say, len(tasks), rec)
-            prog.finished(rec)
-        if way_in and not plan.modes:
-            rec = run_way_in(problem, i, design, max_iter)
-            tasks.append(rec)
-            say(f"task {len(tasks)}: way in: {describe(rec)}")
-            prog.finished(rec)
-    return plans, _sorted(tasks)
+    done = _Finished(problem, designs, say, prog)
+    done.plan(plans, mlsl)
+    sched = done.schedule
+    while True:
+        batch = done.take(1)
+        if not batch:
+            break
+        ((i, mode),) = batch
+        tasks = done.ran
+        budget = budgets.budget_from(tasks, file_iter, file_wall)
+        rec = run_task(problem, i, designs[i], mode, max_iter, budget, basins_from(tasks))
+        if rec.stopped and budgets.near_best(rec, tasks):
+            say(f"search: {describe(rec)}; run again without budget: {_near_text(rec, tasks)}")
+            first = rec
+            rec = run_task(problem, i, designs[i], mode, max_iter, None)
+            _rerun_record(rec, first, tasks)
+        done.add(rec)
+    if way_in:
+        for plan in plans:
+            if not plan.modes:
+                rec = run_way_in(problem, plan.start, designs[plan.start], max_iter)
+                done.ran.append(rec)
+                say(f"task {len(done.ran)}: way in: {describe(rec)}")
+                prog.finished(rec)
+    done.ran = _sorted(done.ran)
+    done.skipped = _sorted(done.skipped)
+    return plans, done, sched
 
 
 def _say_task(say, k, rec):
@@ -298,19 +393,26 @@ def _sorted(tasks):
     return sorted(tasks, key=lambda r: (r.start, r.mode))
 
 
-def _run_dask(client, problem, designs, modes_per_start, max_iter, say, way_in=False, prog=None):
-    """(plans, tasks, incomplete): ``incomplete`` None, or why the engine stopped early.
+def _run_dask(client, problem, designs, modes_per_start, max_iter, say, way_in=False, prog=None, mlsl=True, planned=()):
+    """(plans, finished tasks, incomplete, schedule): ``incomplete`` None, or why the engine
+    stopped early.
 
-    Every plan is submitted at once; the tasks wait here and at most one per worker is in
-    flight, so each is submitted with the budget of the tasks finished before it."""
+    ``planned``: the plans of the first starts, made in this process while the cluster
+    started (:mod:`.early_plans`); every other plan is submitted at once; once all are in,
+    the tasks are taken from the schedule (:class:`~.mlsl.Schedule`: best start first, near
+    starts skipped) and at most
+    IN_FLIGHT_PER_WORKER per worker are in flight, so each is submitted with the budget
+    and the basins of the tasks finished before it."""
     from distributed import as_completed
 
     prog = prog or Progress(len(designs), 1, None)
     kinds = {}
     pending = as_completed()
-    queue: List[tuple] = []  # (fn, i, mode, key, args, budgeted) not yet submitted
+    queue: List[tuple] = []  # (fn, i, mode, key, args) not scheduled: re-runs first, ways in
     running = [0]  # tasks in flight
     file_iter, file_wall = file_limits(problem, max_iter)
+    done = _Finished(problem, designs, say, prog)
+    tasks = done.ran
 
     def submit(fn, kind, i, mode, key, *args):
         fut = client.submit(
@@ -328,19 +430,38 @@ def _run_dask(client, problem, designs, modes_per_start, max_iter, say, way_in=F
     def fill() -> None:
         free = slots() - running[0]
         while queue and free > 0:
-            fn, i, mode, key, args, budgeted = queue.pop(0)
-            if budgeted:
-                args = (*args, budgets.budget_from(tasks, file_iter, file_wall), basins_from(tasks))
+            fn, i, mode, key, args = queue.pop(0)
             submit(fn, "task", i, mode, key, *args)
             running[0] += 1
             free -= 1
+        for i, mode in done.take(free):
+            budget = budgets.budget_from(tasks, file_iter, file_wall)
+            args = (list(map(float, designs[i])), mode, max_iter, budget, basins_from(tasks))
+            submit(run_task, "task", i, mode, f"task-{i}-{mode['mode']}", *args)
+            running[0] += 1
 
+    plans, firsts = [], {}
+
+    def planned_start(value) -> None:
+        plans.append(value)
+        _say_plan(say, value)
+        i = value.start
+        if way_in and not value.modes:
+            queue.append((run_way_in, i, {"mode": -1}, f"way-in-{i}", (list(map(float, designs[i])), max_iter)))
+        prog.planned_start(len(value.modes) + (1 if way_in and not value.modes else 0))
+        if not mlsl:  # every task in (start, mode) order of the plans as they come, as before the rule
+            done.plan([value], mlsl)
+        elif len(plans) == len(designs):  # every start's merit known: the order
+            done.plan(plans, mlsl)
+
+    for value in planned:
+        planned_start(value)
     for i, design in enumerate(designs):
-        submit(plan_start, "plan", i, None, f"plan-start-{i}", list(map(float, design)), modes_per_start)
-    plans, tasks, firsts = [], [], {}
+        if i >= len(planned):
+            submit(plan_start, "plan", i, None, f"plan-start-{i}", list(map(float, design)), modes_per_start)
     watch = _Watch(client, say)
     incomplete = None
-    while incomplete is None and not (pending.is_empty() and not queue):
+    while incomplete is None and not (pending.is_empty() and not queue and not done.waiting()):
         fill()
         batch = pending.next_batch(block=False)
         if not batch:
@@ -360,14 +481,7 @@ def _run_dask(client, problem, designs, modes_per_start, max_iter, say, way_in=F
                 break
             watch.progressed()
             if kind == "plan":
-                plans.append(value)
-                _say_plan(say, value)
-                design = list(map(float, designs[i]))
-                if way_in and not value.modes:
-                    queue.append((run_way_in, i, {"mode": -1}, f"way-in-{i}", (design, max_iter), False))
-                for m in value.modes:
-                    queue.append((run_task, i, m, f"task-{i}-{m['mode']}", (design, m, max_iter), True))
-                prog.planned_start(len(value.modes) + (1 if way_in and not value.modes else 0))
+                planned_start(value)
             else:
                 running[0] -= 1
                 value.way_in = value.mode == -1
@@ -376,19 +490,19 @@ def _run_dask(client, problem, designs, modes_per_start, max_iter, say, way_in=F
                 elif value.stopped and budgets.near_best(value, tasks):
                     say(f"search: {describe(value)}; run again without budget: {_near_text(value, tasks)}")
                     firsts[(i, value.mode)] = value
-                    design = list(map(float, designs[i]))
-                    queue.insert(0, (run_task, i, mode, f"rerun-{i}-{mode['mode']}", (design, mode, max_iter), False))
+                    args = (list(map(float, designs[i])), mode, max_iter)
+                    queue.insert(0, (run_task, i, mode, f"rerun-{i}-{mode['mode']}", args))
                     fut.release()
                     continue
-                tasks.append(value)
-                _say_task(say, len(tasks), value)
-                prog.finished(value)
+                done.add(value)
             fut.release()
     if incomplete is not None:
-        left = len(kinds) + len(queue)
+        unscheduled = sum(len(p.modes) for p in plans)  # the tasks of the plans in, before the schedule
+        left = len(kinds) + len(queue) + (len(done.schedule.pending) if done.schedule else unscheduled)
         incomplete += f"; {len(tasks)} tasks finished, {left} planned or submitted were not"
         say(f"search incomplete: {incomplete}")
-    return sorted(plans, key=lambda p: p.start), _sorted(tasks), incomplete
+    done.ran, done.skipped = _sorted(done.ran), _sorted(done.skipped)
+    return sorted(plans, key=lambda p: p.start), done, incomplete, done.schedule
 
 
 class _Stopped:

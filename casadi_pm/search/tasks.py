@@ -44,7 +44,7 @@ class StartPlan(Record):
     start: int
     design: Dict[str, float]
     modes_found: int
-    modes: List[dict]  # {"mode", "theta", "platform_point", "condition"} in task order
+    modes: List[dict]  # {"mode", "theta", "platform_point", "condition", "merit"} in task order
     reason: Optional[str] = None  # why no task runs from this start
     wall_s: float = 0.0
 
@@ -78,6 +78,11 @@ class TaskRecord(Record):
     # configurations), ipopt_s (inside IPOPT, every exchange round), rest_s (NLP construction,
     # exchange analyses, the final analysis); ran_s [start, end] in seconds since the search began
     timing: Optional[dict] = field(default=None, metadata={"omit_none": True})
+    # the start's merit {"violation", "objective"} (search/mlsl.py: the tasks run best merit first)
+    merit: Optional[dict] = field(default=None, metadata={"omit_none": True})
+    # why the task did not run (search/mlsl.py), and [start, mode] of the better task that converged
+    skipped: Optional[str] = field(default=None, metadata={"omit_none": True})
+    near: Optional[List[int]] = field(default=None, metadata={"omit_none": True})
 
 
 def digest(problem) -> str:
@@ -116,6 +121,7 @@ def plan_start(problem, start: int, design, modes_per_start: Optional[int] = Non
     t0 = time.perf_counter()
     p = np.asarray(design, float)
     named = _named(problem, p)
+    poses = None
     try:
         analyzer = analyzer_for(problem)
         kin = analyzer.kin
@@ -163,7 +169,22 @@ def plan_start(problem, start: int, design, modes_per_start: Optional[int] = Non
         return StartPlan(start, named, 0, [], _brief(exc), time.perf_counter() - t0)
     if modes_per_start is not None:
         modes = modes[:modes_per_start]
+    for m in modes:
+        m["merit"] = _merit(problem, analyzer, p, m, poses)
     return StartPlan(start, named, found, modes, None, time.perf_counter() - t0)
+
+
+def _merit(problem, analyzer, p, mode, poses) -> Optional[dict]:
+    """The start's merit in this mode (search/mlsl.py), None when it cannot be evaluated
+    (the task then runs last; its own solve says what is wrong)."""
+    from .mlsl import start_merit
+
+    try:
+        if poses is None:  # actuator poses: the mode continued over every pose, as the task starts
+            poses = initial_poses(problem.with_design(list(p)), analyzer, p, mode["theta"])
+        return start_merit(problem, analyzer, p, poses)
+    except Exception:  # an unknown merit orders the task last; nothing here stops a search
+        return None
 
 
 def initial_poses(problem, analyzer, design, theta):
@@ -285,6 +306,7 @@ def run_task(
         start_platform_point=mode.get("platform_point"),
         worker=_where(),
         budget=budget,
+        merit=mode.get("merit"),
     )
     file_iter, file_wall = file_limits(problem, max_iter)
     epoch, setup_s, ipopt_s = time.time(), None, None
@@ -326,6 +348,19 @@ def _timing(wall_s: float, setup_s, ipopt_s, epoch: float) -> dict:
         out["rest_s"] = round(max(wall_s - setup_s - ipopt_s, 0.0), 4)
     out["epoch_s"] = epoch
     return out
+
+
+def skipped_record(problem, start: int, design, mode: dict, reason: str, near) -> TaskRecord:
+    """The record of a task that did not run (search/mlsl.py): its start, its reason."""
+    return TaskRecord(
+        start=int(start),
+        mode=int(mode["mode"]),
+        start_design=_named(problem, design),
+        start_platform_point=mode.get("platform_point"),
+        merit=mode.get("merit"),
+        skipped=reason,
+        near=list(near),
+    )
 
 
 def _method(stats) -> str:

@@ -279,6 +279,7 @@ class Search:
     seed: int = 0
     modes_per_start: Optional[int] = None  # None: every assembly mode at the first pose
     workers: Optional[int] = None  # None: one worker process per core
+    mlsl: bool = True  # multi-level single linkage: best starts first, near starts skipped (search/mlsl.py)
 
 
 @dataclass(frozen=True)

@@ -317,10 +317,10 @@ MAX_SEARCH_STARTS = 100_000
 
 
 def search(node):
-    """``search: {starts, seed, modes_per_start, workers}`` (all optional), or None when absent."""
+    """``search: {starts, seed, modes_per_start, workers, mlsl}`` (all optional), or None when absent."""
     if node is None:
         return None
-    mapping(node, "search", (), ("starts", "seed", "modes_per_start", "workers"))
+    mapping(node, "search", (), ("starts", "seed", "modes_per_start", "workers", "mlsl"))
     kw = {}
     if "starts" in node:
         kw["starts"] = number(node["starts"], "search.starts", positive=True, integer=True)
@@ -333,4 +333,9 @@ def search(node):
     for key in ("modes_per_start", "workers"):
         if key in node:
             kw[key] = number(node[key], f"search.{key}", positive=True, integer=True)
-    return Search(**{k: int(v) for k, v in kw.items()})
+    kw = {k: int(v) for k, v in kw.items()}
+    if "mlsl" in node:  # multi-level single linkage on the starts (casadi_pm/search/mlsl.py)
+        if not isinstance(node["mlsl"], bool):
+            raise ProblemError("search.mlsl", f"expected true or false, found {show(node['mlsl'])}")
+        kw["mlsl"] = node["mlsl"]
+    return Search(**kw)

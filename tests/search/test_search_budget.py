@@ -39,7 +39,8 @@ def _expected_limits(tasks):
 def test_a_task_over_budget_is_stopped_and_recorded(tiny_mapping, iteration_budget, monkeypatch):
     monkeypatch.setattr(budget, "NEAR_BEST_RTOL", -1.0)  # never near the best: nothing run again
     problem = casadi_pm.load_problem(tiny_mapping)
-    summary, _ = run_search(problem, starts=3, seed=1, workers=1)
+    # every task in (start, mode) order, the order _expected_limits replays (no start skipped)
+    summary, _ = run_search(problem, starts=3, seed=1, workers=1, mlsl=False)
     limits = _expected_limits(summary.tasks)
     assert limits[:3] == [None] * 3 and all(t.budget is None for t in summary.tasks[:3])
     assert [t.budget and t.budget["iterations"] for t in summary.tasks[3:]] == limits[3:]
@@ -74,7 +75,7 @@ def test_a_stopped_task_near_the_best_is_run_again_without_budget(tiny_mapping, 
     monkeypatch.setattr(budget, "NEAR_BEST_RTOL", 1e9)  # every stopped iterate counts as near the best
     problem = casadi_pm.load_problem(tiny_mapping)
     lines = []
-    summary, _ = run_search(problem, starts=3, seed=1, workers=1, progress=lines.append)
+    summary, _ = run_search(problem, starts=3, seed=1, workers=1, progress=lines.append, mlsl=False)
     again = [t for t in summary.tasks if t.budget and t.budget.get("rerun_after")]
     assert again and summary.tasks_stopped == 0
     for t in again:

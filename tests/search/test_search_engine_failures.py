@@ -135,7 +135,8 @@ def test_ctrl_c_of_a_local_cluster_search_and_the_worker_cap(wide, tmp_path):
     proc = _cli(
         # 200 starts: the search is surely still running at the Ctrl-C (24 could finish first,
         # then the Ctrl-C lands in the shutdown, which exits 130 without a line by design)
-        [str(wide[1]), "--starts", "200", "--workers", "999", "-o", str(tmp_path / "out"), "--no-plots"],
+        # --no-mlsl: the tasks start as their starts are planned (best-first waits for every plan)
+        [str(wide[1]), "--starts", "200", "--workers", "999", "-o", str(tmp_path / "out"), "--no-plots", "--no-mlsl"],
         tmp_path,
         start_new_session=True,
     )

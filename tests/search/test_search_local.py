@@ -32,10 +32,11 @@ def test_same_optima_in_process_and_on_two_dask_workers(wide_problem):
     assert one.engine.startswith("in-process") and "LocalCluster" in two.engine and two.workers == 2
     assert _optima(one) == _optima(two) and len(one.optima) >= 2
     assert [(t.start, t.mode) for t in one.tasks] == [(t.start, t.mode) for t in two.tasks]
+    assert [(t.start, t.mode, t.near) for t in one.skipped] == [(t.start, t.mode, t.near) for t in two.skipped]
     assert (best1.start, best1.mode) == (best2.start, best2.mode)
     assert len({t.worker for t in two.tasks}) == 2  # both workers took tasks
     # starts that do not assemble are counted and named, not dropped
-    bare = [r for r in one.start_records if r.tasks == 0]
+    bare = [r for r in one.start_records if r.tasks == 0 and r.skipped == 0]
     assert one.starts_without_assembly == len(bare) >= 1
     assert all("no assembly mode" in r.reason and r.design["d1"] > 1.5 for r in bare)
     assert sum(line.startswith("task ") for line in lines) == one.tasks_run
@@ -56,10 +57,11 @@ def test_cli_search_writes_the_search_section(tiny_mapping, tmp_path, capsys):
     out = tmp_path / "out"
     assert cli.main([str(path), "--workers", "1", "-o", str(out)]) == 0
     captured = capsys.readouterr()
-    assert "distinct optima" in captured.out and "task 1: start 0" in captured.err
+    assert "distinct optima" in captured.out and "task 1: start " in captured.err  # the best start first
     data = json.loads((out / "result.json").read_text())
     s = data["search"]
-    assert s["starts"] == 3 and s["seed"] == 5 and len(s["tasks"]) == s["tasks_run"] >= 3
+    assert s["starts"] == 3 and s["seed"] == 5 and len(s["tasks"]) == s["tasks_run"] >= 1
+    assert len(s["skipped"]) == s["tasks_skipped"] and s["tasks_run"] + s["tasks_skipped"] >= 3
     best = s["optima"][0]
     assert data["objective"]["final"] == pytest.approx(best["objective"], rel=1e-8)
     assert data["design"]["final"]["d1"] == pytest.approx(best["design"]["d1"], rel=1e-8)

@@ -45,7 +45,8 @@ def _tiny(tiny_mapping, tmp_path, starts):
 def test_a_line_per_task_with_k_of_n(tiny_mapping, tmp_path, capsys):
     path = _tiny(tiny_mapping, tmp_path, 2)
     out = tmp_path / "out"
-    assert cli.main([str(path), "--workers", "1", "--no-plots", "-o", str(out)]) == 0
+    # every task run (no start skipped: search/mlsl.py), so the lines count the records
+    assert cli.main([str(path), "--workers", "1", "--no-plots", "--no-mlsl", "-o", str(out)]) == 0
     found = [LINE.search(line) for line in capsys.readouterr().err.splitlines()]
     found = [m for m in found if m]
     tasks = json.loads((out / "result.json").read_text())["search"]["tasks"]
@@ -60,7 +61,8 @@ def test_quiet_lines_on_stderr_at_the_interval(tiny_mapping, tmp_path):
     out = tmp_path / "out"
     env = dict(os.environ, CASADI_PM_PROGRESS_INTERVAL="0.001", CASADI_PM_CACHE=str(tmp_path / "cache"))
     proc = subprocess.run(
-        [sys.executable, "-m", "casadi_pm.cli", str(path), "--quiet", "--workers", "1", "--no-plots", "-o", str(out)],
+        [sys.executable, "-m", "casadi_pm.cli", str(path), "--quiet", "--workers", "1", "--no-plots", "--no-mlsl"]
+        + ["-o", str(out)],
         env=env,
         capture_output=True,
         text=True,

@@ -27,13 +27,19 @@ def test_start_zero_is_the_initial_design_and_the_others_fill_the_box(tiny_mappi
 def test_search_section_is_read_and_checked(tiny_mapping):
     tiny_mapping["search"] = {"starts": 5, "seed": 2, "modes_per_start": 1}
     problem = casadi_pm.load_problem(tiny_mapping)
-    assert settings(problem) == {"starts": 5, "seed": 2, "modes_per_start": 1, "workers": None}
+    assert settings(problem) == {"starts": 5, "seed": 2, "modes_per_start": 1, "workers": None, "mlsl": True}
+    assert settings(problem, mlsl=False)["mlsl"] is False
     assert settings(problem, starts=3, workers=1)["starts"] == 3
     tiny_mapping["search"] = {"starts": 5, "typo": 1}
     with pytest.raises(ProblemError, match="search"):
         casadi_pm.load_problem(tiny_mapping)
     tiny_mapping["search"] = {"workers": 0}
     with pytest.raises(ProblemError, match="search.workers"):
+        casadi_pm.load_problem(tiny_mapping)
+    tiny_mapping["search"] = {"mlsl": False}
+    assert casadi_pm.load_problem(tiny_mapping).search.mlsl is False
+    tiny_mapping["search"] = {"mlsl": "no"}
+    with pytest.raises(ProblemError, match="search.mlsl"):
         casadi_pm.load_problem(tiny_mapping)
 
 
