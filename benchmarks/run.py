@@ -30,6 +30,9 @@ import numpy_baseline as base  # noqa: E402
 from end_to_end import HEADER, PREVIOUS_TIMEOUT, SHIPPED, STRIPPED, end_to_end  # noqa: E402
 from homotopy_speed import homotopy_rows  # noqa: E402
 from kinematics_speed import kinematics_rows  # noqa: E402
+from search_vs_local import TITLE as SEARCH_TITLE  # noqa: E402
+from search_vs_local import markdown as search_markdown  # noqa: E402
+from search_vs_local import search_rows  # noqa: E402
 
 from casadi_pm.codegen.cache import compile_functions  # noqa: E402
 from casadi_pm.design.nlp import DesignNLP  # noqa: E402
@@ -89,7 +92,15 @@ def main():
         metavar="REF",
         help="git ref of the previous main, measured side by side (default: 5554a0c, the last landed main; '' = none)",
     )
+    ap.add_argument(
+        "--search-only",
+        action="store_true",
+        help="only the search-against-one-solve table, put in place of its section in results/benchmarks.md",
+    )
     args = ap.parse_args()
+    if args.search_only:
+        replace_section(SEARCH_TITLE, search_markdown(*search_rows(2 if args.quick else 3)))
+        return
     # a TERM (timeout, kill PID) unwinds like Ctrl-C: the previous main's temporary worktree is removed
     signal.signal(signal.SIGTERM, lambda signum, frame: sys.exit(128 + signum))
     started = time.strftime("%Y-%m-%d %H:%M %Z")
@@ -106,6 +117,7 @@ def main():
             end_to_end(args.previous, args.quick),
         )
     ]
+    sections.append(search_markdown(*search_rows(2 if args.quick else 3)))
     if args.end_to_end_only:
         write(args, started, load_start, rep, sections)
         return
@@ -289,6 +301,29 @@ def write(args, started, load_start, rep, sections):
     text = head + "\n".join(sections)
     print(text)
     out = ROOT / "results" / "benchmarks.md"
+    tmp = out.with_suffix(".md.tmp")
+    tmp.write_text(text)
+    tmp.replace(out)
+
+
+def replace_section(title: str, section: str) -> None:
+    """``section`` (a ``### title`` table) in place of the section of that title in
+    results/benchmarks.md, else after the first table; the other tables stay as they were
+    (the section says its own run and load)."""
+    out = ROOT / "results" / "benchmarks.md"
+    text = out.read_text()
+    head = f"### {title}"
+    print(section)
+    if head in text:
+        start = text.index(head)
+        nxt = [i for i in (text.find("\n### ", start + 1), text.find("\n## ", start + 1)) if i >= 0]
+        end = min(nxt) + 1 if nxt else len(text)
+        text = text[:start] + section + "\n" + text[end:]
+    else:
+        first = text.index("\n### ") + 1
+        nxt = [i for i in (text.find("\n### ", first + 1), text.find("\n## ", first + 1)) if i >= 0]
+        at = min(nxt) + 1 if nxt else len(text)
+        text = text[:at] + section + "\n" + text[at:]
     tmp = out.with_suffix(".md.tmp")
     tmp.write_text(text)
     tmp.replace(out)
