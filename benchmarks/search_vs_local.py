@@ -92,8 +92,9 @@ def search_rows(rounds: int = 3):
     best, full = last[KINDS[1][0]]["best"], last[KINDS[2][0]]["best"]
     rel = abs(best - full) / abs(full)
     note = (
-        f"Run of {started}: {rounds} rounds, each local / search / search --no-mlsl back to back; load average (1 min) {load0:.2f} "
-        f"at the start, {os.getloadavg()[0]:.2f} at the end (2 cores shared with other work). Best objective with "
+        f"Run of {started}: {rounds} rounds, each local / search / search --no-mlsl back to back; "
+        f"load average (1 min) {load0:.2f} at the start, {os.getloadavg()[0]:.2f} at the end (2 cores shared "
+        "with other work). Best objective with "
         f"skipping against every start: {rel:.1e} relative ({'within' if rel <= 1e-6 else 'NOT within'} the "
         "search's distinctness rule, 1e-6)."
     )
