@@ -18,6 +18,7 @@ from . import aggregate
 from . import budget as budgets
 from .engine import run_tasks
 from .starts import design_starts
+from .tail import TailRerun
 from .tasks import analyzer_for, initial_poses
 
 
@@ -64,11 +65,13 @@ def run_search(
     progress=None,
     way_in=False,
     mlsl=None,
+    tail=None,
 ):
     """(SearchSummary, the best task or None): every task, the optima; nothing written.
     ``way_in``: try the NLP from the least-squares configuration of each start without
     assembly (recorded in ``summary.way_in``, kept out of the optima).  ``mlsl``: the
-    order and skip rule of :mod:`.mlsl` (None: the problem's ``search.mlsl``, default on)."""
+    order and skip rule of :mod:`.mlsl` (None: the problem's ``search.mlsl``, default on).
+    ``tail``: a :class:`.tail.TailRerun` the engine may start during its last tasks."""
     if not problem.design:
         raise ProblemError(
             "design", "no design variables: there is nothing to search; declare at least one under design"
@@ -76,7 +79,16 @@ def run_search(
     cfg = settings(problem, starts, seed, modes_per_start, workers, mlsl)
     designs = design_starts(problem, cfg["starts"], cfg["seed"])
     run = run_tasks(
-        problem, designs, cfg["modes_per_start"], cfg["workers"], scheduler, max_iter, progress, way_in, cfg["mlsl"]
+        problem,
+        designs,
+        cfg["modes_per_start"],
+        cfg["workers"],
+        scheduler,
+        max_iter,
+        progress,
+        way_in,
+        cfg["mlsl"],
+        tail,
     )
     tasks = [t for t in run.tasks if not t.way_in]
     ways = [t for t in run.tasks if t.way_in]
@@ -167,8 +179,9 @@ def search(
     """Global search; the Result of the best task's re-run with ``result.search`` set.
     Without any converged task, the Result of the file's initial design analysis carries the
     search section.  Nothing is written (:func:`casadi_pm.api.search` writes the outputs)."""
+    tail = TailRerun(lambda task: final_result(problem, task, quiet=quiet, max_iter=max_iter))
     summary, best = run_search(
-        problem, starts, seed, modes_per_start, workers, scheduler, max_iter, progress, way_in, mlsl
+        problem, starts, seed, modes_per_start, workers, scheduler, max_iter, progress, way_in, mlsl, tail
     )
     if best is None:
         from ..numeric.analysis import Analyzer
@@ -179,8 +192,18 @@ def search(
         result = build.analysis_result(problem, analyzer, analyzer.analyze_design(p, singular="record"), p)
     else:
         t0 = time.perf_counter()
-        result = final_result(problem, best, quiet=quiet, max_iter=max_iter)
-        summary.timing = {**(summary.timing or {}), "final_rerun_s": round(time.perf_counter() - t0, 3)}
+        best_optimum = summary.optima[0]
+        converged = [m for m in best_optimum.members if m not in best_optimum.in_basin]
+        result = tail.result_for(converged)  # started during the last tasks, if that task is of the best optimum
+        if result is not None:
+            best = next(t for t in summary.tasks if (t.start, t.mode) == tail.key)
+            summary.final = _tail_final(best, best_optimum)
+            waited = round(time.perf_counter() - t0, 3)
+            summary.timing = {**(summary.timing or {}), "final_rerun_s": round(tail.wall_s or 0.0, 3)}
+            summary.timing["final_rerun_waited_s"] = waited  # after the engine's end: the rest overlapped its tasks
+        else:
+            result = final_result(problem, best, quiet=quiet, max_iter=max_iter)
+            summary.timing = {**(summary.timing or {}), "final_rerun_s": round(time.perf_counter() - t0, 3)}
         if result.objective.final is not None and abs(result.objective.final - best.objective) > 1e-8 * max(
             1.0, abs(best.objective)
         ):
@@ -190,6 +213,18 @@ def search(
             )
     result.search = summary
     return result
+
+
+def _tail_final(task, optimum) -> str:
+    """summary.final for the re-run started during the search's tail (search/tail.py)."""
+    text = f"the best task's solve (start {task.start}, mode {task.mode}) re-run in this process"
+    if [task.start, task.mode] != list(optimum.best_task):
+        text = (
+            f"the solve of task (start {task.start}, mode {task.mode}) of the best optimum (objective "
+            f"{task.objective:.10g}, within the distinctness rule of its best member {tuple(optimum.best_task)}'s "
+            f"{optimum.objective:.10g}) re-run in this process"
+        )
+    return text + ", started while the search's last tasks ran"
 
 
 def write_search_files(result, problem, outdir: Path, plots=True) -> list:

@@ -120,11 +120,13 @@ def run_tasks(
     progress: Optional[Callable[[str], None]] = None,
     way_in: bool = False,
     mlsl: bool = True,
+    tail=None,
 ) -> EngineRun:
     """Plan every start design of ``designs`` and solve the (start, mode) tasks in the order
     and with the skip rule of :class:`~.mlsl.Schedule` (``mlsl`` False: every task, in
     (start, mode) order); with ``way_in``, a start without assembly gets one task from its
-    least-squares configuration (:func:`~.tasks.run_way_in`, mode -1)."""
+    least-squares configuration (:func:`~.tasks.run_way_in`, mode -1).  ``tail``: a
+    :class:`~.tail.TailRerun` offered the tasks once a worker idles with nothing left to submit."""
     say = progress or (lambda line: None)
     report = progress  # None: the progress lines go to stderr at most once per interval
     t0, epoch0 = time.perf_counter(), time.time()
@@ -194,7 +196,7 @@ def run_tasks(
         prog = Progress(len(designs), n_workers, report)
         with _dask_tracebacks_dropped():
             plans, tasks, incomplete, sched = _run_dask(
-                client, problem, designs, modes_per_start, max_iter, say, way_in, prog, mlsl, pre
+                client, problem, designs, modes_per_start, max_iter, say, way_in, prog, mlsl, pre, tail
             )
         timing["tasks_s"] = round(time.perf_counter() - t0 - timing["cluster_start_s"], 3)
     except KeyboardInterrupt:
@@ -393,7 +395,9 @@ def _sorted(tasks):
     return sorted(tasks, key=lambda r: (r.start, r.mode))
 
 
-def _run_dask(client, problem, designs, modes_per_start, max_iter, say, way_in=False, prog=None, mlsl=True, planned=()):
+def _run_dask(
+    client, problem, designs, modes_per_start, max_iter, say, way_in=False, prog=None, mlsl=True, planned=(), tail=None
+):
     """(plans, finished tasks, incomplete, schedule): ``incomplete`` None, or why the engine
     stopped early.
 
@@ -463,6 +467,9 @@ def _run_dask(client, problem, designs, modes_per_start, max_iter, say, way_in=F
     incomplete = None
     while incomplete is None and not (pending.is_empty() and not queue and not done.waiting()):
         fill()
+        last = tail is not None and done.schedule is not None and not queue and not done.waiting()
+        if last and running[0] < slots() // IN_FLIGHT_PER_WORKER:  # a worker idles: its core re-runs the best so far
+            tail.offer(tasks)
         batch = pending.next_batch(block=False)
         if not batch:
             incomplete = watch.idle(len(kinds) + len(queue))
