@@ -37,7 +37,7 @@ from . import pose_block
 from .epigraph import Epigraph
 from .heartbeat import Heartbeat
 from .objectives import objective_entries, pose_entry_labels
-from .pose_block import PoseBlock
+from .pose_block import shared_block
 
 # IPOPT's linear solver: MUMPS with the QAMD ordering (mumps_pivot_order 6); measured on
 # the 1000-pose workspace, its symbolic factorisation took 0.67 s against 6.95 s with the
@@ -95,7 +95,7 @@ class DesignNLP:
 
     def __init__(self, problem, functions, codegen=True):
         self.problem, self.functions = problem, functions
-        block = self.block = PoseBlock(problem, functions)
+        block = self.block = shared_block(problem, functions)  # built once per content and process
         self.n, self.na, self.nd, self.nz = block.n, block.na, block.nd, block.nz
         K = self.K = problem.n_poses
         self.assembled = K > EXPAND_MAX_POSES

@@ -11,6 +11,7 @@ import pytest
 from casadi_pm.codegen import cache
 from casadi_pm.codegen.cache import find_compiler
 from casadi_pm.design import nlp as nlp_module
+from casadi_pm.design import pose_block
 from casadi_pm.numeric.analysis import Analyzer
 from casadi_pm.spec import load_problem
 
@@ -99,9 +100,10 @@ def test_a_warm_build_differentiates_nothing(workspace6, monkeypatch):
     def refuse(self):
         raise AssertionError("the pose block was differentiated although its library is cached")
 
-    monkeypatch.setattr(nlp_module.PoseBlock, "jacobian", property(refuse))
-    monkeypatch.setattr(nlp_module.PoseBlock, "hessian", property(refuse))
+    monkeypatch.setattr(pose_block.PoseBlock, "jacobian", property(refuse))
+    monkeypatch.setattr(pose_block.PoseBlock, "hessian", property(refuse))
     monkeypatch.setattr(cache, "_memo", {})  # a later run: found on disk
+    monkeypatch.setattr(pose_block, "_SHARED", {})  # ... with its pose block built again
     again, _ = make_nlp(workspace6, codegen=True)
     assert again.backend == first.backend
     assert np.array_equal(
