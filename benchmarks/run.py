@@ -93,13 +93,19 @@ def main():
         help="git ref of the previous main, measured side by side (default: 5554a0c, the last landed main; '' = none)",
     )
     ap.add_argument(
+        "--search-previous",
+        default="",
+        metavar="REF",
+        help="git ref whose local solve and search the search table measures in the same rounds (default: none)",
+    )
+    ap.add_argument(
         "--search-only",
         action="store_true",
         help="only the search-against-one-solve table, put in place of its section in results/benchmarks.md",
     )
     args = ap.parse_args()
     if args.search_only:
-        replace_section(SEARCH_TITLE, search_markdown(*search_rows(2 if args.quick else 3)))
+        replace_section(SEARCH_TITLE, search_markdown(*search_rows(2 if args.quick else 3, args.search_previous)))
         return
     # a TERM (timeout, kill PID) unwinds like Ctrl-C: the previous main's temporary worktree is removed
     signal.signal(signal.SIGTERM, lambda signum, frame: sys.exit(128 + signum))
@@ -117,7 +123,7 @@ def main():
             end_to_end(args.previous, args.quick),
         )
     ]
-    sections.append(search_markdown(*search_rows(2 if args.quick else 3)))
+    sections.append(search_markdown(*search_rows(2 if args.quick else 3, args.search_previous)))
     if args.end_to_end_only:
         write(args, started, load_start, rep, sections)
         return

@@ -7,18 +7,24 @@ outputs, warm cache): one local solve of tests/problems/h811_mm.yaml, the 16-sta
 search with ``--no-mlsl`` (every start: the best objective the search must match).  The
 ratio of a round is its search wall over its local wall; the table gives the median of the
 rounds and every round's figures, the tasks run and skipped, the IPOPT iterations summed
-over the tasks, and the best objectives.
+over the tasks, and the best objectives.  With ``previous``, the same round also runs the
+local solve and the search of that git ref (its files from ``git archive``, run with
+PYTHONPATH by the same interpreter, its own compile cache), so before and after share
+the machine's load.
 
-    .venv/bin/python benchmarks/search_vs_local.py [--rounds 3]   (prints the table)
+    .venv/bin/python benchmarks/search_vs_local.py [--rounds 3] [--previous REF]   (prints the table)
     .venv/bin/python benchmarks/run.py --search-only               (also into results/benchmarks.md)
 """
 
 from __future__ import annotations
 
 import argparse
+import io
 import os
 import statistics
+import subprocess
 import sys
+import tarfile
 import tempfile
 import time
 from pathlib import Path
@@ -54,32 +60,47 @@ def _figures(run) -> dict:
     }
 
 
-def search_rows(rounds: int = 3):
+def archived(ref: str, folder: Path) -> Path:
+    """The files of git ``ref`` in ``folder`` (``git archive``: no worktree is registered)."""
+    data = subprocess.run(["git", "-C", str(ROOT), "archive", ref], capture_output=True, check=True).stdout
+    with tarfile.open(fileobj=io.BytesIO(data)) as tar:
+        tar.extractall(folder, filter="data")
+    return folder
+
+
+def search_rows(rounds: int = 3, previous: str = ""):
     """(title, header, rows, note) of the table; ``note`` says the load and the best-objective check."""
     load0, started = os.getloadavg()[0], time.strftime("%Y-%m-%d %H:%M %Z")
-    walls = {k: [] for k, _ in KINDS}
+    kinds = [(label, extra, "this tree") for label, extra in KINDS]
+    if previous:
+        kinds += [(label, extra, previous) for label, extra in KINDS[:2]]
+    walls = {(k[0], k[2]): [] for k in kinds}
     last = {}
     with tempfile.TemporaryDirectory(prefix="casadi_pm_search_bench_") as tmp_name:
         tmp = Path(tmp_name)
-        cache = tmp / "cache"
-        compile_bytecode(ROOT)
-        run_cli(ROOT, H811_MM, tmp / "warm", cache)  # compiles what the cache lacks
+        roots = {"this tree": (ROOT, tmp / "cache")}
+        if previous:
+            roots[previous] = (archived(previous, tmp / "previous"), tmp / "cache_previous")
+        for root, cache in roots.values():
+            compile_bytecode(root)
+            run_cli(root, H811_MM, tmp / "warm", cache)  # compiles what the cache lacks
         for r in range(rounds):
-            for k, (label, extra) in enumerate(KINDS):
-                run = run_cli(ROOT, H811_MM, tmp / f"out_{r}_{k}", cache, extra)
+            for k, (label, extra, code) in enumerate(kinds):
+                root, cache = roots[code]
+                run = run_cli(root, H811_MM, tmp / f"out_{r}_{k}", cache, extra)
                 if run.code != 0 or run.data is None:
-                    raise SystemExit(f"{label}: exit {run.code}\n{run.err}")
-                walls[label].append(run.wall)
-                last[label] = _figures(run)
-    local = walls[KINDS[0][0]]
+                    raise SystemExit(f"{label} ({code}): exit {run.code}\n{run.err}")
+                walls[(label, code)].append(run.wall)
+                last[(label, code)] = _figures(run)
     rows = []
-    for label, _ in KINDS:
-        w = walls[label]
+    for label, _, code in kinds:
+        w = walls[(label, code)]
+        local = walls[(KINDS[0][0], code)]
         ratios = [a / b for a, b in zip(w, local)]
-        f = last[label]
+        f = last[(label, code)]
         rows.append(
             [
-                label,
+                label if code == "this tree" else f"{code} (previous): {label}",
                 fmt(statistics.median(w)),
                 ", ".join(fmt(x) for x in w),
                 "1" if w is local else f"{statistics.median(ratios):.2f}x ({', '.join(f'{x:.2f}' for x in ratios)})",
@@ -89,7 +110,7 @@ def search_rows(rounds: int = 3):
                 str(f["optima"]),
             ]
         )
-    best, full = last[KINDS[1][0]]["best"], last[KINDS[2][0]]["best"]
+    best, full = last[(KINDS[1][0], "this tree")]["best"], last[(KINDS[2][0], "this tree")]["best"]
     rel = abs(best - full) / abs(full)
     note = (
         f"Run of {started}: {rounds} rounds, each local / search / search --no-mlsl back to back; "
@@ -110,8 +131,9 @@ def markdown(title, header, rows, note) -> str:
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--previous", default="", metavar="REF", help="git ref measured in the same rounds")
     args = ap.parse_args(argv)
-    print(markdown(*search_rows(args.rounds)))
+    print(markdown(*search_rows(args.rounds, args.previous)))
 
 
 if __name__ == "__main__":
