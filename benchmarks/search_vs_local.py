@@ -100,7 +100,7 @@ def search_rows(rounds: int = 3, previous: str = ""):
         f = last[(label, code)]
         rows.append(
             [
-                label if code == "this tree" else f"{code} (previous): {label}",
+                label if code == "this tree" else f"{code} (previous): {label.split(' (')[0]}",
                 fmt(statistics.median(w)),
                 ", ".join(fmt(x) for x in w),
                 "1" if w is local else f"{statistics.median(ratios):.2f}x ({', '.join(f'{x:.2f}' for x in ratios)})",
