@@ -35,9 +35,9 @@ from ..errors import ProblemError, SetupError
 from . import budget as budgets
 from .basin import basins_from
 from .early_plans import EarlyPlans
-from .mlsl import Schedule
+from .ledger import Ledger, describe
 from .progress import Progress
-from .tasks import StartPlan, TaskRecord, file_limits, plan_start, run_task, run_way_in, skipped_record
+from .tasks import StartPlan, TaskRecord, file_limits, plan_start, run_task, run_way_in
 
 RETRIES = 3
 STALL_REPORT_S = 30.0  # a wait this long without a finished task is reported, and again every as long
@@ -95,19 +95,6 @@ def progress_printer(stream=None) -> Callable[[str], None]:
         print(line, file=stream, flush=True)
 
     return say
-
-
-def describe(rec: TaskRecord) -> str:
-    if rec.skipped:
-        return f"start {rec.start} mode {rec.mode}: {rec.skipped}"
-    if rec.stopped:
-        obj = "" if rec.objective is None else f", objective {rec.objective:.7g} where it stopped"
-        return f"start {rec.start} mode {rec.mode}: {rec.stopped}{obj}"
-    if rec.objective is not None:
-        what = f"{rec.status}, objective {rec.objective:.7g}, {rec.iterations} it"
-    else:
-        what = f"{rec.status or 'failed'}: {rec.error or 'no objective'}"
-    return f"start {rec.start} mode {rec.mode}: {what} ({rec.wall_s:.1f} s)"
 
 
 def run_tasks(
@@ -274,54 +261,6 @@ def _dask_logs_silenced(silenced: bool):
             lg.setLevel(level)
 
 
-class _Finished:
-    """The tasks finished so far: those run (``ran``) and those skipped, told to the schedule."""
-
-    def __init__(self, problem, designs, say, prog):
-        self.problem, self.designs, self.say, self.prog = problem, designs, say, prog
-        self.ran: List[TaskRecord] = []
-        self.skipped: List[TaskRecord] = []
-        self.schedule: Optional[Schedule] = None
-        self.modes: dict = {}  # (start, mode) -> the plan's mode dict
-
-    def plan(self, plans, enabled: bool) -> None:
-        """Schedule the tasks of ``plans``: with the rule, every plan at once; without, as
-        they come (the schedule then keeps their order)."""
-        if self.schedule is None:
-            self.schedule = Schedule(self.problem, len(self.designs), enabled)
-        cands = []
-        for plan in sorted(plans, key=lambda p: p.start):
-            for m in plan.modes:
-                self.modes[(plan.start, int(m["mode"]))] = m
-                cands.append((plan.start, int(m["mode"]), self.designs[plan.start], m.get("merit")))
-        self.schedule.add(cands)
-
-    def take(self, limit: int) -> list:
-        """Up to ``limit`` (start, mode dict) to run now; the skipped ones recorded and said."""
-        if self.schedule is None or limit <= 0:
-            return []
-        keys, skipped = self.schedule.take(limit)
-        for key, decision in skipped:
-            rec = skipped_record(
-                self.problem, key[0], self.designs[key[0]], self.modes[key], decision.reason, decision.near
-            )
-            self.skipped.append(rec)
-            self.say(f"search: {describe(rec)}")
-            self.prog.finished(rec)
-        return [(key[0], self.modes[key]) for key in keys]
-
-    def add(self, rec: TaskRecord) -> None:
-        self.ran.append(rec)
-        if self.schedule is not None and not rec.way_in:
-            self.schedule.finished((rec.start, rec.mode), rec.success or rec.basin is not None)
-        _say_task(self.say, len(self.ran), rec)
-        self.prog.finished(rec)
-
-    def waiting(self) -> bool:
-        """Scheduled tasks not yet run nor skipped."""
-        return self.schedule is not None and bool(self.schedule.pending)
-
-
 def _run_in_process(problem, designs, modes_per_start, max_iter, say, way_in=False, prog=None, mlsl=True):
     """Every start planned first (the number of tasks is then known), then the tasks in the
     schedule's order, one at a time (so every decision sees the tasks ranked before it)."""
@@ -333,7 +272,7 @@ def _run_in_process(problem, designs, modes_per_start, max_iter, say, way_in=Fal
         _say_plan(say, plan)
         prog.planned_start(len(plan.modes) + (1 if way_in and not plan.modes else 0))
     file_iter, file_wall = file_limits(problem, max_iter)
-    done = _Finished(problem, designs, say, prog)
+    done = Ledger(problem, designs, say, prog)
     done.plan(plans, mlsl)
     sched = done.schedule
     while True:
@@ -360,10 +299,6 @@ def _run_in_process(problem, designs, modes_per_start, max_iter, say, way_in=Fal
     done.ran = _sorted(done.ran)
     done.skipped = _sorted(done.skipped)
     return plans, done, sched
-
-
-def _say_task(say, k, rec):
-    say(f"task {k}: {'way in: ' if rec.way_in else ''}{describe(rec)}")
 
 
 def _near_text(rec, tasks) -> str:
@@ -415,7 +350,7 @@ def _run_dask(
     queue: List[tuple] = []  # (fn, i, mode, key, args) not scheduled: re-runs first, ways in
     running = [0]  # tasks in flight
     file_iter, file_wall = file_limits(problem, max_iter)
-    done = _Finished(problem, designs, say, prog)
+    done = Ledger(problem, designs, say, prog)
     tasks = done.ran
 
     def submit(fn, kind, i, mode, key, *args):
