@@ -191,11 +191,22 @@ def _tags(result: Result) -> list:
     return ["initial"] + (["final"] if result.optimized else [])
 
 
-def _titles(result: Result, k: int, geometries) -> list:
+def active_poses(result: Result) -> dict:
+    """1-based pose -> the objective entries active there at the optimum ("pose 15 dY/dq4")."""
+    out: dict = {}
+    for label in (result.objective.active_entries or []) if result.optimized else []:
+        head, _, entry = label.partition(" ")[2].partition(" ")
+        if head.isdigit():
+            out.setdefault(int(head), []).append(entry)
+    return out
+
+
+def _titles(result: Result, k: int, geometries, active: dict) -> list:
     out = []
     for tag, geo in zip(_tags(result), geometries):
         status = geo[3] if geo is not None else "not analysed"
-        out.append(f"{tag} design, pose {k + 1}: {status}")
+        mark = f" (active at the optimum: {', '.join(active[k + 1])})" if tag == "final" and k + 1 in active else ""
+        out.append(f"{tag} design, pose {k + 1}: {status}{mark}")
     return out
 
 
@@ -223,6 +234,7 @@ def view_figure(result: Result) -> dict:
     tags, units = _tags(result), result.units
     scenes = ["scene" if i == 0 else f"scene{i + 1}" for i in range(len(tags))]
     per_pose = [[_pose_geometry(getattr(p, tag)) for tag in tags] for p in result.poses]
+    active = active_poses(result)  # marked on the slider (*) and in the frame's title
     frames, allp = [], []
     for k, geos in enumerate(per_pose):
         data = []
@@ -231,7 +243,11 @@ def view_figure(result: Result) -> dict:
             if geo is not None:
                 allp.append(np.vstack([geo[0], geo[1], geo[2][None]]))
         frames.append(
-            {"name": f"pose {k + 1}", "data": data, "layout": {"annotations": _annotations(_titles(result, k, geos))}}
+            {
+                "name": f"pose {k + 1}",
+                "data": data,
+                "layout": {"annotations": _annotations(_titles(result, k, geos, active))},
+            }
         )
     pts = np.vstack(allp) if allp else np.zeros((1, 3))
     c, half = pts.mean(axis=0), max((pts.max(axis=0) - pts.min(axis=0)).max() / 2, 1e-9) * 1.1
@@ -266,13 +282,17 @@ def view_figure(result: Result) -> dict:
             {
                 "active": 0,
                 "pad": {"t": 10},
-                "currentvalue": {"prefix": "pose "},
+                "currentvalue": {"prefix": "pose (* active at the optimum) "},
                 "len": 0.9,
                 "x": 0.05,
                 "y": 0.0,
                 "yanchor": "top",
                 "steps": [
-                    {"label": str(k + 1), "method": "animate", "args": [[f["name"]], anim]}
+                    {
+                        "label": f"{k + 1}*" if k + 1 in active else str(k + 1),
+                        "method": "animate",
+                        "args": [[f["name"]], anim],
+                    }
                     for k, f in enumerate(frames)
                 ],
             }

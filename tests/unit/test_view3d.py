@@ -94,3 +94,36 @@ def test_html_is_self_contained_and_valid_plotly(workspace_result, tmp_path):
     fig = view3d.read_view_figure(html)
     assert len(fig["frames"]) == len(workspace_result.poses)
     go.Figure(fig)  # plotly's own validator accepts every trace, the layout and the frames
+
+
+def test_the_poses_active_at_the_optimum_are_marked(monkeypatch):
+    """Issue 22: the 3D view marks the active poses: slider labels with * and the frame's
+    title naming the entries, for exactly the poses whose largest |entry| at the final design
+    (each pose's Jacobian recomputed by jacobian_at) reaches the objective."""
+    from pathlib import Path
+
+    import yaml
+
+    from casadi_pm.api import jacobian_at, load_problem, optimize
+    from casadi_pm.design.objectives import objective_entries
+
+    monkeypatch.setenv("CASADI_PM_CODEGEN", "0")
+    data = yaml.safe_load((Path(__file__).resolve().parents[2] / "problems" / "hexapod_workspace.yaml").read_text())
+    data["workspace"] = {
+        "box": {"x": [-0.2, 0.2], "y": [-0.2, 0.2], "z": [1.0, 1.3]},
+        "box_search": {"certify_seconds": 0},
+    }
+    problem = load_problem(data)
+    result = optimize(problem, plots=False, quiet=True)
+    final = result.design.final
+    worst = [
+        np.max(np.abs(objective_entries(jacobian_at(problem, final, k), problem.objective, problem.load)))
+        for k in range(problem.n_poses)
+    ]
+    expected = {k + 1 for k, w in enumerate(worst) if w >= max(worst) * (1 - 1e-6)}
+    fig = view3d.view_figure(result)
+    marked = {int(s["label"][:-1]) for s in fig["layout"]["sliders"][0]["steps"] if s["label"].endswith("*")}
+    assert marked == expected and marked
+    k = min(marked)
+    titles = [a["text"] for a in fig["frames"][k - 1]["layout"]["annotations"]]
+    assert any("active at the optimum" in t for t in titles)
