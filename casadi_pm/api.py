@@ -149,7 +149,7 @@ def analyze(problem, outdir=None, export_dir=None, design=None, plots=True, forc
 
             result.workspace_box = box_analysis(problem, p)
             result.workspace_box["certificate"] = certificate_section(problem, p, None)
-            _certified(result, problem, p)
+            _certified(result, problem)
         if export_dir is not None:
             _export(problem, analyzer, p, poses[0].configuration, export_dir, force)
         if outdir is not None:
@@ -217,7 +217,7 @@ def _optimized(problem, outdir, quiet, max_iter, plots, export_dir, force) -> tu
             result.diagnostics.before_solve = before_solve
         if box is not None:
             result.workspace_box = box.summary()
-            _certified(result, problem, outcome.design)
+            _certified(result, problem)
         if export_dir is not None:
             poses = outcome.final_poses or initial
             design = outcome.design if outcome.final_poses else np.asarray(problem.design_initial, float)
@@ -227,7 +227,7 @@ def _optimized(problem, outdir, quiet, max_iter, plots, export_dir, force) -> tu
     return result, problem
 
 
-def _certified(result, problem, design) -> None:
+def _certified(result, problem) -> None:
     """result.certificate from the box's certificate; a certified bound becomes the
     objective (the max over the whole box, proved, instead of over the pose set)."""
     from .certify.section import certificate_record
@@ -236,7 +236,7 @@ def _certified(result, problem, design) -> None:
     if not section or not section.get("computed"):
         return
     on_set = result.objective.final if result.optimized else result.objective.initial
-    result.certificate = certificate_record(problem, design, section, result.workspace_box, on_set)
+    result.certificate = certificate_record(problem, section, result.workspace_box, on_set)
     if result.optimized and result.certificate["certified"] and result.certificate["objective_bound"] is not None:
         result.objective.final = result.certificate["objective_bound"]
 

@@ -69,21 +69,16 @@ def certificate_section(problem, design, target: Optional[float]) -> Optional[di
     return out
 
 
-def certificate_record(problem, design, section: dict, box_summary: dict, pose_set_objective) -> dict:
+def certificate_record(problem, section: dict, box_summary: dict, pose_set_objective) -> dict:
     """result.json's ``certificate``: what is proved over which region, in the names the
     designer reads (issue 22), from the certificate ``section`` and the box search's summary.
 
     ``singularity.margin`` is evidence, not proved: the smallest singular value of A = dq/dx
-    (in the file's units, angle columns per rad) over the box search's sample at ``design``;
-    the proof of regularity is ``singularity.certified``."""
-    from ..design.box_exchange import BoxSearch
-
+    (in the file's units, angle columns per rad) over the box search's samples at the design
+    (``box_summary["min_singular_value"]``, design/box_exchange.py); the proof of regularity
+    is ``singularity.certified``."""
     status = section.get("status", {})
     box = problem.workspace_box
-    search = BoxSearch(problem)
-    xs = search.samples()
-    a = np.asarray(search.maps.inverse_jacobian.map(len(xs))(np.asarray(design, float), xs.T))
-    sigma = np.linalg.svd(a.reshape(6, len(xs), 6).transpose(1, 0, 2), compute_uv=False)[:, -1]
     undecided = section.get("undecided_boxes", {}).get("count", 0)
     c = problem.constraints
     return {
@@ -104,7 +99,7 @@ def certificate_record(problem, design, section: dict, box_summary: dict, pose_s
             "singularity": {
                 "certified": status.get("regularity") == "proved",
                 "status": status.get("regularity"),
-                "margin": float(sigma.min()),
+                "margin": box_summary.get("min_singular_value"),
                 "margin_is": "the smallest singular value of dq/dx over the box search's samples (evidence)",
             },
         },

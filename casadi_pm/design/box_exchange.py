@@ -34,10 +34,10 @@ from typing import TYPE_CHECKING, List, Optional
 
 import numpy as np
 
-from ..errors import ProblemError
 from ..model.rotations import rotation_from_euler
 from ..notices import notice
 from ..spec.schema import PlatformPose
+from ..spec.workspace import check_box_objective
 from .exchange import VIOLATION_RTOL, frame_margins
 from .pose_map import PoseMap, pose_vector
 
@@ -212,6 +212,17 @@ class BoxSearch:
         row = int(np.argmin(gaps(x0)))
         return self._refine(lambda x: gaps(x)[row], x0, exact=False)
 
+    def smallest_singular_value(self, design) -> float:
+        """The smallest singular value of A = dq/dx over a fresh batch of samples at
+        ``design`` (evidence of the distance to a singularity, not a proof)."""
+        xs = self.samples()
+        if not hasattr(self, "_a"):
+            self._a = self.maps.inverse_jacobian.map(self.n)
+        pad = np.vstack([xs, np.repeat(xs[-1:], self.n - len(xs), axis=0)])
+        a = np.asarray(self._a(np.asarray(design, float), pad.T))  # 6 x (6 n), one 6 x 6 block per pose
+        blocks = a.reshape(6, self.n, 6).transpose(1, 0, 2)[: len(xs)]
+        return float(np.linalg.svd(blocks, compute_uv=False)[:, -1].min())
+
     def worst(self, design, objective: float, rtol: float) -> tuple:
         """(at most MAX_ADDED_PER_ROUND candidates to add, worst first; the largest entry found
         and its pose; the smallest slack found per constraint kind) at ``design`` over the box."""
@@ -275,24 +286,39 @@ class BoxSolve:
     stop_reason: str
     largest_found: Optional[float]
     largest_pose: Optional[List[float]]
+    min_singular_value: Optional[float] = None  # BoxSearch.smallest_singular_value at the final design
     certificate: Optional[dict] = None  # casadi_pm/certify/section.py, set by the caller
 
     def summary(self) -> dict:
         """The ``workspace_box`` section of result.json."""
-        box = self.problem.workspace_box
-        return {
-            "lo": list(box.lo),
-            "hi": list(box.hi),
-            "samples_per_round": box.samples,
-            "rtol": box.rtol,
-            "converged": self.converged,
-            "stop_reason": self.stop_reason,
-            "final_poses": self.problem.n_poses,
-            "largest_found": self.largest_found,
-            "largest_pose": self.largest_pose,
-            "rounds": [r.to_dict() for r in self.rounds],
-            "certificate": self.certificate,
-        }
+        return _summary(
+            self.problem,
+            self.converged,
+            self.stop_reason,
+            self.largest_found,
+            self.largest_pose,
+            self.min_singular_value,
+            rounds=[r.to_dict() for r in self.rounds],
+            certificate=self.certificate,
+        )
+
+
+def _summary(problem, converged, stop_reason, largest_found, largest_pose, min_singular_value, **more) -> dict:
+    """The fields of a ``workspace_box`` section shared by a solve and an analysis."""
+    box = problem.workspace_box
+    return {
+        "lo": list(box.lo),
+        "hi": list(box.hi),
+        "samples_per_round": box.samples,
+        "rtol": box.rtol,
+        "converged": converged,
+        "stop_reason": stop_reason,
+        "final_poses": problem.n_poses,
+        "largest_found": largest_found,
+        "largest_pose": largest_pose,
+        "min_singular_value": min_singular_value,
+        **more,
+    }
 
 
 def _with_poses(problem, xs, design):
@@ -308,11 +334,7 @@ def solve_box(problem, analyzer, quiet=False, max_iter=None) -> BoxSolve:
     from .optimize import optimize_design
 
     box = problem.workspace_box
-    if problem.objective.kind not in ("precision", "force"):
-        raise ProblemError(
-            "objective.kind",
-            f"a box workspace is designed for objective precision or force, found {problem.objective.kind}",
-        )
+    check_box_objective(problem)  # a Problem built in Python may not have been through the file's check
     search = BoxSearch(problem)
     xs = [pose_vector(p) for p in problem.poses]
     design = np.asarray(problem.design_initial, float)
@@ -353,7 +375,8 @@ def solve_box(problem, analyzer, quiet=False, max_iter=None) -> BoxSolve:
     final = dataclasses.replace(problem, poses=current.poses)
     an = Analyzer(final, model=analyzer.model)
     initial = an.analyze_design(np.asarray(problem.design_initial, float))
-    return BoxSolve(final, an, initial, _over_rounds(outcome, solved), rounds, converged, reason, *largest)
+    sigma = search.smallest_singular_value(design) if converged else None
+    return BoxSolve(final, an, initial, _over_rounds(outcome, solved), rounds, converged, reason, *largest, sigma)
 
 
 def _over_rounds(outcome, solved: list):
@@ -390,6 +413,7 @@ def box_analysis(problem, design) -> dict:
     """The ``workspace_box`` section for a fixed design (``--analyze-only``): what one box
     search finds at ``design`` over the whole box, beyond the pose set analysed."""
     box = problem.workspace_box
+    check_box_objective(problem)
     search = BoxSearch(problem)
     design = np.asarray(design, float)
     on_set = float(search.evaluate(design, np.array([pose_vector(p) for p in problem.poses]))[0].max())
@@ -401,17 +425,14 @@ def box_analysis(problem, design) -> dict:
         + (f"; {len(beyond)} pose(s) found violating a constraint" if beyond else "; no constraint violation found")
     )
     notice(f"box search at the analysed design: {reason.split(': ', 1)[1]}")
-    return {
-        "lo": list(box.lo),
-        "hi": list(box.hi),
-        "samples_per_round": box.samples,
-        "rtol": box.rtol,
-        "converged": None,
-        "stop_reason": reason,
-        "final_poses": problem.n_poses,
-        "largest_found": top,
-        "largest_pose": [float(v) for v in top_x],
-        "worst_slack": worst_slack,
-        "violations_found": [{"kind": c.kind, "slack": c.value, "pose": [float(v) for v in c.x]} for c in beyond],
-        "rounds": [],
-    }
+    return _summary(
+        problem,
+        None,
+        reason,
+        top,
+        [float(v) for v in top_x],
+        search.smallest_singular_value(design),
+        worst_slack=worst_slack,
+        violations_found=[{"kind": c.kind, "slack": c.value, "pose": [float(v) for v in c.x]} for c in beyond],
+        rounds=[],
+    )

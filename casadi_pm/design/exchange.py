@@ -128,9 +128,7 @@ def constraint_margins(problem, analyzer, poses, design) -> dict:
     frames = [kin.pose(c.theta, c.q, design) for c in confs]
     rot, base, plat = (np.array([np.asarray(f[i], float) for f in frames]) for i in (1, 3, 4))
     q = np.array([c.q for c in confs], float) if problem.platform_poses else None
-    shared = frame_margins(problem, q, rot, base, plat)
-    first = {"stroke": shared.pop("stroke")} if "stroke" in shared else {}
-    return {**first, **out, **shared}
+    return {**frame_margins(problem, q, rot, base, plat), **out}
 
 
 def frame_margins(problem, q, rot, base, plat) -> dict:

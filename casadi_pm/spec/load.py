@@ -311,12 +311,7 @@ def problem_from_dict(data, source=None, default_name="problem") -> Problem:
         description=description,
         source=source,
     )
-    if box is not None and problem.objective.kind not in ("precision", "force"):
-        raise ProblemError(
-            "objective.kind",
-            f"a box workspace is designed for objective precision or force (its closed-form maps), "
-            f"found {problem.objective.kind}; use a grid workspace for it",
-        )
+    workspace.check_box_objective(problem)
     magnitudes.check(problem)  # 1e300 in a length or an angle: refused here, before any numerics
     return problem
 

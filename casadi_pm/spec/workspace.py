@@ -200,6 +200,17 @@ def workspace_box(node, unit: Units = RADIAN_METRES) -> WorkspaceBox:
     return WorkspaceBox(tuple(lo), tuple(hi), int(samples), float(rtol), int(rounds), float(seconds), int(boxes))
 
 
+def check_box_objective(problem) -> None:
+    """A box workspace is designed through the closed-form maps (design/pose_map.py), which
+    know the precision and force objectives only."""
+    if problem.workspace_box is not None and problem.objective.kind not in ("precision", "force"):
+        raise ProblemError(
+            "objective.kind",
+            f"a box workspace is designed for objective precision or force (its closed-form maps), "
+            f"found {problem.objective.kind}; use a grid workspace for it",
+        )
+
+
 def box_start_poses(box: WorkspaceBox) -> tuple:
     """The starting pose set of a box: its centre and every corner of its non-degenerate axes."""
     import itertools

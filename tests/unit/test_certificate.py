@@ -20,13 +20,22 @@ ROOT = Path(__file__).resolve().parents[2]
 WORKSPACE = ROOT / "problems" / "hexapod_workspace.yaml"
 
 
+def _corners(lo, hi, dims=6):
+    """The 2^dims corners of the box over its first ``dims`` coordinates (the others at lo)."""
+    return np.array([[lo[i] if (k >> i) & 1 else hi[i] for i in range(6)] for k in range(2**dims)])
+
+
+def _longest_leg_at_corners(maps, p, lo, hi, dims):
+    corners = _corners(lo, hi, dims)
+    return float(np.max(np.asarray(maps.actuators.map(len(corners))(p, corners.T))))
+
+
 def _sampled_max(problem, lo, hi, n=4000, seed=0):
     """max |entry| over a seeded sample of the box (its corners included)."""
     maps = PoseMap(problem)
     p = np.asarray(problem.design_initial, float)
     rng = np.random.default_rng(seed)
-    corners = np.array([[lo[i] if (k >> i) & 1 else hi[i] for i in range(6)] for k in range(64)])
-    xs = np.vstack([corners, lo + rng.uniform(0, 1, (n, 6)) * (hi - lo)])
+    xs = np.vstack([_corners(lo, hi), lo + rng.uniform(0, 1, (n, 6)) * (hi - lo)])
     return float(np.max(np.abs(np.asarray(maps.entries.map(xs.shape[0])(p, xs.T)))))
 
 
@@ -210,8 +219,7 @@ def test_a_stroke_exceeded_only_near_a_corner_is_disproved_there():
     maps = PoseMap(problem)
     lo = np.array([-0.2, -0.2, 1.0, 0, 0, 0])
     hi = np.array([0.2, 0.2, 1.3, 0, 0, 0])
-    corners = np.array([[lo[i] if (k >> i) & 1 else hi[i] for i in range(6)] for k in range(8)])
-    longest = float(np.max(np.asarray(maps.actuators.map(8)(p, corners.T))))
+    longest = _longest_leg_at_corners(maps, p, lo, hi, 3)
     narrowed = tuple((0.9, longest - 1e-6) for _ in range(6))  # exceeded within ~1e-6 of a corner
     problem = replace(problem, constraints=replace(problem.constraints, stroke=narrowed))
     cert = certify_box(problem, p, lo, hi, max_boxes=1)  # the whole box, once: its midpoint is inside
@@ -233,8 +241,7 @@ def test_a_stroke_met_to_the_solvers_tolerance_is_proved_and_one_beyond_it_is_no
     maps = PoseMap(problem)
     lo = np.array([-0.05, -0.05, 1.0, 0, 0, 0])
     hi = np.array([0.05, 0.05, 1.3, 0, 0, 0])
-    corners = np.array([[lo[i] if (k >> i) & 1 else hi[i] for i in range(6)] for k in range(64)])
-    q_max = float(np.max(np.asarray(maps.actuators.map(64)(p, corners.T))))
+    q_max = _longest_leg_at_corners(maps, p, lo, hi, 6)
     width = q_max - 0.9
     assert 1e-9 < VIOLATION_RTOL < 1e-4
     for inside, status in ((1e-9, "proved"), (1e-4, "disproved")):
