@@ -245,8 +245,12 @@ class BoxSearch:
                 refined.append(fn(design, x0))
             except (RuntimeError, ValueError, FloatingPointError):
                 continue  # a failed local search leaves its sample, which is in xs already
-        pts = np.vstack([xs] + ([np.array(refined)] if refined else []))
-        ent_r, slack_r = self.evaluate(design, pts) if refined else (ent, slack)
+        pts, ent_r, slack_r = xs, ent, slack
+        if refined:  # only the maximisers are new: the samples' values are kept
+            ent_new, slack_new = self.evaluate(design, np.array(refined))
+            pts = np.vstack([xs, np.array(refined)])
+            ent_r = np.concatenate([ent, ent_new])
+            slack_r = {kind: np.concatenate([slack[kind], slack_new[kind]]) for kind in slack}
         found = []
         for i in np.flatnonzero(ent_r > objective * (1 + rtol)):
             found.append(BoxCandidate("entry", float(ent_r[i]), pts[i]))
