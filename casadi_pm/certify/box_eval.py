@@ -117,8 +117,8 @@ class BoxEvaluator:
         n = lo.shape[0]
         mid = np.clip(0.5 * lo + 0.5 * hi, lo, hi)
         rad = il.round_up(np.maximum(mid - lo, hi - mid), 1)  # |x - m| <= rad on the box
-        (q_lo, q_hi), (a_lo, a_hi), (g_lo, g_hi) = self.values.eval(np.vstack([lo, mid]), np.vstack([hi, mid]))
-        (da_lo, da_hi), (dg_lo, dg_hi) = self.slopes.eval(lo, hi)
+        (q_lo, q_hi), (a_lo, a_hi), (g_lo, g_hi) = self.values.enclose(np.vstack([lo, mid]), np.vstack([hi, mid]))
+        (da_lo, da_hi), (dg_lo, dg_hi) = self.slopes.enclose(lo, hi)
         da_lo = da_lo.reshape(n, 6, 6, 6).transpose(0, 3, 2, 1)  # (box, x_k, row, col) from vec(A) column-major
         da_hi = da_hi.reshape(n, 6, 6, 6).transpose(0, 3, 2, 1)
         da_m, da_r = il.from_bounds(da_lo, da_hi)
@@ -169,7 +169,7 @@ class BoxEvaluator:
             up = (slack_hi < slack_lo)[rows, leg]
             rising = pm_m[rows, leg] > 0
             corner = np.where(rising == up[:, None], hi, lo)
-            (qc_lo, qc_hi), _, _ = self.values.eval(corner, corner)
+            (qc_lo, qc_hi), _, _ = self.values.enclose(corner, corner)
             fail_mid = np.any((q_lo[n:] > s_hi) | (q_hi[n:] < s_lo), axis=1)
             fail_corner = np.any((qc_lo > s_hi) | (qc_hi < s_lo), axis=1)
             verdicts.strokes_fail = fail_mid | fail_corner
@@ -186,7 +186,7 @@ class BoxEvaluator:
             # the corner that lowers the tightest cone row (by the signs of its slope's midpoint)
             row = np.argmin(np.where(np.isnan(g_box[0]), -np.inf, g_box[0]), axis=1)
             corner = np.where(dg_m[rows, row] > 0, lo, hi)
-            _, _, (gc_lo, gc_hi) = self.values.eval(corner, corner)
+            _, _, (gc_lo, gc_hi) = self.values.enclose(corner, corner)
             gc_hi = il.round_out(gc_lo + self.cone_tol, gc_hi + self.cone_tol)[1]
             fail_mid = np.any(g_hi[n:] < 0, axis=1)
             fail_corner = np.any(gc_hi < 0, axis=1)
@@ -252,7 +252,7 @@ class BoxEvaluator:
     def point_entries(self, x):
         """Enclosures ``(e_m, e_r)`` (n, entries) of the entries at poses ``x`` (n, 6), and
         where A is proved regular there."""
-        (_, (a_lo, a_hi), _) = self.values.eval(x, x)
+        (_, (a_lo, a_hi), _) = self.values.enclose(x, x)
         a_m, a_r = il.from_bounds(a_lo, a_hi)
         regular, _, _, jm, jr = il.inverse(a_m, a_r, self.weights)
         e_m, e_r = il.point_matmul(self.w, jm, jr)

@@ -230,7 +230,7 @@ def _scale(scale, al, ah):
 
 
 class IntervalGraph:
-    """Interval extension of ``f(p, x)`` for fixed ``p``: ``eval(lo, hi)`` over boxes of ``x``.
+    """Interval extension of ``f(p, x)`` for fixed ``p``: ``enclose(lo, hi)`` over boxes of ``x``.
 
     ``f`` is an SX Function whose first input is the design (bound to ``p``, exact) and whose
     second input is the pose; every output is returned dense (structural zeros are ``[0, 0]``).
@@ -337,7 +337,7 @@ class IntervalGraph:
     def n_levels(self) -> int:
         return len(self._groups)
 
-    def eval(self, lo, hi) -> list:
+    def enclose(self, lo, hi) -> list:
         """Enclosures over the boxes ``[lo[b], hi[b]]`` (each ``(n_boxes, n_x)``): per output a
         pair ``(out_lo, out_hi)`` of shape ``(n_boxes, rows, cols)`` (``(n_boxes, rows)`` for
         column vectors)."""

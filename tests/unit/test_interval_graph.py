@@ -24,7 +24,7 @@ def _outputs(f, p, x):
 
 def _check_contains(f, p, lo, hi, samples, rng):
     graph = IntervalGraph(f, p)
-    enclosures = graph.eval(lo, hi)
+    enclosures = graph.enclose(lo, hi)
     for b in range(lo.shape[0]):
         for _ in range(samples):
             x = lo[b] + rng.uniform(0, 1, lo.shape[1]) * (hi[b] - lo[b])
@@ -53,7 +53,7 @@ def test_pose_maps_are_enclosed_over_random_boxes(path):
     _check_contains(f, p, lo, lo + width, 20, rng)
     # degenerate boxes: the point value, up to outward rounding
     graph = IntervalGraph(f, p)
-    for (e_lo, e_hi), value in zip(graph.eval(lo, lo), _outputs(f, p, lo[0])):
+    for (e_lo, e_hi), value in zip(graph.enclose(lo, lo), _outputs(f, p, lo[0])):
         assert np.all(e_lo[0] <= value) and np.all(value <= e_hi[0])
         np.testing.assert_allclose(e_lo[0], value, rtol=1e-12, atol=1e-12 * np.abs(value).max())
         np.testing.assert_allclose(e_hi[0], value, rtol=1e-12, atol=1e-12 * np.abs(value).max())
@@ -89,11 +89,11 @@ def test_every_operation_is_enclosed_including_zero_and_extremes():
     hi = lo + rng.uniform(0, 2, (40, 3))
     graph = _check_contains(f, np.array([0.7]), lo, hi, 30, rng)
     # sin(3a) over a box containing a = pi/6 reaches 1; cos(3b) over b around pi/3 reaches -1
-    ((e_lo, e_hi),) = graph.eval(np.array([[0.4, 0.9, 0]]), np.array([[0.6, 1.2, 0]]))
+    ((e_lo, e_hi),) = graph.enclose(np.array([[0.4, 0.9, 0]]), np.array([[0.6, 1.2, 0]]))
     assert e_hi[0, 10] == 1.0 and e_lo[0, 11] == -1.0
     # division by a box containing zero: the whole line
     g = ca.Function("div", [p, x], [a / b])
-    ((d_lo, d_hi),) = IntervalGraph(g, np.array([0.0])).eval(np.array([[1, -1, 0]]), np.array([[2, 1, 0]]))
+    ((d_lo, d_hi),) = IntervalGraph(g, np.array([0.0])).enclose(np.array([[1, -1, 0]]), np.array([[2, 1, 0]]))
     assert d_lo[0, 0] == -np.inf and d_hi[0, 0] == np.inf
 
 
