@@ -127,13 +127,19 @@ def check_writable(folder) -> Path:
     return folder
 
 
-def analyze(problem, outdir=None, export_dir=None, design=None, plots=True, force=False) -> Result:
+def analyze(
+    problem, outdir=None, export_dir=None, design=None, plots=True, force=False, workers=None, scheduler=None
+) -> Result:
     """Analyse ``design`` (the initial one if None) of ``problem`` (a Problem, a path or a
     mapping) at every pose; write result.json, report.md and (with ``plots``) designs.png,
     view.html and the accuracy maps to ``outdir`` if given.  A singular platform pose is
-    recorded in the result (named by its pose), the others are analysed."""
+    recorded in the result (named by its pose), the others are analysed.  On a box
+    workspace, ``workers`` (more than 1) or ``scheduler`` run its box search's local
+    maximisations and its certificate's boxes on a Dask engine (search/cluster.py);
+    without a box they are refused."""
     problem = _problem(problem)
     p = np.asarray(problem.design_vector(design), float)
+    workers = _engine_options(problem, workers, scheduler)
     if outdir is not None:
         check_outdir(outdir, problem, force=force, plots=plots, optimization=False)
     if export_dir is not None:
@@ -146,9 +152,11 @@ def analyze(problem, outdir=None, export_dir=None, design=None, plots=True, forc
         if problem.workspace_box is not None:  # the pose set is a sample: what lies beyond it
             from .certify.section import certificate_section
             from .design.box_exchange import box_analysis
+            from .search.cluster import engine_for
 
-            result.workspace_box = box_analysis(problem, p)
-            result.workspace_box["certificate"] = certificate_section(problem, p, None)
+            with engine_for(workers, scheduler) as engine:
+                result.workspace_box = box_analysis(problem, p, engine)
+                result.workspace_box["certificate"] = certificate_section(problem, p, None, engine)
             _certified(result, problem)
         if export_dir is not None:
             _export(problem, analyzer, p, poses[0].configuration, export_dir, force)
@@ -171,9 +179,31 @@ def optimize(problem, outdir=None, quiet=False, max_iter=None, plots=True, expor
     return _optimized(problem, outdir, quiet, max_iter, plots, export_dir, force)[0]
 
 
-def _optimized(problem, outdir, quiet, max_iter, plots, export_dir, force) -> tuple:
+def _engine_options(problem, workers, scheduler) -> Optional[int]:
+    """``workers`` checked (a positive integer, capped at this machine's cores with a line
+    saying so); a Dask engine only serves a box workspace here."""
+    from .search.engine import available_cores
+
+    if workers is None and scheduler is None:
+        return None
+    if problem.workspace_box is None:
+        key = "--workers" if scheduler is None else "--scheduler"
+        raise ProblemError(
+            key, "a Dask engine for an analysis serves a workspace box (workspace.box) only; this problem has none"
+        )
+    n = _int_option(workers, "workers")
+    if n is not None and n < 1:
+        raise ProblemError("workers", f"expected a positive integer, found {n}")
+    if scheduler is None and n is not None and n > available_cores():
+        notice(f"{n} workers asked for, {available_cores()} started (the cores of this machine)")
+        n = available_cores()
+    return n
+
+
+def _optimized(problem, outdir, quiet, max_iter, plots, export_dir, force, engine=None) -> tuple:
     """:func:`optimize` after its argument checks: (the Result, the problem its poses are
-    those of: a box workspace's final pose set, else ``problem``)."""
+    those of: a box workspace's final pose set, else ``problem``).  ``engine``: a running
+    Dask engine for a box workspace's local maximisations and certificate (left open)."""
     from .design.cone_reach import check_cones_reachable
     from .design.optimize import optimize_design
     from .design.reachability import check_reachable
@@ -202,12 +232,12 @@ def _optimized(problem, outdir, quiet, max_iter, plots, export_dir, force) -> tu
             if problem.workspace_box is not None and problem.design:
                 from .design.box_exchange import solve_box
 
-                box = solve_box(problem, analyzer, quiet=quiet, max_iter=max_iter)
+                box = solve_box(problem, analyzer, quiet=quiet, max_iter=max_iter, engine=engine)
                 problem, analyzer, initial, outcome = box.problem, box.analyzer, box.initial, box.outcome
                 if box.converged:  # the search is evidence; the certificate over the box is the proof
                     from .certify.section import certificate_section
 
-                    box.certificate = certificate_section(problem, outcome.design, outcome.objective)
+                    box.certificate = certificate_section(problem, outcome.design, outcome.objective, engine)
             else:
                 outcome = optimize_design(problem, analyzer, initial, quiet=quiet, max_iter=max_iter)
         if interrupted or outcome.solution.status == "User_Requested_Stop":  # Ctrl-C inside IPOPT: stop here
@@ -414,33 +444,60 @@ def search(
     problem = _problem(problem)
     if outdir is not None:
         check_outdir(outdir, problem, force=force, plots=plots, search=True)
-    with progress_quiet():  # the search's progress is its task lines: no bar inside a task
-        result = _search(
-            problem,
-            starts=starts,
-            seed=seed,
-            modes_per_start=modes_per_start,
-            workers=workers,
-            scheduler=scheduler,
-            quiet=quiet,
-            max_iter=_int_option(max_iter, "max_iter"),
-            progress=progress,
-            way_in=way_in,
-            mlsl=mlsl,
-        )
-    if problem.workspace_box is not None and result.design.final is not None:
-        # the tasks solved on the box's start poses (centre and corners); the box exchange
-        # (design/box_exchange.py) goes on from the best of them over the whole box
-        notice("search: the box workspace's exchange goes on from the best task's design")
-        summary = result.search
-        summary.final += "; then the box exchange over the whole box from its design, in this process"
-        result, problem = _optimized(
-            problem.with_design(_within_bounds(problem, result.design.final)), None, quiet, max_iter, plots, None, force
-        )
-        result.search = summary
+    with contextlib.ExitStack() as stack:
+        shared = None
+        if problem.workspace_box is not None:  # one cluster for the tasks, the exchange and the certificate
+            shared = stack.enter_context(_box_engine(problem, starts, seed, modes_per_start, workers, scheduler))
+        with progress_quiet():  # the search's progress is its task lines: no bar inside a task
+            result = _search(
+                problem,
+                starts=starts,
+                seed=seed,
+                modes_per_start=modes_per_start,
+                workers=workers,
+                scheduler=scheduler,
+                quiet=quiet,
+                max_iter=_int_option(max_iter, "max_iter"),
+                progress=progress,
+                way_in=way_in,
+                mlsl=mlsl,
+                shared=shared,
+            )
+        if problem.workspace_box is not None and result.design.final is not None:
+            # the tasks solved on the box's start poses (centre and corners); the box exchange
+            # (design/box_exchange.py) goes on from the best of them over the whole box
+            where = (
+                "in this process" if shared is None else f"its local searches and certificate on {shared.description}"
+            )
+            notice(f"search: the box workspace's exchange goes on from the best task's design, {where}")
+            summary = result.search
+            summary.final += f"; then the box exchange over the whole box from its design, {where}"
+            result, problem = _optimized(
+                problem.with_design(_within_bounds(problem, result.design.final)),
+                None,
+                quiet,
+                max_iter,
+                plots,
+                None,
+                force,
+                shared,
+            )
+            result.search = summary
     if outdir is not None:
         write_outputs(result, problem, Path(outdir), plots=plots, force=force)
     return result
+
+
+def _box_engine(problem, starts, seed, modes_per_start, workers, scheduler):
+    """The Dask engine a search on a box keeps open for its exchange and certificate: the
+    search's own (its ``workers``, default one per core, capped at the cores), or none when
+    that is one worker (in-process)."""
+    from .search.cluster import engine_for
+    from .search.driver import settings
+    from .search.engine import available_cores, default_workers
+
+    n = settings(problem, starts, seed, modes_per_start, workers)["workers"] or default_workers()  # checked there
+    return engine_for(min(int(n), available_cores()), scheduler)
 
 
 def _within_bounds(problem, values: dict) -> dict:

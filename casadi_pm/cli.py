@@ -186,13 +186,15 @@ def _parser():
         type=_non_negative_int,
         default=None,
         metavar="W",
-        help="search: W local Dask worker processes (default: one per core; 1: in-process, no Dask)",
+        help="search: W local Dask worker processes (default: one per core; 1: in-process, no Dask); on a "
+        "workspace box also the box search's local maximisations and the certificate's boxes (with --analyze-only too)",
     )
     engine.add_argument(
         "--scheduler",
         metavar="ADDRESS",
         default=None,
-        help="search: run the tasks on the Dask cluster at ADDRESS (tcp://HOST:PORT)",
+        help="search: run the tasks on the Dask cluster at ADDRESS (tcp://HOST:PORT); on a workspace box also "
+        "the box search's local maximisations and the certificate's boxes (with --analyze-only too)",
     )
     return ap
 
@@ -368,7 +370,15 @@ def run(args, out=None) -> int:
         )
         return EXIT_NOT_CONVERGED
     if args.analyze_only:
-        result = api.analyze(problem, outdir, export_dir=args.export_c, plots=not args.no_plots, force=args.force)
+        result = api.analyze(
+            problem,
+            outdir,
+            export_dir=args.export_c,
+            plots=not args.no_plots,
+            force=args.force,
+            workers=args.workers,
+            scheduler=args.scheduler,
+        )
         print_analysis(result, out)
     else:
         result = api.optimize(

@@ -13,16 +13,18 @@ from ..progress import Progress
 from .certificate import certify_box
 
 
-def certificate_section(problem, design, target: Optional[float]) -> Optional[dict]:
+def certificate_section(problem, design, target: Optional[float], engine=None) -> Optional[dict]:
     """The interval certificate (casadi_pm/certify) of ``design`` over ``problem``'s box within
     its budget (``box_search.certify_seconds``, ``certify_boxes``; 0 s: none), with progress;
-    the ``certificate`` entry of the ``workspace_box`` section, its report lines included."""
+    the ``certificate`` entry of the ``workspace_box`` section, its report lines included.
+    ``engine``: a Dask engine (search/cluster.py) whose workers enclose the boxes."""
     box = problem.workspace_box
     if box.certify_seconds <= 0:
         return None
     notice(
         f"certificate over the box (interval branch and bound, casadi_pm/certify): at most "
         f"{box.certify_seconds:g} s, {box.certify_boxes:,} boxes"
+        + (f", on {engine.description}" if engine is not None else "")
     )
     with Progress("certificate", box.certify_boxes, "box", bound=True) as bar:
         done = [0]
@@ -42,12 +44,14 @@ def certificate_section(problem, design, target: Optional[float]) -> Optional[di
                 max_boxes=box.certify_boxes,
                 max_seconds=box.certify_seconds,
                 progress=step,
+                client=None if engine is None else engine.client,
             )
         except ValueError as exc:  # what the certificate cannot treat (an op, a non-hexapod, robust)
             notice(f"certificate: not computed: {exc}")
             return {"computed": False, "why": str(exc)}
     out = cert.to_dict()
     out["computed"] = True
+    out["engine"] = "in-process" if engine is None else engine.description
     c = problem.constraints
     uncovered = [
         name

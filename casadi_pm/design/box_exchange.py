@@ -87,9 +87,11 @@ class BoxRound:
 
 
 class BoxSearch:
-    """The worst poses of a box for a design (module docstring, step 3); Functions built once."""
+    """The worst poses of a box for a design (module docstring, step 3); Functions built once.
+    ``engine``: a Dask engine (search/cluster.py) whose workers run the local maximisations
+    (design/box_workers.py); None: this process."""
 
-    def __init__(self, problem):
+    def __init__(self, problem, engine=None):
         box = problem.workspace_box
         self.problem = problem
         self.lo, self.hi = np.array(box.lo, float), np.array(box.hi, float)
@@ -102,6 +104,11 @@ class BoxSearch:
         from scipy.stats import qmc
 
         self._sobol = qmc.Sobol(len(self.free), scramble=True, seed=0) if self.free.size else None
+        self._dask = None
+        if engine is not None:
+            from .box_workers import DaskRefiner
+
+            self._dask = DaskRefiner(engine, problem)
 
     # ------------------------------------------------------------------ evaluation
 
@@ -165,6 +172,18 @@ class BoxSearch:
         u0 = (x0[self.free] - self.lo[self.free]) / width
         res = minimize(f, np.clip(u0, 0, 1), jac=exact, method="L-BFGS-B", bounds=[(0, 1)] * self.free.size)
         return self._x(np.clip(res.x, 0, 1)[None, :])[0]
+
+    REFINED_KINDS = ("entry", "stroke", "joint_cone", "leg_clearance")  # kinds with a local search
+
+    def refine(self, kind: str, design, x0) -> np.ndarray:
+        """The local maximiser for ``kind`` (REFINED_KINDS) from ``x0`` at ``design``."""
+        method = {
+            "entry": self._refine_entry,
+            "stroke": self._refine_stroke,
+            "joint_cone": self._refine_cone,
+            "leg_clearance": self._refine_clearance,
+        }[kind]
+        return method(np.asarray(design, float), np.asarray(x0, float))
 
     def _refine_entry(self, design, x0) -> np.ndarray:
         i = int(np.argmax(np.abs(np.asarray(self.maps.entries(design, x0)).ravel())))
@@ -230,21 +249,15 @@ class BoxSearch:
         xs = self.samples()
         ent, slack = self.evaluate(design, xs)
         starts = [("entry", xs[i]) for i in np.argsort(-ent)[:REFINED_PER_KIND]]
-        refine = {
-            "stroke": self._refine_stroke,
-            "joint_cone": self._refine_cone,
-            "leg_clearance": self._refine_clearance,
-        }
         for kind, s in slack.items():
-            if kind in refine:
+            if kind in self.REFINED_KINDS:
                 starts += [(kind, xs[i]) for i in np.argsort(s)[:REFINED_PER_KIND]]
-        refined = []
-        for kind, x0 in starts:
-            fn = self._refine_entry if kind == "entry" else refine[kind]
-            try:
-                refined.append(fn(design, x0))
-            except (RuntimeError, ValueError, FloatingPointError):
-                continue  # a failed local search leaves its sample, which is in xs already
+        if self._dask is not None:
+            refined = self._dask.refine_all(design, starts)
+        else:
+            from .box_workers import refine_all
+
+            refined = refine_all(self, design, starts)
         pts, ent_r, slack_r = xs, ent, slack
         if refined:  # only the maximisers are new: the samples' values are kept
             ent_new, slack_new = self.evaluate(design, np.array(refined))
@@ -332,14 +345,15 @@ def _with_poses(problem, xs, design):
     return dataclasses.replace(problem, poses=poses).with_design(list(np.clip(design, lo, hi)))
 
 
-def solve_box(problem, analyzer, quiet=False, max_iter=None) -> BoxSolve:
-    """The semi-infinite exchange over ``problem.workspace_box`` (module docstring)."""
+def solve_box(problem, analyzer, quiet=False, max_iter=None, engine=None) -> BoxSolve:
+    """The semi-infinite exchange over ``problem.workspace_box`` (module docstring);
+    ``engine``: the Dask engine of the local maximisations (design/box_workers.py)."""
     from ..numeric.analysis import Analyzer
     from .optimize import optimize_design
 
     box = problem.workspace_box
     check_box_objective(problem)  # a Problem built in Python may not have been through the file's check
-    search = BoxSearch(problem)
+    search = BoxSearch(problem, engine)
     xs = [pose_vector(p) for p in problem.poses]
     design = np.asarray(problem.design_initial, float)
     rounds: List[BoxRound] = []
@@ -413,12 +427,13 @@ def _round_line(rec: BoxRound, samples: int, rtol: float) -> str:
     return line + f"; {rec.added} poses added ({why})"
 
 
-def box_analysis(problem, design) -> dict:
+def box_analysis(problem, design, engine=None) -> dict:
     """The ``workspace_box`` section for a fixed design (``--analyze-only``): what one box
-    search finds at ``design`` over the whole box, beyond the pose set analysed."""
+    search finds at ``design`` over the whole box, beyond the pose set analysed (its local
+    maximisations on ``engine``'s workers, if given)."""
     box = problem.workspace_box
     check_box_objective(problem)
-    search = BoxSearch(problem)
+    search = BoxSearch(problem, engine)
     design = np.asarray(design, float)
     on_set = float(search.evaluate(design, np.array([pose_vector(p) for p in problem.poses]))[0].max())
     found, (top, top_x), worst_slack = search.worst(design, on_set, box.rtol)

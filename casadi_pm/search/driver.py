@@ -66,12 +66,14 @@ def run_search(
     way_in=False,
     mlsl=None,
     tail=None,
+    shared=None,
 ):
     """(SearchSummary, the best task or None): every task, the optima; nothing written.
     ``way_in``: try the NLP from the least-squares configuration of each start without
     assembly (recorded in ``summary.way_in``, kept out of the optima).  ``mlsl``: the
     order and skip rule of :mod:`.mlsl` (None: the problem's ``search.mlsl``, default on).
-    ``tail``: a :class:`.tail.TailRerun` the engine may start during its last tasks."""
+    ``tail``: a :class:`.tail.TailRerun` the engine may start during its last tasks.
+    ``shared``: a running :class:`.cluster.Engine` the tasks run on (left open)."""
     if not problem.design:
         raise ProblemError(
             "design", "no design variables: there is nothing to search; declare at least one under design"
@@ -89,6 +91,7 @@ def run_search(
         way_in,
         cfg["mlsl"],
         tail,
+        shared,
     )
     tasks = [t for t in run.tasks if not t.way_in]
     ways = [t for t in run.tasks if t.way_in]
@@ -175,13 +178,14 @@ def search(
     progress=None,
     way_in=False,
     mlsl=None,
+    shared=None,
 ):
     """Global search; the Result of the best task's re-run with ``result.search`` set.
     Without any converged task, the Result of the file's initial design analysis carries the
     search section.  Nothing is written (:func:`casadi_pm.api.search` writes the outputs)."""
     tail = TailRerun(lambda task: final_result(problem, task, quiet=quiet, max_iter=max_iter))
     summary, best = run_search(
-        problem, starts, seed, modes_per_start, workers, scheduler, max_iter, progress, way_in, mlsl, tail
+        problem, starts, seed, modes_per_start, workers, scheduler, max_iter, progress, way_in, mlsl, tail, shared
     )
     if best is None:
         from ..numeric.analysis import Analyzer

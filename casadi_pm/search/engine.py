@@ -31,9 +31,10 @@ import time
 from dataclasses import dataclass, field
 from typing import Callable, List, Optional
 
-from ..errors import ProblemError, SetupError
+from ..errors import ProblemError
 from . import budget as budgets
 from .basin import basins_from
+from .cluster import start_engine
 from .early_plans import EarlyPlans
 from .ledger import Ledger, describe
 from .progress import Progress
@@ -108,12 +109,15 @@ def run_tasks(
     way_in: bool = False,
     mlsl: bool = True,
     tail=None,
+    shared=None,
 ) -> EngineRun:
     """Plan every start design of ``designs`` and solve the (start, mode) tasks in the order
     and with the skip rule of :class:`~.mlsl.Schedule` (``mlsl`` False: every task, in
     (start, mode) order); with ``way_in``, a start without assembly gets one task from its
     least-squares configuration (:func:`~.tasks.run_way_in`, mode -1).  ``tail``: a
-    :class:`~.tail.TailRerun` offered the tasks once a worker idles with nothing left to submit."""
+    :class:`~.tail.TailRerun` offered the tasks once a worker idles with nothing left to submit.
+    ``shared``: a running :class:`~.cluster.Engine` to use (and leave open) instead of one
+    started for these tasks."""
     say = progress or (lambda line: None)
     report = progress  # None: the progress lines go to stderr at most once per interval
     t0, epoch0 = time.perf_counter(), time.time()
@@ -125,7 +129,7 @@ def run_tasks(
         notes.append(f"{int(workers)} workers asked for, {available_cores()} started (the cores of this machine)")
         say(f"search: {notes[-1]}")
         workers = available_cores()
-    if scheduler is None and (workers or default_workers()) == 1:
+    if shared is None and scheduler is None and (workers or default_workers()) == 1:
         prog = Progress(len(designs), 1, report)
         plans, tasks, sched = _run_in_process(problem, designs, modes_per_start, max_iter, say, way_in, prog, mlsl)
         stamped(tasks.ran, epoch0)
@@ -141,12 +145,6 @@ def run_tasks(
             skipped=tasks.skipped,
             mlsl=sched.describe() if sched else "",
         )
-    try:
-        from distributed import Client, LocalCluster
-    except ImportError as exc:  # pragma: no cover - a dependency of the package
-        raise SetupError(
-            f"the search needs Dask distributed ({exc}); pip install 'dask[distributed]' or use --workers 1"
-        ) from None
     cluster = client = None
     interrupted = False
     incomplete: Optional[str] = None
@@ -154,28 +152,12 @@ def run_tasks(
     early = EarlyPlans(problem, designs, modes_per_start)  # the first starts planned here meanwhile
     try:
         early.__enter__()
-        if scheduler is not None:
-            try:
-                client = Client(scheduler, timeout="20s")
-            except Exception as exc:  # OSError, TimeoutError, ValueError for a malformed address
-                raise SetupError(f"cannot connect to the Dask scheduler at {scheduler}: {exc}") from None
-            engine = f"Dask scheduler {scheduler}"
-        else:
-            n = int(workers or default_workers())
-            cluster = LocalCluster(
-                n_workers=n,
-                threads_per_worker=1,
-                processes=True,
-                host="127.0.0.1",
-                # no dashboard, and the scheduler's HTTP routes on a free port of 127.0.0.1:
-                # with None it still binds 8787 and warns when another run holds it
-                dashboard_address="127.0.0.1:0",
-                scheduler_kwargs={"dashboard": False},
-                silence_logs=40,
-                preload=["casadi_pm.search.worker_setup"],  # the workers leave a Ctrl-C to this process
-            )
-            client = Client(cluster)
-            engine = f"Dask LocalCluster ({n} single-threaded worker processes)"
+        if shared is None:
+            started = start_engine(int(workers or default_workers()), scheduler)
+            cluster = started.cluster
+        else:  # the caller's engine (a search on a box keeps it for the exchange): not closed here
+            started = shared
+        client, engine = started.client, started.description
         n_workers = len(client.scheduler_info().get("workers", {}))
         timing["cluster_start_s"] = round(time.perf_counter() - t0, 3)
         pre = early.stop()
@@ -197,7 +179,7 @@ def run_tasks(
         lost = incomplete is not None or (client is not None and client.status != "running")
         closing = time.perf_counter()
         with _dask_logs_silenced(interrupted or lost):
-            if client is not None:
+            if client is not None and shared is None:
                 client.close()
             if cluster is not None:
                 cluster.close()

@@ -11,7 +11,13 @@ import importlib
 import signal
 import threading
 
-TASK_MODULES = ("casadi_pm.numeric.analysis", "casadi_pm.design.optimize", "casadi_pm.design.exchange")
+TASK_MODULES = (
+    "casadi_pm.numeric.analysis",
+    "casadi_pm.design.optimize",
+    "casadi_pm.design.exchange",
+    "casadi_pm.design.box_exchange",  # a box workspace's local searches (design/box_workers.py)
+    "casadi_pm.certify.box_eval",  # and its certificate's boxes (certify/runners.py)
+)
 
 
 def dask_setup(worker) -> None:
