@@ -45,7 +45,7 @@ def result_file_names(plots=True, optimization=True, search=False, workspace=Tru
     :func:`check_outdir` looks for before any work (:func:`_write_output_files` writes them)."""
     names = ["result.json", "report.md"] + (["search.md"] if search else [])
     if plots:
-        names += ["designs.png", "view.html", "precision.png"]
+        names += ["designs.png", "view.html", "precision.png", "region.png"]
         names += (["history.png"] if optimization else []) + (["accuracy_*.png"] if workspace else [])
         names += ["search.png"] if search else []
     return tuple(names)
@@ -360,6 +360,11 @@ def _write_output_files(result: Result, problem: Problem, outdir: Path, pool) ->
                     path = outdir / f"accuracy_{tag}.png"
                     pool.draw(figures.plot_accuracy, path, result, tag, f"{problem.name}, {tag} design")
                     names.append(f"accuracy_{tag}.png")
+            from .results.region_figure import plot_region, region_map_of
+
+            if region_map_of(result) is not None:  # a box's accuracy map from its certificate
+                pool.draw(plot_region, outdir / "region.png", result, problem.name)
+                names.append("region.png")
             if result.precision:  # the error budget of tolerances: (results/precision.py)
                 from .results.precision import plot_precision
 

@@ -95,3 +95,22 @@ def edited_csv(source, tmp_path, edit, row: int):
     path = tmp_path / "m.csv"
     path.write_text("\n".join(out) + "\n")
     return path, line
+
+
+def zyx_rotation(phi, psi, theta):
+    cz, sz, cy, sy, cx, sx = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta), np.cos(psi), np.sin(psi)
+    rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
+    ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
+    rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
+    return rz @ ry @ rx
+
+
+def numpy_max_entry(base, plat_local, x):
+    """max |dP/dq| of a hexapod at pose x = (X, Y, Z, phi, psi, theta) (zyx) in plain NumPy:
+    ``base`` the base joints (fixed frame), ``plat_local`` the platform joints (platform
+    frame); the rows X, Y, Z of the inverse of dq = [u_k, r_k x u_k] (dP, dw)."""
+    rot = zyx_rotation(*x[3:])
+    r = plat_local @ rot.T
+    legs = x[:3] + r - base
+    u = legs / np.linalg.norm(legs, axis=1)[:, None]
+    return float(np.max(np.abs(np.linalg.inv(np.hstack([u, np.cross(r, u)]))[:3])))

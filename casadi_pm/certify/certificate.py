@@ -107,6 +107,9 @@ def certify_box(
     max_seconds: float = 60.0,
     progress: Optional[Callable[[dict], None]] = None,
     client=None,
+    region_cells: int = 0,
+    region_rtol: float = 0.02,
+    region_seconds: float = 10.0,
 ) -> Certificate:
     """Certify ``design`` over the pose box ``[lo, hi]`` (see the module doc); never raises
     for an unproved property: what is not proved is reported as disproved or undecided.
@@ -171,7 +174,12 @@ def certify_box(
         runner.close()
     exhausted = exhausted and bool(search.heap)
     seconds = time.perf_counter() - start
-    return _certificate(problem, search, properties, exhausted, seconds, leg)
+    cert = _certificate(problem, search, properties, exhausted, seconds, leg)
+    if region_cells > 0 and "regularity" not in search.disproved:
+        from .region_map import certified_map
+
+        cert.region = certified_map(evaluator, lo, hi, region_cells, region_rtol, region_seconds, cap=cert.bound)
+    return cert
 
 
 def _pop_batch(search: _Search, size: int) -> list:

@@ -45,6 +45,9 @@ def certificate_section(problem, design, target: Optional[float], engine=None) -
                 max_seconds=box.certify_seconds,
                 progress=step,
                 client=None if engine is None else engine.client,
+                region_cells=box.map_cells if box.map_seconds > 0 else 0,
+                region_rtol=box.map_rtol,
+                region_seconds=box.map_seconds,
             )
         except ValueError as exc:  # what the certificate cannot treat (an op, a non-hexapod, robust)
             notice(f"certificate: not computed: {exc}")
@@ -68,6 +71,12 @@ def certificate_section(problem, design, target: Optional[float], engine=None) -
         if uncovered
         else []
     )
+    if cert.region is not None:
+        m = cert.region
+        notice(
+            f"certified accuracy map: {m['cells_within_rtol']} of {m['cells']} (x, y) cells bounded within "
+            f"{m['rtol']:g} of a value reached there ({m['boxes']:,} boxes, {m['seconds']:.1f} s)"
+        )
     states = ", ".join(f"{k} {v}" for k, v in cert.status.items())
     notice(f"certificate: {states}; bound {cert.bound:.6g} ({cert.boxes:,} boxes, {cert.seconds:.1f} s)")
     return out

@@ -43,6 +43,7 @@ class Certificate:
     budget_exhausted: bool
     leg_length: float  # scales angles to lengths when choosing the widest coordinate
     notes: list = field(default_factory=list)
+    region: Optional[dict] = None  # RegionMap.to_dict (certify/region_map.py): bounds per (x, y) cell
 
     @property
     def proved(self) -> bool:
@@ -95,6 +96,7 @@ class Certificate:
             "seconds": self.seconds,
             "boxes_per_second": self.boxes / self.seconds if self.seconds > 0 else None,
             "budget_exhausted": self.budget_exhausted,
+            "region_map": self.region,
         }
 
     def lines(self) -> list:

@@ -37,7 +37,23 @@ def certificate_lines(cert) -> list:
     one += (f": proved {', '.join(proved)}" if proved else "") + (
         f"; rigorous bound of max |entry| {bound:.6g}" if bound is not None else "; no finite bound of max |entry|"
     )
-    return [one + ".", "", "Interval certificate: " + " ".join(cert.get("lines", []))]
+    out = [one + ".", "", "Interval certificate: " + " ".join(cert.get("lines", []))]
+    m = cert.get("region_map")
+    if m:
+        bounds = [v for row in m["certified"] for v in row if v is not None]
+        reached = [v for row in m["reached"] for v in row if v is not None]
+        out += [
+            "",
+            f"Certified accuracy map over (x, y) (region.png, certify/region_map.py): per cell the worst "
+            f"max |entry| over every z and orientation of the box lies between a value a pose of the cell "
+            f"reaches and a rigorous bound; {m['cells_within_rtol']} of {m['cells']} cells within "
+            f"{m['rtol']:g} ({m['boxes']:,} boxes, {m['seconds']:.1f} s); reached "
+            + (f"{min(reached):.6g} .. {max(reached):.6g}" if reached else "-")
+            + ", bounds "
+            + (f"{min(bounds):.6g} .. {max(bounds):.6g}" if bounds else "-")
+            + ".",
+        ]
+    return out
 
 
 def box_paragraph(summary, length: str) -> list:

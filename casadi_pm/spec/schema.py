@@ -299,6 +299,11 @@ class WorkspaceBox:
     # budget; 0 seconds: none
     certify_seconds: float = 60.0
     certify_boxes: int = 200_000
+    # the certified accuracy map over (x, y) (certify/region_map.py): cells per axis (0: none),
+    # the relative gap each cell is refined to, and its budget
+    map_cells: int = 12
+    map_rtol: float = 0.02
+    map_seconds: float = 10.0
 
 
 @dataclass(frozen=True)

@@ -172,7 +172,7 @@ def workspace_box(node, unit: Units = RADIAN_METRES) -> WorkspaceBox:
         node.get("box_search") or {},
         "workspace.box_search",
         (),
-        ("samples", "rtol", "max_rounds", "certify_seconds", "certify_boxes"),
+        ("samples", "rtol", "max_rounds", "certify_seconds", "certify_boxes", "map_cells", "map_rtol", "map_seconds"),
     )
     samples = number(search.get("samples", 1024), "workspace.box_search.samples", positive=True, integer=True)
     if not 16 <= samples <= MAX_BOX_SAMPLES:
@@ -197,7 +197,32 @@ def workspace_box(node, unit: Units = RADIAN_METRES) -> WorkspaceBox:
         raise ProblemError(
             "workspace.box_search.certify_boxes", f"expected at most {MAX_CERTIFY_BOXES} boxes, found {boxes}"
         )
-    return WorkspaceBox(tuple(lo), tuple(hi), int(samples), float(rtol), int(rounds), float(seconds), int(boxes))
+    cells = number(search.get("map_cells", 12), "workspace.box_search.map_cells", integer=True)
+    if not 0 <= cells <= MAX_MAP_CELLS:
+        raise ProblemError(
+            "workspace.box_search.map_cells", f"expected 0 (no map) .. {MAX_MAP_CELLS} cells per axis, found {cells}"
+        )
+    map_rtol = number(search.get("map_rtol", 0.02), "workspace.box_search.map_rtol", positive=True)
+    if not map_rtol < 1:
+        raise ProblemError("workspace.box_search.map_rtol", f"expected a relative gap below 1, found {map_rtol}")
+    map_seconds = number(search.get("map_seconds", 10), "workspace.box_search.map_seconds")
+    if not 0 <= map_seconds <= 86_400:
+        raise ProblemError("workspace.box_search.map_seconds", f"expected 0 .. 86400 s, found {map_seconds}")
+    return WorkspaceBox(
+        tuple(lo),
+        tuple(hi),
+        int(samples),
+        float(rtol),
+        int(rounds),
+        float(seconds),
+        int(boxes),
+        int(cells),
+        float(map_rtol),
+        float(map_seconds),
+    )
+
+
+MAX_MAP_CELLS = 32  # per axis: 1,024 cells in result.json at most
 
 
 def check_box_objective(problem) -> None:

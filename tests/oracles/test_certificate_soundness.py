@@ -19,36 +19,21 @@ from scipy.optimize import minimize
 from casadi_pm.api import load_problem
 from casadi_pm.certify import certify_box
 from casadi_pm.design.pose_map import PoseMap
+from support import numpy_max_entry
 
 ROOT = Path(__file__).resolve().parents[2]
-
-
-def _rot(phi, psi, theta):
-    cz, sz, cy, sy, cx, sx = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta), np.cos(psi), np.sin(psi)
-    rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
-    ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
-    rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
-    return rz @ ry @ rx
-
-
-def _numpy_max_entry(base, plat_local, x):
-    rot = _rot(*x[3:])
-    r = plat_local @ rot.T
-    legs = x[:3] + r - base
-    u = legs / np.linalg.norm(legs, axis=1)[:, None]
-    return float(np.max(np.abs(np.linalg.inv(np.hstack([u, np.cross(r, u)]))[:3])))
 
 
 def _true_max(problem, design, lo, hi):
     b, c = (np.asarray(v).T for v in PoseMap(problem).joints(design, np.zeros(6)))  # the reference pose
     corners = np.array([[lo[i] if (k >> i) & 1 else hi[i] for i in range(6)] for k in range(64)])
     xs = np.vstack([corners, lo + np.random.default_rng(0).uniform(0, 1, (20000, 6)) * (hi - lo)])
-    vals = np.array([_numpy_max_entry(b, c, x) for x in xs])
+    vals = np.array([numpy_max_entry(b, c, x) for x in xs])
     best = float(vals.max())
     width = hi - lo
     for x0 in xs[np.argsort(-vals)[:8]]:
         res = minimize(
-            lambda u: -_numpy_max_entry(b, c, lo + u * width),
+            lambda u: -numpy_max_entry(b, c, lo + u * width),
             (x0 - lo) / width,
             method="L-BFGS-B",
             bounds=[(0, 1)] * 6,
