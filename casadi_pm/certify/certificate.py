@@ -10,7 +10,10 @@
   of the true maximum; with a target, a box whose bound is below ``target (1 + rtol)`` is not
   refined further, so the bound of a proved target is not the maximum;
 - ``strokes``: every actuator value within its stroke; ``joint_cones``: every cone row >= 0;
-- ``regularity``: ``A = dq/dx`` nonsingular everywhere.
+- ``regularity``: ``A = dq/dx`` nonsingular everywhere;
+- ``leg_clearance``, ``interference``: every listed pair of leg bodies keeps its clearance, the
+  paper's interference rule holds (certify/clearance_eval.py; enclosed in this process also
+  when a Dask client encloses the rest).
 
 Boxes are kept in a priority queue, worst upper bound first; each batch is enclosed at once
 (certify/box_eval.py) and a box whose properties are all decided is dropped, the others are
@@ -41,11 +44,14 @@ import numpy as np
 
 from ..design.pose_map import PoseMap
 from .box_eval import BoxEvaluator
+from .clearance_eval import ClearanceEvaluator
 from .runners import DaskRunner, LocalRunner
 from .verdicts import Certificate, cone_violation, locate_sign_change, stroke_violation
 
-OBJECTIVE, REGULARITY, STROKES, CONES = 1, 2, 4, 8
+OBJECTIVE, REGULARITY, STROKES, CONES, CLEARANCE, INTERFERENCE = 1, 2, 4, 8, 16, 32
 NAMES = {OBJECTIVE: "objective", REGULARITY: "regularity", STROKES: "strokes", CONES: "joint_cones"}
+NAMES.update({CLEARANCE: "leg_clearance", INTERFERENCE: "interference"})
+BITS = {name: bit for bit, name in NAMES.items()}
 MIN_SCALED_WIDTH = 1e-9  # relative to the characteristic length: a box this small is not bisected
 # boxes per interval evaluation: measured 2400-4800 boxes/s at 256, 1300-1600 at 64, 2000 at 1024
 # (6-D workspace box, 8000 boxes, 2 shared cores); larger batches also bisect boxes a
@@ -138,6 +144,9 @@ def certify_box(
         properties |= STROKES
     if evaluator.n_cones:
         properties |= CONES
+    clearance = ClearanceEvaluator.build(maps, design)
+    for kind in clearance.kinds if clearance else ():
+        properties |= BITS[kind]
     search = _Search(lo, hi, target, rtol, np.array([1.0, 1.0, 1.0, leg, leg, leg]))
     search.push(np.inf, lo, hi, properties)
     runner = LocalRunner(evaluator) if client is None else DaskRunner(client, problem, design, leg)
@@ -161,8 +170,9 @@ def certify_box(
             batch, handle = in_flight.popleft()
             verdicts = runner.result(handle)
             search.boxes += len(batch)
-            _learn(search, maps, design, batch, verdicts)
-            _split(search, batch, verdicts)
+            clear = _clearance(clearance, batch)
+            _learn(search, maps, design, batch, verdicts, clearance, clear)
+            _split(search, batch, verdicts, clear)
             now = time.perf_counter()
             if progress is not None and now - last_report >= PROGRESS_SECONDS:
                 last_report = now
@@ -187,7 +197,23 @@ def _pop_batch(search: _Search, size: int) -> list:
     return batch
 
 
-def _learn(search: _Search, maps, design, batch, v) -> None:
+def _clearance(clearance, batch):
+    """The clearance verdicts of the batch's boxes that still need them (None: none do)."""
+    bits = CLEARANCE | INTERFERENCE
+    need = np.array([bool(b[3] & bits) for b in batch])
+    if clearance is None or not need.any():
+        return None
+    lo, hi = np.array([b[1] for b in batch])[need], np.array([b[2] for b in batch])[need]
+    part = clearance.evaluate(lo, hi)
+    for store in (part.hold, part.fail, part.smear):
+        for kind, v in store.items():
+            full = np.zeros((len(batch),) + v.shape[1:], v.dtype)
+            full[need] = v
+            store[kind] = full
+    return part
+
+
+def _learn(search: _Search, maps, design, batch, v, clearance=None, clear=None) -> None:
     """Point verdicts (midpoints and corners): values reached, violations, det A signs."""
     k = int(np.argmax(v.reached))
     if v.reached[k] > search.reached:
@@ -198,6 +224,9 @@ def _learn(search: _Search, maps, design, batch, v) -> None:
     ):
         if name not in search.disproved and fails.any():
             search.disproved[name] = describe(maps, design, poses[int(np.argmax(fails))])
+    for name, fails in clear.fail.items() if clear is not None else ():
+        if name not in search.disproved and fails.any():
+            search.disproved[name] = clearance.counterexample(name, v.mid[int(np.argmax(fails))])
     if "regularity" in search.disproved:
         return
     for i in np.flatnonzero(v.mid_sign):
@@ -209,7 +238,7 @@ def _learn(search: _Search, maps, design, batch, v) -> None:
             return
 
 
-def _split(search: _Search, batch, v) -> None:
+def _split(search: _Search, batch, v, clear=None) -> None:
     threshold = search.threshold()
     for i, (_, lo, hi, pending) in enumerate(batch):
         pending = search.live(pending)
@@ -220,6 +249,9 @@ def _split(search: _Search, batch, v) -> None:
             pending &= ~STROKES
         if pending & CONES and v.cones_hold[i]:
             pending &= ~CONES
+        for name, hold in clear.hold.items() if clear is not None else ():
+            if pending & BITS[name] and hold[i]:
+                pending &= ~BITS[name]
         if pending & OBJECTIVE and bound <= threshold:
             search.decided_bound = max(search.decided_bound, bound)
             pending &= ~OBJECTIVE
@@ -231,8 +263,10 @@ def _split(search: _Search, batch, v) -> None:
             continue
         if pending & (OBJECTIVE | REGULARITY):
             smear = v.smear[i]
-        else:
+        elif pending & (STROKES | CONES):
             smear = v.stroke_smear[i] if pending & STROKES else v.cone_smear[i]
+        else:
+            smear = clear.smear["leg_clearance" if pending & CLEARANCE else "interference"][i]
         smear = np.where(hi > lo, smear, 0.0)
         dim = int(np.argmax(smear)) if smear.max() > 0 else int(np.argmax(scaled))
         cut = 0.5 * (lo[dim] + hi[dim])

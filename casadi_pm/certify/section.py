@@ -49,15 +49,7 @@ def certificate_section(problem, design, target: Optional[float]) -> Optional[di
     out = cert.to_dict()
     out["computed"] = True
     c = problem.constraints
-    uncovered = [
-        name
-        for name, present in (
-            ("leg clearance", c.leg_clearance is not None),
-            ("the interference rule", c.interference is not None and bool(c.interference.d_min)),
-            ("joint limits", bool(c.joint_limits)),
-        )
-        if present
-    ]
+    uncovered = [name for name, present in (("joint limits", bool(c.joint_limits)),) if present]
     out["not_certified"] = uncovered
     out["lines"] = cert.lines() + (
         [f"Not covered by the certificate (checked by the box search only): {', '.join(uncovered)}."]
@@ -80,7 +72,6 @@ def certificate_record(problem, section: dict, box_summary: dict, pose_set_objec
     status = section.get("status", {})
     box = problem.workspace_box
     undecided = section.get("undecided_boxes", {}).get("count", 0)
-    c = problem.constraints
     return {
         "region": {
             "lo": list(box.lo),
@@ -95,7 +86,8 @@ def certificate_record(problem, section: dict, box_summary: dict, pose_set_objec
         "constraints": {
             "stroke": status.get("strokes", "none in the problem"),
             "joint_cones": status.get("joint_cones", "none in the problem"),
-            "clearance": "not certified (box search only)" if c.leg_clearance is not None else "none in the problem",
+            "clearance": status.get("leg_clearance", "none in the problem"),
+            "interference": status.get("interference", "none in the problem"),
             "singularity": {
                 "certified": status.get("regularity") == "proved",
                 "status": status.get("regularity"),

@@ -23,7 +23,8 @@ class Certificate:
     pose in ``counterexamples[name]``) or ``undecided`` (some box in ``open_boxes`` neither
     proved nor disproved within the budget), for ``objective`` (max |entry| <= target (1 +
     rtol); without a target: the bound within rtol of the value reached), ``regularity``,
-    ``strokes`` and ``joint_cones`` (the last two only when the problem has them).
+    ``strokes``, ``joint_cones``, ``leg_clearance`` and ``interference`` (the last four only
+    when the problem has them).
     ``bound`` is a rigorous upper bound of max |entry| over the box (inf when A may be singular).
     """
 
@@ -118,6 +119,8 @@ class Certificate:
                 "regularity": "regularity of A",
                 "strokes": f"strokes (to {VIOLATION_RTOL:g} of each stroke's width)",
                 "joint_cones": f"joint cones (to {VIOLATION_RTOL:g} of each cone's angle)",
+                "leg_clearance": f"leg clearance (to {VIOLATION_RTOL:g} of the clearance)",
+                "interference": f"the interference rule (to {VIOLATION_RTOL:g} of d_min)",
             }.get(name, name)
             sentence = f"{what}: {state}"
             cx = self.counterexamples.get(name)

@@ -154,8 +154,8 @@ def test_the_optimum_over_a_box_is_certified_against_a_dense_analysis():
     result = optimize(box_problem(), plots=False, quiet=True)
     cert = result.workspace_box["certificate"]
     assert cert["computed"] and cert["proved"], cert["status"]
-    assert set(cert["status"]) == {"objective", "regularity", "strokes", "joint_cones"}
-    assert "leg clearance" in cert["not_certified"]
+    assert set(cert["status"]) == {"objective", "regularity", "strokes", "joint_cones", "leg_clearance", "interference"}
+    assert cert["not_certified"] == []
     design = [result.design.final[n] for n in box_problem().design_names]
     axes = [np.linspace(lo, hi, 7) for lo, hi in RANGE.values()]
     points = np.array(np.meshgrid(*axes, indexing="ij")).reshape(3, -1).T
@@ -176,6 +176,7 @@ def test_result_json_certificate_record_and_the_certified_objective(tmp_path):
     data = json.loads((tmp_path / "r" / "result.json").read_text())
     cert = data["certificate"]
     assert cert["certified"] and cert["constraints"]["singularity"]["certified"]
+    assert cert["constraints"]["clearance"] == "proved" and cert["constraints"]["interference"] == "proved"
     assert cert["boxes_undecided"] == 0 and cert["boxes_proven"] > 0 and cert["poses_used"] == len(data["poses"])
     assert data["objective"]["final"] == cert["objective_bound"]
     assert cert["objective_pose_set"] <= cert["objective_bound"] <= cert["objective_pose_set"] * (1 + 1e-3)

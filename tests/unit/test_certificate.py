@@ -46,7 +46,14 @@ def test_bound_covers_and_approaches_the_sampled_maximum():
     hi = np.array([0.1, -0.05, 1.15, 0.01, 0.01, 0.0])
     cert = certify_box(problem, p, lo, hi, rtol=1e-3, max_seconds=60)
     sampled = _sampled_max(problem, lo, hi)
-    assert cert.status == {"objective": "proved", "regularity": "proved", "strokes": "proved", "joint_cones": "proved"}
+    assert cert.status == {
+        "objective": "proved",
+        "regularity": "proved",
+        "strokes": "proved",
+        "joint_cones": "proved",
+        "leg_clearance": "proved",
+        "interference": "proved",
+    }
     assert cert.bound >= sampled
     assert cert.bound <= sampled * 1.01
     assert cert.reached <= sampled * (1 + 1e-9)  # a value reached in the box: no more than its max
