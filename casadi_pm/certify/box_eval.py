@@ -24,6 +24,7 @@ the maximum), and the sign of ``det A`` where ``A(m)`` is proved regular (``det(
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Optional
 
 import casadi as ca
 import numpy as np
@@ -32,6 +33,7 @@ from ..design.exchange import VIOLATION_RTOL
 from ..spec.schema import OUTPUT_ROWS
 from . import interval_linalg as il
 from .interval_graph import IntervalGraph
+from .monotone import refine
 
 
 def objective_map(problem) -> np.ndarray:
@@ -47,6 +49,58 @@ def objective_map(problem) -> np.ndarray:
     for i, r in enumerate(rows):
         w[i, r] = 1.0 if r < 3 else objective.characteristic_length
     return w
+
+
+@dataclass
+class Bounded:
+    """A family of functions ``f_l`` over each box of a batch (n boxes, F functions): the
+    objective's ``|e_l|``, the cone rows' ``-g_l``, the strokes' excesses ``lo_l - q_l`` and
+    ``q_l - hi_l`` (a constraint row holds on the box where its ``upper <= 0``).
+
+    ``upper`` (n, F) bounds ``f_l`` above on the box (never NaN: +inf when unknown),
+    ``slope_lo``/``slope_hi`` (n, F, 6) enclose ``df_l/dx_k`` over the box (±inf: unknown),
+    ``smear`` (n, F, 6) is how much each coordinate widens ``upper``, ``scale`` (F,) weighs
+    the rows when choosing the tightest one (1 / stroke width)."""
+
+    upper: np.ndarray
+    slope_lo: np.ndarray
+    slope_hi: np.ndarray
+    smear: np.ndarray
+    scale: np.ndarray
+
+    def worst(self) -> np.ndarray:
+        return np.argmax(self.upper * self.scale, axis=1)
+
+    def take(self, index) -> Bounded:
+        return Bounded(self.upper[index], self.slope_lo[index], self.slope_hi[index], self.smear[index], self.scale)
+
+
+@dataclass
+class BoxEnclosure:
+    """What one evaluation encloses over each box of a batch, before the verdicts are drawn."""
+
+    lo: np.ndarray
+    hi: np.ndarray
+    mid: np.ndarray
+    regular: np.ndarray  # A proved regular on the whole box
+    regular_smear: np.ndarray  # (n, 6): how much each coordinate adds to ||M||
+    objective: Bounded
+    strokes: Optional[Bounded]
+    cones: Optional[Bounded]
+    reached: np.ndarray
+    reached_pose: np.ndarray
+    mid_sign: np.ndarray
+    strokes_fail: np.ndarray
+    strokes_fail_pose: np.ndarray
+    cones_fail: np.ndarray
+    cones_fail_pose: np.ndarray
+
+    def take(self, index) -> BoxEnclosure:
+        parts: dict = {
+            k: (None if v is None else v.take(index) if isinstance(v, Bounded) else v[index])
+            for k, v in vars(self).items()
+        }
+        return BoxEnclosure(**parts)
 
 
 @dataclass
@@ -69,6 +123,42 @@ class BoxVerdicts:
     cones_fail: np.ndarray  # some cone row certainly < 0 at cones_fail_pose
     cones_fail_pose: np.ndarray
     cone_smear: np.ndarray
+    reduced: np.ndarray  # how many faces of the box were enclosed by the monotonicity test
+
+
+def verdicts(enc: BoxEnclosure, reduced) -> BoxVerdicts:
+    """The verdicts of the (refined) enclosures: the worst entry's bound, the constraint rows
+    that hold, and the smear of the tightest function of each property."""
+    n = enc.mid.shape[0]
+    rows = np.arange(n)
+    ob = enc.objective
+    worst = ob.worst()
+    smear = np.where(enc.regular[:, None], ob.smear[rows, worst], enc.regular_smear)
+    out = BoxVerdicts(
+        mid=enc.mid,
+        regular=enc.regular,
+        bound=ob.upper[rows, worst],
+        smear=smear,
+        reached=enc.reached,
+        reached_pose=enc.reached_pose,
+        mid_sign=enc.mid_sign,
+        strokes_hold=np.ones(n, bool),
+        strokes_fail=enc.strokes_fail,
+        strokes_fail_pose=enc.strokes_fail_pose,
+        stroke_smear=np.zeros((n, 6)),
+        cones_hold=np.ones(n, bool),
+        cones_fail=enc.cones_fail,
+        cones_fail_pose=enc.cones_fail_pose,
+        cone_smear=np.zeros((n, 6)),
+        reduced=np.asarray(reduced, int),
+    )
+    if enc.strokes is not None:
+        out.strokes_hold = np.all(enc.strokes.upper <= 0, axis=1)
+        out.stroke_smear = enc.strokes.smear[rows, enc.strokes.worst()]
+    if enc.cones is not None:
+        out.cones_hold = np.all(enc.cones.upper <= 0, axis=1)
+        out.cone_smear = enc.cones.smear[rows, enc.cones.worst()]
+    return out
 
 
 class BoxEvaluator:
@@ -112,7 +202,16 @@ class BoxEvaluator:
         limits = np.array([c.max_angle for c in problem.constraints.joint_cones], float)
         self.cone_tol = VIOLATION_RTOL * limits * np.sin(limits)
 
-    def evaluate(self, lo, hi) -> BoxVerdicts:
+    def evaluate(self, lo, hi, threshold: float = -np.inf, need: Optional[dict] = None) -> BoxVerdicts:
+        """The verdicts over the boxes ``[lo, hi]``, refined by the monotonicity test
+        (certify/monotone.py) for the objective where its bound exceeds ``threshold`` and
+        for the properties ``need`` (``{"objective"|"strokes"|"cones": (n,) bool}``, all by
+        default) marks as still open."""
+        enc = self.enclose(lo, hi)
+        enc, reduced = refine(self.enclose, enc, threshold, need)
+        return verdicts(enc, reduced)
+
+    def enclose(self, lo, hi) -> BoxEnclosure:
         lo, hi = np.atleast_2d(lo), np.atleast_2d(hi)
         n = lo.shape[0]
         mid = np.clip(0.5 * lo + 0.5 * hi, lo, hi)
@@ -134,36 +233,42 @@ class BoxEvaluator:
         # floating-point determinants of C and of mid A(m) agree (their product is about 1)
         sign_c, sign_a = np.linalg.slogdet(c_mid)[0], np.linalg.slogdet(pm_m)[0]
         sign = np.where(regular_mid & (sign_c == sign_a), sign_c, 0.0)
-        regular, bound, smear, reached, reached_pose = self._entries(
+        regular, objective, regular_smear, reached, reached_pose = self._entries(
             lo, hi, mid, rad, regular_mid, (jm_m, jm_r), (da_m, da_r)
         )
-
-        verdicts = BoxVerdicts(
+        enc = BoxEnclosure(
+            lo=lo,
+            hi=hi,
             mid=mid,
             regular=regular,
-            bound=bound,
-            smear=smear,
+            regular_smear=regular_smear,
+            objective=objective,
+            strokes=None,
+            cones=None,
             reached=reached,
             reached_pose=reached_pose,
             mid_sign=sign,
-            strokes_hold=np.ones(n, bool),
             strokes_fail=np.zeros(n, bool),
             strokes_fail_pose=mid,
-            stroke_smear=np.zeros((n, 6)),
-            cones_hold=np.ones(n, bool),
             cones_fail=np.zeros(n, bool),
             cones_fail_pose=mid,
-            cone_smear=np.zeros((n, 6)),
         )
         a_mag = il.mag(a_m, a_r)
         rows = np.arange(n)
         if self.stroke is not None:
             s_lo, s_hi = self.stroke[:, 0] - self.stroke_tol, self.stroke[:, 1] + self.stroke_tol
             q_box = _intersect((q_lo[:n], q_hi[:n]), _centred(q_lo[n:], q_hi[n:], a_mag, rad[:, None, :]))
-            verdicts.strokes_hold = np.all((q_box[0] >= s_lo) & (q_box[1] <= s_hi), axis=1)
+            # f = s_lo - q (>0: below the stroke) and q - s_hi, their slopes -A and A
+            smear = np.where(np.isfinite(a_mag * rad[:, None, :]), a_mag * rad[:, None, :], 0.0)
+            enc.strokes = Bounded(
+                upper=_no_nan(np.hstack([s_lo - q_box[0], q_box[1] - s_hi])),
+                slope_lo=np.concatenate([-a_box[1], a_box[0]], axis=1),
+                slope_hi=np.concatenate([-a_box[0], a_box[1]], axis=1),
+                smear=np.concatenate([smear, smear], axis=1),
+                scale=np.tile(1 / (s_hi - s_lo), 2),
+            )
             slack_lo, slack_hi = q_box[0] - s_lo, s_hi - q_box[1]
             slack = np.minimum(slack_lo, slack_hi) / (s_hi - s_lo)
-            verdicts.stroke_smear = _row_smear(a_mag, rad, slack)
             # the corner that moves the tightest leg towards its nearer end (by the signs of A(m))
             leg = np.argmin(np.where(np.isnan(slack), -np.inf, slack), axis=1)
             up = (slack_hi < slack_lo)[rows, leg]
@@ -172,8 +277,8 @@ class BoxEvaluator:
             (qc_lo, qc_hi), _, _ = self.values.enclose(corner, corner)
             fail_mid = np.any((q_lo[n:] > s_hi) | (q_hi[n:] < s_lo), axis=1)
             fail_corner = np.any((qc_lo > s_hi) | (qc_hi < s_lo), axis=1)
-            verdicts.strokes_fail = fail_mid | fail_corner
-            verdicts.strokes_fail_pose = np.where(fail_mid[:, None], mid, corner)
+            enc.strokes_fail = fail_mid | fail_corner
+            enc.strokes_fail_pose = np.where(fail_mid[:, None], mid, corner)
         if self.n_cones:
             dg_m, dg_r = il.from_bounds(dg_lo, dg_hi)
             dg_mag = il.mag(dg_m, dg_r)
@@ -181,22 +286,29 @@ class BoxEvaluator:
             # rows >= -tol: shifted by it (rounded outward)
             g_box = il.round_out(g_box[0] + self.cone_tol, g_box[1] + self.cone_tol)
             g_lo, g_hi = il.round_out(g_lo + self.cone_tol, g_hi + self.cone_tol)
-            verdicts.cones_hold = np.all(g_box[0] >= 0, axis=1)
-            verdicts.cone_smear = _row_smear(dg_mag, rad, g_box[0])
+            smear = dg_mag * rad[:, None, :]
+            enc.cones = Bounded(
+                upper=_no_nan(-g_box[0]),
+                slope_lo=-dg_hi,
+                slope_hi=-dg_lo,
+                smear=np.where(np.isfinite(smear), smear, 0.0),
+                scale=np.ones(self.n_cones),
+            )
             # the corner that lowers the tightest cone row (by the signs of its slope's midpoint)
-            row = np.argmin(np.where(np.isnan(g_box[0]), -np.inf, g_box[0]), axis=1)
+            row = enc.cones.worst()
             corner = np.where(dg_m[rows, row] > 0, lo, hi)
             _, _, (gc_lo, gc_hi) = self.values.enclose(corner, corner)
             gc_hi = il.round_out(gc_lo + self.cone_tol, gc_hi + self.cone_tol)[1]
             fail_mid = np.any(g_hi[n:] < 0, axis=1)
             fail_corner = np.any(gc_hi < 0, axis=1)
-            verdicts.cones_fail = fail_mid | fail_corner
-            verdicts.cones_fail_pose = np.where(fail_mid[:, None], mid, corner)
-        return verdicts
+            enc.cones_fail = fail_mid | fail_corner
+            enc.cones_fail_pose = np.where(fail_mid[:, None], mid, corner)
+        return enc
 
     def _entries(self, lo, hi, mid, rad, regular_mid, j_mid, da):
-        """Regularity of A on the boxes, upper bounds of max |e| over them, the smear of the
-        worst entry, and values certainly reached (with their poses).
+        """Regularity of A on the boxes, the objective's entries as a :class:`Bounded`
+        family (upper bounds of ``|e|``, their slopes), the regularity smear, and values
+        certainly reached (with their poses).
 
         With ``A(x) = A(m) + sum_k D_k t_k`` (``t = x - m``, ``D_k`` in the enclosure of
         dA/dx_k over the box, mean-value theorem) and ``M = J(m) (A(x) - A(m))``,
@@ -205,7 +317,8 @@ class BoxEvaluator:
         with ``F_k = J(m) D_k J(m)``: the first-order term keeps the correlation of the entries
         of A through each coordinate (an interval inverse over the box does not: measured 21x
         the sampled width of J on a 6-D box, this 1.5x) and only the small second-order term
-        is bounded crudely. Then ``e(x) - e(m) = W Delta`` the same way.
+        is bounded crudely. Then ``e(x) - e(m) = W Delta`` the same way. The slopes
+        ``de/dx_k = -W J D_k J`` are enclosed with J over the box, ``J(m) ± (r_J + |Delta|)``.
         """
         n, w, d = lo.shape[0], self.w, self.weights
         jb = (j_mid[0][:, None], j_mid[1][:, None])
@@ -229,15 +342,18 @@ class BoxEvaluator:
         contrib = il.mag(wf_m, wf_r).reshape(n, 6, -1) * rad[:, :, None]  # (box, x_k, entry)
         second = il.round_up(np.abs(w) @ il.round_up(m_abs @ delta, 6), 6).reshape(n, -1)
         e_m, e_r = (v.reshape(n, -1) for v in il.point_matmul(w, *j_mid))
-        ub_first = il.round_up(np.abs(e_m) + e_r + contrib.sum(axis=1) + second, 10)
-        nat = il.round_up(np.abs(w) @ il.round_up(np.abs(j_mid[0]) + j_mid[1] + delta, 2), 6).reshape(n, -1)
+        spread = il.round_up(e_r + contrib.sum(axis=1) + second, 8)  # |e(x) - e_m| <= spread
+        ub_first = il.round_up(np.abs(e_m) + spread, 2)
+        j_box = il.round_up(j_mid[1] + delta, 2)  # |J(x) - J(m)_computed| <= this on the box
+        wj_m, wj_r = il.point_matmul(w, j_mid[0], j_box)
+        nat = il.round_up(np.abs(w) @ il.round_up(np.abs(j_mid[0]) + j_box, 1), 6).reshape(n, -1)
         ub = np.minimum(ub_first, nat)
         ub = np.where(regular[:, None] & ~np.isnan(ub), ub, np.inf)
+        objective = self._entry_slopes(regular, e_m, spread, (wj_m, wj_r), (j_mid[0], j_box), da)
+        objective.upper = ub
+        objective.smear = np.where(np.isfinite(contrib), contrib, 0.0).transpose(0, 2, 1)
         rows = np.arange(n)
         worst = np.argmax(ub, axis=1)
-        bound = ub[rows, worst]
-        smear = np.where(np.isfinite(contrib[rows, :, worst]), contrib[rows, :, worst], 0.0)
-        smear = np.where(regular[:, None], smear, regular_smear)
         # values reached: at the midpoint, and at the corner where the worst entry's linear
         # part is largest in magnitude
         slope = -(wf_m.reshape(n, 6, -1)[rows, :, worst]) * np.sign(e_m[rows, worst])[:, None]
@@ -247,7 +363,24 @@ class BoxEvaluator:
         at_corner = np.where(regular_c, np.max(_below(np.abs(ec_m) - ec_r), axis=1), -np.inf)
         reached = np.maximum(at_mid, at_corner)
         reached_pose = np.where((at_corner > at_mid)[:, None], corner, mid)
-        return regular, bound, smear, reached, reached_pose
+        return regular, objective, regular_smear, reached, reached_pose
+
+    def _entry_slopes(self, regular, e_m, spread, wj, j_box, da) -> Bounded:
+        """The slopes of ``|e_l|`` over the boxes: ``de/dx_k = -(W J D_k J)`` with J over
+        the box, signed by e where its sign is proved on the whole box (``|e_m| > spread``,
+        or the natural ``W J`` excluding 0); unknown (±inf) elsewhere and where A is not regular."""
+        n = e_m.shape[0]
+        s_m, s_r = il.matmul(wj[0][:, None], wj[1][:, None], *da)  # (W J) D_k, (n, k, rows, 6)
+        s_m, s_r = il.matmul(s_m, s_r, j_box[0][:, None], j_box[1][:, None])
+        s_m = s_m.reshape(n, 6, -1).transpose(0, 2, 1)  # (box, entry, x_k)
+        s_r = s_r.reshape(n, 6, -1).transpose(0, 2, 1)
+        nat_m, nat_r = (v.reshape(n, -1) for v in wj)
+        definite = (np.abs(e_m) > spread) | (np.abs(nat_m) > nat_r)
+        sign = np.where(definite & regular[:, None], -np.sign(e_m), 0.0)  # d|e|/dx = -sign(e) (W J D J)
+        lo, hi = il.bounds(sign[:, :, None] * s_m, s_r)
+        known = (sign != 0)[:, :, None] & ~np.isnan(lo) & ~np.isnan(hi)
+        lo, hi = np.where(known, lo, -np.inf), np.where(known, hi, np.inf)
+        return Bounded(np.empty((n, 0)), lo, hi, np.empty((n, 0)), np.ones(e_m.shape[1]))
 
     def point_entries(self, x):
         """Enclosures ``(e_m, e_r)`` (n, entries) of the entries at poses ``x`` (n, 6), and
@@ -258,6 +391,10 @@ class BoxEvaluator:
         e_m, e_r = il.point_matmul(self.w, jm, jr)
         n = x.shape[0]
         return (e_m.reshape(n, -1), e_r.reshape(n, -1)), regular
+
+
+def _no_nan(v):
+    return np.where(np.isnan(v), np.inf, v)
 
 
 def _below(v):

@@ -73,6 +73,8 @@ class _Search:
     sign: int = 0
     sign_pose: Optional[np.ndarray] = None
     undecided: list = field(default_factory=list)  # (bound, lo, hi, pending) of boxes too small to bisect
+    reduced: int = 0  # faces enclosed by the monotonicity test (certify/monotone.py)
+    reduced_boxes: int = 0  # boxes with at least one such face
 
     def threshold(self) -> float:
         """A box whose bound is at most this is decided for the objective: the target's
@@ -155,7 +157,7 @@ def certify_box(
                 if batch:
                     submitted += len(batch)
                     box_lo, box_hi = np.array([b[1] for b in batch]), np.array([b[2] for b in batch])
-                    in_flight.append((batch, runner.submit(box_lo, box_hi)))
+                    in_flight.append((batch, runner.submit(box_lo, box_hi, search.threshold(), _need(batch))))
             if not in_flight:
                 break
             batch, handle = in_flight.popleft()
@@ -187,8 +189,16 @@ def _pop_batch(search: _Search, size: int) -> list:
     return batch
 
 
+def _need(batch) -> dict:
+    """Per property the boxes of a batch for which it is open (the monotonicity test's work)."""
+    pending = np.array([b[3] for b in batch], int)
+    return {"objective": pending & OBJECTIVE > 0, "strokes": pending & STROKES > 0, "cones": pending & CONES > 0}
+
+
 def _learn(search: _Search, maps, design, batch, v) -> None:
     """Point verdicts (midpoints and corners): values reached, violations, det A signs."""
+    search.reduced += int(v.reduced.sum())
+    search.reduced_boxes += int(np.count_nonzero(v.reduced))
     k = int(np.argmax(v.reached))
     if v.reached[k] > search.reached:
         search.reached, search.reached_pose = float(v.reached[k]), v.reached_pose[k].copy()
@@ -308,4 +318,6 @@ def _certificate(problem, search: _Search, properties, exhausted, seconds, leg) 
         seconds=seconds,
         budget_exhausted=exhausted,
         leg_length=leg,
+        monotone_faces=search.reduced,
+        monotone_boxes=search.reduced_boxes,
     )

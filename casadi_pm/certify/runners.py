@@ -23,6 +23,8 @@ from __future__ import annotations
 import uuid
 from collections import OrderedDict
 
+import numpy as np
+
 from ..design.pose_map import PoseMap
 from .box_eval import BoxEvaluator
 
@@ -38,8 +40,8 @@ class LocalRunner:
     def __init__(self, evaluator: BoxEvaluator):
         self.evaluator = evaluator
 
-    def submit(self, lo, hi):
-        return self.evaluator.evaluate(lo, hi)
+    def submit(self, lo, hi, threshold=-np.inf, need=None):
+        return self.evaluator.evaluate(lo, hi, threshold, need)
 
     def result(self, handle):
         return handle
@@ -61,9 +63,18 @@ class DaskRunner:
         self.length = float(length)
         self._problem, self._design = client.scatter([problem, design], broadcast=True)
 
-    def submit(self, lo, hi):
+    def submit(self, lo, hi, threshold=-np.inf, need=None):
         return self.client.submit(
-            _evaluate_on_worker, self.token, self._problem, self._design, self.length, lo, hi, pure=False
+            _evaluate_on_worker,
+            self.token,
+            self._problem,
+            self._design,
+            self.length,
+            lo,
+            hi,
+            threshold,
+            need,
+            pure=False,
         )
 
     def result(self, handle):
@@ -73,11 +84,11 @@ class DaskRunner:
         self.client.cancel([self._problem, self._design])
 
 
-def _evaluate_on_worker(token, problem, design, length, lo, hi):
+def _evaluate_on_worker(token, problem, design, length, lo, hi, threshold, need):
     evaluator = _WORKER_EVALUATORS.get(token)
     if evaluator is None:
         evaluator = BoxEvaluator(PoseMap(problem), design, length)
         _WORKER_EVALUATORS[token] = evaluator
         while len(_WORKER_EVALUATORS) > _KEPT:
             _WORKER_EVALUATORS.popitem(last=False)
-    return evaluator.evaluate(lo, hi)
+    return evaluator.evaluate(lo, hi, threshold, need)

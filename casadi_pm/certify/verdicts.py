@@ -43,6 +43,8 @@ class Certificate:
     budget_exhausted: bool
     leg_length: float  # scales angles to lengths when choosing the widest coordinate
     notes: list = field(default_factory=list)
+    monotone_faces: int = 0  # faces enclosed by the monotonicity test (certify/monotone.py)
+    monotone_boxes: int = 0  # boxes with at least one such face
 
     @property
     def proved(self) -> bool:
@@ -92,6 +94,7 @@ class Certificate:
                 "listed": self.listed_boxes(),
             },
             "boxes_processed": self.boxes,
+            "monotone": {"boxes": self.monotone_boxes, "faces": self.monotone_faces},
             "seconds": self.seconds,
             "boxes_per_second": self.boxes / self.seconds if self.seconds > 0 else None,
             "budget_exhausted": self.budget_exhausted,
