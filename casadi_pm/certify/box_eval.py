@@ -32,8 +32,10 @@ import numpy as np
 from ..design.exchange import VIOLATION_RTOL
 from ..spec.schema import OUTPUT_ROWS
 from . import interval_linalg as il
+from . import taylor
 from .interval_graph import IntervalGraph
 from .monotone import refine
+from .taylor import Curvature
 
 
 def objective_map(problem) -> np.ndarray:
@@ -186,12 +188,12 @@ class BoxEvaluator:
         g = pose_map.cones(p, x)
         self.n_cones = g.numel()
         values = ca.Function("certify_values", [p, x], [q, a, g], ["p", "x"], ["q", "A", "g"])
-        slopes = ca.Function(
-            "certify_slopes", [p, x], [ca.jacobian(ca.vec(a), x), ca.jacobian(g, x)], ["p", "x"], ["dA", "dg"]
-        )
+        da, dg = ca.jacobian(ca.vec(a), x), ca.jacobian(g, x)
+        slopes = ca.Function("certify_slopes", [p, x], [da, dg], ["p", "x"], ["dA", "dg"])
         design = np.asarray(design, float)
         self.values = IntervalGraph(values, design)
         self.slopes = IntervalGraph(slopes, design)
+        self.curvature = Curvature(da, dg, p, x, design, self.n_cones)
         stroke = problem.constraints.stroke
         self.stroke = None if not stroke else np.asarray(stroke, float)
         # An optimum sits ON its active constraints, to IPOPT's tolerance (the trial's optics
@@ -217,11 +219,16 @@ class BoxEvaluator:
         mid = np.clip(0.5 * lo + 0.5 * hi, lo, hi)
         rad = il.round_up(np.maximum(mid - lo, hi - mid), 1)  # |x - m| <= rad on the box
         (q_lo, q_hi), (a_lo, a_hi), (g_lo, g_hi) = self.values.enclose(np.vstack([lo, mid]), np.vstack([hi, mid]))
-        (da_lo, da_hi), (dg_lo, dg_hi) = self.slopes.enclose(lo, hi)
-        da_lo = da_lo.reshape(n, 6, 6, 6).transpose(0, 3, 2, 1)  # (box, x_k, row, col) from vec(A) column-major
-        da_hi = da_hi.reshape(n, 6, 6, 6).transpose(0, 3, 2, 1)
-        da_m, da_r = il.from_bounds(da_lo, da_hi)
+        (da_lo, da_hi), (dg_lo, dg_hi) = self.slopes.enclose(np.vstack([lo, mid]), np.vstack([hi, mid]))
+        da_lo = da_lo.reshape(2 * n, 6, 6, 6).transpose(0, 3, 2, 1)  # (box, x_k, row, col) from vec(A) column-major
+        da_hi = da_hi.reshape(2 * n, 6, 6, 6).transpose(0, 3, 2, 1)
+        (ha_m, ha_r), hg_mag = self.curvature.enclose(lo, hi, rad)
+        # dA/dx_k over the box: natural ∩ (its value at the midpoint ± the curvature's part)
+        ha_mag = il.mag(ha_m, ha_r).transpose(0, 1, 3, 4, 2)  # (box, x_k, row, col, x_l)
+        da_c = taylor.centred_slope(da_lo[n:], da_hi[n:], ha_mag, rad[:, None, None, None, :])
+        da_m, da_r = il.from_bounds(*_intersect((da_lo[:n], da_hi[:n]), da_c))
         da_mag = il.mag(da_m, da_r)
+        da_mid = il.from_bounds(da_lo[n:], da_hi[n:])
 
         # A over the box: natural ∩ centred
         a_c = _centred(a_lo[n:], a_hi[n:], da_mag.transpose(0, 2, 3, 1), rad[:, None, None, :])
@@ -234,7 +241,7 @@ class BoxEvaluator:
         sign_c, sign_a = np.linalg.slogdet(c_mid)[0], np.linalg.slogdet(pm_m)[0]
         sign = np.where(regular_mid & (sign_c == sign_a), sign_c, 0.0)
         regular, objective, regular_smear, reached, reached_pose = self._entries(
-            lo, hi, mid, rad, regular_mid, (jm_m, jm_r), (da_m, da_r)
+            lo, hi, mid, rad, regular_mid, (jm_m, jm_r), (da_m, da_r), da_mid, (ha_m, ha_r)
         )
         enc = BoxEnclosure(
             lo=lo,
@@ -258,6 +265,10 @@ class BoxEvaluator:
         if self.stroke is not None:
             s_lo, s_hi = self.stroke[:, 0] - self.stroke_tol, self.stroke[:, 1] + self.stroke_tol
             q_box = _intersect((q_lo[:n], q_hi[:n]), _centred(q_lo[n:], q_hi[n:], a_mag, rad[:, None, :]))
+            # second order: q(m) ± |A(m)| r ± 1/2 sum_kl |d2q/dx_k dx_l| r_k r_l, d2q_i/dx_k dx_l = dA_il/dx_k
+            q2 = taylor.remainder_rows(da_mag.transpose(0, 2, 1, 3), rad)
+            q_t = _centred(q_lo[n:] - q2, q_hi[n:] + q2, il.mag(pm_m, pm_r), rad[:, None, :])
+            q_box = _intersect(q_box, il.round_out(*q_t))
             # f = s_lo - q (>0: below the stroke) and q - s_hi, their slopes -A and A
             smear = np.where(np.isfinite(a_mag * rad[:, None, :]), a_mag * rad[:, None, :], 0.0)
             enc.strokes = Bounded(
@@ -280,9 +291,17 @@ class BoxEvaluator:
             enc.strokes_fail = fail_mid | fail_corner
             enc.strokes_fail_pose = np.where(fail_mid[:, None], mid, corner)
         if self.n_cones:
+            # dg/dx over the box: natural ∩ (at the midpoint ± the curvature's part)
+            dg_c = taylor.centred_slope(dg_lo[n:], dg_hi[n:], hg_mag, rad[:, None, None, :])
+            dgm_m, dgm_r = il.from_bounds(dg_lo[n:], dg_hi[n:])
+            dg_lo, dg_hi = _intersect((dg_lo[:n], dg_hi[:n]), dg_c)
             dg_m, dg_r = il.from_bounds(dg_lo, dg_hi)
             dg_mag = il.mag(dg_m, dg_r)
             g_box = _intersect((g_lo[:n], g_hi[:n]), _centred(g_lo[n:], g_hi[n:], dg_mag, rad[:, None, :]))
+            # second order: g(m) ± |dg(m)| r ± 1/2 sum_kl |d2g/dx_k dx_l| r_k r_l
+            g2 = taylor.remainder_rows(hg_mag, rad)
+            g_t = _centred(g_lo[n:] - g2, g_hi[n:] + g2, il.mag(dgm_m, dgm_r), rad[:, None, :])
+            g_box = _intersect(g_box, il.round_out(*g_t))
             # rows >= -tol: shifted by it (rounded outward)
             g_box = il.round_out(g_box[0] + self.cone_tol, g_box[1] + self.cone_tol)
             g_lo, g_hi = il.round_out(g_lo + self.cone_tol, g_hi + self.cone_tol)
@@ -305,7 +324,7 @@ class BoxEvaluator:
             enc.cones_fail_pose = np.where(fail_mid[:, None], mid, corner)
         return enc
 
-    def _entries(self, lo, hi, mid, rad, regular_mid, j_mid, da):
+    def _entries(self, lo, hi, mid, rad, regular_mid, j_mid, da, da_mid, ha):
         """Regularity of A on the boxes, the objective's entries as a :class:`Bounded`
         family (upper bounds of ``|e|``, their slopes), the regularity smear, and values
         certainly reached (with their poses).
@@ -319,6 +338,12 @@ class BoxEvaluator:
         the sampled width of J on a 6-D box, this 1.5x) and only the small second-order term
         is bounded crudely. Then ``e(x) - e(m) = W Delta`` the same way. The slopes
         ``de/dx_k = -W J D_k J`` are enclosed with J over the box, ``J(m) ± (r_J + |Delta|)``.
+
+        Second order (certify/taylor.py): ``A(x) - A(m) = sum_k D_k(m) t_k + E`` with
+        ``|J(m) E| <= R = 1/2 sum_kl |J(m) d2A/dx_k dx_l| r_k r_l``, so ``|M|`` is also bounded
+        by ``sum_k |J(m) D_k(m)| r_k + R`` and ``|M J(m)|`` by ``sum_k |F_k(m)| r_k + R |J(m)|``
+        (``F_k(m)`` with D at the midpoint): each bound is the smaller of the two forms.
+        ``||M|| < 1`` is tested in the norm scaled by a Perron vector of the bound of ``|M|``.
         """
         n, w, d = lo.shape[0], self.w, self.weights
         jb = (j_mid[0][:, None], j_mid[1][:, None])
@@ -328,28 +353,50 @@ class BoxEvaluator:
         # what each coordinate adds to ||M||: the coordinate to bisect for regularity
         regular_smear = ((m_parts @ d) / d).max(axis=-1)
         regular_smear = np.where(np.isfinite(regular_smear), regular_smear, 0.0)
-        mu = il.round_up(il.round_up(m_abs @ d, 6) / d, 1).max(axis=-1)  # ||D^-1 |M| D||_inf
+        l_m, l_r = il.matmul(jb[0], jb[1], *da_mid)  # J(m) D_k(m)
+        lin = il.round_up((il.mag(l_m, l_r) * rad[:, :, None, None]).sum(axis=1), 6)
+        j5 = (j_mid[0][:, None, None], j_mid[1][:, None, None])
+        rem = taylor.remainder(il.mag(*il.matmul(*j5, *ha)), rad)  # |J(m) E| <= rem
+        m_abs = np.minimum(m_abs, il.round_up(lin + rem, 2))
+        v, mu = taylor.perron(m_abs, d)  # rho(|M|) <= mu
         regular = regular_mid & np.isfinite(mu) & (mu < 1)
         f_m, f_r = il.matmul(m_m, m_r, *jb)  # F_k = M_k J(m)
         f_abs = il.round_up((il.mag(f_m, f_r) * rad[:, :, None, None]).sum(axis=1), 6)
+        fl_m, fl_r = il.matmul(l_m, l_r, *jb)  # F_k(m), D at the midpoint
+        rem_j = il.round_up(rem @ il.mag(*j_mid), 6)  # |J(m) E J(m)| <= this
+        f_abs = np.minimum(f_abs, il.round_up((il.mag(fl_m, fl_r) * rad[:, :, None, None]).sum(axis=1) + rem_j, 7))
         denom = np.where(regular, 1 - mu, 1.0) * (1 - 4 * il.U)
-        # |Delta| by the norm (Neumann series), then once more entrywise through Delta = -F t - M Delta
-        col = (il.round_up(f_abs, 1) / d[:, None]).max(axis=-2) / denom[:, None]
-        delta = il.round_up(d[:, None] * il.round_up(col, 2)[:, None, :], 1)
+        # |Delta| by the scaled norm (Neumann series: |Delta| <= sum_p |M|^p f), then once more
+        # entrywise through Delta = -F t - M Delta
+        col = (il.round_up(f_abs, 1) / v[:, :, None]).max(axis=-2) / denom[:, None]
+        delta = il.round_up(v[:, :, None] * il.round_up(col, 2)[:, None, :], 1)
         delta = np.minimum(delta, il.round_up(f_abs + m_abs @ delta, 7))
         # entries: e(x) = W J(m) - sum_k (W F_k) t_k - W M Delta
         wf_m, wf_r = il.point_matmul(w, f_m, f_r)
-        contrib = il.mag(wf_m, wf_r).reshape(n, 6, -1) * rad[:, :, None]  # (box, x_k, entry)
-        second = il.round_up(np.abs(w) @ il.round_up(m_abs @ delta, 6), 6).reshape(n, -1)
+        contrib_box = il.mag(wf_m, wf_r).reshape(n, 6, -1) * rad[:, :, None]  # (box, x_k, entry)
+        wf_m, wf_r = il.point_matmul(w, fl_m, fl_r)
+        contrib = il.mag(wf_m, wf_r).reshape(n, 6, -1) * rad[:, :, None]  # with D at the midpoint
+        m_delta = il.round_up(m_abs @ delta, 6)
+        second_box = il.round_up(np.abs(w) @ m_delta, 6).reshape(n, -1)
+        second = il.round_up(np.abs(w) @ il.round_up(m_delta + rem_j, 2), 6).reshape(n, -1)
         e_m, e_r = (v.reshape(n, -1) for v in il.point_matmul(w, *j_mid))
-        spread = il.round_up(e_r + contrib.sum(axis=1) + second, 8)  # |e(x) - e_m| <= spread
+        spread = np.minimum(
+            il.round_up(e_r + contrib_box.sum(axis=1) + second_box, 8),
+            il.round_up(e_r + contrib.sum(axis=1) + second, 8),
+        )  # |e(x) - e_m| <= spread
         ub_first = il.round_up(np.abs(e_m) + spread, 2)
         j_box = il.round_up(j_mid[1] + delta, 2)  # |J(x) - J(m)_computed| <= this on the box
         wj_m, wj_r = il.point_matmul(w, j_mid[0], j_box)
         nat = il.round_up(np.abs(w) @ il.round_up(np.abs(j_mid[0]) + j_box, 1), 6).reshape(n, -1)
-        ub = np.minimum(ub_first, nat)
+        # the entries' own Taylor form: e(m) + grad e(m) t ± 1/2 sum_kl |d2e/dx_k dx_l|(X) r_k r_l
+        hess = taylor.entry_hessian((wj_m, wj_r), (j_mid[0], j_box), da, ha)  # (n, k, l, entries)
+        rem_e = taylor.remainder(hess[..., None, None], rad)[..., 0, 0]
+        ub_taylor = il.round_up(np.abs(e_m) + e_r + contrib.sum(axis=1) + rem_e, 4)
+        ub = np.minimum(np.minimum(ub_first, nat), ub_taylor)
+        grad = (-wf_m.reshape(n, 6, -1).transpose(0, 2, 1), wf_r.reshape(n, 6, -1).transpose(0, 2, 1))
         ub = np.where(regular[:, None] & ~np.isnan(ub), ub, np.inf)
-        objective = self._entry_slopes(regular, e_m, spread, (wj_m, wj_r), (j_mid[0], j_box), da)
+        spread = np.minimum(spread, il.round_up(e_r + contrib.sum(axis=1) + rem_e, 3))
+        objective = self._entry_slopes(regular, e_m, spread, (wj_m, wj_r), (j_mid[0], j_box), da, grad, hess, rad)
         objective.upper = ub
         objective.smear = np.where(np.isfinite(contrib), contrib, 0.0).transpose(0, 2, 1)
         rows = np.arange(n)
@@ -365,7 +412,7 @@ class BoxEvaluator:
         reached_pose = np.where((at_corner > at_mid)[:, None], corner, mid)
         return regular, objective, regular_smear, reached, reached_pose
 
-    def _entry_slopes(self, regular, e_m, spread, wj, j_box, da) -> Bounded:
+    def _entry_slopes(self, regular, e_m, spread, wj, j_box, da, grad, hess, rad) -> Bounded:
         """The slopes of ``|e_l|`` over the boxes: ``de/dx_k = -(W J D_k J)`` with J over
         the box, signed by e where its sign is proved on the whole box (``|e_m| > spread``,
         or the natural ``W J`` excluding 0); unknown (±inf) elsewhere and where A is not regular."""
@@ -374,6 +421,12 @@ class BoxEvaluator:
         s_m, s_r = il.matmul(s_m, s_r, j_box[0][:, None], j_box[1][:, None])
         s_m = s_m.reshape(n, 6, -1).transpose(0, 2, 1)  # (box, entry, x_k)
         s_r = s_r.reshape(n, 6, -1).transpose(0, 2, 1)
+        # ∩ the centred form -grad e(m) ± sum_l |d2e/dx_k dx_l| r_l (the sign of -W J D J)
+        c_lo, c_hi = taylor.centred_slope(
+            -grad[0] - grad[1], -grad[0] + grad[1], hess.transpose(0, 3, 1, 2), rad[:, None, None, :]
+        )
+        n_lo, n_hi = il.bounds(s_m, s_r)
+        s_m, s_r = il.from_bounds(np.maximum(n_lo, c_lo), np.minimum(n_hi, c_hi))
         nat_m, nat_r = (v.reshape(n, -1) for v in wj)
         definite = (np.abs(e_m) > spread) | (np.abs(nat_m) > nat_r)
         sign = np.where(definite & regular[:, None], -np.sign(e_m), 0.0)  # d|e|/dx = -sign(e) (W J D J)

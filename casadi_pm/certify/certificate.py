@@ -23,9 +23,11 @@ contains; A is continuous wherever no leg has zero length). What the budget (box
 leaves open is reported: the undecided boxes with their location and size, never dropped.
 
 Measured (problems/hexapod_workspace.yaml, initial design, rtol 1e-3, no target): the grid's
-box (x, y in [-0.2, 0.2], z in [1.0, 1.3], zero orientation) is proved in 283 boxes, 0.6 s,
-bound 1.15235 for 1.15123 reached; with +-0.05 rad orientations in 13571 boxes, 5-12 s,
-bound 1.1923 for 1.19111 reached (about 1200-2700 boxes/s on the shared 2 cores).
+box (x, y in [-0.2, 0.2], z in [1.0, 1.3], zero orientation) is proved in 83 boxes, 1.6 s,
+bound 1.1512305 for 1.1512305 reached (283 boxes, bound 1.15235, before the second-order
+forms and the monotonicity test of certify/taylor.py, certify/monotone.py); with +-0.05 rad
+orientations in 1063 boxes, 4.2 s, bound 1.19225 for 1.19111 reached (13571 boxes, 5-12 s
+before; about 250-500 boxes/s now on the shared 2 cores, each box costing the curvature graph).
 """
 
 from __future__ import annotations

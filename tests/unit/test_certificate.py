@@ -203,8 +203,9 @@ def test_progress_reports_boxes_and_a_bound_above_the_final_one(monkeypatch):
     monkeypatch.setattr(certificate, "BATCH", 16)
     problem = load_problem(WORKSPACE)
     p = np.asarray(problem.design_initial, float)
-    lo = np.array([0.05, -0.1, 1.1, -0.01, 0.0, -0.01])
-    hi = np.array([0.1, -0.05, 1.15, 0.01, 0.01, 0.0])
+    # a box of several batches (63 boxes): a smaller one is proved in its first box
+    lo = np.array([0.0, -0.15, 1.05, -0.03, -0.02, -0.03])
+    hi = np.array([0.15, 0.0, 1.2, 0.03, 0.03, 0.02])
     seen = []
     cert = certify_box(problem, p, lo, hi, progress=seen.append)
     assert len(seen) >= 2

@@ -1,0 +1,126 @@
+"""Second-order pieces of the box enclosures (certify/box_eval.py): the curvature of the pose
+maps over a box, Taylor remainders, and the Perron scaling of the regularity test.
+
+Over a box ``X`` with midpoint ``m`` and radii ``r``, Taylor's theorem (for each entry ``f``
+of A or of the cone rows g, with its own point ``xi`` of the segment from m to x) gives
+
+    f(x) = f(m) + sum_k f_k(m) t_k + 1/2 sum_kl f_kl(xi) t_k t_l,   t = x - m,
+
+so ``|f(x) - f(m) - f'(m) t| <= 1/2 sum_kl |f_kl|(X) r_k r_l``: the first-order part is taken
+at the midpoint (a point enclosure, tight) and only the remainder over the box. The natural
+extension of ``dA/dx_k`` over a box is wide (measured on the H-811-class box, a quarter of
+its width per coordinate: the bound of rho(|M|) of the regularity test 1.01 with it, 0.24
+with dA/dx at the midpoint, 0.20 sampled): with the remainder it is 0.49, and a box of that
+size is proved regular instead of being split 64 times more.
+
+The regularity test needs ``rho(|M|) < 1`` for a non-negative bound ``P >= |M|``; any
+positive vector ``v`` with ``P v <= mu v`` proves ``rho(P) <= mu`` (Collatz-Wielandt). A few
+power iterations from the unit weights (1 for lengths, 1/L for angles) give ``v`` close to
+P's Perron vector, measured 1.8x below the weighted infinity norm on such boxes.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from . import interval_linalg as il
+from .interval_graph import IntervalGraph
+
+PERRON_STEPS = 4
+
+
+class Curvature:
+    """``d2A/dx_k dx_l`` and ``d2g/dx_k dx_l`` over boxes (the interval graph of the
+    derivatives of ``dA/dx`` and ``dg/dx``), built once per design."""
+
+    def __init__(self, da, dg, p, x, design, n_cones: int):
+        f = ca.Function(
+            "certify_curvature",
+            [p, x],
+            [ca.jacobian(ca.vec(da), x), ca.jacobian(ca.vec(dg), x)],
+            ["p", "x"],
+            ["d2A", "d2g"],
+        )
+        self.graph = IntervalGraph(f, design)
+        self.n_cones = n_cones
+
+    def enclose(self, lo, hi, rad):
+        """``(h_m, h_r)`` (n, k, l, 6, 6) enclosing d2A/dx_k dx_l and ``hg`` (n, cones, k, l)
+        bounding |d2g/dx_k dx_l| over the boxes; zero for boxes of no width (unused there)."""
+        n, c = lo.shape[0], self.n_cones
+        h_m, h_r = np.zeros((n, 6, 6, 6, 6)), np.zeros((n, 6, 6, 6, 6))
+        hg = np.zeros((n, c, 6, 6))
+        wide = np.flatnonzero(rad.max(axis=1) > 0)
+        if wide.size:
+            (ha_lo, ha_hi), (hg_lo, hg_hi) = self.graph.enclose(lo[wide], hi[wide])
+            k = wide.size
+            # rows: vec(dA) = (x_k, col, row) column-major, then x_l
+            ha_lo = ha_lo.reshape(k, 6, 6, 6, 6).transpose(0, 1, 4, 3, 2)
+            ha_hi = ha_hi.reshape(k, 6, 6, 6, 6).transpose(0, 1, 4, 3, 2)
+            h_m[wide], h_r[wide] = il.from_bounds(ha_lo, ha_hi)
+            if c:
+                g_m, g_r = il.from_bounds(hg_lo.reshape(k, 6, c, 6), hg_hi.reshape(k, 6, c, 6))
+                hg[wide] = il.mag(g_m, g_r).transpose(0, 2, 1, 3)
+        return (h_m, h_r), hg
+
+
+def remainder(h_mag, rad):
+    """``1/2 sum_kl h_mag[..., k, l, :, :] r_k r_l`` (the Taylor remainder's bound; NaN of
+    0 * inf as inf)."""
+    rr = rad[:, :, None] * rad[:, None, :]  # (n, k, l)
+    extra = h_mag.ndim - 3
+    with np.errstate(invalid="ignore"):
+        terms = h_mag * rr.reshape(rr.shape + (1,) * extra)
+        s = 0.5 * il.round_up(terms.sum(axis=(1, 2)), 36)
+    return np.where(np.isnan(s), np.inf, s)
+
+
+def remainder_rows(h_mag, rad):
+    """``1/2 sum_kl h_mag[:, row, k, l] r_k r_l`` for (n, rows, k, l) bounds."""
+    with np.errstate(invalid="ignore"):
+        terms = h_mag * (rad[:, None, :, None] * rad[:, None, None, :])
+        s = 0.5 * il.round_up(terms.sum(axis=(2, 3)), 36)
+    return np.where(np.isnan(s), np.inf, s)
+
+
+def centred_slope(mid_lo, mid_hi, h_mag, rad):
+    """``f_k(m) ± sum_l |f_kl| r_l`` with the l axis after the k axis of ``h_mag``."""
+    with np.errstate(invalid="ignore"):
+        spread = il.round_up((h_mag * rad).sum(axis=-1), 6)
+    spread = np.where(np.isnan(spread), np.inf, spread)
+    return il.round_out(mid_lo - spread, mid_hi + spread)
+
+
+def perron(p_abs, d):
+    """``(v, mu)``: positive ``v`` (n, 6) and ``mu`` (n,) with ``p_abs v <= mu v`` rigorously
+    (``mu`` rounded up), so ``rho(p_abs) <= mu``; ``mu`` inf where ``p_abs`` is not finite."""
+    n = p_abs.shape[0]
+    finite = np.isfinite(p_abs).all(axis=(1, 2))
+    p = np.where(finite[:, None, None], p_abs, 0.0)
+    v = np.broadcast_to(d, (n, d.size)).copy()
+    for _ in range(PERRON_STEPS):
+        w = (p @ v[:, :, None])[:, :, 0] + 1e-9 * v.max(axis=1, keepdims=True) * d / d.max()
+        v = w / w.max(axis=1, keepdims=True)
+    mu = il.round_up(il.round_up((p @ v[:, :, None])[:, :, 0], 6) / v, 1).max(axis=1)
+    return v, np.where(finite, mu, np.inf)
+
+
+def entry_hessian(wj, j_box, da, ha):
+    """Bounds ``|d2e/dx_k dx_l|`` (n, k, l, entries) over the boxes of the entries ``e = W J``:
+    ``d2J/dx_k dx_l = J D_k J D_l J + J D_l J D_k J - J H_kl J`` (``D_k = dA/dx_k``,
+    ``H_kl = d2A/dx_k dx_l``), each factor enclosed over the box (``wj = W J``, ``j_box = J``
+    as midpoint-radius pairs, ``da`` (n, k, 6, 6), ``ha`` (n, k, l, 6, 6))."""
+    n = wj[0].shape[0]
+    j5 = (j_box[0][:, None, None], j_box[1][:, None, None])
+    wjd = il.matmul(wj[0][:, None], wj[1][:, None], *da)  # W J D_k, (n, k, rows, 6)
+    jd = il.matmul(j_box[0][:, None], j_box[1][:, None], *da)  # J D_l
+    t_m, t_r = il.matmul(wjd[0][:, :, None], wjd[1][:, :, None], jd[0][:, None], jd[1][:, None])
+    t_m, t_r = il.matmul(t_m, t_r, *j5)  # W J D_k J D_l J, (n, k, l, rows, 6)
+    s_m, s_r = il.matmul(wj[0][:, None, None], wj[1][:, None, None], *ha)
+    s_m, s_r = il.matmul(s_m, s_r, *j5)  # W J H_kl J
+    h_m = t_m + t_m.transpose(0, 2, 1, 3, 4) - s_m
+    h_r = il.round_up(t_r + t_r.transpose(0, 2, 1, 3, 4) + s_r + 3 * il.U * (np.abs(t_m) * 2 + np.abs(s_m)), 6)
+    mag = il.round_up(np.abs(h_m) + h_r, 1)
+    mag = np.where(np.isnan(mag), np.inf, mag)
+    return mag.reshape(n, 6, 6, -1)
