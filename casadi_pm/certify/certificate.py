@@ -26,9 +26,11 @@ contains; A is continuous wherever no leg has zero length). What the budget (box
 leaves open is reported: the undecided boxes with their location and size, never dropped.
 
 Measured (problems/hexapod_workspace.yaml, initial design, rtol 1e-3, no target): the grid's
-box (x, y in [-0.2, 0.2], z in [1.0, 1.3], zero orientation) is proved in 283 boxes, 0.6 s,
-bound 1.15235 for 1.15123 reached; with +-0.05 rad orientations in 13571 boxes, 5-12 s,
-bound 1.1923 for 1.19111 reached (about 1200-2700 boxes/s on the shared 2 cores).
+box (x, y in [-0.2, 0.2], z in [1.0, 1.3], zero orientation) is proved in 83 boxes, 1.6 s,
+bound 1.1512305 for 1.1512305 reached (283 boxes, bound 1.15235, before the second-order
+forms and the monotonicity test of certify/taylor.py, certify/monotone.py); with +-0.05 rad
+orientations in 1063 boxes, 4.2 s, bound 1.19225 for 1.19111 reached (13571 boxes, 5-12 s
+before; about 250-500 boxes/s now on the shared 2 cores, each box costing the curvature graph).
 """
 
 from __future__ import annotations
@@ -79,6 +81,8 @@ class _Search:
     sign: int = 0
     sign_pose: Optional[np.ndarray] = None
     undecided: list = field(default_factory=list)  # (bound, lo, hi, pending) of boxes too small to bisect
+    reduced: int = 0  # faces enclosed by the monotonicity test (certify/monotone.py)
+    reduced_boxes: int = 0  # boxes with at least one such face
 
     def threshold(self) -> float:
         """A box whose bound is at most this is decided for the objective: the target's
@@ -167,7 +171,7 @@ def certify_box(
                 if batch:
                     submitted += len(batch)
                     box_lo, box_hi = np.array([b[1] for b in batch]), np.array([b[2] for b in batch])
-                    in_flight.append((batch, runner.submit(box_lo, box_hi)))
+                    in_flight.append((batch, runner.submit(box_lo, box_hi, search.threshold(), _need(batch))))
             if not in_flight:
                 break
             batch, handle = in_flight.popleft()
@@ -221,8 +225,16 @@ def _clearance(clearance, batch):
     return part
 
 
+def _need(batch) -> dict:
+    """Per property the boxes of a batch for which it is open (the monotonicity test's work)."""
+    pending = np.array([b[3] for b in batch], int)
+    return {"objective": pending & OBJECTIVE > 0, "strokes": pending & STROKES > 0, "cones": pending & CONES > 0}
+
+
 def _learn(search: _Search, maps, design, batch, v, clearance=None, clear=None) -> None:
     """Point verdicts (midpoints and corners): values reached, violations, det A signs."""
+    search.reduced += int(v.reduced.sum())
+    search.reduced_boxes += int(np.count_nonzero(v.reduced))
     k = int(np.argmax(v.reached))
     if v.reached[k] > search.reached:
         search.reached, search.reached_pose = float(v.reached[k]), v.reached_pose[k].copy()
@@ -350,4 +362,6 @@ def _certificate(problem, search: _Search, properties, exhausted, seconds, leg) 
         seconds=seconds,
         budget_exhausted=exhausted,
         leg_length=leg,
+        monotone_faces=search.reduced,
+        monotone_boxes=search.reduced_boxes,
     )

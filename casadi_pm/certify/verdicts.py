@@ -45,6 +45,8 @@ class Certificate:
     leg_length: float  # scales angles to lengths when choosing the widest coordinate
     notes: list = field(default_factory=list)
     region: Optional[dict] = None  # RegionMap.to_dict (certify/region_map.py): bounds per (x, y) cell
+    monotone_faces: int = 0  # faces enclosed by the monotonicity test (certify/monotone.py)
+    monotone_boxes: int = 0  # boxes with at least one such face
 
     @property
     def proved(self) -> bool:
@@ -94,6 +96,7 @@ class Certificate:
                 "listed": self.listed_boxes(),
             },
             "boxes_processed": self.boxes,
+            "monotone": {"boxes": self.monotone_boxes, "faces": self.monotone_faces},
             "seconds": self.seconds,
             "boxes_per_second": self.boxes / self.seconds if self.seconds > 0 else None,
             "budget_exhausted": self.budget_exhausted,
