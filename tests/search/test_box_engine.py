@@ -65,11 +65,11 @@ def test_an_analysis_of_a_box_on_a_scheduler_certifies_the_same_bound(engine):
 def test_a_search_on_a_box_runs_its_exchange_on_the_search_cluster(engine, tmp_path):
     problem = box_problem()
     result = api.search(problem, starts=2, scheduler=engine.client.scheduler.address, plots=False, outdir=tmp_path)
-    assert "its local searches and certificate on Dask scheduler" in result.search.final
-    assert result.workspace_box["certificate"]["engine"].startswith("Dask scheduler")
-    assert result.certificate is not None and result.certificate["objective_bound"] >= result.workspace_box[
-        "largest_found"
-    ] * (1 - 1e-9)
+    box = result.workspace_box
+    assert "its local searches and certificate on Dask scheduler" in result.search.final, result.search.final
+    assert box["converged"], box["stop_reason"]
+    assert box["certificate"]["engine"].startswith("Dask scheduler"), box["certificate"]
+    assert result.certificate["objective_bound"] >= box["largest_found"] * (1 - 1e-9), result.certificate
 
 
 def test_an_engine_for_an_analysis_without_a_box_is_refused():
