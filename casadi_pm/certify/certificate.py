@@ -30,7 +30,8 @@ box (x, y in [-0.2, 0.2], z in [1.0, 1.3], zero orientation) is proved in 83 box
 bound 1.1512305 for 1.1512305 reached (283 boxes, bound 1.15235, before the second-order
 forms and the monotonicity test of certify/taylor.py, certify/monotone.py); with +-0.05 rad
 orientations in 1063 boxes, 4.2 s, bound 1.19225 for 1.19111 reached (13571 boxes, 5-12 s
-before; about 250-500 boxes/s now on the shared 2 cores, each box costing the curvature graph).
+before; about 250-500 boxes/s now on the shared 2 cores, each box costing the
+curvature graph; 1.65x fewer CPU seconds per box since that graph is symmetric and merged).
 """
 
 from __future__ import annotations

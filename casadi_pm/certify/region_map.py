@@ -18,6 +18,7 @@ the certificate's.
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -86,14 +87,14 @@ def certified_map(evaluator, lo, hi, cells: int, rtol: float, seconds: float, ca
     np.maximum.at(top, cell, bound)
     within = top <= (1 + rtol) * best
 
-    def grid(values):
-        return [[float(f"{v:.6g}") if np.isfinite(v) else None for v in row] for row in values.reshape(n[1], n[0])]
+    def grid(values, up: bool):
+        return [[_six_digits(v, up) if np.isfinite(v) else None for v in row] for row in values.reshape(n[1], n[0])]
 
     return {
         "x_edges": [float(v) for v in edges[0]],
         "y_edges": [float(v) for v in edges[1]],
-        "certified": grid(top),
-        "reached": grid(best),
+        "certified": grid(top, up=True),
+        "reached": grid(best, up=False),
         "rtol": rtol,
         "cells_within_rtol": int(within.sum()),
         "cells": int(len(i)),
@@ -101,3 +102,16 @@ def certified_map(evaluator, lo, hi, cells: int, rtol: float, seconds: float, ca
         "seconds": round(time.perf_counter() - t0, 3),
         "over": "per (x, y) cell: max |objective entry| over every z and orientation of the box",
     }
+
+
+def _six_digits(v: float, up: bool) -> float:
+    """``v`` to 6 significant digits, rounded up (a bound stays a bound) or down (a value
+    reached stays reached), never to nearest."""
+    out = float(f"{v:.6g}")
+    if out == v or (out > v) == up:
+        return out
+    step = 10.0 ** (math.floor(math.log10(abs(v))) - 5)
+    out = float(f"{out + step if up else out - step:.6g}")
+    if (out < v) == up:  # the decimal's nearest double on the wrong side
+        out = float(np.nextafter(out, np.inf if up else -np.inf))
+    return out

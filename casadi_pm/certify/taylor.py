@@ -31,19 +31,45 @@ PERRON_STEPS = 4
 
 
 class Curvature:
-    """``d2A/dx_k dx_l`` and ``d2g/dx_k dx_l`` over boxes (the interval graph of the
-    derivatives of ``dA/dx`` and ``dg/dx``), built once per design."""
+    """``d2A/dx_k dx_l`` and ``d2g/dx_k dx_l`` over boxes, built once per design.
 
-    def __init__(self, da, dg, p, x, design, n_cones: int):
+    ``A = dq/dx``, so ``d2A_ij/dx_k dx_l = d3q_i/dx_j dx_k dx_l`` is symmetric in (j, k, l):
+    56 distinct third derivatives per leg instead of 216, and each of them only involves its
+    own leg; ``d2g_c/dx_k dx_l`` likewise 21 instead of 36 per cone row. The graph holds only
+    those, with common subexpressions merged (``casadi.cse``, which changes no operation):
+    measured on the H-811-class hexapod 7835 instructions instead of 27535, 0.065 s per 256
+    boxes instead of 0.73-1.03 s. The full tensors are gathered from it by index."""
+
+    def __init__(self, q, g, p, x, design, n_cones: int):
+        n_x = x.numel()
+        a = ca.jacobian(q, x)
+        da = ca.jacobian(ca.vec(a), x)  # rows j * m + i (vec of A, column-major), columns k
+        m = q.numel()
+        pairs = [(j, k) for j in range(n_x) for k in range(j, n_x)]
+        hess = ca.vertcat(*[da[j * m + i, k] for i in range(m) for j, k in pairs])
+        third = ca.jacobian(hess, x)
+        triples = {t: n for n, t in enumerate((j, k, l) for j, k in pairs for l in range(k, n_x))}
+        rows_a = [third[i * len(pairs) + pairs.index((j, k)), l] for i in range(m) for j, k, l in triples]
+        dg = ca.jacobian(g, x)
+        hg = ca.jacobian(ca.vec(dg), x)  # rows k * n_cones + c, columns l
+        rows_g = [hg[k * n_cones + c, l] for c in range(n_cones) for k, l in pairs]
         f = ca.Function(
             "certify_curvature",
             [p, x],
-            [ca.jacobian(ca.vec(da), x), ca.jacobian(ca.vec(dg), x)],
+            [ca.cse(ca.vertcat(*rows_a, *rows_g))],
             ["p", "x"],
-            ["d2A", "d2g"],
+            ["d3q_d2g"],
         )
         self.graph = IntervalGraph(f, design)
         self.n_cones = n_cones
+        # gathers: h[k, l, i, j] = d3q_i / (sorted j, k, l); hg[c, k, l] = d2g_c / (sorted k, l)
+        self._index_a = np.empty((n_x, n_x, m, n_x), int)
+        for k, l, i, j in np.ndindex(n_x, n_x, m, n_x):
+            self._index_a[k, l, i, j] = i * len(triples) + triples[tuple(sorted((j, k, l)))]
+        base = m * len(triples)
+        self._index_g = np.empty((n_cones, n_x, n_x), int)
+        for c, k, l in np.ndindex(n_cones, n_x, n_x):
+            self._index_g[c, k, l] = base + c * len(pairs) + pairs.index((min(k, l), max(k, l)))
 
     def enclose(self, lo, hi, rad):
         """``(h_m, h_r)`` (n, k, l, 6, 6) enclosing d2A/dx_k dx_l and ``hg`` (n, cones, k, l)
@@ -53,15 +79,11 @@ class Curvature:
         hg = np.zeros((n, c, 6, 6))
         wide = np.flatnonzero(rad.max(axis=1) > 0)
         if wide.size:
-            (ha_lo, ha_hi), (hg_lo, hg_hi) = self.graph.enclose(lo[wide], hi[wide])
-            k = wide.size
-            # rows: vec(dA) = (x_k, col, row) column-major, then x_l
-            ha_lo = ha_lo.reshape(k, 6, 6, 6, 6).transpose(0, 1, 4, 3, 2)
-            ha_hi = ha_hi.reshape(k, 6, 6, 6, 6).transpose(0, 1, 4, 3, 2)
-            h_m[wide], h_r[wide] = il.from_bounds(ha_lo, ha_hi)
+            ((v_lo, v_hi),) = self.graph.enclose(lo[wide], hi[wide])
+            v_m, v_r = il.from_bounds(v_lo, v_hi)
+            h_m[wide], h_r[wide] = v_m[:, self._index_a], v_r[:, self._index_a]
             if c:
-                g_m, g_r = il.from_bounds(hg_lo.reshape(k, 6, c, 6), hg_hi.reshape(k, 6, c, 6))
-                hg[wide] = il.mag(g_m, g_r).transpose(0, 2, 1, 3)
+                hg[wide] = il.mag(v_m, v_r)[:, self._index_g]
         return (h_m, h_r), hg
 
 

@@ -59,8 +59,10 @@ def test_every_cell_bound_holds_and_is_within_its_tolerance():
     assert bound.shape == (4, 4) and m["cells_within_rtol"] == 16
     true = _cell_maxima(problem, design, m["x_edges"], m["y_edges"])
     assert np.all(bound >= true * (1 - 1e-9)), (bound - true).min()
-    assert np.all(bound <= (1 + 0.03) * reached * (1 + 1e-12))
-    assert np.all(bound <= cert.bound * (1 + 1e-12))  # never looser than the whole box's bound
+    # the grids hold 6 significant digits, bounds rounded up and values reached down
+    assert np.all(bound <= (1 + 0.03) * reached * (1 + 2e-5))
+    digit = 10.0 ** (np.floor(np.log10(cert.bound)) - 5)
+    assert np.all(bound <= cert.bound + digit)  # never looser than the whole box's bound
     # the map is not one colour: the cells differ by more than its tolerance
     assert bound.max() / bound.min() > 1.03
 
@@ -91,3 +93,13 @@ def test_bad_map_settings_are_refused_with_their_key(key, value, says):
     with pytest.raises(ProblemError) as err:
         api.load_problem(data)
     assert err.value.path == f"workspace.box_search.{key}" and says in str(err.value)
+
+
+def test_the_grids_round_bounds_up_and_values_reached_down():
+    from casadi_pm.certify.region_map import _six_digits
+
+    for v in (1.193016715087265, 0.0123456789, 2.5, 98765.4321, 1e-7 / 3):
+        up, down = _six_digits(v, True), _six_digits(v, False)
+        assert down <= v <= up, (v, down, up)
+        assert up - down <= 1.0001 * 10.0 ** (np.floor(np.log10(v)) - 5), (v, down, up)
+    assert _six_digits(2.5, True) == _six_digits(2.5, False) == 2.5
