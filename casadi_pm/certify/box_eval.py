@@ -359,14 +359,19 @@ class BoxEvaluator:
         l_m, l_r = il.matmul(jb[0], jb[1], *da_mid)  # J(m) D_k(m)
         lin = il.round_up((il.mag(l_m, l_r) * rad[:, :, None, None]).sum(axis=1), 6)
         j5 = (j_mid[0][:, None, None], j_mid[1][:, None, None])
-        rem = taylor.remainder(il.mag(*il.matmul(*j5, *ha)), rad)  # |J(m) E| <= rem
+        jh_m, jh_r = il.matmul(*j5, *ha)  # J(m) H_kl
+        rem = taylor.remainder(il.mag(jh_m, jh_r), rad)  # |J(m) E| <= rem
         m_abs = np.minimum(m_abs, il.round_up(lin + rem, 2))
         v, mu = taylor.perron(m_abs, d)  # rho(|M|) <= mu
         regular = regular_mid & np.isfinite(mu) & (mu < 1)
         f_m, f_r = il.matmul(m_m, m_r, *jb)  # F_k = M_k J(m)
         f_abs = il.round_up((il.mag(f_m, f_r) * rad[:, :, None, None]).sum(axis=1), 6)
         fl_m, fl_r = il.matmul(l_m, l_r, *jb)  # F_k(m), D at the midpoint
-        rem_j = il.round_up(rem @ il.mag(*j_mid), 6)  # |J(m) E J(m)| <= this
+        # |J(m) E J(m)| <= this: rem |J(m)|, or (measured 10 % less on the H-811-class box's
+        # open boxes) the remainder of J(m) H_kl J(m), whose product keeps its cancellations
+        rem_j = il.round_up(rem @ il.mag(*j_mid), 6)
+        jhj = il.mag(*il.matmul(jh_m, jh_r, *j5))  # |J(m) H_kl J(m)|, (n, k, l, 6, 6)
+        rem_j = np.minimum(rem_j, taylor.remainder(jhj, rad))
         f_abs = np.minimum(f_abs, il.round_up((il.mag(fl_m, fl_r) * rad[:, :, None, None]).sum(axis=1) + rem_j, 7))
         denom = np.where(regular, 1 - mu, 1.0) * (1 - 4 * il.U)
         # |Delta| by the scaled norm (Neumann series: |Delta| <= sum_p |M|^p f), then once more
@@ -401,7 +406,13 @@ class BoxEvaluator:
         spread = np.minimum(spread, il.round_up(e_r + contrib.sum(axis=1) + rem_e, 3))
         objective = self._entry_slopes(regular, e_m, spread, (wj_m, wj_r), (j_mid[0], j_box), da, grad, hess, rad)
         objective.upper = ub
-        objective.smear = np.where(np.isfinite(contrib), contrib, 0.0).transpose(0, 2, 1)
+        # smear: the first-order part of each coordinate and its share of the second-order
+        # remainder (sum_l |J H_kl J| r_k r_l), which dominates the bound of a large box
+        with np.errstate(invalid="ignore"):
+            share = (jhj * (rad[:, :, None] * rad[:, None, :])[..., None, None]).sum(axis=2)  # (n, k, 6, 6)
+        share = (np.abs(w) @ share).reshape(n, 6, -1)
+        smear = contrib + share
+        objective.smear = np.where(np.isfinite(smear), smear, 0.0).transpose(0, 2, 1)
         rows = np.arange(n)
         worst = np.argmax(ub, axis=1)
         # values reached: at the midpoint, and at the corner where the worst entry's linear

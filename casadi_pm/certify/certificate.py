@@ -18,12 +18,16 @@
 Boxes are kept in a priority queue, worst upper bound first; each batch is enclosed at once
 (certify/box_eval.py) and a box whose properties are all decided is dropped, the others are
 bisected along the coordinate that widens the deciding enclosure most (its smear
-``|df/dx_i| rad_i``, unit-free), or the widest coordinate with angles scaled by the mean leg
-length. A property violated at a midpoint (rigorously: the midpoint's enclosure lies outside)
-is disproved with that pose; regularity is disproved by two midpoints whose ``det A`` signs
-differ (``det A`` is continuous, so it vanishes on the segment between them, which the box
-contains; A is continuous wherever no leg has zero length). What the budget (boxes, seconds)
-leaves open is reported: the undecided boxes with their location and size, never dropped.
+``|df/dx_i| rad_i``, unit-free; for the objective plus the coordinate's share
+``sum_l |J H_il J| rad_i rad_l`` of the second-order remainder, which dominates the bound of a
+large box: measured on the H-811-class box, target 2.755796 rtol 1e-2, proved in 26,451 boxes
+and 21 CPU s instead of 63,735 boxes and 45 CPU s with the first-order smear alone), or the
+widest coordinate with angles scaled by the mean leg length. A property violated at a
+midpoint (rigorously: the midpoint's enclosure lies outside) is disproved with that pose;
+regularity is disproved by two midpoints whose ``det A`` signs differ (``det A`` is
+continuous, so it vanishes on the segment between them, which the box contains; A is
+continuous wherever no leg has zero length). What the budget (boxes, seconds) leaves open is
+reported: the undecided boxes with their location and size, never dropped.
 
 Measured (problems/hexapod_workspace.yaml, initial design, rtol 1e-3, no target): the grid's
 box (x, y in [-0.2, 0.2], z in [1.0, 1.3], zero orientation) is proved in 83 boxes, 1.6 s,
