@@ -67,11 +67,25 @@ def mag(m, r):
 def matmul(am, ar, bm, br):
     """``<Am, Ar> @ <Bm, Br>`` over the last two axes (broadcast over the others)."""
     n = am.shape[-1]
-    cm = am @ bm
+    cm = _mm(am, bm)
     abs_am, abs_bm = np.abs(am), np.abs(bm)
     with np.errstate(invalid="ignore"):  # 0 * inf radii: NaN, never proved (see il.inverse)
-        r = abs_am @ br + ar @ (abs_bm + br) + gamma(n) * (abs_am @ abs_bm)
+        r = _mm(abs_am, br) + _mm(ar, abs_bm + br) + gamma(n) * _mm(abs_am, abs_bm)
     return cm, round_up(np.where(np.isnan(r), np.inf, r), n)
+
+
+def _mm(a, b):
+    """``a @ b`` for stacks (box, ..., rows, cols) where the right factor is one matrix per box
+    (its middle axes 1): one product per box of the stacked rows instead of one tiny product
+    per matrix (measured 1.35-1.6x faster for (256, 6, 6, 6, 6) by (256, 1, 1, 6, 6)). Any
+    summation order is covered by the a-priori error bound gamma_n."""
+    if a.ndim < 4 or a.ndim != b.ndim or a.shape[0] != b.shape[0]:
+        return a @ b
+    n, mid_b = a.shape[0], b.shape[1:-2]
+    if all(s == 1 for s in mid_b) and a.shape[-1] == b.shape[-2]:  # (n, ..., r, c) @ (n, 1.., c, d)
+        out = a.reshape(n, -1, a.shape[-1]) @ b.reshape(n, b.shape[-2], b.shape[-1])
+        return out.reshape(*a.shape[:-1], b.shape[-1])
+    return a @ b
 
 
 def point_matmul(a, bm, br):
