@@ -30,12 +30,14 @@ continuous wherever no leg has zero length). What the budget (boxes, seconds) le
 reported: the undecided boxes with their location and size, never dropped.
 
 Measured (problems/hexapod_workspace.yaml, initial design, rtol 1e-3, no target): the grid's
-box (x, y in [-0.2, 0.2], z in [1.0, 1.3], zero orientation) is proved in 83 boxes, 1.6 s,
-bound 1.1512305 for 1.1512305 reached (283 boxes, bound 1.15235, before the second-order
-forms and the monotonicity test of certify/taylor.py, certify/monotone.py); with +-0.05 rad
-orientations in 1063 boxes, 4.2 s, bound 1.19225 for 1.19111 reached (13571 boxes, 5-12 s
-before; about 250-500 boxes/s now on the shared 2 cores, each box costing the
-curvature graph; 1.65x fewer CPU seconds per box since that graph is symmetric and merged).
+box (x, y in [-0.2, 0.2], z in [1.0, 1.3], zero orientation) is proved in 71 boxes, 0.8 CPU s,
+bound 1.15184 for 1.15123 reached (283 boxes, bound 1.15235, before the second-order forms and
+the monotonicity test of certify/taylor.py, certify/monotone.py); with +-0.05 rad orientations
+in 687 boxes, 1.1 CPU s, bound 1.19223 for 1.19111 reached (13571 boxes, 5-12 s before). The
+H-811-class 6-D box (x, y +-17 mm, z 78.5..91.5, +-10 deg, its optimised design, rtol 1e-2):
+every property proved in 26,451 boxes, 14-21 CPU s (~0.7 ms a box; the curvature graph is
+symmetric and merged, certify/taylor.py), bound 2.78332 for 2.75580 reached, with or without
+a target.
 """
 
 from __future__ import annotations
