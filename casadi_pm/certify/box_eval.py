@@ -211,12 +211,18 @@ class BoxEvaluator:
         """The verdicts over the boxes ``[lo, hi]``, refined by the monotonicity test
         (certify/monotone.py) for the objective where its bound exceeds ``threshold`` and
         for the properties ``need`` (``{"objective"|"strokes"|"cones": (n,) bool}``, all by
-        default) marks as still open."""
-        enc = self.enclose(lo, hi)
-        enc, reduced = refine(self.enclose, enc, threshold, need)
+        default) marks as still open. A constraint family no box of the batch needs is not
+        enclosed (its rows then count as holding, which they do on these boxes: it was proved
+        on a box containing each of them)."""
+        strokes, cones = (need is None or bool(np.any(need.get(k, True))) for k in ("strokes", "cones"))
+
+        def enclose(lo_, hi_):
+            return self.enclose(lo_, hi_, strokes=strokes, cones=cones)
+
+        enc, reduced = refine(enclose, enclose(lo, hi), threshold, need)
         return verdicts(enc, reduced)
 
-    def enclose(self, lo, hi) -> BoxEnclosure:
+    def enclose(self, lo, hi, strokes: bool = True, cones: bool = True) -> BoxEnclosure:
         lo, hi = np.atleast_2d(lo), np.atleast_2d(hi)
         n = lo.shape[0]
         mid = np.clip(0.5 * lo + 0.5 * hi, lo, hi)
@@ -265,7 +271,7 @@ class BoxEvaluator:
         )
         a_mag = il.mag(a_m, a_r)
         rows = np.arange(n)
-        if self.stroke is not None:
+        if self.stroke is not None and strokes:
             s_lo, s_hi = self.stroke[:, 0] - self.stroke_tol, self.stroke[:, 1] + self.stroke_tol
             q_box = _intersect((q_lo[:n], q_hi[:n]), _centred(q_lo[n:], q_hi[n:], a_mag, rad[:, None, :]))
             # second order: q(m) ± |A(m)| r ± 1/2 sum_kl |d2q/dx_k dx_l| r_k r_l, d2q_i/dx_k dx_l = dA_il/dx_k
@@ -293,7 +299,7 @@ class BoxEvaluator:
             fail_corner = np.any((qc_lo > s_hi) | (qc_hi < s_lo), axis=1)
             enc.strokes_fail = fail_mid | fail_corner
             enc.strokes_fail_pose = np.where(fail_mid[:, None], mid, corner)
-        if self.n_cones:
+        if self.n_cones and cones:
             # dg/dx over the box: natural ∩ (at the midpoint ± the curvature's part)
             dg_c = taylor.centred_slope(dg_lo[n:], dg_hi[n:], hg_mag, rad[:, None, None, :])
             dgm_m, dgm_r = il.from_bounds(dg_lo[n:], dg_hi[n:])

@@ -77,3 +77,22 @@ def test_a_certificate_records_the_faces_and_its_bound_covers_the_samples():
     b, c = (np.asarray(m).T for m in maps.joints(p, np.zeros(6)))
     sampled = max(float(_numpy_entries(b, c, x).max()) for x in _samples(LO, HI))
     assert sampled <= cert.bound <= sampled * (1 + 2e-3)
+
+
+def test_a_family_no_box_needs_is_skipped_and_the_others_are_unchanged():
+    problem = load_problem(H811)
+    p = np.asarray(problem.design_initial, float)
+    evaluator = BoxEvaluator(PoseMap(problem), p, 90.0)
+    lo = np.vstack([LO, LO - [20.0, -20.0, 12.0, 0.3, -0.3, -0.3]])
+    hi = np.vstack([HI, HI - [20.0, -20.0, 12.0, 0.3, -0.3, -0.3]])
+    full = evaluator.evaluate(lo, hi)
+    no = np.zeros(2, bool)
+    only_objective = evaluator.evaluate(lo, hi, need={"objective": ~no, "strokes": no, "cones": no})
+    assert np.array_equal(only_objective.bound, full.bound) and np.array_equal(only_objective.regular, full.regular)
+    assert only_objective.strokes_hold.all() and only_objective.cones_hold.all()  # not enclosed: not asked
+    assert not only_objective.strokes_fail.any() and not only_objective.cones_fail.any()
+    # one box still needing the cones: its cone verdicts are the full ones
+    one = np.array([False, True])
+    cones = evaluator.evaluate(lo, hi, need={"objective": ~no, "strokes": no, "cones": one})
+    assert cones.cones_hold[1] == full.cones_hold[1] and cones.cones_fail[1] == full.cones_fail[1]
+    assert np.array_equal(cones.bound, full.bound)
