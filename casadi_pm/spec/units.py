@@ -20,6 +20,7 @@ turns has no use.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 
 from ..errors import ProblemError
@@ -81,6 +82,21 @@ def units(node, model: str) -> Units:
             "fields are in radians (write them with pi), so a dh_loops problem keeps angle: rad",
         )
     return Units(length, angle, given=tuple(k for k in ("length", "angle") if k in node))
+
+
+def refuse_pi_in_degrees(raw, path: str, unit: Units) -> None:
+    """In a degree file, an angle written as an expression with ``pi`` (``"pi/18"``) is refused:
+    it would be read as degrees (0.1745 deg, not 10 deg), almost surely not what was meant."""
+    if not unit.degrees:
+        return
+    for i, v in enumerate(raw if isinstance(raw, (list, tuple)) else [raw]):
+        if isinstance(v, str) and re.search(r"\bpi\b", v):
+            where = f"{path}[{i}]" if isinstance(raw, (list, tuple)) else path
+            raise ProblemError(
+                where,
+                f"{v!r} uses pi, but this file's angles are degrees (units: {{angle: deg}}), so it would "
+                "be read as degrees; write the angle in degrees, or declare units: {angle: rad}",
+            )
 
 
 def euler_angles(values: tuple, path: str, unit: Units) -> tuple:

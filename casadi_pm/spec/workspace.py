@@ -12,7 +12,7 @@ from ..errors import ProblemError
 from .checks import mapping, number, show, type_name, vector
 from .magnitudes import angles, lengths
 from .schema import ActuatorPose, PlatformPose, WorkspaceBox
-from .units import RADIAN_METRES, Units, euler_angles
+from .units import RADIAN_METRES, Units, euler_angles, refuse_pi_in_degrees
 
 MAX_BOX_SAMPLES = 65_536  # Sobol samples per round of a box search: batched, ~1 ms per 1000 poses
 MAX_CERTIFY_BOXES = 10_000_000  # boxes of a certificate's branch and bound (~200 bytes each when open)
@@ -26,7 +26,8 @@ def _point(x, path) -> tuple:
 
 def _euler(x, path, unit: Units) -> tuple:
     """Euler angles [phi, psi, theta] as written (within the magnitude limits), in radians
-    (spec/units.py: degrees converted, degree-looking radians refused)."""
+    (spec/units.py: degrees converted, degree-looking radians refused, pi in degrees refused)."""
+    refuse_pi_in_degrees(x, path, unit)
     return euler_angles(angles(vector(x, path, 3), path), path, unit)
 
 
@@ -159,6 +160,8 @@ def workspace_box(node, unit: Units = RADIAN_METRES) -> WorkspaceBox:
     lo, hi = [], []
     for k in BOX_AXES:
         path = f"workspace.box.{k}"
+        if k not in ("x", "y", "z"):
+            refuse_pi_in_degrees(box.get(k, [0, 0]), path, unit)
         a, b = vector(box.get(k, [0, 0]), path, 2)
         if a > b:  # said in the numbers as written (degrees in a degree file)
             raise ProblemError(path, f"lo {a:g} is above hi {b:g}")

@@ -98,3 +98,21 @@ def test_trial_findings_on_box_input():
     with pytest.raises(ProblemError) as err:
         load_problem(data)
     assert err.value.path == "objective.kind" and "box workspace" in str(err.value)
+
+
+@pytest.mark.parametrize(
+    "workspace, key",
+    [
+        ({"box": {"x": [-0.1, 0.1], "y": [0, 0], "z": [1, 1.1], "phi": ["-pi/18", "pi/18"]}}, "workspace.box.phi[0]"),
+        ({"grid": {"x": [0, 0, 1], "y": [0, 0, 1], "z": [1, 1, 1]}, "euler": [0, "pi/36", 0]}, "workspace.euler[1]"),
+    ],
+)
+def test_pi_in_a_degree_file_is_refused_where_it_is_written(workspace, key):
+    with pytest.raises(ProblemError) as err:
+        load_problem(with_workspace(workspace, units={"angle": "deg"}))
+    assert err.value.path == key and "uses pi" in str(err.value) and "degrees" in str(err.value)
+    # the same file in radians reads it as written
+    problem = load_problem(with_workspace(workspace))
+    assert max(abs(e) for p in problem.poses for e in p.euler) == pytest.approx(
+        math.pi / 18 if "box" in workspace else math.pi / 36
+    )
