@@ -432,10 +432,17 @@ def _pose_line(k, pose, optimized, unit="", length="") -> str:
     )
 
 
-def _exchange_paragraph(rounds) -> list:
-    """One paragraph on an exchange solve (design/exchange.py): the rounds, their subsets and objectives."""
+def _exchange_paragraph(rounds, box_rounds: int = 0) -> list:
+    """One paragraph on an exchange solve (design/exchange.py): the rounds, their subsets and
+    objectives; ``box_rounds`` > 1: it is the last of a box's solves (design/box_exchange.py)."""
     if not rounds:
         return []
+    within = (
+        f" This is the solve of the last of the {box_rounds} box rounds (each round's solve is under "
+        "Continuous workspace below)."
+        if box_rounds > 1
+        else ""
+    )
     parts = [
         f"round {r['round']}: {r['poses']} poses, {r['iterations']} iterations, objective "
         f"{_num(r['objective_start'])} -> {_num(r['objective'])}, {len(r['added'])} added"
@@ -445,7 +452,7 @@ def _exchange_paragraph(rounds) -> list:
         f"Solved by exchange (active poses, design/exchange.py): the NLP on a subset of the poses, grown "
         f"by the poses that beat its objective or violate a constraint at its optimum, in {len(rounds)} "
         f"round(s): {'; '.join(parts)}. The objective below is recomputed over every pose; the iterations "
-        f"above are summed over the rounds.",
+        f"above are summed over the rounds." + within,
         "",
     ]
 
@@ -475,7 +482,7 @@ def render(result: Result, plots=()) -> str:
             f"{s.max_constraint_violation:.2e}, KKT stationarity {s.kkt_stationarity:.2e}.",
             "",
         ]
-        lines += _exchange_paragraph(s.exchange)
+        lines += _exchange_paragraph(s.exchange, len((result.workspace_box or {}).get("rounds", [])))
     lines += box_paragraph(result.workspace_box, result.units)
     lines += _design_table(result) + [""]
     if result.optimized:

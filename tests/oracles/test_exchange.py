@@ -220,3 +220,11 @@ def test_a_stopped_round_reports_closure_errors_only_where_the_nlp_had_them():
         v.pose for v in build.last_iterate_violations(problem, analyzer.kin, outcome.solution) if v.kind == "closure"
     }
     assert 0 < len(closure) <= outcome.exchange[-1].poses < problem.n_poses
+
+
+def test_a_box_solve_says_its_exchange_paragraph_is_the_last_rounds():
+    from casadi_pm.results.report import _exchange_paragraph
+
+    rounds = [{"round": 1, "poses": 24, "iterations": 30, "objective_start": 1.0, "objective": 1.2, "added": []}]
+    assert "last of the 3 box rounds" in _exchange_paragraph(rounds, 3)[0]
+    assert "box rounds" not in _exchange_paragraph(rounds, 1)[0] and "box rounds" not in _exchange_paragraph(rounds)[0]
