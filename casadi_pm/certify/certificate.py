@@ -118,8 +118,9 @@ def certify_box(
     progress: Optional[Callable[[dict], None]] = None,
     client=None,
     region_cells: int = 0,
-    region_rtol: float = 0.02,
+    region_rtol: float = 0.05,
     region_seconds: float = 10.0,
+    region_seeds=None,
 ) -> Certificate:
     """Certify ``design`` over the pose box ``[lo, hi]`` (see the module doc); never raises
     for an unproved property: what is not proved is reported as disproved or undecided.
@@ -192,7 +193,10 @@ def certify_box(
     if region_cells > 0 and "regularity" not in search.disproved:
         from .region_map import certified_map
 
-        cert.region = certified_map(evaluator, lo, hi, region_cells, region_rtol, region_seconds, cap=cert.bound)
+        seeds = [p for p in [cert.reached_pose, *(region_seeds if region_seeds is not None else [])] if p is not None]
+        cert.region = certified_map(
+            evaluator, lo, hi, region_cells, region_rtol, region_seconds, cap=cert.bound, seeds=np.array(seeds)
+        )
     return cert
 
 

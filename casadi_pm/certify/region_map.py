@@ -36,10 +36,12 @@ def _evaluate(evaluator, lo, hi) -> tuple:
     return np.concatenate(bounds), np.concatenate(reached), np.vstack(smear)
 
 
-def certified_map(evaluator, lo, hi, cells: int, rtol: float, seconds: float, cap: float = np.inf) -> dict:
+def certified_map(evaluator, lo, hi, cells: int, rtol: float, seconds: float, cap: float = np.inf, seeds=None) -> dict:
     """The map of the module docstring, for result.json (grids [y][x], null where not finite);
     ``cap``: an upper bound over the whole box already proved (the certificate's), which no
-    cell's bound needs to exceed."""
+    cell's bound needs to exceed; ``seeds``: poses (k, 6) whose values are known to matter
+    (the pose set, the worst poses found): their point values (rigorous, as a box's midpoint)
+    start their cells' reached values, so a cell holding the box's worst pose shows it."""
     t0 = time.perf_counter()
     lo, hi = np.asarray(lo, float), np.asarray(hi, float)
     n = [cells if hi[k] > lo[k] else 1 for k in range(2)]
@@ -53,6 +55,11 @@ def certified_map(evaluator, lo, hi, cells: int, rtol: float, seconds: float, ca
     bound = np.minimum(bound, cap)
     best = np.full(len(i), -np.inf)
     np.maximum.at(best, cell, reached)
+    if seeds is not None and len(seeds):
+        pts = np.clip(np.asarray(seeds, float).reshape(-1, 6), lo, hi)
+        _, at, _ = _evaluate(evaluator, pts, pts)
+        si, sj = (np.clip(np.searchsorted(edges[k], pts[:, k], side="right") - 1, 0, n[k] - 1) for k in range(2))
+        np.maximum.at(best, sj * n[0] + si, at)
     boxes = len(i)
     while time.perf_counter() - t0 < seconds and boxes < MAX_BOXES:
         gap = bound / np.where(best[cell] > 0, best[cell], np.nan)  # inf / nan: no value reached yet
@@ -86,14 +93,22 @@ def certified_map(evaluator, lo, hi, cells: int, rtol: float, seconds: float, ca
     np.maximum.at(top, cell, bound)
     within = top <= (1 + rtol) * best
 
-    def grid(values):
-        return [[float(f"{v:.6g}") if np.isfinite(v) else None for v in row] for row in values.reshape(n[1], n[0])]
+    def grid(values, up: bool):
+        """Six significant digits, rounded outward (a bound up, a reached value down)."""
+
+        def rounded(v):
+            r = float(f"{v:.6g}")
+            if (r < v) if up else (r > v):
+                r = float(f"{v * (1 + 1e-6 if up else 1 - 1e-6):.6g}")
+            return r
+
+        return [[rounded(v) if np.isfinite(v) else None for v in row] for row in values.reshape(n[1], n[0])]
 
     return {
         "x_edges": [float(v) for v in edges[0]],
         "y_edges": [float(v) for v in edges[1]],
-        "certified": grid(top),
-        "reached": grid(best),
+        "certified": grid(top, up=True),
+        "reached": grid(best, up=False),
         "rtol": rtol,
         "cells_within_rtol": int(within.sum()),
         "cells": int(len(i)),

@@ -8,6 +8,7 @@ from typing import Optional
 
 import numpy as np
 
+from ..design.pose_map import pose_vector
 from ..notices import notice
 from ..progress import Progress
 from .certificate import certify_box
@@ -48,6 +49,7 @@ def certificate_section(problem, design, target: Optional[float], engine=None) -
                 region_cells=box.map_cells if box.map_seconds > 0 else 0,
                 region_rtol=box.map_rtol,
                 region_seconds=box.map_seconds,
+                region_seeds=[pose_vector(pose) for pose in problem.poses],
             )
         except ValueError as exc:  # what the certificate cannot treat (an op, a non-hexapod, robust)
             notice(f"certificate: not computed: {exc}")

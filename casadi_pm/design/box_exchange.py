@@ -34,6 +34,7 @@ from typing import TYPE_CHECKING, List, Optional
 
 import numpy as np
 
+from ..errors import SingularPoseError
 from ..model.rotations import rotation_from_euler
 from ..notices import notice
 from ..spec.schema import PlatformPose
@@ -108,7 +109,7 @@ class BoxSearch:
         if engine is not None:
             from .box_workers import DaskRefiner
 
-            self._dask = DaskRefiner(engine, problem)
+            self._dask = DaskRefiner(engine, problem, type(self))
 
     # ------------------------------------------------------------------ evaluation
 
@@ -362,9 +363,24 @@ def solve_box(problem, analyzer, quiet=False, max_iter=None, engine=None) -> Box
     solved: list = []
     for r in range(1, box.max_rounds + 1):
         t0 = time.perf_counter()
-        current = _with_poses(problem, xs, design)
-        an = Analyzer(current, model=analyzer.model)
-        start = an.analyze_design(np.asarray(current.design_initial, float))
+        candidate = _with_poses(problem, xs, design)
+        candidate_an = Analyzer(candidate, model=analyzer.model)
+        try:
+            start = candidate_an.analyze_design(np.asarray(candidate.design_initial, float))
+        except SingularPoseError as exc:
+            if outcome is None:  # the box's own start poses: the file's box is to be changed
+                raise
+            # a pose the box search added is singular at the last design: the design has a
+            # singularity inside the box, so the exchange cannot go on from it; the last
+            # round's design and pose set are the result, said as not converged
+            reason = (
+                f"round {r}: a pose the box search added is singular at the last design (a singularity "
+                f"inside the box; the largest entry found there {largest[0]:.4g}): "
+                + str(exc).split("Move this pose")[0].strip()
+            )
+            notice(f"box round {r}: stopped: {reason}")
+            break
+        current, an = candidate, candidate_an
         outcome = optimize_design(current, an, start, quiet=quiet, max_iter=max_iter)
         solved.append(outcome.solution)
         start_obj = float(search.evaluate(design, np.array(xs))[0].max())

@@ -35,27 +35,29 @@ def refine_all(search, design, starts: List[Tuple[str, np.ndarray]]) -> List[np.
 
 
 class DaskRefiner:
-    """The local maximisations as Dask tasks on ``engine``'s workers."""
+    """The local maximisations as Dask tasks on ``engine``'s workers; ``searcher``: the class
+    each worker builds for the problem (BoxSearch, passed in: this module is imported by it)."""
 
-    def __init__(self, engine, problem):
+    def __init__(self, engine, problem, searcher):
         self.client = engine.client
         self.token = uuid.uuid4().hex
+        self.searcher = searcher
         [self._problem] = self.client.scatter([problem], broadcast=True)
 
     def refine_all(self, design, starts: List[Tuple[str, np.ndarray]]) -> List[np.ndarray]:
         futures = [
-            self.client.submit(_refine_on_worker, self.token, self._problem, kind, design, x0, pure=False)
+            self.client.submit(
+                _refine_on_worker, self.token, self.searcher, self._problem, kind, design, x0, pure=False
+            )
             for kind, x0 in starts
         ]
         return [x for x in self.client.gather(futures) if x is not None]
 
 
-def _refine_on_worker(token, problem, kind, design, x0) -> Optional[np.ndarray]:
-    from .box_exchange import BoxSearch
-
+def _refine_on_worker(token, searcher, problem, kind, design, x0) -> Optional[np.ndarray]:
     search = _WORKER_SEARCHES.get(token)
     if search is None:
-        search = BoxSearch(problem)
+        search = searcher(problem)
         _WORKER_SEARCHES[token] = search
         while len(_WORKER_SEARCHES) > _KEPT:
             _WORKER_SEARCHES.popitem(last=False)

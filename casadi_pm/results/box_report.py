@@ -18,9 +18,12 @@ def _pose(x, length: str) -> str:
     return f"({point}) {length}, (phi, psi, theta) = ({angles}) deg"
 
 
-def certificate_lines(cert) -> list:
-    """The certificate's sentences (casadi_pm/certify), or why there is none."""
+def certificate_lines(cert, converged=None) -> list:
+    """The certificate's sentences (casadi_pm/certify), or why there is none (``converged``
+    False: the exchange did not converge, so there was no final design to certify)."""
     if not cert:
+        if converged is False:
+            return ["No interval certificate: the exchange did not converge, so there is no final design to certify."]
         return ["No interval certificate was computed (workspace.box_search.certify_seconds: 0)."]
     if not cert.get("computed"):
         return [f"No interval certificate: {cert.get('why', 'not computed')}."]
@@ -100,12 +103,15 @@ def box_paragraph(summary, length: str) -> list:
         f"samples and local maximisation from the worst of them; {verdict}. Rounds: {'; '.join(parts)}. "
         f"The final pose set has {summary['final_poses']} poses (result.json lists every one).",
         "",
-        "Largest entry the search found over the box at the final design: "
-        + (f"{summary['largest_found']:.6g}" if summary["largest_found"] is not None else "-")
-        + f" at {_pose(summary['largest_pose'], length)}. The search is evidence, not a proof; the certificate "
-        "below is one where it says proved.",
+        (
+            f"Largest entry the search found over the box at the final design: {summary['largest_found']:.6g} "
+            f"at {_pose(summary['largest_pose'], length)}. The search is evidence, not a proof; the certificate "
+            "below is one where it says proved."
+            if summary["largest_found"] is not None
+            else "No box search ran at the last design (the round's solve stopped before it)."
+        ),
         "",
-        *certificate_lines(summary.get("certificate")),
+        *certificate_lines(summary.get("certificate"), summary["converged"]),
         "",
     ]
     return lines

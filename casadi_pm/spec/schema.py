@@ -301,8 +301,8 @@ class WorkspaceBox:
     certify_boxes: int = 200_000
     # the certified accuracy map over (x, y) (certify/region_map.py): cells per axis (0: none),
     # the relative gap each cell is refined to, and its budget
-    map_cells: int = 12
-    map_rtol: float = 0.02
+    map_cells: int = 8
+    map_rtol: float = 0.05
     map_seconds: float = 10.0
 
 

@@ -200,12 +200,12 @@ def workspace_box(node, unit: Units = RADIAN_METRES) -> WorkspaceBox:
         raise ProblemError(
             "workspace.box_search.certify_boxes", f"expected at most {MAX_CERTIFY_BOXES} boxes, found {boxes}"
         )
-    cells = number(search.get("map_cells", 12), "workspace.box_search.map_cells", integer=True)
+    cells = number(search.get("map_cells", 8), "workspace.box_search.map_cells", integer=True)
     if not 0 <= cells <= MAX_MAP_CELLS:
         raise ProblemError(
             "workspace.box_search.map_cells", f"expected 0 (no map) .. {MAX_MAP_CELLS} cells per axis, found {cells}"
         )
-    map_rtol = number(search.get("map_rtol", 0.02), "workspace.box_search.map_rtol", positive=True)
+    map_rtol = number(search.get("map_rtol", 0.05), "workspace.box_search.map_rtol", positive=True)
     if not map_rtol < 1:
         raise ProblemError("workspace.box_search.map_rtol", f"expected a relative gap below 1, found {map_rtol}")
     map_seconds = number(search.get("map_seconds", 10), "workspace.box_search.map_seconds")

@@ -207,3 +207,25 @@ def test_a_stroke_violated_off_the_pose_set_is_found_and_fixed():
     start = grid_analyzer.analyze_design(np.asarray(grid_problem.design_initial, float))
     grid_outcome = optimize_design(grid_problem, grid_analyzer, start, quiet=True)
     assert box.outcome.objective == pytest.approx(grid_outcome.objective, rel=1e-6)
+
+
+def test_a_singular_pose_the_search_adds_ends_the_exchange_with_the_last_design(monkeypatch):
+    """The DH-chain analysis refuses a pose the box search added (as it does a singular pose):
+    the exchange stops there, not converged, with the last round's design and pose set, the
+    reason said, instead of the error ending the run with nothing written."""
+    from casadi_pm.errors import SingularPoseError
+
+    problem = box_problem()
+    centre_only = dataclasses.replace(problem, poses=problem.poses[:1])
+    real = Analyzer.analyze_design
+
+    def refusing(self, design, **kw):
+        if self.problem.n_poses > 1:
+            raise SingularPoseError("pose 2 at P = (0.2, 0.2, 1.3) is singular: ...  Move this pose")
+        return real(self, design, **kw)
+
+    monkeypatch.setattr(Analyzer, "analyze_design", refusing)
+    box = solve_box(centre_only, Analyzer(centre_only), quiet=True)
+    assert not box.converged and len(box.rounds) == 1
+    assert "singular at the last design" in box.stop_reason and "Move this pose" not in box.stop_reason
+    assert box.problem.n_poses == 1 and box.outcome.solution.success

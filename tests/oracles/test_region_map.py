@@ -61,6 +61,8 @@ def test_every_cell_bound_holds_and_is_within_its_tolerance():
     assert np.all(bound >= true * (1 - 1e-9)), (bound - true).min()
     assert np.all(bound <= (1 + 0.03) * reached * (1 + 1e-12))
     assert np.all(bound <= cert.bound * (1 + 1e-12))  # never looser than the whole box's bound
+    # the certificate's worst pose is in its cell (six digits, rounded down)
+    assert np.nanmax(reached) >= cert.reached * (1 - 2e-6)
     # the map is not one colour: the cells differ by more than its tolerance
     assert bound.max() / bound.min() > 1.03
 
