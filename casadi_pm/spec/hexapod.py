@@ -71,7 +71,7 @@ def mechanism(node, allowed_names, unit: Units = RADIAN_METRES) -> Hexapod:
         if lay["kind"] != "semi_regular":
             raise ProblemError("hexapod.layout.kind", f"expected semi_regular, found {show(lay['kind'])}")
         angles = ("base_spacing", "platform_spacing")  # in radians inside; in the file's angle unit
-        written = {k: angle_expression(lay[k], unit) if k in angles else lay[k] for k in keys}
+        written = {k: angle_expression(lay[k], unit, f"hexapod.layout.{k}") if k in angles else lay[k] for k in keys}
         v = {k: expression(written[k], f"hexapod.layout.{k}", allowed_names) for k in keys}
         for i, ((b_deg, b_side), (c_deg, c_side)) in enumerate(SEMI_REGULAR):
             legs.append(

@@ -264,6 +264,10 @@ def problem_from_dict(data, source=None, default_name="problem") -> Problem:
     sections.check_parameter_names(params, set(owners), dnames)
 
     unit = units.units(data.get("units"), model)
+    for d in data.get("design", {}) or {}:  # a degree file's angles are degrees: pi there is a slip
+        spec = data["design"][d]
+        for key in ("initial", "lower", "upper"):
+            units.refuse_pi_in_degrees(spec.get(key), f"design.{d}.{key}", unit)
     if model == "hexapod":
         platform = _platform(data.get("platform", {}) or {}, ())
         mech = hexapod.mechanism(data["hexapod"], dnames | set(params), unit)

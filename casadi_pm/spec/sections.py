@@ -25,6 +25,7 @@ from .schema import (
     all_pairs,
     default_pairs,
 )
+from .units import refuse_pi_in_degrees
 
 
 def design(node) -> tuple:
@@ -156,6 +157,7 @@ def _interference(sub, n_act) -> Interference:
 
 def _cone(node, path, side, leg) -> JointCone:
     mapping(node, path, ("max_angle_deg",), ("axis",))
+    refuse_pi_in_degrees(node["max_angle_deg"], f"{path}.max_angle_deg", None)
     deg = number(node["max_angle_deg"], f"{path}.max_angle_deg", positive=True)
     if not deg < 180:
         raise ProblemError(f"{path}.max_angle_deg", f"expected a cone half-angle in (0, 180) degrees, found {deg:g}")

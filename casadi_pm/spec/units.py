@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
+from typing import Optional
 
 from ..errors import ProblemError
 from .checks import mapping, show
@@ -84,18 +85,24 @@ def units(node, model: str) -> Units:
     return Units(length, angle, given=tuple(k for k in ("length", "angle") if k in node))
 
 
-def refuse_pi_in_degrees(raw, path: str, unit: Units) -> None:
+def refuse_pi_in_degrees(raw, path: str, unit: Optional[Units]) -> None:
     """In a degree file, an angle written as an expression with ``pi`` (``"pi/18"``) is refused:
-    it would be read as degrees (0.1745 deg, not 10 deg), almost surely not what was meant."""
-    if not unit.degrees:
+    it would be read as degrees (0.1745 deg, not 10 deg), almost surely not what was meant.
+    ``unit`` None: the value is in degrees whatever the file's unit (``max_angle_deg``)."""
+    if unit is not None and not unit.degrees:
         return
     for i, v in enumerate(raw if isinstance(raw, (list, tuple)) else [raw]):
         if isinstance(v, str) and re.search(r"\bpi\b", v):
             where = f"{path}[{i}]" if isinstance(raw, (list, tuple)) else path
             raise ProblemError(
                 where,
-                f"{v!r} uses pi, but this file's angles are degrees (units: {{angle: deg}}), so it would "
-                "be read as degrees; write the angle in degrees, or declare units: {angle: rad}",
+                f"{v!r} uses pi, but this value is in degrees "
+                + (
+                    "(units: {angle: deg}), so it would be read as degrees; write it in degrees, or declare "
+                    "units: {angle: rad}"
+                    if unit is not None
+                    else "(the key says so); write it in degrees"
+                ),
             )
 
 
@@ -135,7 +142,7 @@ def degree_like_euler(problem) -> str:
     )
 
 
-def angle_expression(text, unit: Units):
+def angle_expression(text, unit: Units, path: str = "hexapod.layout"):
     """A layout angle as written (a number or an expression string), in radians: degrees are
     converted by wrapping the expression, so design variables keep the file's unit."""
     if not unit.degrees:
@@ -143,5 +150,6 @@ def angle_expression(text, unit: Units):
     if isinstance(text, (int, float)) and not isinstance(text, bool):
         return math.radians(text)
     if isinstance(text, str):
+        refuse_pi_in_degrees(text, path, unit)
         return f"({text})*pi/180"
     return text  # not a number nor an expression: the reader's own check reports it

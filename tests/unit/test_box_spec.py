@@ -116,3 +116,23 @@ def test_pi_in_a_degree_file_is_refused_where_it_is_written(workspace, key):
     assert max(abs(e) for p in problem.poses for e in p.euler) == pytest.approx(
         math.pi / 18 if "box" in workspace else math.pi / 36
     )
+
+
+@pytest.mark.parametrize(
+    "edit, key",
+    [
+        (lambda d: d["hexapod"]["layout"].update(base_spacing="pi/9"), "hexapod.layout.base_spacing"),
+        (lambda d: d["design"].setdefault("gap", {"initial": "pi/9"}), "design.gap.initial"),
+        (
+            lambda d: d["constraints"].update(joint_cones={"base": {"max_angle_deg": "7*pi/36", "axis": "normal"}}),
+            "constraints.joint_cones.base.max_angle_deg",
+        ),
+    ],
+    ids=["layout", "design", "cone"],
+)
+def test_pi_in_degree_layouts_designs_and_cones_is_refused(edit, key):
+    data = yaml.safe_load((ROOT / "problems" / "hexapod_region.yaml").read_text())
+    edit(data)
+    with pytest.raises(ProblemError) as err:
+        load_problem(data)
+    assert err.value.path == key and "uses pi" in str(err.value)
