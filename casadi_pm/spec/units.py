@@ -85,14 +85,20 @@ def units(node, model: str) -> Units:
     return Units(length, angle, given=tuple(k for k in ("length", "angle") if k in node))
 
 
+def _pi_as_radians(text: str) -> bool:
+    """``pi`` in ``text`` other than as a divisor (``x*180/pi`` converts radians to degrees)."""
+    return any(not text[: m.start()].rstrip().endswith("/") for m in re.finditer(r"\bpi\b", text))
+
+
 def refuse_pi_in_degrees(raw, path: str, unit: Optional[Units]) -> None:
     """In a degree file, an angle written as an expression with ``pi`` (``"pi/18"``) is refused:
-    it would be read as degrees (0.1745 deg, not 10 deg), almost surely not what was meant.
+    it would be read as degrees (0.1745 deg, not 10 deg), almost surely not what was meant;
+    ``pi`` as a divisor (``"0.3*180/pi"``, radians written as degrees) is accepted.
     ``unit`` None: the value is in degrees whatever the file's unit (``max_angle_deg``)."""
     if unit is not None and not unit.degrees:
         return
     for i, v in enumerate(raw if isinstance(raw, (list, tuple)) else [raw]):
-        if isinstance(v, str) and re.search(r"\bpi\b", v):
+        if isinstance(v, str) and _pi_as_radians(v):
             where = f"{path}[{i}]" if isinstance(raw, (list, tuple)) else path
             raise ProblemError(
                 where,
