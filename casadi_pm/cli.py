@@ -289,6 +289,9 @@ def print_optimization(result: Result, out=None) -> None:
         unit = design_unit(result, k)
         print(f"  {k}: {v:.7g} -> {with_unit(f'{result.design.final[k]:.7g}', unit)}", file=out)
     fin = "-" if o.final is None else f"{o.final:.7g}"
+    cert = result.certificate
+    if cert and cert.get("certified") and cert.get("objective_pose_set") is not None:
+        fin += f" (the certified bound over the whole box; {cert['objective_pose_set']:.7g} on the final pose set)"
     print(f"objective: {o.initial:.7g} -> {fin}; active: {', '.join(o.active_entries or []) or '-'}", file=out)
     final = result.poses[0].final
     if not isinstance(final, PoseDesign):
