@@ -187,11 +187,17 @@ def stroke_violation(maps, design, pose) -> dict:
 def cone_violation(maps, design, pose) -> dict:
     g = np.asarray(maps.cones(design, pose), float).ravel()
     k = int(np.argmin(g))
+    cone = maps.problem.constraints.joint_cones[k]
+    # the row is u.n - cos(max angle) (design/pose_map.py): the bend is acos(row + cos(max angle))
+    bend = float(np.degrees(np.arccos(np.clip(g[k] + np.cos(cone.max_angle), -1.0, 1.0))))
     return {
         "pose": list(map(float, pose)),
         "row": k + 1,
+        "joint": f"{cone.side} {cone.leg + 1}",
         "value": float(g[k]),
-        "detail": f"cone row {k + 1} = {g[k]:.3g} < 0",
+        "bend_deg": bend,
+        "detail": f"joint {cone.side} {cone.leg + 1} bends {bend:.4g} deg > its cone "
+        f"{np.degrees(cone.max_angle):.4g} deg",
     }
 
 
