@@ -40,14 +40,15 @@ DEFAULT_OUTPUT_ROOT = Path("pm_results")
 FORCE_OPTION = "--force (force=True)"
 
 
-def result_file_names(plots=True, optimization=True, search=False, workspace=True) -> tuple:
+def result_file_names(plots=True, optimization=True, search=False, workspace=True, pareto=False) -> tuple:
     """Names (glob patterns) of the files a run may write into its output folder: what
     :func:`check_outdir` looks for before any work (:func:`_write_output_files` writes them)."""
-    names = ["result.json", "report.md"] + (["search.md"] if search else [])
+    names = ["result.json", "report.md"] + (["search.md"] if search else []) + (["pareto.md"] if pareto else [])
     if plots:
         names += ["designs.png", "view.html", "precision.png"]
         names += (["history.png"] if optimization else []) + (["accuracy_*.png"] if workspace else [])
         names += ["search.png"] if search else []
+        names += ["pareto.png"] if pareto else []
     return tuple(names)
 
 
@@ -342,6 +343,10 @@ def _write_output_files(result: Result, problem: Problem, outdir: Path, pool) ->
             from .search import write_search_files
 
             write_search_files(result, problem, outdir, plots=pool is not None)
+        if result.pareto is not None:  # pareto.md, pareto.png: files of the same set
+            from .search.pareto_driver import write_pareto_files
+
+            names += write_pareto_files(result, problem, outdir, pool)
         done = True
     finally:
         if pool is not None:
@@ -438,6 +443,42 @@ def search(
             problem.with_design(_within_bounds(problem, result.design.final)), None, quiet, max_iter, plots, None, force
         )
         result.search = summary
+    if outdir is not None:
+        write_outputs(result, problem, Path(outdir), plots=plots, force=force)
+    return result
+
+
+def pareto(
+    problem,
+    kinds=("precision", "force"),
+    points=20,
+    workers=None,
+    scheduler=None,
+    outdir=None,
+    max_iter=None,
+    plots=True,
+    progress=None,
+    force=False,
+) -> Result:
+    """A two-objective Pareto front by the epsilon-constraint method (:mod:`casadi_pm.design.pareto`,
+    :mod:`casadi_pm.search.pareto_run`): ``kinds`` (two objective kinds, or "precision,force"),
+    ``points`` points from the anchor minimising kind 1 to the one minimising kind 2.  Runs in
+    this process, or on Dask with ``workers`` > 1 / ``scheduler`` (as :func:`search`: a script
+    calling it with workers needs ``if __name__ == "__main__":``).  Returns the Result of the
+    knee's design (re-solved here from the knee's own design; anchor 1 when there is no knee)
+    with ``result.pareto`` (a ``ParetoFront``) holding every point; ``outdir`` also gets
+    pareto.md and pareto.png.  Every option is checked before any solve (ProblemError)."""
+    from .search.pareto_driver import check_pareto, run_pareto
+
+    problem = _problem(problem)
+    kinds, points = check_pareto(problem, kinds, points)
+    max_iter = _int_option(max_iter, "max_iter")
+    if scheduler is None and workers is not None and (_int_option(workers, "workers") or 0) < 1:
+        raise ProblemError("workers", f"expected a positive integer, found {workers!r:.60}")
+    if outdir is not None:
+        check_outdir(outdir, problem, force=force, plots=plots, pareto=True)
+    with progress_quiet():  # the front's progress is its point lines
+        result = run_pareto(problem, kinds, points, workers, scheduler, max_iter, progress)
     if outdir is not None:
         write_outputs(result, problem, Path(outdir), plots=plots, force=force)
     return result

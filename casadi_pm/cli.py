@@ -180,6 +180,20 @@ def _parser():
         help="search: run every start's tasks in (start, mode) order (default: best starts first, a task "
         "within the critical distance of a better start that converged is skipped; search.mlsl)",
     )
+    ap.add_argument(
+        "--pareto",
+        metavar="KIND1,KIND2",
+        default=None,
+        help="a Pareto front of two objective kinds (e.g. precision,force) by the epsilon-constraint method: "
+        "pareto.md, pareto.png, result.json's pareto section; the main result is the knee's design",
+    )
+    ap.add_argument(
+        "--points",
+        type=_non_negative_int,
+        default=None,
+        metavar="N",
+        help="--pareto: N points along the front, the two anchors included (default 20)",
+    )
     engine = ap.add_mutually_exclusive_group()
     engine.add_argument(
         "--workers",
@@ -307,6 +321,8 @@ def run(args, out=None) -> int:
         )
     )
     mjcf = getattr(args, "export_mjcf", None)
+    if getattr(args, "pareto", None) is not None or getattr(args, "points", None) is not None:
+        return run_pareto(args, problem, outdir, out)
     if mjcf is not None:  # before any work: exit 2 / 4 now, not after the solve
         from .results.mjcf import is_ours
 
@@ -400,6 +416,63 @@ def run(args, out=None) -> int:
         file=sys.stderr,
     )
     return EXIT_NOT_CONVERGED
+
+
+PARETO_EXCLUDES = {
+    "analyze_only": "--analyze-only",
+    "starts": "--starts",
+    "seed": "--seed",
+    "modes_per_start": "--modes-per-start",
+    "way_in": "--way-in",
+    "no_mlsl": "--no-mlsl",
+    "export_c": "--export-c",
+    "export_mjcf": "--export-mjcf",
+}
+
+
+def run_pareto(args, problem, outdir, out) -> int:
+    """``--pareto KIND1,KIND2 [--points N]``: options refused before any solve (exit 2)."""
+    from .results.pareto_report import ParetoFront
+    from .search.engine import progress_printer
+    from .search.pareto_driver import summary_lines
+
+    if args.pareto is None:
+        raise ProblemError("--points", "only with --pareto KIND1,KIND2 (the number of points of a Pareto front)")
+    for key, flag in PARETO_EXCLUDES.items():
+        if getattr(args, key, None) not in (None, False):
+            raise ProblemError("--pareto", f"cannot be combined with {flag}; run them separately")
+    result = api.pareto(
+        problem,
+        args.pareto,
+        20 if args.points is None else args.points,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        outdir=outdir,
+        max_iter=args.max_iter,
+        plots=not args.no_plots,
+        progress=None if args.quiet else progress_printer(),
+        force=args.force,
+    )
+    pf = result.pareto
+    assert isinstance(pf, ParetoFront), "a Pareto result"
+    for line in summary_lines(pf):
+        print(line, file=out)
+    from .results.outputs import read_manifest
+
+    written = [f for f in read_manifest(outdir).get("results", []) if f not in ("result.json", "report.md")]
+    print(f"wrote {outdir / 'result.json'}, {outdir / 'report.md'}" + "".join(f", {f}" for f in written), file=out)
+    out.flush()
+    if pf.incomplete:
+        print(f"pm-optimize: error: Pareto front incomplete: {pf.incomplete}; written to {outdir}", file=sys.stderr)
+        return EXIT_ENVIRONMENT
+    failed = [p.index for p in pf.points if not p.success]
+    if failed or not result.converged:
+        what = (
+            f"point(s) {', '.join(map(str, failed))} of the front did not converge" if failed else "the main re-solve"
+        )
+        print(f"pm-optimize: not converged: {what}; results written to {outdir}", file=sys.stderr)
+        return EXIT_NOT_CONVERGED
+    return EXIT_SOLVED
 
 
 def exit_code(exc: BaseException) -> int:

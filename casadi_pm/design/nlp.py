@@ -37,6 +37,7 @@ from . import pose_block
 from .epigraph import Epigraph
 from .heartbeat import Heartbeat
 from .objectives import objective_entries, pose_entry_labels
+from .pareto import set_bound_limits
 from .pose_block import shared_block
 
 # IPOPT's linear solver: MUMPS with the QAMD ordering (mumps_pivot_order 6); measured on
@@ -108,6 +109,7 @@ class DesignNLP:
         self.t = T
         targets = ca.DM(np.array(self._target_vectors()).T)
         self.lbg, self.ubg = np.tile(block.lbg, K), np.tile(block.ubg, K)
+        set_bound_limits(problem, block, self.lbg, self.ubg)  # a Pareto point's eps (the block is shared)
         self.jac_g = self.hess_lag = None
         self._g_function: Optional[ca.Function] = None  # g(x) alone, built on first use (max_violation)
         if self.assembled:

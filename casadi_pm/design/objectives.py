@@ -12,6 +12,11 @@ import numpy as np
 from ..model.statics import driving_forces, wrench
 from ..spec.schema import OUTPUT_ROWS
 
+# The kinds :func:`objective_entries` computes from the platform Jacobian and the load alone
+# (robust design has variables and rows of its own, design/robust.py): the kinds a Pareto
+# front (design/pareto.py) can trade against each other.
+ENTRY_KINDS = ("precision", "force")
+
 
 def objective_entries(jac, objective, load):
     """Entries e_k of a 6 x m platform Jacobian; the objective value is max_k |e_k|.

@@ -10,6 +10,7 @@ poses.  The block's constraints ``g_k(p, z_k, t, target_k)`` are
     interference of the chosen pairs (see :mod:`.interference`)
     joint cone limits, one row per joint (see :mod:`.joint_cones`)
     leg-body clearance, one row per body pair (see :mod:`.clearance`)
+    -eps <= e2_j(J_k) <= eps                       a Pareto point's bound (see :mod:`.pareto`)
 The NLP (:mod:`.nlp`) maps these Functions over the poses; because t enters linearly
 (only in the epigraph rows), the Lagrangian's Hessian has no t row or column, and its
 p-z_k and z_k-z_k blocks come from one pose at a time: the whole NLP's derivatives are
@@ -33,6 +34,7 @@ from .epigraph import Epigraph
 from .interference import smooth_constraint
 from .joint_cones import cone_rows
 from .objectives import objective_entries
+from .pareto import bound_rows, without_bound_value
 from .robust import RobustRows
 
 BLOCK_IN = ["p", "z", "t", "target"]
@@ -54,7 +56,8 @@ def shared_block(problem, functions) -> PoseBlock:
     for f in (functions.closure, functions.jacobian_parts, functions.platform_pose):
         h.update(f.serialize().encode())
     h.update(pickle.dumps((len(problem.design), problem.objective, problem.load, problem.platform_poses)))
-    h.update(pickle.dumps(problem.constraints))
+    # a Pareto point's epsilon: a bound of its rows (DesignNLP sets it), not part of the block
+    h.update(pickle.dumps(without_bound_value(problem.constraints)))
     key = h.hexdigest()
     if key not in _SHARED:
         if len(_SHARED) >= MAX_SHARED:
@@ -78,7 +81,8 @@ class PoseBlock:
         fn = functions
         th, q, dk = z[:n], z[n : n + na], ca.reshape(z[n + na : n + na + n * na], n, na)
         f_th, f_q, g_th, g_q = fn.jacobian_parts(th, q, p)
-        entries = objective_entries(g_q + ca.mtimes(g_th, dk), problem.objective, problem.load)
+        jac = g_q + ca.mtimes(g_th, dk)
+        entries = objective_entries(jac, problem.objective, problem.load)
         if self.robust:  # its entries are the worst-case bounds; its rows go last (after clearance)
             robust_eq, robust_ineq, entries = self.robust.rows(th, q, p, z[n + na + n * na :])
         point, rot, _, base, plat = fn.platform_pose(th, q, p)
@@ -117,6 +121,14 @@ class PoseBlock:
             parts += [robust_eq, robust_ineq]
             lb += [0.0] * (robust_eq.numel() + robust_ineq.numel())
             ub += [0.0] * robust_eq.numel() + [np.inf] * robust_ineq.numel()
+        # a Pareto point's epsilon constraint, -eps <= e2_j <= eps (design/pareto.py): last
+        bound, bound_lb, bound_ub = bound_rows(problem, jac)
+        start = sum(part.numel() for part in parts)
+        self.bound_rows = slice(start, start + bound.numel())
+        if bound.numel():
+            parts.append(bound)
+            lb += bound_lb
+            ub += bound_ub
         self.g = ca.vertcat(*parts)
         self.ng = self.g.numel()
         self.lbg, self.ubg = np.array(lb), np.array(ub)

@@ -15,7 +15,7 @@ analysed initial configuration (the mean leg length there when the base joints c
 rounded to a power of ten.  Rounding keeps a file in metres and the same file in
 millimetres exactly 1000 apart in L, and leaves a mechanism of unit size (the shipped
 problems: base radius 1) exactly as it was: for them L = 1 and nothing is changed.
-Forces (``objective.kind: force``) are divided by the load's size, the largest of
+Forces (``objective.kind: force``, or a Pareto point's force bound) are divided by the load's size, the largest of
 |force| and |moment| / (the file's L), also a power of ten; moments by that size times L.
 
 Why the whole problem and not only the NLP's rows: the NLP's variables and constraint
@@ -203,6 +203,9 @@ class Scaling:
     force_decades: int
     exponents: Dict[str, int]
     objective_factor: float  # t of the problem = t of the dimensionless NLP x this
+    # a Pareto point's bound (constraints.objective_bound): its entries in the problem's units
+    # = those of the dimensionless NLP x this
+    bound_factor: float = 1.0
 
     @property
     def length(self) -> float:
@@ -289,6 +292,8 @@ class Scaling:
                 replace(j, lower=down(j.lower, ex[j.name]), upper=down(j.upper, ex[j.name])) for j in c.joint_limits
             ),
             leg_clearance=c.leg_clearance and self._clearance(c.leg_clearance),
+            objective_bound=c.objective_bound
+            and replace(c.objective_bound, bound=c.objective_bound.bound / self.bound_factor),
         )
         accuracy = problem.accuracy or Accuracy()  # the default resolution is in the file's units
         tol = problem.tolerances
@@ -381,7 +386,9 @@ def reduction(problem, kin, first_configuration, length=None) -> Optional[Scalin
     k_length = decades(raw)
     L, k_force = 10.0**k_length, 0
     kind = problem.objective.kind
-    if kind == "force":
+    bound = problem.constraints.objective_bound
+    bound_kind = bound.objective.kind if bound is not None else None
+    if "force" in (kind, bound_kind):
         size = max(np.linalg.norm(problem.load.force), np.linalg.norm(problem.load.moment) / L)
         k_force = decades(size) if size > 0 else 0
     if k_length == 0 and k_force == 0:
@@ -399,8 +406,11 @@ def reduction(problem, kin, first_configuration, length=None) -> Optional[Scalin
         )
         return None
     e_q = q_exp.pop() if q_exp else LENGTH
-    objective_factor = L ** (LENGTH - e_q) * 10.0**k_force  # dX/dq and F_i = -w . dX/dq: see the module docstring
-    scaling = Scaling(k_length, k_force, exponents, objective_factor)
+
+    def factor(of_kind):  # dX/dq and F_i = -w . dX/dq: see the module docstring
+        return L ** (LENGTH - e_q) * (10.0**k_force if of_kind == "force" else 1.0)
+
+    scaling = Scaling(k_length, k_force, exponents, factor(kind), factor(bound_kind))
     if kind == "robust":  # t = bound / (largest weight): the weight's unit may not be L's
         objective_factor = L * _robust_weight_scale(scaling.apply(problem)) / _robust_weight_scale(problem)
         scaling = replace(scaling, objective_factor=objective_factor)

@@ -120,11 +120,7 @@ def run_tasks(
     if scheduler is None and workers is not None and int(workers) < 1:
         raise ProblemError("search.workers", f"expected a positive integer, found {workers}")
     notes: List[str] = []
-    if scheduler is None and workers is not None and int(workers) > available_cores():
-        # more single-threaded processes than cores only share the cores (and memory): capped
-        notes.append(f"{int(workers)} workers asked for, {available_cores()} started (the cores of this machine)")
-        say(f"search: {notes[-1]}")
-        workers = available_cores()
+    workers = capped_workers(workers, scheduler, notes, say)
     if scheduler is None and (workers or default_workers()) == 1:
         prog = Progress(len(designs), 1, report)
         plans, tasks, sched = _run_in_process(problem, designs, modes_per_start, max_iter, say, way_in, prog, mlsl)
@@ -141,12 +137,6 @@ def run_tasks(
             skipped=tasks.skipped,
             mlsl=sched.describe() if sched else "",
         )
-    try:
-        from distributed import Client, LocalCluster
-    except ImportError as exc:  # pragma: no cover - a dependency of the package
-        raise SetupError(
-            f"the search needs Dask distributed ({exc}); pip install 'dask[distributed]' or use --workers 1"
-        ) from None
     cluster = client = None
     interrupted = False
     incomplete: Optional[str] = None
@@ -154,28 +144,7 @@ def run_tasks(
     early = EarlyPlans(problem, designs, modes_per_start)  # the first starts planned here meanwhile
     try:
         early.__enter__()
-        if scheduler is not None:
-            try:
-                client = Client(scheduler, timeout="20s")
-            except Exception as exc:  # OSError, TimeoutError, ValueError for a malformed address
-                raise SetupError(f"cannot connect to the Dask scheduler at {scheduler}: {exc}") from None
-            engine = f"Dask scheduler {scheduler}"
-        else:
-            n = int(workers or default_workers())
-            cluster = LocalCluster(
-                n_workers=n,
-                threads_per_worker=1,
-                processes=True,
-                host="127.0.0.1",
-                # no dashboard, and the scheduler's HTTP routes on a free port of 127.0.0.1:
-                # with None it still binds 8787 and warns when another run holds it
-                dashboard_address="127.0.0.1:0",
-                scheduler_kwargs={"dashboard": False},
-                silence_logs=40,
-                preload=["casadi_pm.search.worker_setup"],  # the workers leave a Ctrl-C to this process
-            )
-            client = Client(cluster)
-            engine = f"Dask LocalCluster ({n} single-threaded worker processes)"
+        cluster, client, engine = start_cluster(workers, scheduler)
         n_workers = len(client.scheduler_info().get("workers", {}))
         timing["cluster_start_s"] = round(time.perf_counter() - t0, 3)
         pre = early.stop()
@@ -196,11 +165,7 @@ def run_tasks(
         # only logs errors about connections nobody needs to read
         lost = incomplete is not None or (client is not None and client.status != "running")
         closing = time.perf_counter()
-        with _dask_logs_silenced(interrupted or lost):
-            if client is not None:
-                client.close()
-            if cluster is not None:
-                cluster.close()
+        close_cluster(client, cluster, interrupted or lost)
         timing["close_s"] = round(time.perf_counter() - closing, 3)
     stamped(tasks.ran, epoch0)
     wall = time.perf_counter() - t0
@@ -216,6 +181,64 @@ def run_tasks(
         skipped=tasks.skipped,
         mlsl=sched.describe() if sched else "",
     )
+
+
+def capped_workers(workers, scheduler, notes: List[str], say, what: str = "search"):
+    """``workers``, capped at this machine's cores for a LocalCluster (said in ``notes`` and by ``say``)."""
+    if scheduler is None and workers is not None and int(workers) > available_cores():
+        # more single-threaded processes than cores only share the cores (and memory): capped
+        notes.append(f"{int(workers)} workers asked for, {available_cores()} started (the cores of this machine)")
+        say(f"{what}: {notes[-1]}")
+        return available_cores()
+    return workers
+
+
+def start_cluster(workers, scheduler, what: str = "the search"):
+    """(cluster or None, client, engine description): a client of the Dask scheduler at
+    ``scheduler``, else of a LocalCluster of ``workers`` single-threaded worker processes on
+    127.0.0.1 (default one per core) preloaded with :mod:`.worker_setup`.  Shared by the
+    search and the Pareto front's runs (search/pareto_run.py); :func:`close_cluster` ends it."""
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError as exc:  # pragma: no cover - a dependency of the package
+        raise SetupError(
+            f"{what} needs Dask distributed ({exc}); pip install 'dask[distributed]' or use --workers 1"
+        ) from None
+    if scheduler is not None:
+        try:
+            client = Client(scheduler, timeout="20s")
+        except Exception as exc:  # OSError, TimeoutError, ValueError for a malformed address
+            raise SetupError(f"cannot connect to the Dask scheduler at {scheduler}: {exc}") from None
+        return None, client, f"Dask scheduler {scheduler}"
+    n = int(workers or default_workers())
+    cluster = LocalCluster(
+        n_workers=n,
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",
+        # no dashboard, and the scheduler's HTTP routes on a free port of 127.0.0.1:
+        # with None it still binds 8787 and warns when another run holds it
+        dashboard_address="127.0.0.1:0",
+        scheduler_kwargs={"dashboard": False},
+        silence_logs=40,
+        preload=["casadi_pm.search.worker_setup"],  # the workers leave a Ctrl-C to this process
+    )
+    try:
+        client = Client(cluster)
+    except BaseException:
+        cluster.close()
+        raise
+    return cluster, client, f"Dask LocalCluster ({n} single-threaded worker processes)"
+
+
+def close_cluster(client, cluster, silenced: bool) -> None:
+    """Close ``client`` and ``cluster`` (either may be None); ``silenced``: after an interrupt
+    or a lost scheduler, Dask's shutdown logs only errors about connections nobody needs."""
+    with _dask_logs_silenced(silenced):
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
 
 
 class _NoTraceback(logging.Filter):

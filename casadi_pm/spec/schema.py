@@ -253,12 +253,23 @@ def all_pairs(n_act: int) -> Tuple[Tuple[int, int], ...]:
 
 
 @dataclass(frozen=True)
+class ObjectiveBound:
+    """The epsilon constraint of a Pareto front's point (design/pareto.py): max |e_j| <= bound
+    over every pose, for the entries e_j of ``objective`` (another objective kind than the one
+    minimised).  Not read from a problem file: :func:`casadi_pm.api.pareto` sets it."""
+
+    objective: Objective
+    bound: float
+
+
+@dataclass(frozen=True)
 class Constraints:
     interference: Optional[Interference] = None
     stroke: Optional[Tuple[Tuple[float, float], ...]] = None  # (lo, hi) per actuator
     joint_limits: Tuple[JointLimit, ...] = ()
     joint_cones: Tuple[JointCone, ...] = ()
     leg_clearance: Optional[LegClearance] = None
+    objective_bound: Optional[ObjectiveBound] = None  # a Pareto point's epsilon constraint
 
 
 @dataclass(frozen=True)

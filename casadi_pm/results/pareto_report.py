@@ -1,0 +1,179 @@
+"""A Pareto front's record (``pareto`` in result.json), pareto.md and pareto.png.
+
+The front's points come from :mod:`casadi_pm.search.pareto_run`; what is marked on them
+(dominated, the knee, non-convex stretches) from :mod:`casadi_pm.design.pareto`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import List, Optional
+
+import numpy as np
+
+from ..design import pareto as front
+from .types import Record
+
+NBI_NOTE = (
+    "normal boundary intersection was not done: the points are epsilon-constraint solves only, "
+    "so a non-convex stretch is found but not refined"
+)
+
+
+@dataclass
+class ParetoFront(Record):
+    kinds: List[str]  # [objective 1 (minimised), objective 2 (bounded by eps)]
+    units: List[str]  # what each objective's values are, with its unit where known
+    points_asked: int
+    points: list  # ParetoPoint records, anchor 1 first
+    knee: Optional[int]  # index of the knee point, None when there is none
+    main: str  # which point the run's main result (objective.final, design.final) is, and how it was solved
+    engine: str
+    workers: int
+    wall_s: float
+    method: str = "epsilon constraint: min objective 1 s.t. max |objective-2 entries| <= eps at every pose"
+    non_convex: List[int] = field(default_factory=list)  # indices of points above their neighbours' chord
+    notes: List[str] = field(default_factory=list)
+    incomplete: Optional[str] = field(default=None, metadata={"omit_none": True})
+
+
+def objective_units(problem, kinds) -> List[str]:
+    from ..search.aggregate import objective_label
+
+    return [objective_label(front.with_kind(problem, k)).removeprefix("objective: ") for k in kinds]
+
+
+def values_of(points, kinds) -> np.ndarray:
+    """(n, 2) objectives of the points, NaN where a point has none."""
+    out = np.full((len(points), 2), np.nan)
+    for i, p in enumerate(points):
+        if p.objectives and p.success:
+            out[i] = [p.objectives[kinds[0]], p.objectives[kinds[1]]]
+    return out
+
+
+def mark(points, kinds) -> tuple:
+    """Set each point's ``dominated``, ``knee`` and ``non_convex``; (knee index or None, non-convex indices)."""
+    v = values_of(points, kinds)
+    usable = np.all(np.isfinite(v), axis=1)
+    for p, d in zip(points, front.dominated(v)):
+        p.dominated = bool(d)
+    k = front.knee(v, usable) if len(points) >= 3 else -1
+    bumps = front.non_convex(v, usable & ~np.array([p.dominated for p in points]))
+    for i in bumps:
+        points[i].non_convex = True
+    if k >= 0:
+        points[k].knee = True
+    return (k if k >= 0 else None), bumps
+
+
+def render_markdown(pf: ParetoFront, problem) -> str:
+    k1, k2 = pf.kinds
+    u1, u2 = pf.units
+    names = list(problem.design_names)
+    lines = [
+        f"# Pareto front: {problem.name}",
+        "",
+        f"- objective 1 (minimised): **{k1}**, {u1}",
+        f"- objective 2 (bounded): **{k2}**, {u2}",
+        f"- method: {pf.method}; eps evenly between the anchors' objective 2; each point warm-started "
+        "from its neighbour along the front (column *from*)",
+        f"- {len(pf.points)} points ({pf.points_asked} asked), engine {pf.engine}, {pf.workers} worker(s), "
+        f"{pf.wall_s:.1f} s",
+        f"- main result (result.json objective.final, design.final, report.md): {pf.main}",
+        "- both objectives recomputed in NumPy at every pose of each point's final design; *feasible*: the "
+        "report's independent re-checks (strokes, joint limits, interference rule, cones, clearance)",
+    ]
+    if pf.incomplete:
+        lines.append(f"- **incomplete**: {pf.incomplete}")
+    lines += [f"- {n}" for n in pf.notes]
+    failed = [p for p in pf.points if not p.success]
+    if failed:
+        lines.append(
+            f"- **{len(failed)} point(s) failed** (kept in the table): " + ", ".join(str(p.index) for p in failed)
+        )
+    dom = [p.index for p in pf.points if p.dominated]
+    lines.append(
+        "- dominated (another point at least as good in both, better in one): "
+        + (", ".join(map(str, dom)) if dom else "none")
+    )
+    if pf.non_convex:
+        lines.append(
+            "- **non-convex**: point(s) "
+            + ", ".join(map(str, pf.non_convex))
+            + " lie above the chord of their neighbours (normalised objectives): the front is not convex "
+            "there (it bulges away from the ideal point, so a weighted sum of the objectives would miss these "
+            "points; the epsilon constraint reaches them), or a point is a local optimum worse than its neighbours"
+        )
+    else:
+        lines.append("- convex: no point lies above the chord of its neighbours (normalised objectives)")
+    lines += [f"- {NBI_NOTE}", ""]
+    head = ["point", "role", "eps", k1, k2, "status", "iter", "KKT", "viol", "from", "feasible", "marks"] + names
+    lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for p in pf.points:
+        o = p.objectives or {}
+        marks = [m for m, on in (("knee", p.knee), ("dominated", p.dominated), ("non-convex", p.non_convex)) if on]
+        if p.eps is not None and p.bound_met is False:
+            marks.append("bound exceeded")
+        row = [
+            str(p.index),
+            p.role,
+            "-" if p.eps is None else f"{p.eps:.6g}",
+            _num(o.get(k1)),
+            _num(o.get(k2)),
+            p.status or "failed",
+            "-" if p.iterations is None else str(p.iterations),
+            _num(p.kkt_stationarity, ".1e"),
+            _num(p.max_violation, ".1e"),
+            p.warm_start,
+            "-" if p.violations is None else ("yes" if not p.violations else f"no ({len(p.violations)})"),
+            ", ".join(marks),
+        ] + [_num((p.design or {}).get(n), ".6g") for n in names]
+        lines.append("| " + " | ".join(row) + " |")
+    for p in pf.points:
+        if p.error:
+            lines.append(f"\npoint {p.index}: {p.error}")
+        for v in (p.violations or [])[:5]:
+            lines.append(f"\npoint {p.index} violates: {v}")
+    return "\n".join(lines) + "\n"
+
+
+def _num(v, fmt=".7g") -> str:
+    return "-" if v is None or not np.isfinite(v) else format(v, fmt)
+
+
+def plot_pareto(path, pf: ParetoFront, title: str) -> None:
+    """The front: objective 2 against objective 1, the knee marked, dominated points faded,
+    failed points named in the legend."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(7, 5))
+    FigureCanvasAgg(fig)
+    ax = fig.subplots()
+    v = values_of(pf.points, pf.kinds)
+    ok = np.all(np.isfinite(v), axis=1)
+    dom = np.array([p.dominated for p in pf.points], bool)
+    keep = ok & ~dom
+    if keep.any():
+        ax.plot(v[keep, 0], v[keep, 1], "o-", color="C0", ms=5, label="front (epsilon constraint)")
+    if (ok & dom).any():
+        ax.plot(v[ok & dom, 0], v[ok & dom, 1], "o", color="C0", alpha=0.25, ms=5, label="dominated")
+    for i in (0, len(pf.points) - 1):
+        if ok[i]:
+            ax.plot(v[i, 0], v[i, 1], "s", color="C2", ms=8, mfc="none")
+    if pf.knee is not None and ok[pf.knee]:
+        ax.plot(v[pf.knee, 0], v[pf.knee, 1], "*", color="C3", ms=16, label=f"knee (point {pf.knee})")
+    nc = [i for i in pf.non_convex if ok[i]]
+    if nc:
+        ax.plot(v[nc, 0], v[nc, 1], "x", color="C1", ms=10, label="non-convex")
+    failed = [p.index for p in pf.points if not p.success]
+    if failed:
+        ax.plot([], [], " ", label=f"failed: points {', '.join(map(str, failed))}")
+    ax.set_xlabel(f"objective 1: {pf.units[0]}")
+    ax.set_ylabel(f"objective 2: {pf.units[1]}")
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, lw=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)

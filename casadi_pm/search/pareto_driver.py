@@ -1,0 +1,129 @@
+"""A Pareto front end to end: its options checked, the points run (:mod:`.pareto_run`),
+dominated points, the knee and non-convex stretches marked (:mod:`..results.pareto_report`),
+and the run's main Result: the knee's point re-solved in this process from the knee's own
+design and configurations (an epsilon-constraint solve started at its optimum: a few
+iterations), built like any optimisation's Result from the file's initial design's analysis,
+so result.json's objective.final and design.final are the knee's.  Without a knee (2
+points, or every interior point on the anchors' line) it is anchor 1 (objective 1 alone);
+with two equal kinds the front is that one point.  Writing is the API's business
+(:func:`casadi_pm.api.pareto`, :func:`write_pareto_files`)."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..design import pareto as front
+from ..errors import ProblemError
+from ..results import build
+from ..results.pareto_report import ParetoFront, mark, objective_units, plot_pareto, render_markdown
+from .pareto_run import ANCHOR_1, ANCHOR_2, INTERIOR, Job, point_problem, run_front, solve_point
+from .tasks import analyzer_for
+
+
+def check_pareto(problem, kinds, points) -> tuple:
+    """(kinds, points) checked against ``problem`` before any solve (ProblemError, key path named)."""
+    kinds = front.check_kinds(kinds)
+    points = front.check_points(points)
+    if not problem.design:
+        raise ProblemError("design", "no design variables: a Pareto front needs at least one under design")
+    if problem.workspace_box is not None:
+        raise ProblemError(
+            "workspace.box",
+            "a Pareto front is solved on a grid or list of poses; the box's exchange does not carry the "
+            "epsilon constraint: use a grid workspace",
+        )
+    if "force" in kinds and not (np.any(problem.load.force) or np.any(problem.load.moment)):
+        raise ProblemError("load", "the force objective needs a load (load: {force: [...], moment: [...]}), found none")
+    return kinds, points
+
+
+def run_pareto(problem, kinds, points, workers=None, scheduler=None, max_iter=None, progress=None):
+    """The Result of the front's main point with ``result.pareto`` set (module docstring)."""
+    t0 = time.perf_counter()
+    run = run_front(problem, kinds, points, workers, scheduler, max_iter, progress)
+    knee, bumps = mark(run.points, kinds)
+    notes = list(run.notes)
+    if kinds[0] == kinds[1]:
+        notes.append(f"both objectives are {kinds[0]}: the front is one point, its optimum")
+    chosen = knee if knee is not None else (0 if run.points and run.points[0].success else None)
+    if chosen is None:
+        main = "none: anchor 1 failed; the result is the analysis of the initial design"
+    elif knee is not None:
+        main = f"the knee, point {knee}, re-solved in this process from its own design (iterations in solver)"
+    else:
+        why = "two equal kinds" if kinds[0] == kinds[1] else "no knee (no interior point off the anchors' line)"
+        main = f"anchor 1, point 0 ({why}), re-solved in this process from its own design"
+    pf = ParetoFront(
+        kinds=list(kinds),
+        units=objective_units(problem, kinds),
+        points_asked=points,
+        points=run.points,
+        knee=knee,
+        main=main,
+        engine=run.engine,
+        workers=run.workers,
+        wall_s=run.wall_s,
+        non_convex=bumps,
+        notes=notes,
+        incomplete=run.incomplete,
+    )
+    result = _main_result(problem, kinds, run, chosen, t0)
+    result.pareto = pf
+    return result
+
+
+def _main_result(problem, kinds, run, chosen, t0):
+    base = front.with_kind(problem, kinds[0])
+    analyzer = analyzer_for(base)
+    p0 = np.asarray(problem.design_initial, float)
+    initial = analyzer.analyze_design(p0)
+    if chosen is None:
+        return build.analysis_result(base, analyzer, initial, p0)
+    point = run.points[chosen]
+    role = point.role if point.role in (ANCHOR_1, ANCHOR_2) else INTERIOR
+    job = Job(point.index, role, point.eps)
+    rec, _, outcome = solve_point(
+        problem, kinds, job, list(point.design.values()), run.tracked[chosen], keep=True, max_iter=None
+    )
+    if outcome is None:  # the re-solve raised: the analysis of the initial design, and why
+        result = build.analysis_result(base, analyzer, initial, p0)
+        run.notes.append(f"the main point's re-solve failed: {rec.error}")
+        return result
+    return build.optimization_result(
+        point_problem(problem, kinds, job), analyzer, initial, outcome, time.perf_counter() - t0
+    )
+
+
+def summary_lines(pf: ParetoFront) -> list:
+    k1, k2 = pf.kinds
+    ok = sum(p.success for p in pf.points)
+    lines = [
+        f"pareto front {k1} / {k2}: {len(pf.points)} points ({ok} converged), {pf.engine}, {pf.wall_s:.1f} s",
+        f"main result: {pf.main}",
+    ]
+    for p in pf.points:
+        o = p.objectives or {}
+        marks = [m for m, on in (("knee", p.knee), ("dominated", p.dominated), ("non-convex", p.non_convex)) if on]
+        vals = f"{k1} {o[k1]:.6g}, {k2} {o[k2]:.6g}" if o else (p.error or "no values")
+        lines.append(
+            f"  point {p.index} ({p.role}): {p.status or 'failed'}, {vals}"
+            + (f" [{', '.join(marks)}]" if marks else "")
+        )
+    lines += pf.notes
+    return lines
+
+
+def write_pareto_files(result, problem, outdir: Path, pool) -> list:
+    """pareto.md and (with a figure ``pool``) pareto.png into ``outdir`` (the staging folder of
+    the run's output set); the names of the figures."""
+    from ..atomic import write_atomic
+
+    pf = result.pareto
+    write_atomic(outdir / "pareto.md", render_markdown(pf, problem))
+    if pool is None:
+        return []
+    pool.draw(plot_pareto, outdir / "pareto.png", pf, f"{problem.name}: Pareto front {pf.kinds[0]} / {pf.kinds[1]}")
+    return ["pareto.png"]

@@ -1,0 +1,327 @@
+"""The runs of a two-objective Pareto front (epsilon constraint, :mod:`casadi_pm.design.pareto`):
+the two anchors, then the interior points in chunks, each chunk warm-started point after
+point along the front; in this process, or on Dask through the search's engine
+(:func:`.engine.start_cluster`, the same LocalCluster or ``--scheduler`` cluster, its watch
+of a stalled or lost scheduler).
+
+Points are numbered along the front from anchor 1 (objective 1 alone: its least value, the
+largest objective 2, eps_max) to anchor 2 (objective 2 alone, eps_min); point k (1 <= k <=
+n - 2) minimises objective 1 subject to max |objective-2 entries| <= eps_k, the eps_k evenly
+from eps_max down to eps_min.  Locally the interior points run from anchor 1 down, each
+from the previous converged point's design and configurations; on W > 1 workers they are
+cut into W contiguous chunks, those in the upper half of the front started from anchor 1
+and run downward, the others from anchor 2 and run upward (so a chunk's first point is
+warm-started from the anchor on its side).  A point that fails is recorded with its status
+and error and the next one starts from the last converged point: nothing is dropped.
+
+Every task is a plain function of picklable arguments carrying the parsed problem; each
+worker builds (or loads from the compile cache) one Analyzer per problem
+(:func:`.tasks.analyzer_for`).
+"""
+
+from __future__ import annotations
+
+import time
+import traceback
+from dataclasses import dataclass, field
+from typing import Callable, Dict, List, Optional
+
+import numpy as np
+
+from ..design import pareto as front
+from ..results.types import Record
+from .tasks import OK_STATUSES, _where, analyzer_for
+
+ANCHOR_1, ANCHOR_2, INTERIOR = "anchor 1", "anchor 2", "eps"
+
+
+@dataclass
+class ParetoPoint(Record):
+    """One point of the front: what was solved, how it went, and both objectives recomputed
+    in NumPy at every pose of the final design."""
+
+    index: int  # 0: anchor 1 ... n - 1: anchor 2
+    role: str  # "anchor 1" | "anchor 2" | "eps"
+    eps: Optional[float]  # the bound on objective 2 (None for the anchors)
+    warm_start: str  # where it started: "initial design" or "point k"
+    status: Optional[str] = None
+    success: bool = False  # IPOPT succeeded and the final design was re-analysed at every pose
+    iterations: Optional[int] = None
+    kkt_stationarity: Optional[float] = None  # of the NLP solved (dimensionless when scaled)
+    max_violation: Optional[float] = None  # largest constraint violation of the NLP's last iterate
+    design: Optional[Dict[str, float]] = None
+    objectives: Optional[Dict[str, float]] = None  # kind -> max over every pose (NaN-free, or None)
+    # the independent re-checks of results/build.py at the final design (strokes, joint limits,
+    # the interference rule, cones, clearance): their messages, empty when feasible
+    violations: Optional[List[str]] = None
+    bound_met: Optional[bool] = None  # objective 2 <= eps (1e-6 relative) for an interior point
+    dominated: bool = False
+    knee: bool = False
+    non_convex: bool = False  # above the chord of its neighbours (normalised objectives)
+    wall_s: float = 0.0
+    worker: Optional[str] = None
+    error: Optional[str] = None
+
+
+@dataclass
+class Job:
+    index: int
+    role: str
+    eps: Optional[float]
+
+
+@dataclass
+class PointRun:
+    """A finished point and the start of the next point of its chain: the last converged
+    point's design and configurations (``origin`` names it)."""
+
+    point: ParetoPoint
+    tracked: Optional[list]  # its final configurations (None when it failed)
+    next_design: Optional[list]
+    next_tracked: Optional[list]
+    origin: str
+
+
+def _tracked(problem, poses):
+    confs = [pa.configuration for pa in poses]
+    if problem.platform_poses:
+        return [(np.asarray(c.theta, float), np.asarray(c.q, float)) for c in confs]
+    return [np.asarray(c.theta, float) for c in confs]
+
+
+def _clipped(problem, design) -> dict:
+    return {d.name: min(max(float(v), d.lower), d.upper) for d, v in zip(problem.design, design)}
+
+
+def point_problem(problem, kinds, job: Job, design=None):
+    """The problem a job solves: objective 1 (anchor 2: objective 2) minimised, an interior
+    point's bound on objective 2, from ``design`` (None: the file's initial design)."""
+    kind = kinds[1] if job.role == ANCHOR_2 else kinds[0]
+    out = front.with_kind(problem, kind)
+    if design is not None:
+        out = out.with_design(_clipped(problem, design))
+    return out if job.eps is None else front.bounded(out, kinds[1], job.eps)
+
+
+def solve_point(problem, kinds, job: Job, start_design=None, start_tracked=None, max_iter=None, keep=False):
+    """One point: (its record, its final configurations or None, the outcome if ``keep``)."""
+    from ..design.optimize import optimize_design
+
+    t0 = time.perf_counter()
+    rec = ParetoPoint(job.index, job.role, job.eps, "initial design" if start_design is None else "", worker=_where())
+    outcome = None
+    try:
+        base = front.with_kind(problem, kinds[0])
+        analyzer = analyzer_for(base)  # one per worker and problem, whatever the point
+        prob = point_problem(problem, kinds, job, start_design)
+        p = np.asarray(prob.design_initial, float)
+        poses = (
+            analyzer.analyze_design(p) if start_tracked is None else analyzer.analyze_design(p, tracked=start_tracked)
+        )
+        outcome = optimize_design(prob, analyzer, poses, quiet=True, max_iter=max_iter)
+        sol = outcome.solution
+        rec.status, rec.iterations = sol.status, int(sol.iterations)
+        rec.kkt_stationarity, rec.max_violation = float(sol.kkt_stationarity), float(sol.max_violation)
+        rec.design = {n: float(v) for n, v in zip(problem.design_names, outcome.design)}
+        tracked = None
+        if outcome.final_poses is not None:
+            values = front.front_values(prob, analyzer.kin, outcome.final_poses, outcome.design, kinds)
+            rec.objectives = dict(zip(kinds, values))
+            rec.violations = [v.message for v in design_violations(prob, analyzer.kin, outcome.final_poses, sol.design)]
+            tracked = _tracked(prob, outcome.final_poses)
+            if job.eps is not None:
+                rec.bound_met = bool(values[1] <= job.eps * (1 + 1e-6) + 1e-12)
+        else:
+            rec.error = f"the final design could not be analysed: {outcome.final_error}"
+        rec.success = bool(sol.success and sol.status in OK_STATUSES and outcome.final_poses is not None)
+    except Exception as exc:  # recorded, never raised: the front goes on
+        rec.error = f"{type(exc).__name__}: {exc}"[:500]
+        if not isinstance(exc, (ValueError, RuntimeError, ArithmeticError)) and getattr(exc, "exit_code", None) is None:
+            rec.error += " | " + traceback.format_exc(limit=3)[-300:]
+        tracked = None
+    rec.wall_s = time.perf_counter() - t0
+    return rec, tracked, (outcome if keep else None)
+
+
+def design_violations(problem, kin, poses, design) -> list:
+    """The constraints ``design`` violates at the analysed ``poses``, by the report's own
+    independent checks (:func:`casadi_pm.results.build.design_violations`)."""
+    from ..results import build
+
+    p = np.asarray(design, float)
+    cons = build.constraint_records(problem, kin, [("initial", poses, p)])
+    records = [build.pose_design(problem, kin, pa, p) for pa in poses]
+    cones = cons.joint_cones.initial if cons.joint_cones is not None else None
+    clear = cons.leg_clearance.initial if cons.leg_clearance is not None else None
+    return build.design_violations(problem, records, cons.interference.initial, cones, clear)
+
+
+def chained(problem, kinds, job: Job, previous: Optional[PointRun] = None, max_iter=None) -> PointRun:
+    """``job`` warm-started from ``previous``'s chain (the last converged point before it; None:
+    the file's initial design).  On Dask ``previous`` is the future of the point before, so a
+    chunk of the front is a chain of tasks, one progress line each."""
+    design = previous.next_design if previous is not None else None
+    start = previous.next_tracked if previous is not None else None
+    origin = previous.origin if previous is not None else "initial design"
+    rec, final, _ = solve_point(problem, kinds, job, design, start, max_iter)
+    rec.warm_start = origin
+    if rec.success and final is not None:
+        return PointRun(rec, final, list(rec.design.values()), final, f"point {job.index}")
+    return PointRun(rec, final, design, start, origin)
+
+
+@dataclass
+class FrontRun:
+    points: List[ParetoPoint]
+    tracked: List[Optional[list]]
+    engine: str
+    workers: int
+    wall_s: float
+    notes: List[str] = field(default_factory=list)
+    incomplete: Optional[str] = None
+
+
+def interior_jobs(eps: List[float]) -> List[Job]:
+    return [Job(k + 1, INTERIOR, e) for k, e in enumerate(eps)]
+
+
+def chunks(jobs: List[Job], n: int, n_points: int) -> List[tuple]:
+    """(jobs in run order, which anchor starts it: 0 or n_points - 1) for ``n`` contiguous chunks."""
+    parts = [list(c) for c in np.array_split(np.arange(len(jobs)), max(1, min(n, len(jobs)))) if len(c)]
+    out = []
+    for part in parts:
+        chunk = [jobs[i] for i in part]
+        middle = np.mean([j.index for j in chunk])
+        if middle <= (n_points - 1) / 2:
+            out.append((chunk, 0))
+        else:
+            out.append((chunk[::-1], n_points - 1))
+    return out
+
+
+def run_front(
+    problem, kinds, n_points, workers=None, scheduler=None, max_iter=None, say: Optional[Callable] = None
+) -> FrontRun:
+    """Every point of the front (module docstring); ``say`` gets a line per finished point."""
+    from .engine import capped_workers
+
+    say = say or (lambda line: None)
+    t0 = time.perf_counter()
+    notes: List[str] = []
+    workers = capped_workers(workers, scheduler, notes, say, "pareto")
+    dask = scheduler is not None or (workers is not None and int(workers) > 1)
+    if not dask:
+        return _run_local(problem, kinds, n_points, max_iter, say, t0, notes)
+    return _run_dask(problem, kinds, n_points, workers, scheduler, max_iter, say, t0, notes)
+
+
+def _line(rec: ParetoPoint, kinds, n_points, t0) -> str:
+    what = rec.role if rec.eps is None else f"eps {rec.eps:.6g}"
+    if rec.objectives:
+        vals = ", ".join(f"{k} {rec.objectives[k]:.6g}" for k in kinds)
+    else:
+        vals = rec.error or "no values"
+    return (
+        f"pareto: point {rec.index + 1} of {n_points} ({what}): {rec.status or 'failed'}, {rec.iterations} "
+        f"iterations, {vals}; {time.perf_counter() - t0:.1f} s elapsed"
+    )
+
+
+def _run_local(problem, kinds, n_points, max_iter, say, t0, notes) -> FrontRun:
+    n_points = 1 if kinds[0] == kinds[1] else n_points
+    runs: Dict[int, PointRun] = {}
+    for job in _end_jobs(n_points):
+        runs[job.index] = chained(problem, kinds, job, None, max_iter)
+        say(_line(runs[job.index].point, kinds, n_points, t0))
+    if n_points > 2:
+        eps = _interior(runs, kinds, n_points, notes)
+        previous = runs[0]
+        for job in interior_jobs(eps):
+            previous = runs[job.index] = chained(problem, kinds, job, previous, max_iter)
+            say(_line(previous.point, kinds, n_points, t0))
+    return _front(runs, "in-process (no Dask)", 1, t0, notes, None)
+
+
+def _end_jobs(n_points) -> List[Job]:
+    return [Job(0, ANCHOR_1, None)] + ([Job(n_points - 1, ANCHOR_2, None)] if n_points > 1 else [])
+
+
+def _interior(runs, kinds, n_points, notes) -> List[float]:
+    """The interior points' eps from the anchors' objective 2; none when an anchor failed."""
+    a1, a2 = runs[0].point, runs[n_points - 1].point
+    if not (a1.success and a2.success and a1.objectives and a2.objectives):
+        notes.append("an anchor failed: the interior points were not solved (no range for eps)")
+        return []
+    high, low = a1.objectives[kinds[1]], a2.objectives[kinds[1]]
+    return front.epsilons(min(low, high), max(low, high), n_points)
+
+
+def _front(runs, engine, workers, t0, notes, incomplete) -> FrontRun:
+    order = sorted(runs)
+    return FrontRun(
+        [runs[k].point for k in order],
+        [runs[k].tracked for k in order],
+        engine,
+        workers,
+        time.perf_counter() - t0,
+        notes,
+        incomplete,
+    )
+
+
+def _run_dask(problem, kinds, n_points, workers, scheduler, max_iter, say, t0, notes) -> FrontRun:
+    from .engine import _dask_tracebacks_dropped, _result, _Watch, close_cluster, start_cluster
+
+    n_points = 1 if kinds[0] == kinds[1] else n_points
+    runs: Dict[int, PointRun] = {}
+    cluster = client = None
+    incomplete = None
+    interrupted = False
+    engine, n_workers = "Dask", 0
+    try:
+        cluster, client, engine = start_cluster(workers, scheduler, "the Pareto front")
+        n_workers = max(1, len(client.scheduler_info().get("workers", {})))
+        watch = _Watch(client, say)
+
+        def submit(job, previous):
+            return client.submit(chained, problem, kinds, job, previous, max_iter, pure=False, retries=3)
+
+        with _dask_tracebacks_dropped():
+            futs = [submit(job, None) for job in _end_jobs(n_points)]
+            incomplete = _collect(futs, runs, kinds, n_points, t0, say, watch, _result)
+            eps = _interior(runs, kinds, n_points, notes) if incomplete is None and n_points > 2 else []
+            futs = []
+            for chunk, anchor in chunks(interior_jobs(eps), n_workers, n_points):
+                previous = runs[anchor]
+                for job in chunk:  # a chain of tasks: each point's argument is the future of the one before
+                    previous = submit(job, previous)
+                    futs.append(previous)
+            if futs:
+                incomplete = _collect(futs, runs, kinds, n_points, t0, say, watch, _result)
+    except KeyboardInterrupt:
+        interrupted = True
+        raise
+    finally:
+        lost = incomplete is not None or (client is not None and client.status != "running")
+        close_cluster(client, cluster, interrupted or lost)
+    return _front(runs, engine, n_workers, t0, notes, incomplete)
+
+
+def _collect(futs, runs, kinds, n_points, t0, say, watch, result_of) -> Optional[str]:
+    """Wait for the point tasks ``futs`` (in completion order, a line each) into ``runs``;
+    None, or why the engine stopped (a lost scheduler, a task Dask gave up on)."""
+    from distributed import as_completed
+
+    from .engine import _Stopped
+
+    for fut in as_completed(futs):
+        try:
+            value = result_of(fut, watch, len(futs))
+        except Exception as exc:
+            return f"Dask gave up on a point of the front: {type(exc).__name__}: {str(exc)[:300]}"
+        if isinstance(value, _Stopped):
+            return value.reason
+        watch.progressed()
+        runs[value.point.index] = value
+        say(_line(value.point, kinds, n_points, t0))
+    return None
