@@ -202,10 +202,11 @@ def chunks(jobs: List[Job], n: int, n_points: int) -> List[tuple]:
 def run_front(
     problem, kinds, n_points, workers=None, scheduler=None, max_iter=None, say: Optional[Callable] = None
 ) -> FrontRun:
-    """Every point of the front (module docstring); ``say`` gets a line per finished point."""
+    """Every point of the front (module docstring); ``say`` gets a line per finished point
+    (None: at most one a minute on stderr)."""
     from .engine import capped_workers
 
-    say = say or (lambda line: None)
+    say = say or _throttled()
     t0 = time.perf_counter()
     notes: List[str] = []
     workers = capped_workers(workers, scheduler, notes, say, "pareto")
@@ -213,6 +214,24 @@ def run_front(
     if not dask:
         return _run_local(problem, kinds, n_points, max_iter, say, t0, notes)
     return _run_dask(problem, kinds, n_points, workers, scheduler, max_iter, say, t0, notes)
+
+
+def _throttled() -> Callable[[str], None]:
+    """Without ``say`` (``--quiet``): a point's line on stderr at most once per progress interval
+    (60 s, CASADI_PM_PROGRESS_INTERVAL), as the search's task lines."""
+    from ..notices import notice
+    from ..progress import interval_s
+
+    last = [time.monotonic()]
+
+    def say(line: str) -> None:
+        now = time.monotonic()
+        period = interval_s()
+        if period > 0 and now - last[0] >= period:
+            last[0] = now
+            notice(line)
+
+    return say
 
 
 def _line(rec: ParetoPoint, kinds, n_points, t0) -> str:
