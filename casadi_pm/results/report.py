@@ -151,6 +151,12 @@ def warnings(result: Result) -> list:
             f"- The 'initial' design in this report is {what} ({search.final}), "
             "not the file's design; search.md lists every start and the optima they reached."
         )
+    elif getattr(result, "pareto", None) is not None:  # the main point of a Pareto front
+        pf = result.pareto
+        out.append(
+            f"- This is one point of a Pareto front {pf.kinds[0]} / {pf.kinds[1]}: {pf.main}; its objective is "
+            f"{pf.kinds[0]} under the bound on {pf.kinds[1]} (pareto.md lists every point)."
+        )
     elif d.worse_than_start:
         line = f"- **The result is worse than the start**: objective {o.initial:.6g} -> {_num(o.final)}."
         if d.initial_violations:  # an infeasible start is no fair comparison: the constraints cost precision

@@ -328,19 +328,31 @@ def _run_dask(problem, kinds, n_points, workers, scheduler, max_iter, say, t0, n
 
 def _collect(futs, runs, kinds, n_points, t0, say, watch, result_of) -> Optional[str]:
     """Wait for the point tasks ``futs`` (in completion order, a line each) into ``runs``;
-    None, or why the engine stopped (a lost scheduler, a task Dask gave up on)."""
+    None, or why the engine stopped (a lost scheduler, a task Dask gave up on).  Polled as the
+    search's engine does, so a stalled or lost scheduler is reported by its watch, not waited on."""
     from distributed import as_completed
 
-    from .engine import _Stopped
+    from .engine import POLL_S, _Stopped
 
-    for fut in as_completed(futs):
-        try:
-            value = result_of(fut, watch, len(futs))
-        except Exception as exc:
-            return f"Dask gave up on a point of the front: {type(exc).__name__}: {str(exc)[:300]}"
-        if isinstance(value, _Stopped):
-            return value.reason
-        watch.progressed()
-        runs[value.point.index] = value
-        say(_line(value.point, kinds, n_points, t0))
+    pending, left = as_completed(futs), len(futs)
+    while left:
+        batch = pending.next_batch(block=False)
+        if not batch:
+            reason = watch.idle(left)
+            if reason is not None:
+                return reason
+            time.sleep(POLL_S)
+            continue
+        for fut in batch:
+            left -= 1
+            try:
+                value = result_of(fut, watch, left + 1)
+            except Exception as exc:  # Dask gave up on it (its workers kept dying) or lost it
+                return f"Dask gave up on a point of the front: {type(exc).__name__}: {str(exc)[:300]}"
+            if isinstance(value, _Stopped):
+                return value.reason
+            watch.progressed()
+            runs[value.point.index] = value
+            say(_line(value.point, kinds, n_points, t0))
+            fut.release()
     return None
