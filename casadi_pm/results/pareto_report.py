@@ -37,12 +37,6 @@ class ParetoFront(Record):
     incomplete: Optional[str] = field(default=None, metadata={"omit_none": True})
 
 
-def objective_units(problem, kinds) -> List[str]:
-    from ..search.aggregate import objective_label
-
-    return [objective_label(front.with_kind(problem, k)).removeprefix("objective: ") for k in kinds]
-
-
 def values_of(points, kinds) -> np.ndarray:
     """(n, 2) objectives of the points, NaN where a point has none."""
     out = np.full((len(points), 2), np.nan)

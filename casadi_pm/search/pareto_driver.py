@@ -18,7 +18,7 @@ import numpy as np
 from ..design import pareto as front
 from ..errors import ProblemError
 from ..results import build
-from ..results.pareto_report import ParetoFront, mark, objective_units, plot_pareto, render_markdown
+from ..results.pareto_report import ParetoFront, mark, plot_pareto, render_markdown
 from .pareto_run import ANCHOR_1, ANCHOR_2, INTERIOR, Job, point_problem, run_front, solve_point
 from .tasks import analyzer_for
 
@@ -38,6 +38,13 @@ def check_pareto(problem, kinds, points) -> tuple:
     if "force" in kinds and not (np.any(problem.load.force) or np.any(problem.load.moment)):
         raise ProblemError("load", "the force objective needs a load (load: {force: [...], moment: [...]}), found none")
     return kinds, points
+
+
+def objective_units(problem, kinds) -> list:
+    """What each kind's values are, with its unit where the file's units give it (search.png's label)."""
+    from .aggregate import objective_label
+
+    return [objective_label(front.with_kind(problem, k)).removeprefix("objective: ") for k in kinds]
 
 
 def run_pareto(problem, kinds, points, workers=None, scheduler=None, max_iter=None, progress=None):

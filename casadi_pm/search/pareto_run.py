@@ -29,6 +29,7 @@ from typing import Callable, Dict, List, Optional
 import numpy as np
 
 from ..design import pareto as front
+from ..errors import PMError
 from ..results.types import Record
 from .tasks import OK_STATUSES, _where, analyzer_for
 
@@ -120,6 +121,8 @@ def solve_point(problem, kinds, job: Job, start_design=None, start_tracked=None,
         )
         outcome = optimize_design(prob, analyzer, poses, quiet=True, max_iter=max_iter)
         sol = outcome.solution
+        if sol.status == "User_Requested_Stop" and sol.stop_reason is None:  # Ctrl-C inside IPOPT: stop the front
+            raise KeyboardInterrupt(f"during the IPOPT solve of point {job.index}")
         rec.status, rec.iterations = sol.status, int(sol.iterations)
         rec.kkt_stationarity, rec.max_violation = float(sol.kkt_stationarity), float(sol.max_violation)
         rec.design = {n: float(v) for n, v in zip(problem.design_names, outcome.design)}
@@ -136,7 +139,7 @@ def solve_point(problem, kinds, job: Job, start_design=None, start_tracked=None,
         rec.success = bool(sol.success and sol.status in OK_STATUSES and outcome.final_poses is not None)
     except Exception as exc:  # recorded, never raised: the front goes on
         rec.error = f"{type(exc).__name__}: {exc}"[:500]
-        if not isinstance(exc, (ValueError, RuntimeError, ArithmeticError)) and getattr(exc, "exit_code", None) is None:
+        if not isinstance(exc, PMError):  # not one of the project's named errors: where it came from
             rec.error += " | " + traceback.format_exc(limit=3)[-300:]
         tracked = None
     rec.wall_s = time.perf_counter() - t0

@@ -187,3 +187,15 @@ def test_a_load_100_times_larger_scales_the_force_bound(problem):
         assert b.objectives["force"] == pytest.approx(100 * a.objectives["force"], rel=1e-6)
         assert b.objectives["precision"] == pytest.approx(a.objectives["precision"], rel=1e-6)
         assert b.bound_met is not False
+
+
+def test_the_exchange_solve_carries_the_bound(problem):
+    """solver.exchange: always (design/exchange.py) solves each point on a subset of the poses and
+    adds the poses beyond eps like violated ones: the same front as the whole NLP."""
+    exchanged = dataclasses.replace(problem, solver=dataclasses.replace(problem.solver, exchange="always"))
+    whole, sub = run_front(problem, KINDS, 3), run_front(exchanged, KINDS, 3)
+    for a, b in zip(whole.points, sub.points):
+        assert b.success and b.violations == []
+        for kind in KINDS:
+            assert b.objectives[kind] == pytest.approx(a.objectives[kind], rel=1e-6)
+    assert sub.points[1].bound_met
