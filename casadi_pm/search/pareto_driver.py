@@ -55,6 +55,12 @@ def run_pareto(problem, kinds, points, workers=None, scheduler=None, max_iter=No
     notes = list(run.notes)
     if kinds[0] == kinds[1]:
         notes.append(f"both objectives are {kinds[0]}: the front is one point, its optimum")
+    if knee is not None and _beyond_line(run.points, kinds, knee):
+        notes.append(
+            f"the knee (point {knee}) lies on the far side of the anchors' line from the ideal point (the front is "
+            "concave there): it is where the front bends most, not a compromise better than the line through the "
+            "anchors"
+        )
     chosen = knee if knee is not None else (0 if run.points and run.points[0].success else None)
     if chosen is None:
         main = "none: anchor 1 failed; the result is the analysis of the initial design"
@@ -80,6 +86,15 @@ def run_pareto(problem, kinds, points, workers=None, scheduler=None, max_iter=No
     result = _main_result(problem, kinds, run, chosen, t0)
     result.pareto = pf
     return result
+
+
+def _beyond_line(points, kinds, k) -> bool:
+    """Point ``k`` above the anchors' line in the normalised objectives (anchors at (0, 1), (1, 0))."""
+    from ..results.pareto_report import values_of
+
+    v = values_of(points, kinds)
+    z = front.normalised(v, v[0], v[-1])
+    return bool(z[k].sum() > 1 + 1e-9)
 
 
 def _main_result(problem, kinds, run, chosen, t0):
