@@ -18,7 +18,7 @@ import pytest
 import yaml
 
 import casadi_pm
-from casadi_pm import api
+from casadi_pm import api, result_set
 from casadi_pm.cli import main
 from casadi_pm.errors import OutputError, PMError, ProblemError
 from casadi_pm.results.outputs import MANIFEST
@@ -235,7 +235,7 @@ def test_a_failing_write_leaves_the_previous_set_untouched(tmp_path, capsys, mon
     def full_disk(path, content):
         raise OSError(errno.ENOSPC, "No space left on device", str(path))
 
-    monkeypatch.setattr(api, "write_json", full_disk)
+    monkeypatch.setattr(result_set, "write_json", full_disk)
     assert run_into(tmp_path, out) == 4
     line = one_error_line(capsys.readouterr().err)
     assert f"cannot write {str(out / 'result.json')!r}: No space left on device" in line  # the real name

@@ -26,6 +26,7 @@ RANK = {
     "results": 6,
     "search": 7,
     "api": 8,
+    "result_set": 8,  # the files of a run's result as a set: the API's own writer
     "__init__": 9,
     "cli": 9,
     "calibrate_cli": 9,
