@@ -97,7 +97,7 @@ def use_exchange(problem) -> bool:
 
 def pose_maxima(problem, analyzer, nlp_block, design, poses) -> np.ndarray:
     """(K, n_entries) |objective entries| at every analysed pose (the robust objective: its bounds)."""
-    from .objectives import objective_entries
+    from .objectives import objective_entries, pose_state
 
     kin = analyzer.kin
     rows = []
@@ -107,11 +107,15 @@ def pose_maxima(problem, analyzer, nlp_block, design, poses) -> np.ndarray:
             rows.append(nlp_block.robust.bounds(design, conf))
         else:
             jac = kin.jacobian(conf.theta, conf.q, design)
-            rows.append(objective_entries(jac, problem.objective, problem.load))
+            _, rot, eul, _, _ = kin.pose(conf.theta, conf.q, design)
+            state = pose_state(problem, np.asarray(conf.q, float), rot, eul)
+            rows.append(objective_entries(jac, problem.objective, problem.load, state))
     return np.abs(np.array(rows, float))
 
 
 def constraint_margins(problem, analyzer, poses, design) -> dict:
+    from ..precision.stiffness import load_margins, load_model, uses_loads
+
     """Per constraint kind, a relative slack per pose (smaller: nearer to active; negative:
     violated); only the kinds the problem has."""
     kin = analyzer.kin
@@ -128,6 +132,11 @@ def constraint_margins(problem, analyzer, poses, design) -> dict:
     frames = [kin.pose(c.theta, c.q, design) for c in confs]
     rot, base, plat = (np.array([np.asarray(f[i], float) for f in frames]) for i in (1, 3, 4))
     q = np.array([c.q for c in confs], float) if problem.platform_poses else None
+    if uses_loads(problem):  # max_deflection, max_leg_force (precision/stiffness.py)
+        jacs = [kin.jacobian(c.theta, c.q, design) for c in confs]
+        eul = np.array([np.asarray(f[2], float).ravel() for f in frames])
+        loads = load_model(problem).batch(jacs, [c.q for c in confs], rot, eul)
+        out.update(load_margins(problem, loads))
     return {**frame_margins(problem, q, rot, base, plat), **out}
 
 

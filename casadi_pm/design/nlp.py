@@ -36,7 +36,7 @@ from ..notices import notice
 from . import pose_block
 from .epigraph import Epigraph
 from .heartbeat import Heartbeat
-from .objectives import objective_entries, pose_entry_labels
+from .objectives import objective_entries, pose_entry_labels, pose_state
 from .pose_block import shared_block
 
 # IPOPT's linear solver: MUMPS with the QAMD ordering (mumps_pivot_order 6); measured on
@@ -226,7 +226,9 @@ class DesignNLP:
                 parts.append(extra)
                 ents.append(bound)
                 continue
-            ents.append(objective_entries(jac, self.problem.objective, self.problem.load))
+            _, rot, eul, _, _ = (np.asarray(v) for v in self.functions.platform_pose(conf.theta, conf.q, design))
+            state = pose_state(self.problem, np.asarray(conf.q, float), rot, eul.ravel())
+            ents.append(objective_entries(jac, self.problem.objective, self.problem.load, state))
         parts.append([float(np.max(np.abs(np.concatenate(ents))))])
         return np.concatenate(parts)
 

@@ -1,4 +1,5 @@
-"""What "precision" and "driving force" mean as a list of scalars whose max |.| is minimised.
+"""What "precision", "driving force" and "compliance" mean as a list of scalars whose max |.|
+is minimised.
 
 Shared by the analysis (numbers) and the NLP (CasADi expressions), so the objective an
 optimum is judged by is the one it was optimised for.
@@ -10,19 +11,36 @@ import casadi as ca
 import numpy as np
 
 from ..model.statics import driving_forces, wrench
+from ..precision.stiffness import LoadedPose, compliance_entries, load_model
 from ..spec.schema import OUTPUT_ROWS
 
 
-def objective_entries(jac, objective, load):
+def pose_state(problem, q, rotation, euler):
+    """The :class:`~casadi_pm.precision.stiffness.LoadedPose` :func:`objective_entries` needs
+    for the compliance objective (actuators, platform rotation and Euler angles of the pose;
+    numbers or CasADi symbols); None for a problem without stiffness and payload."""
+    if problem.stiffness is None and problem.payload is None:
+        return None
+    return LoadedPose(load_model(problem), q, rotation, euler)
+
+
+def objective_entries(jac, objective, load, pose=None):
     """Entries e_k of a 6 x m platform Jacobian; the objective value is max_k |e_k|.
 
     precision: the chosen rows of J; orientation rows are multiplied by the
     characteristic length so that every entry is a length ratio.
     force: the driving forces F_i = -sum_r load_r J_ri (section 3, eq. 7).
+    compliance: the chosen rows of the platform's deflection under the payload and the load
+    (precision/stiffness.py; rotations times the characteristic length); needs ``pose``
+    (:func:`pose_state`).
     """
     symbolic = isinstance(jac, (ca.SX, ca.MX))
     if objective.kind == "force":
         return driving_forces(jac, wrench(load))
+    if objective.kind == "compliance":
+        if pose is None:
+            raise ValueError("the compliance objective needs the pose's state (objectives.pose_state)")
+        return compliance_entries(pose, jac, objective.rows, objective.characteristic_length)
     rows = [OUTPUT_ROWS.index(r) for r in objective.rows]
     scale = [1.0 if r < 3 else objective.characteristic_length for r in rows]
     if symbolic:
@@ -43,4 +61,6 @@ def entry_labels(objective, n_act) -> list:
         return [f"F{i + 1}" for i in range(n_act)]
     if objective.kind == "robust":  # the worst-case bounds of design/robust.py
         return ["worst-case X", "worst-case Y", "worst-case Z"]
+    if objective.kind == "compliance":
+        return [f"deflection {r}" for r in objective.rows]
     return [f"d{r}/dq{i + 1}" for r in objective.rows for i in range(n_act)]

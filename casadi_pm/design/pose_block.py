@@ -28,11 +28,12 @@ import casadi as ca
 import numpy as np
 
 from ..model.functions import pose_residual
+from ..precision.stiffness import load_rows
 from .clearance import clearance_rows
 from .epigraph import Epigraph
 from .interference import smooth_constraint
 from .joint_cones import cone_rows
-from .objectives import objective_entries
+from .objectives import objective_entries, pose_state
 from .robust import RobustRows
 
 BLOCK_IN = ["p", "z", "t", "target"]
@@ -54,6 +55,7 @@ def shared_block(problem, functions) -> PoseBlock:
     for f in (functions.closure, functions.jacobian_parts, functions.platform_pose):
         h.update(f.serialize().encode())
     h.update(pickle.dumps((len(problem.design), problem.objective, problem.load, problem.platform_poses)))
+    h.update(pickle.dumps((problem.stiffness, problem.payload, problem.platform, problem.units.length)))
     h.update(pickle.dumps(problem.constraints))
     key = h.hexdigest()
     if key not in _SHARED:
@@ -78,10 +80,12 @@ class PoseBlock:
         fn = functions
         th, q, dk = z[:n], z[n : n + na], ca.reshape(z[n + na : n + na + n * na], n, na)
         f_th, f_q, g_th, g_q = fn.jacobian_parts(th, q, p)
-        entries = objective_entries(g_q + ca.mtimes(g_th, dk), problem.objective, problem.load)
+        point, rot, eul, base, plat = fn.platform_pose(th, q, p)
+        jac = g_q + ca.mtimes(g_th, dk)
+        state = pose_state(problem, q, rot, eul)
+        entries = objective_entries(jac, problem.objective, problem.load, state)
         if self.robust:  # its entries are the worst-case bounds; its rows go last (after clearance)
             robust_eq, robust_ineq, entries = self.robust.rows(th, q, p, z[n + na + n * na :])
-        point, rot, _, base, plat = fn.platform_pose(th, q, p)
         parts = [fn.closure(th, q, p)]
         if problem.platform_poses:  # the platform must stay at the workspace pose: 3 + 3 equations
             parts.append(pose_residual(point, rot, target[:3], ca.reshape(target[3:], 3, 3)))
@@ -110,6 +114,11 @@ class PoseBlock:
                 parts.append(ca.vertcat(*rows))
                 lb += [0.0] * len(rows)
                 ub += [np.inf] * len(rows)
+        # max_deflection and max_leg_force: two-sided rows after the clearance (precision/stiffness.py)
+        loaded, load_lb, load_ub = load_rows(problem, state, jac) if state is not None else ([], [], [])
+        parts += loaded
+        lb += load_lb
+        ub += load_ub
         self.n_entries = entries.numel()
         self.n_interference = len(interference)
         self.n_cones, self.n_clearance = len(cones), len(clear)

@@ -23,7 +23,7 @@ import numpy as np
 
 from ..model.rotations import rotation
 from .joint_cones import cone_rows
-from .objectives import objective_entries
+from .objectives import objective_entries, pose_state
 from .reachability import leg_joints
 
 
@@ -61,7 +61,8 @@ class PoseMap:
     def entries(self) -> ca.Function:
         """``entries(p, x) -> e``: the objective entries (design/objectives.py) of J = A^-1."""
         jac = ca.solve(self._a, ca.SX.eye(self.n_act))
-        e = objective_entries(jac, self.problem.objective, self.problem.load)
+        state = pose_state(self.problem, self._q, self._rot, self.x[3:])
+        e = objective_entries(jac, self.problem.objective, self.problem.load, state)
         return self._function("pose_entries", e, "e")
 
     @cached_property

@@ -57,6 +57,7 @@ import numpy as np
 
 from ..errors import KinematicsError
 from ..model.functions import ModelFunctions
+from ..precision.stiffness import uses_loads
 from ..spec.expr import Expr
 from ..spec.schema import (
     HEXAPOD_UNKNOWNS,
@@ -203,6 +204,9 @@ class Scaling:
     force_decades: int
     exponents: Dict[str, int]
     objective_factor: float  # t of the problem = t of the dimensionless NLP x this
+    # deflections (stiffness:, payload:) are multiplied by 10**deflection_decades / L, so that the
+    # compliance objective's entries are near 1 (see _loads)
+    deflection_decades: int = 0
 
     @property
     def length(self) -> float:
@@ -214,6 +218,8 @@ class Scaling:
 
     def describe(self) -> str:
         forces = f", forces / {self.force:g}" if self.force_decades else ""
+        if self.deflection_decades:
+            forces += f", deflections x {10.0**self.deflection_decades:g} / {self.length:g}"
         return f"lengths / {self.length:g}{forces}, casadi_pm/design/scaling.py"
 
     def down(self, value: float, exponent: int = LENGTH) -> float:
@@ -289,6 +295,9 @@ class Scaling:
                 replace(j, lower=down(j.lower, ex[j.name]), upper=down(j.upper, ex[j.name])) for j in c.joint_limits
             ),
             leg_clearance=c.leg_clearance and self._clearance(c.leg_clearance),
+            max_deflection=c.max_deflection
+            and shifted(c.max_deflection, self.deflection_decades - self.length_decades),
+            max_leg_force=c.max_leg_force and shifted(c.max_leg_force, -self.force_decades),
         )
         accuracy = problem.accuracy or Accuracy()  # the default resolution is in the file's units
         tol = problem.tolerances
@@ -320,7 +329,29 @@ class Scaling:
             constraints=cons,
             accuracy=replace(accuracy, actuator_resolution=down(accuracy.actuator_resolution, q_exp)),
             tolerances=tol,
+            **self._loads(problem),
         )
+
+    def _loads(self, problem) -> dict:
+        """The load case made dimensionless: forces / 10**kf, deflections x 10**kd / L, so
+        k' = k L / (10**kf 10**kd), E A' = E A / (10**kf 10**kd), mass' = mass / 10**kf (g stays),
+        inertia' = inertia / (10**kf L^2); the limits accordingly."""
+        kl, kf, kd = self.length_decades, self.force_decades, self.deflection_decades
+        st, pay = problem.stiffness, problem.payload
+        if st is not None:
+            st = replace(
+                st,
+                k=st.k and tuple(shifted(v, kl - kf - kd) for v in st.k),
+                ea=st.ea and tuple(shifted(v, -kf - kd) for v in st.ea),
+            )
+        if pay is not None:
+            pay = replace(
+                pay,
+                mass=shifted(pay.mass, -kf),
+                center_of_mass=tuple(self.down(v) for v in pay.center_of_mass),
+                inertia=tuple(tuple(shifted(v, -kf - 2 * kl) for v in row) for row in pay.inertia),
+            )
+        return {"stiffness": st, "payload": pay}
 
     def _clearance(self, lc):
         def down(v):
@@ -384,7 +415,10 @@ def reduction(problem, kin, first_configuration, length=None) -> Optional[Scalin
     if kind == "force":
         size = max(np.linalg.norm(problem.load.force), np.linalg.norm(problem.load.moment) / L)
         k_force = decades(size) if size > 0 else 0
-    if k_length == 0 and k_force == 0:
+    k_deflection = 0
+    if uses_loads(problem):
+        k_force, k_deflection = _load_decades(problem, L)
+    if k_length == 0 and k_force == 0 and k_deflection == 0:
         return None
     try:
         exponents = dimensions(problem)
@@ -400,11 +434,27 @@ def reduction(problem, kin, first_configuration, length=None) -> Optional[Scalin
         return None
     e_q = q_exp.pop() if q_exp else LENGTH
     objective_factor = L ** (LENGTH - e_q) * 10.0**k_force  # dX/dq and F_i = -w . dX/dq: see the module docstring
-    scaling = Scaling(k_length, k_force, exponents, objective_factor)
+    if kind == "compliance":  # deflections: x 10**kd / L (Scaling._loads)
+        objective_factor = L / 10.0**k_deflection
+    scaling = Scaling(k_length, k_force, exponents, objective_factor, k_deflection)
     if kind == "robust":  # t = bound / (largest weight): the weight's unit may not be L's
         objective_factor = L * _robust_weight_scale(scaling.apply(problem)) / _robust_weight_scale(problem)
         scaling = replace(scaling, objective_factor=objective_factor)
     return scaling
+
+
+def _load_decades(problem, L) -> tuple:
+    """(kf, kd) of a load case: forces over the largest of |m g|, |load.force|, |load.moment| / L,
+    and deflections over L / (that force / the mean leg stiffness, E A / L for E and area)."""
+    weight = np.linalg.norm(problem.payload.weight) if problem.payload is not None else 0.0
+    size = max(weight, np.linalg.norm(problem.load.force), np.linalg.norm(problem.load.moment) / L)
+    if not size > 0:
+        return 0, 0
+    st = problem.stiffness
+    if st is None:
+        return decades(size), 0
+    k = float(np.mean(st.k)) if st.k is not None else float(np.mean(st.ea)) / L
+    return decades(size), decades(L / (size / k))
 
 
 @dataclass

@@ -23,10 +23,11 @@ import numpy as np
 from ..design import clearance as _clearance
 from ..design import joint_cones as _cones
 from ..design.interference import paper_rule_batch
-from ..design.objectives import objective_entries
+from ..design.objectives import objective_entries, pose_state
 from ..spec.schema import default_pairs
 from . import types as T
 from .accuracy import accuracy_section
+from .loads import load_violations, loads_section
 from .precision import MC_FAILED_WARN, apply_robust_objective, mc_lost_most, precision_section
 from .units import actuator_unit, design_units
 
@@ -36,7 +37,7 @@ INTERFERENCE_FORMULATION = "C2: d^2 - d_min^2 (2W - 1) >= 0, W = w(s)w(1-s)w(u)w
 def mode_record(problem, kin, conf, p) -> T.Mode:
     point, rot, eul, base, plat = kin.pose(conf.theta, conf.q, p)
     jac = kin.jacobian(conf.theta, conf.q, p)
-    entries = objective_entries(jac, problem.objective, problem.load)
+    entries = objective_entries(jac, problem.objective, problem.load, pose_state(problem, conf.q, rot, eul))
     m = kin.model
     return T.Mode(
         joints={n: float(v) for n, v in zip(m.unknown_names, conf.theta)},
@@ -411,10 +412,12 @@ def _diagnostics(problem, result) -> T.Diagnostics:
         ),
         singular_poses=[k + 1 for k, r in enumerate(result.poses) if isinstance(r.initial, T.SingularPose)],
     )
+    loads = result.loads or {}
+    diag.initial_violations += load_violations(loads.get("initial"))
     if any(isinstance(r.final, T.PoseDesign) for r in result.poses):
         diag.final_violations = design_violations(
             problem, [r.final for r in result.poses], inter.final, *_constraint_sets(result, "final")
-        )
+        ) + load_violations(loads.get("final"))
     at_limits = {"initial": design_at_limits(problem, [r.initial for r in result.poses])}
     if any(isinstance(r.final, T.PoseDesign) for r in result.poses):
         at_limits["final"] = design_at_limits(problem, [r.final for r in result.poses])
@@ -478,6 +481,7 @@ def analysis_result(problem, analyzer, poses, design=None) -> T.Result:
     p = np.asarray(problem.design_initial if design is None else design, float)
     result.accuracy = accuracy_section(problem, analyzer.kin, [("initial", poses, p)])
     result.precision = precision_section(problem, analyzer.kin, [("initial", poses, p)])
+    result.loads = loads_section(problem, result)
     apply_robust_objective(problem, result)
     _orient_accuracy(result)
     result.constraints = constraint_records(problem, analyzer.kin, [("initial", poses, p)])
@@ -768,6 +772,7 @@ def optimization_result(problem, analyzer, initial_poses, outcome, total_wall_s)
         o.worst_pose["final"] = _worst_pose([r.final for r in result.poses])
     result.accuracy = accuracy_section(problem, kin, per_design)
     result.precision = precision_section(problem, kin, per_design)
+    result.loads = loads_section(problem, result)
     apply_robust_objective(problem, result)
     _orient_accuracy(result)
     diag = _diagnostics(problem, result)

@@ -392,7 +392,9 @@ class BoundHit(Record):
 class Violation(Record):
     """A constraint a configuration violates (checked in NumPy on the typed records)."""
 
-    kind: str  # "stroke" | "interference" | "joint_limit" | "joint_cone" | "clearance" | "closure" | "pose"
+    # "stroke" | "interference" | "joint_limit" | "joint_cone" | "clearance" | "closure" | "pose" |
+    # "max_deflection" | "max_leg_force"
+    kind: str
     pose: int  # 1-based
     what: str  # the actuator, the pair "2-3", the joint, the cone "base 2", "closure residual"
     value: float
@@ -455,6 +457,7 @@ class Result(Record):
     solver: Optional[Solver] = _omit_none()
     accuracy: Optional[Dict[str, Accuracy]] = _omit_none()
     precision: Optional[Dict[str, Precision]] = _omit_none()  # per design, with tolerances
+    loads: Optional[Dict[str, Record]] = _omit_none()  # per design, with stiffness: / payload: (results/loads.py)
     diagnostics: Optional[Diagnostics] = _omit_none()
     search: Optional[Record] = _omit_none()  # casadi_pm.search.aggregate.SearchSummary of a global search
     # a continuous workspace (workspace.box): the rounds of the semi-infinite exchange and the

@@ -15,7 +15,7 @@ from pathlib import Path
 import yaml
 
 from ..errors import ProblemError
-from . import dh_loops, hexapod, magnitudes, sections, tolerances, units, workspace
+from . import dh_loops, hexapod, loads, magnitudes, sections, tolerances, units, workspace
 from .checks import found, identifier, mapping, show, type_name, vector
 from .schema import EULER_CONVENTIONS, Hexapod, Platform, Problem
 
@@ -37,6 +37,8 @@ COMMON_OPTIONAL = (
     "search",
     "tolerances",
     "units",
+    "stiffness",
+    "payload",
 )
 FRONT_ENDS = {
     "dh_loops": (dh_loops.REQUIRED + ("poses",), COMMON_OPTIONAL),
@@ -308,9 +310,12 @@ def problem_from_dict(data, source=None, default_name="problem") -> Problem:
         ),
         units=unit,
         workspace_box=box,
+        stiffness=loads.stiffness(data.get("stiffness"), len(actuators), model, unit),
+        payload=loads.payload(data.get("payload"), unit),
         description=description,
         source=source,
     )
+    loads.check(problem)
     workspace.check_box_objective(problem)
     magnitudes.check(problem)  # 1e300 in a length or an angle: refused here, before any numerics
     return problem

@@ -16,11 +16,14 @@ from typing import Dict, Optional, Tuple, Union
 from ..errors import ProblemError
 from .checks import number, show
 from .expr import Expr
+from .loads import Payload, Stiffness
 from .tolerances import Tolerances
 from .units import Units
 
 # Rows of the platform Jacobian: position of P, then the Euler angles in the paper's order
 OUTPUT_ROWS = ("X", "Y", "Z", "phi", "psi", "theta")
+# Rows of a deflection (objective.kind compliance): P's translation, then the small rotation vector
+DEFLECTION_ROWS = ("X", "Y", "Z", "rx", "ry", "rz")
 EULER_CONVENTIONS = ("zyx", "zxz")
 DH_FIELDS = ("theta", "s", "a", "alpha")
 HEXAPOD_UNKNOWNS = ("pose_x", "pose_y", "pose_z", "pose_yaw", "pose_pitch", "pose_roll")
@@ -179,7 +182,9 @@ class Load:
 
 @dataclass(frozen=True)
 class Objective:
-    kind: str = "precision"  # precision | force | robust (worst-case error bound of the tolerances)
+    # precision | force | robust (worst-case error bound of the tolerances) | compliance (deflection
+    # under the payload and load, precision/stiffness.py; its rows are DEFLECTION_ROWS)
+    kind: str = "precision"
     rows: Tuple[str, ...] = ("X", "Y", "Z")
     characteristic_length: float = 1.0
 
@@ -259,6 +264,10 @@ class Constraints:
     joint_limits: Tuple[JointLimit, ...] = ()
     joint_cones: Tuple[JointCone, ...] = ()
     leg_clearance: Optional[LegClearance] = None
+    # precision under load (precision/stiffness.py): |translation of P under the payload and load|
+    # per axis at every pose (file length unit), |static leg force| at every pose (N)
+    max_deflection: Optional[float] = None
+    max_leg_force: Optional[float] = None
 
 
 @dataclass(frozen=True)
@@ -329,6 +338,8 @@ class Problem:
     tolerances: Optional[Tolerances] = None  # geometric tolerances (spec/tolerances.py)
     units: Units = field(default_factory=Units)  # what the file's lengths and angles are written in
     workspace_box: Optional[WorkspaceBox] = None  # a continuous workspace; poses are then its current pose set
+    stiffness: Optional[Stiffness] = None  # leg stiffness (spec/loads.py)
+    payload: Optional[Payload] = None  # the rigid payload on the platform (spec/loads.py)
     description: str = ""
     source: Optional[str] = None
 

@@ -9,6 +9,7 @@ from . import expr as _expr
 from . import magnitudes
 from .checks import identifier, interval, mapping, number, show, type_name, vector
 from .schema import (
+    DEFLECTION_ROWS,
     OUTPUT_ROWS,
     Accuracy,
     Assembly,
@@ -119,20 +120,33 @@ def load(node) -> Load:
 def objective(node) -> Objective:
     mapping(node, "objective", (), ("kind", "rows", "characteristic_length"))
     kind = node.get("kind", "precision")
-    if kind not in ("precision", "force", "robust"):  # robust: casadi_pm/design/robust.py
-        raise ProblemError("objective.kind", f"expected precision, force or robust, found {show(kind)}")
-    rows = node.get("rows", list(Objective.rows))
+    if kind not in OBJECTIVE_KINDS:  # robust: casadi_pm/design/robust.py; compliance: precision/stiffness.py
+        raise ProblemError("objective.kind", f"expected precision, force, robust or compliance, found {show(kind)}")
+    allowed = DEFLECTION_ROWS if kind == "compliance" else OUTPUT_ROWS
+    default = list(Objective.rows)
+    if kind == "compliance" and "characteristic_length" in node:  # rotations count, as lengths
+        default = list(DEFLECTION_ROWS)
+    rows = node.get("rows", default)
     if not isinstance(rows, list) or not rows:
         raise ProblemError(
-            "objective.rows", f"expected a non-empty list out of {', '.join(OUTPUT_ROWS)}, found {show(rows)}"
+            "objective.rows", f"expected a non-empty list out of {', '.join(allowed)}, found {show(rows)}"
         )
     for i, r in enumerate(rows):
-        if r not in OUTPUT_ROWS:
-            raise ProblemError(f"objective.rows[{i}]", f"expected one of {', '.join(OUTPUT_ROWS)}, found {show(r)}")
+        if r not in allowed:
+            raise ProblemError(f"objective.rows[{i}]", f"expected one of {', '.join(allowed)}, found {show(r)}")
         if r in rows[:i]:  # each row once: a repeated one would only multiply the NLP's constraints
             raise ProblemError(f"objective.rows[{i}]", f"{show(r)} is listed twice")
+        if kind == "compliance" and r in DEFLECTION_ROWS[3:] and "characteristic_length" not in node:
+            raise ProblemError(
+                f"objective.rows[{i}]",
+                f"a rotation row ({r}, rad) is compared with translations through objective.characteristic_length: "
+                "give it (a length)",
+            )
     length = number(node.get("characteristic_length", 1.0), "objective.characteristic_length", positive=True)
     return Objective(kind, tuple(rows), length)
+
+
+OBJECTIVE_KINDS = ("precision", "force", "robust", "compliance")
 
 
 def _interference(sub, n_act) -> Interference:
@@ -256,7 +270,12 @@ def _leg_clearance(node, n_act) -> LegClearance:
 
 
 def constraints(node, n_act, joints) -> Constraints:
-    mapping(node, "constraints", (), ("interference", "stroke", "joint_limits", "joint_cones", "leg_clearance"))
+    mapping(
+        node,
+        "constraints",
+        (),
+        ("interference", "stroke", "joint_limits", "joint_cones", "leg_clearance", "max_deflection", "max_leg_force"),
+    )
     inter = _interference(node["interference"], n_act) if node.get("interference") is not None else None
     stroke = None
     if node.get("stroke") is not None:
@@ -275,7 +294,12 @@ def constraints(node, n_act, joints) -> Constraints:
         limits.append(JointLimit(name, *interval(p, path)))
     cones = _joint_cones(node["joint_cones"], n_act) if node.get("joint_cones") is not None else ()
     clear = _leg_clearance(node["leg_clearance"], n_act) if node.get("leg_clearance") is not None else None
-    return Constraints(inter, stroke, tuple(limits), cones, clear)
+    under_load = {  # a length (the file's unit) and a force (N): precision/stiffness.py
+        key: number(node[key], f"constraints.{key}", positive=True)
+        for key in ("max_deflection", "max_leg_force")
+        if node.get(key) is not None
+    }
+    return Constraints(inter, stroke, tuple(limits), cones, clear, **under_load)
 
 
 EXCHANGE_MODES = ("auto", "always", "never")

@@ -1,0 +1,268 @@
+"""Precision under load: the platform's stiffness, its deflection under the payload and the
+file's load, the static leg forces and the first natural frequencies (``stiffness:``,
+``payload:``; :mod:`casadi_pm.spec.loads`).
+
+Everything follows from the platform Jacobian J = d(X, Y, Z, phi, psi, theta)/dq the model
+already has.  Its Euler-angle rows are turned into the small rotation vector w of the
+platform (base frame, R' = exp([w]x) R) by ``E(euler)``, w = E d(euler):
+
+    J_t = [J_xyz; E J_euler]                         twist Jacobian (6 x m): (dP, w) = J_t dq
+    K_q = diag(k_i), k_i given or E A_i / L_i        axial leg stiffness, L_i = sign_i (q_i + offset_i)
+    C = J_t K_q^-1 J_t^T,  K = C^-1 = J_t^-T K_q J_t^-1  compliance and Cartesian stiffness at P
+    w_p = (m g, R (c - P) x m g)                     the payload's wrench at P (base frame)
+    f = -J_t^T w_p - J^T (load.force, load.moment)   static leg forces (model/statics.py's sign:
+                                                     the actuators' driving forces; the file's load
+                                                     moment is the paper's, conjugate to the Euler angles)
+    dq = -K_q^-1 f,  dx = J_t dq = C w               leg deflections and the platform's (dP, w)
+
+so a leg force f_i > 0 pushes (the leg is in compression carrying it) and a payload under
+gravity sags its platform (dZ < 0).  The natural frequencies solve K v = omega^2 M v with the
+rigid platform's mass matrix at P (massless legs; c = R (CoM - P) in the base frame)
+
+    M = [[m I, -m [c]x], [m [c]x, R I_c R^T - m [c]x^2]],
+
+computed as the eigenvalues mu of L^T M L with C = L L^T (mu = 1 / omega^2; a point mass,
+M of rank 3, gives three finite frequencies and three infinite ones).  Units: N, the
+file's length unit, rad; omega^2 = lambda / (metres per length unit) in s^-2.
+
+One CasADi Function (``pose_loads``) holds the closed forms: called with SX it gives the
+NLP's objective entries and constraint rows (:mod:`casadi_pm.design.objectives`,
+:mod:`casadi_pm.design.pose_block`), mapped over the poses it gives the numbers of the
+report in one call (:meth:`LoadModel.batch`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import pickle
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Dict, NamedTuple
+
+import casadi as ca
+import numpy as np
+
+from ..model.rotations import rotation
+from ..spec.units import LENGTH_UNITS
+from .sensitivity import rotation_rate_rows
+
+MAX_MODELS = 8  # LoadModels kept per process (each holds its Functions)
+_MODELS: Dict[str, LoadModel] = {}
+_EULER_RATES: Dict[str, ca.Function] = {}
+
+
+def euler_rate_map(convention: str) -> ca.Function:
+    """``euler_rate_map(euler) -> E`` (3 x 3): w = E d(euler), w the platform's small rotation
+    vector (base frame) and euler the problem's angles in the paper's order.  Built once."""
+    if convention not in _EULER_RATES:
+        e = ca.SX.sym("euler", 3)
+        rot = rotation([e[0], e[1], e[2]], convention)
+        rates = rotation_rate_rows(rot, ca.jacobian(ca.vec(rot), e))
+        _EULER_RATES[convention] = ca.Function(f"euler_rate_map_{convention}", [e], [rates], ["euler"], ["E"])
+    return _EULER_RATES[convention]
+
+
+class LoadedPose(NamedTuple):
+    """What the compliance objective needs at one pose beside J (numbers or CasADi symbols)."""
+
+    loads: LoadModel
+    q: object
+    rotation: object
+    euler: object
+
+
+@dataclass
+class PoseLoads:
+    """The numbers of :meth:`LoadModel.batch` for K poses (arrays with the pose first)."""
+
+    deflection: np.ndarray  # (K, 6): dX, dY, dZ (length unit), rx, ry, rz (rad)
+    leg_forces: np.ndarray  # (K, m) N
+    compliance: np.ndarray  # (K, 6, 6)
+    stiffness: np.ndarray  # (K, 6, 6) C^-1
+    leg_stiffness: np.ndarray  # (K, m) N per length unit
+    wrench: np.ndarray  # (K, 6) the payload's wrench at P (N, N length unit)
+    frequencies: np.ndarray | None  # (K, 6) Hz, ascending (inf where M is singular); None without payload
+
+
+def load_model(problem) -> LoadModel:
+    """The :class:`LoadModel` of ``problem``, built once per content in a process."""
+    mech = problem.mechanism
+    legs = getattr(mech, "legs", ())
+    signs = tuple(getattr(leg, "sign", 1.0) for leg in legs)
+    offsets = tuple(getattr(leg, "offset", 0.0) for leg in legs)
+    key = hashlib.sha256(
+        pickle.dumps(
+            (
+                problem.stiffness,
+                problem.payload,
+                problem.load,
+                problem.platform,
+                problem.units.length,
+                signs,
+                offsets,
+                len(problem.actuators),
+            )
+        )
+    ).hexdigest()
+    if key not in _MODELS:
+        if len(_MODELS) >= MAX_MODELS:
+            _MODELS.pop(next(iter(_MODELS)))
+        _MODELS[key] = LoadModel(problem, signs, offsets)
+    return _MODELS[key]
+
+
+class LoadModel:
+    """The load case of one problem: leg stiffness, payload, the file's load; its Functions."""
+
+    def __init__(self, problem, signs=(), offsets=()):
+        self.n = n = len(problem.actuators)
+        self.euler = problem.platform.euler
+        self.stiffness, self.payload = problem.stiffness, problem.payload
+        self.load = np.concatenate([np.asarray(problem.load.force, float), np.asarray(problem.load.moment, float)])
+        self.signs = np.asarray(signs or (1.0,) * n, float)
+        self.offsets = np.asarray(offsets or (0.0,) * n, float)
+        self.metres = LENGTH_UNITS[problem.units.length]  # metres per length unit
+        point = np.asarray(problem.platform.point, float)
+        pay = self.payload
+        self.arm = np.asarray(pay.center_of_mass, float) - point if pay else np.zeros(3)  # P -> CoM, platform frame
+        self.weight = np.asarray(pay.weight, float) if pay else np.zeros(3)
+
+    def leg_stiffness(self, q):
+        """k_i (N per length unit): given, or E A_i / L_i with L_i = sign_i (q_i + offset_i)."""
+        s = self.stiffness
+        if s is None:  # leg forces alone (no stiffness given): the deflections are then per unit stiffness
+            return ca.DM.ones(self.n)
+        if not s.per_length:
+            return ca.DM(s.k)
+        length = (q + ca.DM(self.offsets)) * ca.DM(self.signs)
+        return ca.DM(s.ea) / length
+
+    @cached_property
+    def pose_loads(self) -> ca.Function:
+        """``pose_loads(J, q, R, euler) -> (dx, f, C, J_t, k, w)`` of one pose (module docstring)."""
+        n = self.n
+        jac, q = ca.SX.sym("J", 6, n), ca.SX.sym("q", n)
+        rot, eul = ca.SX.sym("R", 3, 3), ca.SX.sym("euler", 3)
+        rates = euler_rate_map(self.euler)(eul)
+        jt = ca.vertcat(jac[:3, :], ca.mtimes(rates, jac[3:, :]))
+        k = self.leg_stiffness(q)
+        weight = ca.DM(self.weight)
+        w = ca.vertcat(weight, ca.cross(ca.mtimes(rot, ca.DM(self.arm)), weight))
+        f = -ca.mtimes(jt.T, w) - ca.mtimes(jac.T, ca.DM(self.load))
+        dx = ca.mtimes(jt, -f / k)
+        scaled = jt / ca.repmat(ca.sqrt(k).T, 6, 1)  # J_t K_q^-1/2
+        comp = ca.mtimes(scaled, scaled.T)
+        return ca.Function(
+            "pose_loads",
+            [jac, q, rot, eul],
+            [dx, f, comp, jt, k, w],
+            ["J", "q", "R", "euler"],
+            ["dx", "f", "C", "J_t", "k", "w"],
+        )
+
+    def deflection(self, jac, q, rot, eul):
+        """dx (6) of one pose: numbers in, a NumPy array out; CasADi symbols in, an expression out."""
+        out = self.pose_loads(jac, q, rot, eul)
+        return out[0] if isinstance(out[0], (ca.SX, ca.MX)) else np.asarray(out[0]).ravel()
+
+    def leg_forces(self, jac, q, rot, eul):
+        out = self.pose_loads(jac, q, rot, eul)
+        return out[1] if isinstance(out[1], (ca.SX, ca.MX)) else np.asarray(out[1]).ravel()
+
+    def _mapped(self, k: int) -> ca.Function:
+        cache = self.__dict__.setdefault("_maps", {})
+        if k not in cache:
+            cache[k] = self.pose_loads.map(k)
+        return cache[k]
+
+    def batch(self, jacs, qs, rots, euls) -> PoseLoads:
+        """Every number of the module docstring at K poses in one mapped call: ``jacs`` (K, 6, m),
+        ``qs`` (K, m), ``rots`` (K, 3, 3), ``euls`` (K, 3)."""
+        jacs, qs = np.asarray(jacs, float), np.asarray(qs, float)
+        rots, euls = np.asarray(rots, float), np.asarray(euls, float)
+        kk, n = qs.shape
+        out = self._mapped(kk)(
+            np.hstack(list(jacs)) if kk else np.zeros((6, 0)),
+            qs.T,
+            np.hstack(list(rots)) if kk else np.zeros((3, 0)),
+            euls.T,
+        )
+        dx, f, comp, _, k, w = (np.asarray(v) for v in out)
+        comp = comp.reshape(6, kk, 6).transpose(1, 0, 2)
+        comp = 0.5 * (comp + comp.transpose(0, 2, 1))
+        stiff = np.linalg.inv(comp)
+        freqs = self._frequencies(comp, rots) if self.payload is not None else None
+        return PoseLoads(dx.T, f.T, comp, 0.5 * (stiff + stiff.transpose(0, 2, 1)), k.T, w.T, freqs)
+
+    def mass_matrix(self, rots) -> np.ndarray:
+        """(K, 6, 6) the rigid platform's mass matrix at P in the base frame (module docstring)."""
+        pay = self.payload
+        m = pay.mass
+        rots = np.asarray(rots, float)
+        c = rots @ self.arm  # (K, 3)
+        cx = np.zeros((len(c), 3, 3))
+        cx[:, 0, 1], cx[:, 0, 2], cx[:, 1, 2] = -c[:, 2], c[:, 1], -c[:, 0]
+        cx -= cx.transpose(0, 2, 1)
+        inertia = rots @ np.asarray(pay.inertia, float) @ rots.transpose(0, 2, 1)
+        top = np.concatenate([np.broadcast_to(m * np.eye(3), cx.shape), -m * cx], axis=2)
+        bottom = np.concatenate([m * cx, inertia - m * cx @ cx], axis=2)
+        return np.concatenate([top, bottom], axis=1)
+
+    def _frequencies(self, comp, rots) -> np.ndarray:
+        """(K, 6) Hz ascending: omega^2 = 1 / mu (mu the eigenvalues of L^T M L, C = L L^T),
+        in s^-2 after dividing by the metres per length unit."""
+        low = np.linalg.cholesky(comp)
+        mu = np.linalg.eigvalsh(low.transpose(0, 2, 1) @ self.mass_matrix(rots) @ low)
+        tiny = 1e-12 * np.max(np.abs(mu), axis=1, keepdims=True)
+        with np.errstate(divide="ignore"):
+            omega2 = np.where(mu > tiny, 1.0 / np.where(mu > tiny, mu, 1.0), np.inf) / self.metres
+        return np.sort(np.sqrt(omega2) / (2 * math.pi), axis=1)
+
+
+def compliance_entries(pose: LoadedPose, jac, rows, characteristic_length):
+    """The compliance objective's entries: the chosen rows of dx (schema.DEFLECTION_ROWS),
+    rotations times the characteristic length (so every entry is a length)."""
+    from ..spec.schema import DEFLECTION_ROWS
+
+    dx = pose.loads.deflection(jac, pose.q, pose.rotation, pose.euler)
+    idx = [DEFLECTION_ROWS.index(r) for r in rows]
+    scale = [1.0 if i < 3 else characteristic_length for i in idx]
+    if isinstance(dx, (ca.SX, ca.MX)):
+        return ca.vertcat(*(s * dx[i] for s, i in zip(scale, idx)))
+    return np.array([s * dx[i] for s, i in zip(scale, idx)])
+
+
+def load_rows(problem, pose: LoadedPose, jac):
+    """The NLP's rows of ``constraints.max_deflection`` (dX, dY, dZ) and ``max_leg_force`` (f),
+    with their bounds: (rows (SX), lower, upper); empty when the problem has neither."""
+    c = problem.constraints
+    parts, lb, ub = [], [], []
+    if c.max_deflection is None and c.max_leg_force is None:
+        return parts, lb, ub
+    out = pose.loads.pose_loads(jac, pose.q, pose.rotation, pose.euler)
+    if c.max_deflection is not None:
+        parts.append(out[0][:3])
+        lb += [-c.max_deflection] * 3
+        ub += [c.max_deflection] * 3
+    if c.max_leg_force is not None:
+        parts.append(out[1])
+        lb += [-c.max_leg_force] * len(problem.actuators)
+        ub += [c.max_leg_force] * len(problem.actuators)
+    return parts, lb, ub
+
+
+def load_margins(problem, loads: PoseLoads) -> dict:
+    """Relative slacks per pose of the two constraints (negative: violated), for the exchange."""
+    c, out = problem.constraints, {}
+    if c.max_deflection is not None:
+        out["max_deflection"] = 1.0 - np.max(np.abs(loads.deflection[:, :3]), axis=1) / c.max_deflection
+    if c.max_leg_force is not None:
+        out["max_leg_force"] = 1.0 - np.max(np.abs(loads.leg_forces), axis=1) / c.max_leg_force
+    return out
+
+
+def uses_loads(problem) -> bool:
+    """Whether the NLP sees the load case (the compliance objective or a constraint under load)."""
+    c = problem.constraints
+    return problem.objective.kind == "compliance" or c.max_deflection is not None or c.max_leg_force is not None

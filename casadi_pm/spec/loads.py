@@ -1,0 +1,161 @@
+"""``stiffness:`` and ``payload:`` of a problem file: what the platform carries and how stiff
+its legs are (precision under load, :mod:`casadi_pm.precision.stiffness`).
+
+    stiffness:
+      leg: {k: 2.0e7}                    # N/m, one value for every leg or a list of one per leg
+      # leg: {E: 210e9, area: 1.2e-4}    # Pa and m^2 (each a number or a list): k_i = E A / L_i
+    payload:
+      mass: 300                          # kg
+      center_of_mass: [0, 0, 150]        # platform frame, the file's length unit
+      inertia: [40, 40, 60, 0, 0, 0]     # kg m^2 about the CoM, platform frame: [Ixx, Iyy, Izz,
+                                         #   Ixy, Ixz, Iyz] or a 3 x 3 matrix
+      gravity: [0, 0, -9.81]             # m/s^2 in the base frame (the default)
+
+Units: forces are newtons and masses kilograms whatever the file's length unit; every
+quantity written per metre is SI as written (k in N/m, E in Pa, area in m^2, inertia in
+kg m^2, gravity in m/s^2) and converted here, once, into the file's length unit (k in N
+per length unit, inertia in kg (length unit)^2); E A is a force (N) and needs no
+conversion, so k_i = E A / L_i with L_i the leg length in the file's unit is N per length
+unit too.  The centre of mass is a position: the file's length unit.  Everything casadi_pm
+computes from these is then in N, the file's length unit and rad (natural frequencies in
+Hz, converted back to SI where they are formed).
+
+E and area need the leg length at each pose: the actuator value of a hexapod leg (leg
+length = sign (q + offset)).  A ``dh_loops`` actuator is not known to be a leg length (a
+revolute actuator, or a prismatic joint that is not the whole leg), so there E and area
+are refused: give ``k``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Optional, Tuple
+
+from ..errors import ProblemError
+from .checks import found, mapping, number, show, vector
+from .units import LENGTH_UNITS, Units
+
+STANDARD_GRAVITY = (0.0, 0.0, -9.81)  # m/s^2, base frame
+
+
+@dataclass(frozen=True)
+class Stiffness:
+    """Axial leg stiffness: ``k`` per leg (N per the file's length unit), or ``ea`` per leg
+    (E A in N: k_i = E A_i / L_i at each pose)."""
+
+    k: Optional[Tuple[float, ...]] = None
+    ea: Optional[Tuple[float, ...]] = None
+    given: str = "k"  # "k" or "E, area": what the file wrote (for the report)
+
+    @property
+    def per_length(self) -> bool:
+        return self.ea is not None
+
+
+@dataclass(frozen=True)
+class Payload:
+    """A rigid payload fixed to the platform; the legs are massless."""
+
+    mass: float  # kg
+    center_of_mass: Tuple[float, float, float] = (0.0, 0.0, 0.0)  # platform frame, file length unit
+    inertia: Tuple[Tuple[float, ...], ...] = ((0.0,) * 3,) * 3  # kg (length unit)^2 about the CoM, platform frame
+    gravity: Tuple[float, float, float] = STANDARD_GRAVITY  # m/s^2, base frame
+
+    @property
+    def weight(self) -> Tuple[float, float, float]:
+        """m g in N, base frame."""
+        return tuple(self.mass * g for g in self.gravity)  # type: ignore[return-value]
+
+
+def _per_leg(value, path, n_act, positive=True) -> tuple:
+    """A number for every leg, or a list of one per leg, each finite and > 0."""
+    if isinstance(value, list):
+        if len(value) != n_act:
+            raise ProblemError(path, f"expected one number per leg ({n_act}) or one for all, found {found(value)}")
+        return tuple(number(v, f"{path}[{i}]", positive=positive) for i, v in enumerate(value))
+    return (number(value, path, positive=positive),) * n_act
+
+
+def stiffness(node, n_act: int, model: str, unit: Units) -> Optional[Stiffness]:
+    """``stiffness: {leg: {k} | {E, area}}``, or None when absent."""
+    if node is None:
+        return None
+    mapping(node, "stiffness", ("leg",))
+    leg = node["leg"]
+    path = "stiffness.leg"
+    mapping(leg, path, (), ("k", "E", "area"))
+    if ("k" in leg) == ("E" in leg or "area" in leg):
+        raise ProblemError(path, "give either k (N/m) or E (Pa) and area (m^2), found " + show(sorted(leg)))
+    metres = LENGTH_UNITS[unit.length]
+    if "k" in leg:  # N/m -> N per length unit
+        return Stiffness(k=tuple(v * metres for v in _per_leg(leg["k"], f"{path}.k", n_act)))
+    for key in ("E", "area"):
+        if key not in leg:
+            raise ProblemError(f"{path}.{key}", "required key is missing (E and area go together)")
+    if model != "hexapod":
+        raise ProblemError(
+            path,
+            "E and area give k = E A / L with L the leg length, which is the actuator value of a hexapod leg "
+            "(model: hexapod); a dh_loops actuator is not known to be a leg length (revolute, or not the whole "
+            "leg): give k (N/m) per leg",
+        )
+    e_mod, area = _per_leg(leg["E"], f"{path}.E", n_act), _per_leg(leg["area"], f"{path}.area", n_act)
+    return Stiffness(ea=tuple(e * a for e, a in zip(e_mod, area)), given="E, area")
+
+
+def _inertia(value, path, metres) -> tuple:
+    """3 x 3 or [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] in kg m^2 -> 3 x 3 in kg (length unit)^2;
+    symmetric and positive semidefinite (principal moments >= 0, triangle inequality)."""
+    if isinstance(value, list) and len(value) == 3 and all(isinstance(r, list) for r in value):
+        rows = [vector(r, f"{path}[{i}]", 3) for i, r in enumerate(value)]
+        for i in range(3):
+            for j in range(i):
+                if not math.isclose(rows[i][j], rows[j][i], rel_tol=1e-9, abs_tol=1e-12):
+                    raise ProblemError(
+                        f"{path}[{i}][{j}]", f"the inertia matrix must be symmetric: {rows[i][j]} != {rows[j][i]}"
+                    )
+    elif isinstance(value, list) and len(value) == 6:
+        xx, yy, zz, xy, xz, yz = vector(value, path, 6)
+        rows = [(xx, xy, xz), (xy, yy, yz), (xz, yz, zz)]
+    else:
+        raise ProblemError(
+            path, f"expected a 3 x 3 matrix or [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg m^2), found {found(value)}"
+        )
+    from numpy.linalg import eigvalsh  # principal moments: >= 0 and each at most the sum of the others
+
+    principal = eigvalsh(rows)
+    scale = max(abs(float(principal[-1])), 1e-300)
+    if principal[0] < -1e-9 * scale or principal[2] > principal[0] + principal[1] + 1e-9 * scale:
+        raise ProblemError(
+            path,
+            f"not the inertia of a body: principal moments {', '.join(f'{v:.6g}' for v in principal)} kg m^2 "
+            "(each must be >= 0 and at most the sum of the other two)",
+        )
+    return tuple(tuple(v / metres**2 for v in r) for r in rows)
+
+
+def payload(node, unit: Units) -> Optional[Payload]:
+    """``payload: {mass, center_of_mass, inertia, gravity}`` (mass required), or None."""
+    if node is None:
+        return None
+    mapping(node, "payload", ("mass",), ("center_of_mass", "inertia", "gravity"))
+    mass = number(node["mass"], "payload.mass", positive=True)
+    com = vector(node.get("center_of_mass", [0, 0, 0]), "payload.center_of_mass", 3)
+    inertia = _inertia(node["inertia"], "payload.inertia", LENGTH_UNITS[unit.length]) if "inertia" in node else None
+    gravity = vector(node.get("gravity", list(STANDARD_GRAVITY)), "payload.gravity", 3)
+    return Payload(mass, com, inertia or Payload.inertia, gravity)
+
+
+def check(problem) -> None:
+    """What the objective and the constraints need from these sections."""
+    c, o = problem.constraints, problem.objective
+    needs_k = [("objective.kind", o.kind == "compliance"), ("constraints.max_deflection", c.max_deflection is not None)]
+    for path, used in needs_k:
+        if used and problem.stiffness is None:
+            raise ProblemError(path, "a deflection needs the legs' stiffness: add stiffness: {leg: {k: N/m}}")
+    wrench = problem.payload is not None or any(problem.load.force) or any(problem.load.moment)
+    needs_w = needs_k + [("constraints.max_leg_force", c.max_leg_force is not None)]
+    for path, used in needs_w:
+        if used and not wrench:
+            raise ProblemError(path, "there is nothing to carry: add payload: {mass, ...} or a non-zero load")
