@@ -9,7 +9,8 @@ from casadi_pm.cli import main
 BAD = Path(__file__).resolve().parents[1] / "bad_inputs"
 ALLOWED_TOP = (
     "accuracy, actuators, assembly, constraints, description, design, joints, legs, load, loops, "
-    "matrices, model, name, objective, parameters, platform, poses, search, solver, tolerances, units, workspace"
+    "matrices, model, name, objective, parameters, payload, platform, poses, search, solver, stiffness, tolerances, "
+    "units, workspace"
 )
 
 CASES = {
@@ -42,6 +43,12 @@ CASES = {
     "huge_angle_parameter": "matrices.A1.theta: 't1 + u' is 1e+300 with u = 1e+300 (parameters.u), out of any "
     "meaningful range for an angle (rad); every length of the geometry must be at most 1e+09 and every angle at "
     "most 1000 rad in magnitude (expressions at the initial design and at each design bound, joint variables at 0)",
+    "stiffness_e_area_dh": "stiffness.leg: E and area give k = E A / L with L the leg length, which is the actuator "
+    "value of a hexapod leg (model: hexapod); a dh_loops actuator is not known to be a leg length (revolute, or not "
+    "the whole leg): give k (N/m) per leg",
+    "payload_inertia_asymmetric": "payload.inertia[1][0]: the inertia matrix must be symmetric: 0.2 != 0.1",
+    "compliance_without_stiffness": "objective.kind: a deflection needs the legs' stiffness: add stiffness: "
+    "{leg: {k: N/m}}",
     "rank_deficient": "joints: the closure is rank-deficient: generic rank 5 for 6 unknowns; "
     "joints t7, t5, t3 cannot be determined independently",
 }

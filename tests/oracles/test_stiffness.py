@@ -1,0 +1,257 @@
+"""Precision under load (casadi_pm/precision/stiffness.py) against independent numbers: the
+cubic configuration's textbook stiffness, a plain NumPy virtual-work computation from the
+leg unit vectors and moment arms, scipy's generalised eigensolver, and the compliance
+objective's optimum re-checked in NumPy."""
+
+import itertools
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+import casadi_pm
+from casadi_pm.errors import ProblemError
+from casadi_pm.precision.stiffness import load_model
+from tests.support import solve
+
+G = np.array([0.0, 0.0, -9.81])
+
+
+def cube_legs(hc):
+    """The cubic configuration: six legs along the six edges of a cube (space diagonal
+    vertical, centre at the origin) that touch neither end of that diagonal; base joints at the
+    three lower middle vertices, platform joints at the three upper ones.  ``hc`` is the
+    height between the two joint planes (the edge is sqrt(3) hc)."""
+    a = np.sqrt(3) * hc
+    corners = [np.array(v, float) * a - a / 2 for v in itertools.product((0, 1), repeat=3)]
+    d, z = np.ones(3) / np.sqrt(3), np.array([0.0, 0.0, 1.0])
+    v = np.cross(d, z)
+    vx = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+    turn = np.eye(3) + vx + vx @ vx / (1 + d @ z)  # the diagonal onto z
+    corners = [turn @ c for c in corners]
+    legs = []
+    for i, j in itertools.combinations(range(8), 2):
+        edge = np.isclose(np.linalg.norm(corners[i] - corners[j]), a)
+        if edge and max(abs(corners[i][2]), abs(corners[j][2])) < a / 2:  # not at a diagonal's end
+            lo, hi = sorted((corners[i], corners[j]), key=lambda c: c[2])
+            legs.append((lo, hi))
+    assert len(legs) == 6
+    return sorted(legs, key=lambda bp: np.arctan2(*(bp[0] + bp[1])[1::-1]))
+
+
+def modes(result, tag="initial"):
+    return [getattr(p, tag).selected for p in result.poses]
+
+
+def loads_of(problem, ms):
+    return load_model(problem).batch(
+        [m.jacobian for m in ms],
+        [list(m.actuators.values()) for m in ms],
+        [m.orientation for m in ms],
+        [[m.euler.phi, m.euler.psi, m.euler.theta] for m in ms],
+    )
+
+
+@pytest.mark.parametrize("stiffness", [{"k": 1.0}, {"E": 2.0, "area": "0.5*sqrt(3)*0.3"}])
+def test_cubic_configuration(stiffness):
+    """K = diag(2, 2, 2, 3/2 Hc^2, 3/2 Hc^2, 6 Hc^2) k at the cube's centre: T. Dehaeze, "Cubic
+    configuration for the Stewart platform",
+    https://tdehaeze.github.io/stewart-simscape/cubic-configuration.html (unit leg stiffness;
+    Hc the height of the cube between the joint planes).  The E A / L form with E = 2 and
+    A = sqrt(3) Hc / 2 gives k = 1 too: every leg is an edge, L = sqrt(3) Hc."""
+    hc = 0.3
+    legs = [{"base": b.tolist(), "platform": p.tolist()} for b, p in cube_legs(hc)]
+    problem = casadi_pm.load_problem(
+        {
+            "name": "cube",
+            "model": "hexapod",
+            "hexapod": {"leg_type": "SPS", "legs": legs},
+            "poses": [{"point": [0, 0, 0]}],
+            "stiffness": {"leg": stiffness},
+            "payload": {"mass": 1.0},
+        }
+    )
+    result = casadi_pm.analyze(problem)
+    k = loads_of(problem, modes(result)).stiffness[0]
+    expected = np.diag([2, 2, 2, 1.5 * hc**2, 1.5 * hc**2, 6 * hc**2])
+    assert np.max(np.abs(k[:3, :3] - expected[:3, :3])) < 1e-9
+    assert np.max(np.abs(k[3:, 3:] - expected[3:, 3:])) < 1e-9
+    assert np.max(np.abs(k[:3, 3:])) < 1e-9  # decoupled at the cube's centre
+    rec = result.loads["initial"]
+    assert [a.stiffness_min for a in rec.axes] == pytest.approx(np.diag(expected), abs=1e-9)
+    assert rec.translational_eigenvalues_min == pytest.approx(2.0, abs=1e-9)
+
+
+def _hexapod(unit="m", scale=1.0, **extra):
+    s = scale
+    problem = {
+        "name": "loaded",
+        "model": "hexapod",
+        "units": {"length": unit},
+        "hexapod": {
+            "leg_type": "UPS",
+            "layout": {
+                "kind": "semi_regular",
+                "base_radius": 0.8 * s,
+                "platform_radius": 0.5 * s,
+                "base_spacing": 0.35,
+                "platform_spacing": 0.4,
+            },
+        },
+        "platform": {"point": [0.02 * s, -0.01 * s, 0.05 * s]},
+        "stiffness": {"leg": {"E": 2.1e11, "area": [1.2e-4, 1.1e-4, 1.3e-4, 1.2e-4, 1.0e-4, 1.25e-4]}},
+        "payload": {
+            "mass": 250.0,
+            "center_of_mass": [0.05 * s, 0.03 * s, 0.25 * s],
+            "inertia": [40.0, 45.0, 60.0, 2.0, -1.5, 0.5],
+        },
+        "load": {"force": [120.0, -80.0, -300.0]},
+    }
+    problem.update(extra)
+    return problem
+
+
+def _random_poses(rng, n, scale=1.0):
+    out = []
+    for _ in range(n):
+        point = [rng.uniform(-0.1, 0.1) * scale, rng.uniform(-0.1, 0.1) * scale, rng.uniform(1.0, 1.2) * scale]
+        out.append({"point": point, "euler": rng.uniform(-0.12, 0.12, 3).tolist()})
+    return out
+
+
+def _virtual_work(problem_dict, mode, scale=1.0):
+    """NumPy from the joint centres only (SI: metres, N, kg): the leg unit vectors u_i and moment
+    arms r_i x u_i about P give dq = A (dP, w); equilibrium A^T f = -w; dq = -f / k; (dP, w) = A^-1 dq."""
+    s = {"m": 1.0, "mm": 1e-3}[problem_dict["units"]["length"]]
+    base, plat = mode.joint_centres.base * s, mode.joint_centres.platform * s
+    point, rot = np.asarray(mode.platform_point) * s, np.asarray(mode.orientation)
+    legs = plat - base
+    length = np.linalg.norm(legs, axis=1)
+    u = legs / length[:, None]
+    a = np.hstack([u, np.cross(plat - point, u)])
+    pay = problem_dict["payload"]
+    arm = rot @ ((np.array(pay["center_of_mass"]) - np.array(problem_dict["platform"]["point"])) * s)
+    weight = pay["mass"] * G
+    wrench = np.concatenate([weight + np.array(problem_dict["load"]["force"]), np.cross(arm, weight)])
+    f = -np.linalg.solve(a.T, wrench)
+    leg = problem_dict["stiffness"]["leg"]
+    k = leg["E"] * np.array(leg["area"]) / length  # N/m
+    dx = np.linalg.solve(a, -f / k)
+    xx, yy, zz, xy, xz, yz = pay["inertia"]
+    inertia = rot @ np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]) @ rot.T
+    cx = np.array([[0, -arm[2], arm[1]], [arm[2], 0, -arm[0]], [-arm[1], arm[0], 0]])
+    m = pay["mass"]
+    mass = np.block([[m * np.eye(3), -m * cx], [m * cx, inertia - m * cx @ cx]])
+    stiff = a.T @ np.diag(k) @ a
+    return f, dx, stiff, mass
+
+
+@pytest.mark.parametrize("unit", ["m", "mm"])
+def test_deflection_leg_forces_and_frequencies_against_numpy(unit):
+    """Random poses of a loaded hexapod (payload off P, a load force, E A / L legs): the leg
+    forces, the deflection (dP in the file's unit, w in rad) and every natural frequency agree
+    with the NumPy virtual work and scipy.linalg.eigh(K, M) in SI, in metres and in mm."""
+    scale = {"m": 1.0, "mm": 1000.0}[unit]
+    rng = np.random.default_rng(7)
+    data = _hexapod(unit, scale, poses=_random_poses(rng, 6, scale))
+    problem = casadi_pm.load_problem(data)
+    result = casadi_pm.analyze(problem)
+    rec = result.loads["initial"]
+    firsts = []
+    for k, mode in enumerate(modes(result)):
+        f, dx, stiff, mass = _virtual_work(data, mode)
+        assert np.allclose(rec.leg_forces[k], f, rtol=1e-9, atol=1e-9 * np.abs(f).max())
+        dx_file = np.concatenate([dx[:3] * scale, dx[3:]])
+        assert np.allclose(rec.deflection[k], dx_file, rtol=1e-8, atol=1e-9 * np.abs(dx_file).max())
+        omega2 = scipy.linalg.eigh(stiff, mass, eigvals_only=True)
+        hz = np.sqrt(omega2) / (2 * np.pi)
+        ours = loads_of(problem, [mode]).frequencies[0]
+        assert ours == pytest.approx(hz, rel=1e-8)
+        firsts.append(hz[0])
+    assert rec.first_frequencies_hz == pytest.approx(firsts, rel=1e-8)
+    assert rec.first_frequency_hz == pytest.approx(min(firsts), rel=1e-8)
+    worst = int(np.argmax([np.abs(lf).max() for lf in rec.leg_forces]))
+    assert max(abs(leg.worst_force) for leg in rec.legs) == pytest.approx(np.abs(rec.leg_forces[worst]).max())
+
+
+def test_compliance_optimum_and_leg_force_limit():
+    """min max |dP| over 3 poses with a leg-force limit 3 % below the start's worst: the optimum
+    deflects less than the start, keeps every leg force within the limit (NumPy re-check), and
+    its reported objective is the NumPy max |dP| at the final design."""
+    rng = np.random.default_rng(3)
+    data = _hexapod(poses=_random_poses(rng, 3))
+    data["hexapod"]["layout"].update({"platform_radius": "r", "base_spacing": "sb", "platform_spacing": "sp"})
+    data["design"] = {
+        "r": {"initial": 0.5, "lower": 0.3, "upper": 0.7},
+        "sb": {"initial": 0.35, "lower": 0.15, "upper": 1.2},
+        "sp": {"initial": 0.4, "lower": 0.15, "upper": 1.2},
+    }
+    data["objective"] = {"kind": "compliance"}
+    start = casadi_pm.analyze(casadi_pm.load_problem(data))
+    worst_force = max(abs(leg.worst_force) for leg in start.loads["initial"].legs)
+    data["constraints"] = {"max_leg_force": 0.97 * worst_force}
+    problem = casadi_pm.load_problem(data)
+    result, _ = solve(problem)
+    assert result.solver.success
+    assert result.objective.final < 0.98 * result.objective.initial
+    assert any(v.kind == "max_leg_force" for v in result.diagnostics.initial_violations)
+    assert not [v for v in result.diagnostics.final_violations if v.kind.startswith("max_")]
+    numpy_dx, numpy_f = [], []
+    for mode in modes(result, "final"):
+        f, dx, _, _ = _virtual_work(data, mode)
+        numpy_dx.append(np.abs(dx[:3]).max())
+        numpy_f.append(np.abs(f).max())
+    assert result.objective.final == pytest.approx(max(numpy_dx), rel=1e-9)
+    assert result.objective.initial == pytest.approx(
+        max(np.abs(_virtual_work(data, m)[1][:3]).max() for m in modes(result)), rel=1e-9
+    )
+    assert max(numpy_f) <= 0.97 * worst_force * (1 + 1e-6)
+
+
+@pytest.mark.parametrize(
+    "patch, path",
+    [
+        ({"stiffness": {"leg": {"k": [1.0, 2.0]}}}, "stiffness.leg.k"),
+        ({"stiffness": {"leg": {"E": 2e11}}}, "stiffness.leg.area"),
+        ({"stiffness": {"leg": {"k": 1.0, "E": 2e11, "area": 1e-4}}}, "stiffness.leg"),
+        ({"stiffness": {"leg": {"k": -1.0}}}, "stiffness.leg.k"),
+        ({"payload": {"mass": 0}}, "payload.mass"),
+        ({"payload": {"mass": 1, "inertia": [1, 1, 5, 0, 0, 0]}}, "payload.inertia"),
+        ({"payload": {"mass": 1, "centre": [0, 0, 0]}}, "payload.centre"),
+        ({"objective": {"kind": "compliance", "rows": ["X", "rx"]}}, "objective.rows[1]"),
+        ({"constraints": {"max_deflection": -1}}, "constraints.max_deflection"),
+        ({"stiffness": None, "constraints": {"max_deflection": 0.1}}, "constraints.max_deflection"),
+        (
+            {"payload": None, "load": {"force": [0, 0, 0]}, "constraints": {"max_leg_force": 10}},
+            "constraints.max_leg_force",
+        ),
+    ],
+)
+def test_bad_inputs_name_the_key(patch, path):
+    data = _hexapod(poses=[{"point": [0, 0, 1.1]}])
+    data.update(patch)
+    data = {k: v for k, v in data.items() if v is not None}
+    with pytest.raises(ProblemError) as err:
+        casadi_pm.load_problem(data)
+    assert err.value.path == path
+
+
+def test_units_converted_once():
+    """k in N/m and inertia in kg m^2 as written, E A a force: the mm file holds k in N/mm and
+    inertia in kg mm^2, and its result is the metre file's with lengths x 1000."""
+    pm = casadi_pm.load_problem(_hexapod("m", 1.0, poses=[{"point": [0, 0, 1.1]}]))
+    pmm = casadi_pm.load_problem(_hexapod("mm", 1000.0, poses=[{"point": [0, 0, 1100]}]))
+    assert pmm.payload.inertia[0][0] == pytest.approx(pm.payload.inertia[0][0] * 1e6)
+    assert pmm.stiffness.ea == pm.stiffness.ea
+    km = casadi_pm.load_problem(
+        {**_hexapod("m", 1.0, poses=[{"point": [0, 0, 1.1]}]), "stiffness": {"leg": {"k": 2e7}}}
+    )
+    kmm = casadi_pm.load_problem(
+        {**_hexapod("mm", 1000.0, poses=[{"point": [0, 0, 1100]}]), "stiffness": {"leg": {"k": 2e7}}}
+    )
+    assert kmm.stiffness.k[0] == pytest.approx(2e4) and km.stiffness.k[0] == pytest.approx(2e7)
+    a, b = (casadi_pm.analyze(p).loads["initial"] for p in (km, kmm))
+    assert b.deflection[0, :3] == pytest.approx(a.deflection[0, :3] * 1000, rel=1e-9)
+    assert b.deflection[0, 3:] == pytest.approx(a.deflection[0, 3:], rel=1e-9)
+    assert b.leg_forces[0] == pytest.approx(a.leg_forces[0], rel=1e-9)
+    assert b.first_frequency_hz == pytest.approx(a.first_frequency_hz, rel=1e-9)
