@@ -10,8 +10,9 @@
 #
 # Objective (kind: compliance): the largest |dX|, |dY|, |dZ| of the platform point P under
 # gravity on the payload, over every pose, minimised by the epigraph like the precision
-# objective.  The leg forces under the payload are bounded (max_leg_force), the deflection
-# as well (max_deflection; inactive at this start, a guard).
+# objective.  The static leg forces under the payload are bounded (max_leg_force: just above
+# the start's worst, 875.6 N, so that it binds the optimum), the deflection per axis as well
+# (max_deflection: a guard, the start's worst is 0.034 mm).
 name: hexapod_payload
 model: hexapod
 description: >-
@@ -61,8 +62,8 @@ objective: {kind: compliance}          # rows X, Y, Z of the deflection (mm)
 
 constraints:
   stroke: [[950, 1650], [950, 1650], [950, 1650], [950, 1650], [950, 1650], [950, 1650]]   # mm
-  max_leg_force: 1500                  # N, every leg at every pose (static, under the payload)
-  max_deflection: 0.5                  # mm per axis of P at every pose
+  max_leg_force: 878                   # N, every leg at every pose (static, under the payload)
+  max_deflection: 0.05                 # mm per axis of P at every pose
 
 solver:
   max_iter: 200

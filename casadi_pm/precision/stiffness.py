@@ -44,12 +44,14 @@ import casadi as ca
 import numpy as np
 
 from ..model.rotations import rotation
+from ..numeric.evaluate import NumericFunction
 from ..spec.units import LENGTH_UNITS
 from .sensitivity import rotation_rate_rows
 
 MAX_MODELS = 8  # LoadModels kept per process (each holds its Functions)
 _MODELS: Dict[str, LoadModel] = {}
 _EULER_RATES: Dict[str, ca.Function] = {}
+_LAST: dict = {}  # the Problem last asked for and its LoadModel
 
 
 def euler_rate_map(convention: str) -> ca.Function:
@@ -86,7 +88,11 @@ class PoseLoads:
 
 
 def load_model(problem) -> LoadModel:
-    """The :class:`LoadModel` of ``problem``, built once per content in a process."""
+    """The :class:`LoadModel` of ``problem``, built once per content in a process (and found
+    again for the same Problem object without hashing it: the analysis asks at every pose)."""
+    last = _LAST.get("problem")
+    if last is not None and last[0] is problem:
+        return last[1]
     mech = problem.mechanism
     legs = getattr(mech, "legs", ())
     signs = tuple(getattr(leg, "sign", 1.0) for leg in legs)
@@ -109,6 +115,7 @@ def load_model(problem) -> LoadModel:
         if len(_MODELS) >= MAX_MODELS:
             _MODELS.pop(next(iter(_MODELS)))
         _MODELS[key] = LoadModel(problem, signs, offsets)
+    _LAST["problem"] = (problem, _MODELS[key])
     return _MODELS[key]
 
 
@@ -161,14 +168,22 @@ class LoadModel:
             ["dx", "f", "C", "J_t", "k", "w"],
         )
 
+    @cached_property
+    def _numeric(self) -> NumericFunction:
+        return NumericFunction(self.pose_loads)  # bound NumPy buffers: ~10x faster than a DM call
+
+    def _call(self, jac, q, rot, eul):
+        if any(isinstance(v, (ca.SX, ca.MX)) for v in (jac, q, rot, eul)):
+            return self.pose_loads(jac, q, rot, eul)
+        return [v.ravel() if v.shape[1] == 1 else v for v in self._numeric(jac, q, rot, eul)]
+
     def deflection(self, jac, q, rot, eul):
         """dx (6) of one pose: numbers in, a NumPy array out; CasADi symbols in, an expression out."""
-        out = self.pose_loads(jac, q, rot, eul)
-        return out[0] if isinstance(out[0], (ca.SX, ca.MX)) else np.asarray(out[0]).ravel()
+        return self._call(jac, q, rot, eul)[0]
 
     def leg_forces(self, jac, q, rot, eul):
-        out = self.pose_loads(jac, q, rot, eul)
-        return out[1] if isinstance(out[1], (ca.SX, ca.MX)) else np.asarray(out[1]).ravel()
+        """f (m) of one pose, as :meth:`deflection`."""
+        return self._call(jac, q, rot, eul)[1]
 
     def _mapped(self, k: int) -> ca.Function:
         cache = self.__dict__.setdefault("_maps", {})
@@ -240,7 +255,7 @@ def load_rows(problem, pose: LoadedPose, jac):
     parts, lb, ub = [], [], []
     if c.max_deflection is None and c.max_leg_force is None:
         return parts, lb, ub
-    out = pose.loads.pose_loads(jac, pose.q, pose.rotation, pose.euler)
+    out = pose.loads._call(jac, pose.q, pose.rotation, pose.euler)
     if c.max_deflection is not None:
         parts.append(out[0][:3])
         lb += [-c.max_deflection] * 3

@@ -277,6 +277,8 @@ def objective_label(problem) -> str:
         return "objective: max driving force |F_i| (the load's units)"
     if o.kind == "robust":
         return "objective: worst-case error bound"
+    if o.kind == "compliance":
+        return f"objective: max deflection under load [{u.length}]"
     try:
         dims = {dimensions(problem)[n] for n in problem.actuators}
     except (MixedDimension, KeyError):

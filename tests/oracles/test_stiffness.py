@@ -255,3 +255,22 @@ def test_units_converted_once():
     assert b.deflection[0, 3:] == pytest.approx(a.deflection[0, 3:], rel=1e-9)
     assert b.leg_forces[0] == pytest.approx(a.leg_forces[0], rel=1e-9)
     assert b.first_frequency_hz == pytest.approx(a.first_frequency_hz, rel=1e-9)
+
+
+def test_exchange_margins_of_the_load_constraints():
+    """The exchange solve adds poses by constraint_margins: the two load constraints' relative
+    slacks there are 1 - max|dP| / max_deflection and 1 - max|f| / max_leg_force (NumPy)."""
+    from casadi_pm.design.exchange import constraint_margins
+    from casadi_pm.numeric.analysis import Analyzer
+
+    rng = np.random.default_rng(11)
+    data = _hexapod(poses=_random_poses(rng, 4), constraints={"max_deflection": 2e-5, "max_leg_force": 900.0})
+    problem = casadi_pm.load_problem(data)
+    analyzer = Analyzer(problem)
+    p = np.asarray(problem.design_initial, float)
+    poses = analyzer.analyze_design(p)
+    margins = constraint_margins(problem, analyzer, poses, p)
+    result = casadi_pm.analyze(problem)
+    ref = [_virtual_work(data, m) for m in modes(result)]
+    assert margins["max_deflection"] == pytest.approx([1 - np.abs(dx[:3]).max() / 2e-5 for _, dx, _, _ in ref])
+    assert margins["max_leg_force"] == pytest.approx([1 - np.abs(f).max() / 900.0 for f, _, _, _ in ref])
