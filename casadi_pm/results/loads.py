@@ -85,7 +85,11 @@ def _worst(values, poses):
 
 def loads_design(problem, result, tag) -> Optional[Loads]:
     """The :class:`Loads` of the ``tag`` design of ``result`` (None without a regular pose)."""
-    modes = _regular(result, tag)
+    return loads_of_modes(problem, _regular(result, tag))
+
+
+def loads_of_modes(problem, modes) -> Optional[Loads]:
+    """The :class:`Loads` of one design's selected modes ``[(pose number, Mode)]`` (None if empty)."""
     if not modes:
         return None
     poses = [k for k, _ in modes]
