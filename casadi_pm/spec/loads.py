@@ -148,8 +148,26 @@ def payload(node, unit: Units) -> Optional[Payload]:
 
 
 def check(problem) -> None:
-    """What the objective and the constraints need from these sections."""
+    """What the objective and the constraints need from these sections, and where a leg
+    stiffness cannot be axial (a revolute DH actuator)."""
     c, o = problem.constraints, problem.objective
+    if problem.workspace_box is not None:
+        for key in ("max_deflection", "max_leg_force"):
+            if getattr(c, key) is not None:
+                raise ProblemError(
+                    f"constraints.{key}",
+                    "a box workspace's worst-pose search and certificate do not cover the load constraints; "
+                    "use a grid workspace for them",
+                )
+    if problem.stiffness is not None and problem.model == "dh_loops":
+        for name in problem.actuators:
+            for mat in problem.mechanism.matrices.values():
+                if name in mat.theta.names:
+                    raise ProblemError(
+                        "stiffness.leg",
+                        f"actuator {name} is revolute (in the theta of {mat.name}): an axial leg stiffness "
+                        "(N/m) does not apply to it",
+                    )
     needs_k = [("objective.kind", o.kind == "compliance"), ("constraints.max_deflection", c.max_deflection is not None)]
     for path, used in needs_k:
         if used and problem.stiffness is None:

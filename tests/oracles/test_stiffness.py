@@ -4,6 +4,7 @@ leg unit vectors and moment arms, scipy's generalised eigensolver, and the compl
 objective's optimum re-checked in NumPy."""
 
 import itertools
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -274,3 +275,65 @@ def test_exchange_margins_of_the_load_constraints():
     ref = [_virtual_work(data, m) for m in modes(result)]
     assert margins["max_deflection"] == pytest.approx([1 - np.abs(dx[:3]).max() / 2e-5 for _, dx, _, _ in ref])
     assert margins["max_leg_force"] == pytest.approx([1 - np.abs(f).max() / 900.0 for f, _, _, _ in ref])
+
+
+def test_load_moment_and_driving_forces():
+    """Without a payload the static leg forces are model/statics.py's driving forces -J^T (F, M)
+    (the file's moment conjugate to the Euler angles); the deflection is the NumPy one with the
+    physical moment E^-T M, E = dw/d(euler) by central differences of the model's rotation."""
+    from casadi_pm.model.rotations import rotation_from_euler
+
+    rng = np.random.default_rng(5)
+    data = _hexapod(poses=_random_poses(rng, 3), load={"force": [50.0, 20.0, -400.0], "moment": [30.0, -15.0, 25.0]})
+    data.pop("payload")
+    problem = casadi_pm.load_problem(data)
+    result = casadi_pm.analyze(problem)
+    rec = result.loads["initial"]
+    assert rec.first_frequency_hz is None  # no mass: no frequencies
+    for k, mode in enumerate(modes(result)):
+        assert rec.leg_forces[k] == pytest.approx(mode.driving_forces, rel=1e-9, abs=1e-9)
+        e = np.array([mode.euler.phi, mode.euler.psi, mode.euler.theta])
+        rot, h = rotation_from_euler(e, "zyx"), 1e-6
+        rates = []
+        for j in range(3):
+            step = np.eye(3)[j] * h
+            d = (rotation_from_euler(e + step, "zyx") - rotation_from_euler(e - step, "zyx")) / (2 * h) @ rot.T
+            rates.append([d[2, 1], d[0, 2], d[1, 0]])
+        moment = np.linalg.solve(np.array(rates), np.array(data["load"]["moment"]))  # E^-T M: rates rows are E^T
+        base, plat = mode.joint_centres.base, mode.joint_centres.platform
+        length = np.linalg.norm(plat - base, axis=1)
+        u = (plat - base) / length[:, None]
+        a = np.hstack([u, np.cross(plat - mode.platform_point, u)])
+        f = -np.linalg.solve(a.T, np.concatenate([data["load"]["force"], moment]))
+        assert rec.leg_forces[k] == pytest.approx(f, rel=1e-7)
+        leg = data["stiffness"]["leg"]
+        dx = np.linalg.solve(a, -f * length / (leg["E"] * np.array(leg["area"])))
+        assert rec.deflection[k] == pytest.approx(dx, rel=1e-7, abs=1e-7 * np.abs(dx).max())
+
+
+def test_compliance_rows_with_rotations():
+    """With characteristic_length the compliance entries are dX, dY, dZ and L rx, L ry, L rz."""
+    data = _hexapod(poses=[{"point": [0.05, 0.0, 1.1], "euler": [0.1, 0.05, 0.0]}])
+    data["objective"] = {"kind": "compliance", "characteristic_length": 0.5}
+    problem = casadi_pm.load_problem(data)
+    assert problem.objective.rows == ("X", "Y", "Z", "rx", "ry", "rz")
+    result = casadi_pm.analyze(problem)
+    dx = result.loads["initial"].deflection[0]
+    assert result.objective.initial == pytest.approx(np.abs(np.concatenate([dx[:3], 0.5 * dx[3:]])).max(), rel=1e-12)
+
+
+def test_refusals_of_the_front_ends():
+    """A box workspace with a load constraint, and an axial stiffness on a revolute DH actuator."""
+    import yaml
+
+    data = _hexapod(poses=[], workspace={"box": {"x": [-0.05, 0.05], "y": [0, 0], "z": [1.0, 1.1]}})
+    data["constraints"] = {"max_leg_force": 900.0}
+    with pytest.raises(ProblemError) as err:
+        casadi_pm.load_problem(data)
+    assert err.value.path == "constraints.max_leg_force"
+    dh = yaml.safe_load((Path(__file__).parents[1] / "tiny_valid.yaml").read_text())
+    dh["matrices"]["A4"] = {"theta": "q1", "s": 0.3, "alpha": "pi/2"}
+    dh["stiffness"] = {"leg": {"k": 1.0e7}}
+    with pytest.raises(ProblemError) as err:
+        casadi_pm.load_problem(dh)
+    assert err.value.path == "stiffness.leg" and "q1 is revolute" in err.value.message
