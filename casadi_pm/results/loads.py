@@ -62,6 +62,7 @@ class Loads(T.Record):
     frequencies_hz: Optional[List[float]]  # the six at that pose, ascending
     deflection: np.ndarray  # (K, 6) per regular pose: dX, dY, dZ, rx, ry, rz
     leg_forces: np.ndarray  # (K, m) N
+    wrench: np.ndarray  # (K, 6) the payload's wrench at P, base frame (N, N length unit)
     translational_eigenvalues: Optional[np.ndarray]  # (K, 3)
     first_frequencies_hz: Optional[np.ndarray]  # (K,)
     max_deflection: Optional[float] = T._omit_none()  # the constraints, as given (length unit, N)
@@ -161,6 +162,7 @@ def loads_of_modes(problem, modes) -> Optional[Loads]:
         frequencies_hz=None if f_i is None else [float(v) for v in freqs[f_i]],
         deflection=out.deflection if given else np.full_like(out.deflection, math.nan),
         leg_forces=out.leg_forces,
+        wrench=out.wrench,
         translational_eigenvalues=trans,
         first_frequencies_hz=None if freqs is None else freqs[:, 0],
         max_deflection=problem.constraints.max_deflection,

@@ -337,3 +337,15 @@ def test_refusals_of_the_front_ends():
     with pytest.raises(ProblemError) as err:
         casadi_pm.load_problem(dh)
     assert err.value.path == "stiffness.leg" and "q1 is revolute" in err.value.message
+
+
+def test_payload_wrench():
+    """The payload's wrench at P: m g, and R (CoM - P) x m g in the base frame."""
+    data = _hexapod(poses=[{"point": [0.02, -0.03, 1.1], "euler": [0.2, -0.1, 0.15]}])
+    result = casadi_pm.analyze(casadi_pm.load_problem(data))
+    mode = modes(result)[0]
+    pay = data["payload"]
+    arm = mode.orientation @ (np.array(pay["center_of_mass"]) - np.array(data["platform"]["point"]))
+    weight = pay["mass"] * G
+    expected = np.concatenate([weight, np.cross(arm, weight)])
+    assert result.loads["initial"].wrench[0] == pytest.approx(expected, rel=1e-12, abs=1e-9)
