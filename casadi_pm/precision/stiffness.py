@@ -84,7 +84,8 @@ class PoseLoads:
     stiffness: np.ndarray  # (K, 6, 6) C^-1
     leg_stiffness: np.ndarray  # (K, m) N per length unit
     wrench: np.ndarray  # (K, 6) the payload's wrench at P (N, N length unit)
-    frequencies: np.ndarray | None  # (K, 6) Hz, ascending (inf where M is singular); None without payload
+    # (K, 6) Hz, ascending (inf where M is singular); None without payload or with fewer than six legs
+    frequencies: np.ndarray | None
 
 
 def load_model(problem) -> LoadModel:
@@ -206,8 +207,11 @@ class LoadModel:
         dx, f, comp, _, k, w = (np.asarray(v) for v in out)
         comp = comp.reshape(6, kk, 6).transpose(1, 0, 2)
         comp = 0.5 * (comp + comp.transpose(0, 2, 1))
-        stiff = np.linalg.inv(comp)
-        freqs = self._frequencies(comp, rots) if self.payload is not None else None
+        full_rank = self.n >= 6 and bool(np.all(np.linalg.matrix_rank(comp) == 6))
+        # fewer than six legs (a DH mechanism of fewer actuators): C is singular, K = C^+ holds only
+        # the directions the legs hold, and the platform has free motions: no frequencies
+        stiff = np.linalg.inv(comp) if full_rank else np.linalg.pinv(comp, hermitian=True)
+        freqs = self._frequencies(comp, rots) if self.payload is not None and full_rank else None
         return PoseLoads(dx.T, f.T, comp, 0.5 * (stiff + stiff.transpose(0, 2, 1)), k.T, w.T, freqs)
 
     def mass_matrix(self, rots) -> np.ndarray:

@@ -349,3 +349,30 @@ def test_payload_wrench():
     weight = pay["mass"] * G
     expected = np.concatenate([weight, np.cross(arm, weight)])
     assert result.loads["initial"].wrench[0] == pytest.approx(expected, rel=1e-12, abs=1e-9)
+
+
+def test_fewer_legs_than_six():
+    """A one-actuator DH mechanism: C is singular (K = C^+ has rank 1), no natural frequencies,
+    and the deflection is still J_t k^-1 J_t^T w."""
+    import yaml
+
+    dh = yaml.safe_load((Path(__file__).parents[1] / "tiny_valid.yaml").read_text())
+    dh.update({"stiffness": {"leg": {"k": 2.0e7}}, "payload": {"mass": 10.0}, "objective": {"kind": "compliance"}})
+    problem = casadi_pm.load_problem(dh)
+    result = casadi_pm.analyze(problem)
+    rec = result.loads["initial"]
+    assert rec.first_frequency_hz is None
+    out = loads_of(problem, modes(result))
+    jt, w = np.asarray(load_model(problem).pose_loads(*_inputs(modes(result)[0]))[3]), out.wrench[0]
+    assert rec.deflection[0] == pytest.approx(jt @ jt.T @ w / 2.0e7, rel=1e-9)
+    assert np.linalg.matrix_rank(out.stiffness[0], tol=1e-6 * np.abs(out.stiffness[0]).max()) == 1
+    assert result.objective.initial == pytest.approx(np.abs(rec.deflection[0, :3]).max(), rel=1e-12)
+
+
+def _inputs(mode):
+    return (
+        mode.jacobian,
+        list(mode.actuators.values()),
+        mode.orientation,
+        [mode.euler.phi, mode.euler.psi, mode.euler.theta],
+    )
