@@ -37,6 +37,15 @@ from .checks import found, mapping, number, show, vector
 from .units import LENGTH_UNITS, Units
 
 STANDARD_GRAVITY = (0.0, 0.0, -9.81)  # m/s^2, base frame
+# the largest magnitude of a mass, stiffness, E, area, inertia or acceleration as written: beyond
+# it products such as the payload's moment overflow (every physical one is far below)
+MAX_QUANTITY = 1e20
+
+
+def _bounded(value: float, path: str) -> float:
+    if not abs(value) <= MAX_QUANTITY:
+        raise ProblemError(path, f"{value:g} is out of any meaningful range (at most {MAX_QUANTITY:g} in magnitude)")
+    return value
 
 
 @dataclass(frozen=True)
@@ -73,8 +82,10 @@ def _per_leg(value, path, n_act, positive=True) -> tuple:
     if isinstance(value, list):
         if len(value) != n_act:
             raise ProblemError(path, f"expected one number per leg ({n_act}) or one for all, found {found(value)}")
-        return tuple(number(v, f"{path}[{i}]", positive=positive) for i, v in enumerate(value))
-    return (number(value, path, positive=positive),) * n_act
+        return tuple(
+            _bounded(number(v, f"{path}[{i}]", positive=positive), f"{path}[{i}]") for i, v in enumerate(value)
+        )
+    return (_bounded(number(value, path, positive=positive), path),) * n_act
 
 
 def stiffness(node, n_act: int, model: str, unit: Units) -> Optional[Stiffness]:
@@ -124,6 +135,9 @@ def _inertia(value, path, metres) -> tuple:
         )
     from numpy.linalg import eigvalsh  # principal moments: >= 0 and each at most the sum of the others
 
+    for i, r in enumerate(rows):
+        for j, v in enumerate(r):
+            _bounded(v, f"{path}[{i}][{j}]" if isinstance(value[0], list) else path)
     principal = eigvalsh(rows)
     scale = max(abs(float(principal[-1])), 1e-300)
     if principal[0] < -1e-9 * scale or principal[2] > principal[0] + principal[1] + 1e-9 * scale:
@@ -137,13 +151,19 @@ def _inertia(value, path, metres) -> tuple:
 
 def payload(node, unit: Units) -> Optional[Payload]:
     """``payload: {mass, center_of_mass, inertia, gravity}`` (mass required), or None."""
+    from . import magnitudes  # here: magnitudes reads schema, which holds these dataclasses
+
     if node is None:
         return None
     mapping(node, "payload", ("mass",), ("center_of_mass", "inertia", "gravity"))
-    mass = number(node["mass"], "payload.mass", positive=True)
-    com = vector(node.get("center_of_mass", [0, 0, 0]), "payload.center_of_mass", 3)
+    mass = _bounded(number(node["mass"], "payload.mass", positive=True), "payload.mass")
+    com = magnitudes.lengths(
+        vector(node.get("center_of_mass", [0, 0, 0]), "payload.center_of_mass", 3), "payload.center_of_mass"
+    )
     inertia = _inertia(node["inertia"], "payload.inertia", LENGTH_UNITS[unit.length]) if "inertia" in node else None
     gravity = vector(node.get("gravity", list(STANDARD_GRAVITY)), "payload.gravity", 3)
+    for i, g in enumerate(gravity):
+        _bounded(g, f"payload.gravity[{i}]")
     return Payload(mass, com, inertia or Payload.inertia, gravity)
 
 

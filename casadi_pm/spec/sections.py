@@ -295,7 +295,7 @@ def constraints(node, n_act, joints) -> Constraints:
     cones = _joint_cones(node["joint_cones"], n_act) if node.get("joint_cones") is not None else ()
     clear = _leg_clearance(node["leg_clearance"], n_act) if node.get("leg_clearance") is not None else None
     under_load = {  # a length (the file's unit) and a force (N): precision/stiffness.py
-        key: number(node[key], f"constraints.{key}", positive=True)
+        key: magnitudes.length(number(node[key], f"constraints.{key}", positive=True), f"constraints.{key}")
         for key in ("max_deflection", "max_leg_force")
         if node.get(key) is not None
     }

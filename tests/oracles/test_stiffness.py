@@ -376,3 +376,20 @@ def _inputs(mode):
         mode.orientation,
         [mode.euler.phi, mode.euler.psi, mode.euler.theta],
     )
+
+
+@pytest.mark.parametrize(
+    "patch, path",
+    [
+        ({"payload": {"mass": 1e300}}, "payload.mass"),
+        ({"payload": {"mass": 1, "center_of_mass": [0, 0, 1e12]}}, "payload.center_of_mass[2]"),
+        ({"stiffness": {"leg": {"E": 1e300, "area": 1e-4}}}, "stiffness.leg.E"),
+        ({"payload": {"mass": 1, "gravity": [0, 0, -1e30]}}, "payload.gravity[2]"),
+    ],
+)
+def test_huge_quantities_refused(patch, path):
+    data = _hexapod(poses=[{"point": [0, 0, 1.1]}])
+    data.update(patch)
+    with pytest.raises(ProblemError) as err:
+        casadi_pm.load_problem(data)
+    assert err.value.path == path
