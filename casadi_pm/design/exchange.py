@@ -114,10 +114,10 @@ def pose_maxima(problem, analyzer, nlp_block, design, poses) -> np.ndarray:
 
 
 def constraint_margins(problem, analyzer, poses, design) -> dict:
-    from ..precision.stiffness import load_margins, load_model, uses_loads
-
     """Per constraint kind, a relative slack per pose (smaller: nearer to active; negative:
     violated); only the kinds the problem has."""
+    from ..precision.stiffness import load_margins, load_model, uses_loads
+
     kin = analyzer.kin
     confs = [pa.configuration for pa in poses]
     out = {}

@@ -433,7 +433,9 @@ def reduction(problem, kin, first_configuration, length=None) -> Optional[Scalin
         )
         return None
     e_q = q_exp.pop() if q_exp else LENGTH
-    objective_factor = L ** (LENGTH - e_q) * 10.0**k_force  # dX/dq and F_i = -w . dX/dq: see the module docstring
+    # dX/dq and F_i = -w . dX/dq: see the module docstring (forces are scaled for a load case too:
+    # only the force objective's entries are forces)
+    objective_factor = L ** (LENGTH - e_q) * (10.0**k_force if kind == "force" else 1.0)
     if kind == "compliance":  # deflections: x 10**kd / L (Scaling._loads)
         objective_factor = L / 10.0**k_deflection
     scaling = Scaling(k_length, k_force, exponents, objective_factor, k_deflection)

@@ -29,14 +29,14 @@ are refused: give ``k``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Optional, Tuple
+from typing import Optional
 
 from ..errors import ProblemError
+from . import magnitudes
 from .checks import found, mapping, number, show, vector
+from .schema import STANDARD_GRAVITY, Payload, Stiffness
 from .units import LENGTH_UNITS, Units
 
-STANDARD_GRAVITY = (0.0, 0.0, -9.81)  # m/s^2, base frame
 # the largest magnitude of a mass, stiffness, E, area, inertia or acceleration as written: beyond
 # it products such as the payload's moment overflow (every physical one is far below)
 MAX_QUANTITY = 1e20
@@ -46,35 +46,6 @@ def _bounded(value: float, path: str) -> float:
     if not abs(value) <= MAX_QUANTITY:
         raise ProblemError(path, f"{value:g} is out of any meaningful range (at most {MAX_QUANTITY:g} in magnitude)")
     return value
-
-
-@dataclass(frozen=True)
-class Stiffness:
-    """Axial leg stiffness: ``k`` per leg (N per the file's length unit), or ``ea`` per leg
-    (E A in N: k_i = E A_i / L_i at each pose)."""
-
-    k: Optional[Tuple[float, ...]] = None
-    ea: Optional[Tuple[float, ...]] = None
-    given: str = "k"  # "k" or "E, area": what the file wrote (for the report)
-
-    @property
-    def per_length(self) -> bool:
-        return self.ea is not None
-
-
-@dataclass(frozen=True)
-class Payload:
-    """A rigid payload fixed to the platform; the legs are massless."""
-
-    mass: float  # kg
-    center_of_mass: Tuple[float, float, float] = (0.0, 0.0, 0.0)  # platform frame, file length unit
-    inertia: Tuple[Tuple[float, ...], ...] = ((0.0,) * 3,) * 3  # kg (length unit)^2 about the CoM, platform frame
-    gravity: Tuple[float, float, float] = STANDARD_GRAVITY  # m/s^2, base frame
-
-    @property
-    def weight(self) -> Tuple[float, float, float]:
-        """m g in N, base frame."""
-        return tuple(self.mass * g for g in self.gravity)  # type: ignore[return-value]
 
 
 def _per_leg(value, path, n_act, positive=True) -> tuple:
@@ -151,8 +122,6 @@ def _inertia(value, path, metres) -> tuple:
 
 def payload(node, unit: Units) -> Optional[Payload]:
     """``payload: {mass, center_of_mass, inertia, gravity}`` (mass required), or None."""
-    from . import magnitudes  # here: magnitudes reads schema, which holds these dataclasses
-
     if node is None:
         return None
     mapping(node, "payload", ("mass",), ("center_of_mass", "inertia", "gravity"))

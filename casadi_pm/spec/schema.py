@@ -16,7 +16,6 @@ from typing import Dict, Optional, Tuple, Union
 from ..errors import ProblemError
 from .checks import number, show
 from .expr import Expr
-from .loads import Payload, Stiffness
 from .tolerances import Tolerances
 from .units import Units
 
@@ -315,6 +314,40 @@ class Accuracy:
     """Accuracy and singularity report settings."""
 
     actuator_resolution: float = 1e-5
+
+
+# ----------------------------------------------------------------------------- precision under load (spec/loads.py)
+
+STANDARD_GRAVITY = (0.0, 0.0, -9.81)  # m/s^2, base frame
+
+
+@dataclass(frozen=True)
+class Stiffness:
+    """Axial leg stiffness: ``k`` per leg (N per the file's length unit), or ``ea`` per leg
+    (E A in N: k_i = E A_i / L_i at each pose)."""
+
+    k: Optional[Tuple[float, ...]] = None
+    ea: Optional[Tuple[float, ...]] = None
+    given: str = "k"  # "k" or "E, area": what the file wrote (for the report)
+
+    @property
+    def per_length(self) -> bool:
+        return self.ea is not None
+
+
+@dataclass(frozen=True)
+class Payload:
+    """A rigid payload fixed to the platform; the legs are massless."""
+
+    mass: float  # kg
+    center_of_mass: Tuple[float, float, float] = (0.0, 0.0, 0.0)  # platform frame, file length unit
+    inertia: Tuple[Tuple[float, ...], ...] = ((0.0,) * 3,) * 3  # kg (length unit)^2 about the CoM, platform frame
+    gravity: Tuple[float, float, float] = STANDARD_GRAVITY  # m/s^2, base frame
+
+    @property
+    def weight(self) -> Tuple[float, float, float]:
+        """m g in N, base frame."""
+        return tuple(self.mass * g for g in self.gravity)  # type: ignore[return-value]
 
 
 # ----------------------------------------------------------------------------- the problem

@@ -393,3 +393,19 @@ def test_huge_quantities_refused(patch, path):
     with pytest.raises(ProblemError) as err:
         casadi_pm.load_problem(data)
     assert err.value.path == path
+
+
+def test_precision_objective_with_a_leg_force_limit_in_mm():
+    """The load case scales forces in the dimensionless NLP; the precision objective's epigraph t
+    is not a force, so it comes back as the recomputed objective, and the limit holds (NumPy)."""
+    rng = np.random.default_rng(3)
+    data = _hexapod("mm", 1000.0, poses=_random_poses(rng, 3, 1000.0))
+    data["hexapod"]["layout"].update({"platform_radius": "r"})
+    data["design"] = {"r": {"initial": 500.0, "lower": 300.0, "upper": 700.0}}
+    start = casadi_pm.analyze(casadi_pm.load_problem(data))
+    limit = 0.99 * max(abs(leg.worst_force) for leg in start.loads["initial"].legs)
+    data["constraints"] = {"max_leg_force": limit}
+    result, _ = solve(casadi_pm.load_problem(data))
+    assert result.solver.success
+    assert result.objective.final_epigraph_t == pytest.approx(result.objective.final, rel=1e-6)
+    assert max(np.abs(_virtual_work(data, m)[0]).max() for m in modes(result, "final")) <= limit * (1 + 1e-6)
