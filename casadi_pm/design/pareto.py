@@ -26,7 +26,7 @@ import numpy as np
 
 from ..errors import ProblemError
 from ..spec.schema import ObjectiveBound
-from .objectives import ENTRY_KINDS, objective_entries
+from .objectives import ENTRY_KINDS, objective_entries, pose_state
 
 MAX_POINTS = 200  # points of a front: more is a mistake (each is a solve)
 DOMINANCE_RTOL = 1e-6  # a point is dominated when another is better in both by more than this (relative)
@@ -77,12 +77,13 @@ def without_bound_value(constraints):
     return dataclasses.replace(constraints, objective_bound=dataclasses.replace(constraints.objective_bound, bound=0.0))
 
 
-def bound_rows(problem, jac):
-    """(rows e2_j, lower bounds -eps, upper bounds eps) of the bound, or an empty row set."""
+def bound_rows(problem, jac, state=None):
+    """(rows e2_j, lower bounds -eps, upper bounds eps) of the bound, or an empty row set;
+    ``state``: the pose's :func:`.objectives.pose_state` (the compliance kind needs it)."""
     bound = problem.constraints.objective_bound
     if bound is None:
         return ca.SX(0, 1), [], []
-    rows = objective_entries(jac, bound.objective, problem.load)
+    rows = objective_entries(jac, bound.objective, problem.load, state)
     n = rows.numel()
     return rows, [-bound.bound] * n, [bound.bound] * n
 
@@ -102,12 +103,15 @@ def set_bound_limits(problem, block, lbg, ubg) -> None:
 def pose_values(problem, kin, confs, design, objective) -> np.ndarray:
     """max_j |e_j| of ``objective`` at each configuration (NumPy, from the platform Jacobian)."""
     p = np.asarray(design, float)
-    return np.array(
-        [
-            float(np.max(np.abs(objective_entries(kin.jacobian(c.theta, c.q, p), objective, problem.load))))
-            for c in confs
-        ]
-    )
+    out = []
+    for c in confs:
+        state = None
+        if objective.kind == "compliance":  # the deflection needs the pose's legs and rotation
+            _, rot, eul, _, _ = (np.asarray(v, float) for v in kin.pose(c.theta, c.q, p))
+            state = pose_state(problem, np.asarray(c.q, float), rot, eul.ravel())
+        entries = objective_entries(kin.jacobian(c.theta, c.q, p), objective, problem.load, state)
+        out.append(float(np.max(np.abs(entries))))
+    return np.array(out)
 
 
 def bound_margins(problem, kin, confs, design) -> np.ndarray:

@@ -29,11 +29,12 @@ import casadi as ca
 import numpy as np
 
 from ..model.functions import pose_residual
+from ..precision.stiffness import load_rows
 from .clearance import clearance_rows
 from .epigraph import Epigraph
 from .interference import smooth_constraint
 from .joint_cones import cone_rows
-from .objectives import objective_entries
+from .objectives import objective_entries, pose_state
 from .pareto import bound_rows, without_bound_value
 from .robust import RobustRows
 
@@ -56,6 +57,7 @@ def shared_block(problem, functions) -> PoseBlock:
     for f in (functions.closure, functions.jacobian_parts, functions.platform_pose):
         h.update(f.serialize().encode())
     h.update(pickle.dumps((len(problem.design), problem.objective, problem.load, problem.platform_poses)))
+    h.update(pickle.dumps((problem.stiffness, problem.payload, problem.platform, problem.units.length)))
     # a Pareto point's epsilon: a bound of its rows (DesignNLP sets it), not part of the block
     h.update(pickle.dumps(without_bound_value(problem.constraints)))
     key = h.hexdigest()
@@ -81,11 +83,12 @@ class PoseBlock:
         fn = functions
         th, q, dk = z[:n], z[n : n + na], ca.reshape(z[n + na : n + na + n * na], n, na)
         f_th, f_q, g_th, g_q = fn.jacobian_parts(th, q, p)
+        point, rot, eul, base, plat = fn.platform_pose(th, q, p)
         jac = g_q + ca.mtimes(g_th, dk)
-        entries = objective_entries(jac, problem.objective, problem.load)
+        state = pose_state(problem, q, rot, eul)
+        entries = objective_entries(jac, problem.objective, problem.load, state)
         if self.robust:  # its entries are the worst-case bounds; its rows go last (after clearance)
             robust_eq, robust_ineq, entries = self.robust.rows(th, q, p, z[n + na + n * na :])
-        point, rot, _, base, plat = fn.platform_pose(th, q, p)
         parts = [fn.closure(th, q, p)]
         if problem.platform_poses:  # the platform must stay at the workspace pose: 3 + 3 equations
             parts.append(pose_residual(point, rot, target[:3], ca.reshape(target[3:], 3, 3)))
@@ -114,6 +117,11 @@ class PoseBlock:
                 parts.append(ca.vertcat(*rows))
                 lb += [0.0] * len(rows)
                 ub += [np.inf] * len(rows)
+        # max_deflection and max_leg_force: two-sided rows after the clearance (precision/stiffness.py)
+        loaded, load_lb, load_ub = load_rows(problem, state, jac) if state is not None else ([], [], [])
+        parts += loaded
+        lb += load_lb
+        ub += load_ub
         self.n_entries = entries.numel()
         self.n_interference = len(interference)
         self.n_cones, self.n_clearance = len(cones), len(clear)
@@ -122,7 +130,7 @@ class PoseBlock:
             lb += [0.0] * (robust_eq.numel() + robust_ineq.numel())
             ub += [0.0] * robust_eq.numel() + [np.inf] * robust_ineq.numel()
         # a Pareto point's epsilon constraint, -eps <= e2_j <= eps (design/pareto.py): last
-        bound, bound_lb, bound_ub = bound_rows(problem, jac)
+        bound, bound_lb, bound_ub = bound_rows(problem, jac, state)
         start = sum(part.numel() for part in parts)
         self.bound_rows = slice(start, start + bound.numel())
         if bound.numel():

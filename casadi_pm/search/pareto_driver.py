@@ -35,6 +35,8 @@ def check_pareto(problem, kinds, points) -> tuple:
             "a Pareto front is solved on a grid or list of poses; the box's exchange does not carry the "
             "epsilon constraint: use a grid workspace",
         )
+    if "compliance" in kinds and problem.stiffness is None:
+        raise ProblemError("stiffness", "the compliance objective needs the legs' stiffness (stiffness: {leg: ...})")
     if "force" in kinds and not (np.any(problem.load.force) or np.any(problem.load.moment)):
         raise ProblemError("load", "the force objective needs a load (load: {force: [...], moment: [...]}), found none")
     return kinds, points

@@ -21,6 +21,8 @@ from .units import Units
 
 # Rows of the platform Jacobian: position of P, then the Euler angles in the paper's order
 OUTPUT_ROWS = ("X", "Y", "Z", "phi", "psi", "theta")
+# Rows of a deflection (objective.kind compliance): P's translation, then the small rotation vector
+DEFLECTION_ROWS = ("X", "Y", "Z", "rx", "ry", "rz")
 EULER_CONVENTIONS = ("zyx", "zxz")
 DH_FIELDS = ("theta", "s", "a", "alpha")
 HEXAPOD_UNKNOWNS = ("pose_x", "pose_y", "pose_z", "pose_yaw", "pose_pitch", "pose_roll")
@@ -179,7 +181,9 @@ class Load:
 
 @dataclass(frozen=True)
 class Objective:
-    kind: str = "precision"  # precision | force | robust (worst-case error bound of the tolerances)
+    # precision | force | robust (worst-case error bound of the tolerances) | compliance (deflection
+    # under the payload and load, precision/stiffness.py; its rows are DEFLECTION_ROWS)
+    kind: str = "precision"
     rows: Tuple[str, ...] = ("X", "Y", "Z")
     characteristic_length: float = 1.0
 
@@ -270,6 +274,10 @@ class Constraints:
     joint_cones: Tuple[JointCone, ...] = ()
     leg_clearance: Optional[LegClearance] = None
     objective_bound: Optional[ObjectiveBound] = None  # a Pareto point's epsilon constraint
+    # precision under load (precision/stiffness.py): |translation of P under the payload and load|
+    # per axis at every pose (file length unit), |static leg force| at every pose (N)
+    max_deflection: Optional[float] = None
+    max_leg_force: Optional[float] = None
 
 
 @dataclass(frozen=True)
@@ -324,6 +332,40 @@ class Accuracy:
     actuator_resolution: float = 1e-5
 
 
+# ----------------------------------------------------------------------------- precision under load (spec/loads.py)
+
+STANDARD_GRAVITY = (0.0, 0.0, -9.81)  # m/s^2, base frame
+
+
+@dataclass(frozen=True)
+class Stiffness:
+    """Axial leg stiffness: ``k`` per leg (N per the file's length unit), or ``ea`` per leg
+    (E A in N: k_i = E A_i / L_i at each pose)."""
+
+    k: Optional[Tuple[float, ...]] = None
+    ea: Optional[Tuple[float, ...]] = None
+    given: str = "k"  # "k" or "E, area": what the file wrote (for the report)
+
+    @property
+    def per_length(self) -> bool:
+        return self.ea is not None
+
+
+@dataclass(frozen=True)
+class Payload:
+    """A rigid payload fixed to the platform; the legs are massless."""
+
+    mass: float  # kg
+    center_of_mass: Tuple[float, float, float] = (0.0, 0.0, 0.0)  # platform frame, file length unit
+    inertia: Tuple[Tuple[float, ...], ...] = ((0.0,) * 3,) * 3  # kg (length unit)^2 about the CoM, platform frame
+    gravity: Tuple[float, float, float] = STANDARD_GRAVITY  # m/s^2, base frame
+
+    @property
+    def weight(self) -> Tuple[float, float, float]:
+        """m g in N, base frame."""
+        return tuple(self.mass * g for g in self.gravity)  # type: ignore[return-value]
+
+
 # ----------------------------------------------------------------------------- the problem
 
 
@@ -345,6 +387,8 @@ class Problem:
     tolerances: Optional[Tolerances] = None  # geometric tolerances (spec/tolerances.py)
     units: Units = field(default_factory=Units)  # what the file's lengths and angles are written in
     workspace_box: Optional[WorkspaceBox] = None  # a continuous workspace; poses are then its current pose set
+    stiffness: Optional[Stiffness] = None  # leg stiffness (spec/loads.py)
+    payload: Optional[Payload] = None  # the rigid payload on the platform (spec/loads.py)
     description: str = ""
     source: Optional[str] = None
 

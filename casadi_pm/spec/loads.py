@@ -1,0 +1,168 @@
+"""``stiffness:`` and ``payload:`` of a problem file: what the platform carries and how stiff
+its legs are (precision under load, :mod:`casadi_pm.precision.stiffness`).
+
+    stiffness:
+      leg: {k: 2.0e7}                    # N/m, one value for every leg or a list of one per leg
+      # leg: {E: 210e9, area: 1.2e-4}    # Pa and m^2 (each a number or a list): k_i = E A / L_i
+    payload:
+      mass: 300                          # kg
+      center_of_mass: [0, 0, 150]        # platform frame, the file's length unit
+      inertia: [40, 40, 60, 0, 0, 0]     # kg m^2 about the CoM, platform frame: [Ixx, Iyy, Izz,
+                                         #   Ixy, Ixz, Iyz] or a 3 x 3 matrix
+      gravity: [0, 0, -9.81]             # m/s^2 in the base frame (the default)
+
+Units: forces are newtons and masses kilograms whatever the file's length unit; every
+quantity written per metre is SI as written (k in N/m, E in Pa, area in m^2, inertia in
+kg m^2, gravity in m/s^2) and converted here, once, into the file's length unit (k in N
+per length unit, inertia in kg (length unit)^2); E A is a force (N) and needs no
+conversion, so k_i = E A / L_i with L_i the leg length in the file's unit is N per length
+unit too.  The centre of mass is a position: the file's length unit.  Everything casadi_pm
+computes from these is then in N, the file's length unit and rad (natural frequencies in
+Hz, converted back to SI where they are formed).
+
+E and area need the leg length at each pose: the actuator value of a hexapod leg (leg
+length = sign (q + offset)).  A ``dh_loops`` actuator is not known to be a leg length (a
+revolute actuator, or a prismatic joint that is not the whole leg), so there E and area
+are refused: give ``k``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Optional
+
+from ..errors import ProblemError
+from . import magnitudes
+from .checks import found, mapping, number, show, vector
+from .schema import STANDARD_GRAVITY, Payload, Stiffness
+from .units import LENGTH_UNITS, Units
+
+# the largest magnitude of a mass, stiffness, E, area, inertia or acceleration as written: beyond
+# it products such as the payload's moment overflow (every physical one is far below)
+MAX_QUANTITY = 1e20
+
+
+def _bounded(value: float, path: str) -> float:
+    if not abs(value) <= MAX_QUANTITY:
+        raise ProblemError(path, f"{value:g} is out of any meaningful range (at most {MAX_QUANTITY:g} in magnitude)")
+    return value
+
+
+def _per_leg(value, path, n_act, positive=True) -> tuple:
+    """A number for every leg, or a list of one per leg, each finite and > 0."""
+    if isinstance(value, list):
+        if len(value) != n_act:
+            raise ProblemError(path, f"expected one number per leg ({n_act}) or one for all, found {found(value)}")
+        return tuple(
+            _bounded(number(v, f"{path}[{i}]", positive=positive), f"{path}[{i}]") for i, v in enumerate(value)
+        )
+    return (_bounded(number(value, path, positive=positive), path),) * n_act
+
+
+def stiffness(node, n_act: int, model: str, unit: Units) -> Optional[Stiffness]:
+    """``stiffness: {leg: {k} | {E, area}}``, or None when absent."""
+    if node is None:
+        return None
+    mapping(node, "stiffness", ("leg",))
+    leg = node["leg"]
+    path = "stiffness.leg"
+    mapping(leg, path, (), ("k", "E", "area"))
+    if ("k" in leg) == ("E" in leg or "area" in leg):
+        raise ProblemError(path, "give either k (N/m) or E (Pa) and area (m^2), found " + show(sorted(leg)))
+    metres = LENGTH_UNITS[unit.length]
+    if "k" in leg:  # N/m -> N per length unit
+        return Stiffness(k=tuple(v * metres for v in _per_leg(leg["k"], f"{path}.k", n_act)))
+    for key in ("E", "area"):
+        if key not in leg:
+            raise ProblemError(f"{path}.{key}", "required key is missing (E and area go together)")
+    if model != "hexapod":
+        raise ProblemError(
+            path,
+            "E and area give k = E A / L with L the leg length, which is the actuator value of a hexapod leg "
+            "(model: hexapod); a dh_loops actuator is not known to be a leg length (revolute, or not the whole "
+            "leg): give k (N/m) per leg",
+        )
+    e_mod, area = _per_leg(leg["E"], f"{path}.E", n_act), _per_leg(leg["area"], f"{path}.area", n_act)
+    return Stiffness(ea=tuple(e * a for e, a in zip(e_mod, area)), given="E, area")
+
+
+def _inertia(value, path, metres) -> tuple:
+    """3 x 3 or [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] in kg m^2 -> 3 x 3 in kg (length unit)^2;
+    symmetric and positive semidefinite (principal moments >= 0, triangle inequality)."""
+    if isinstance(value, list) and len(value) == 3 and all(isinstance(r, list) for r in value):
+        rows = [vector(r, f"{path}[{i}]", 3) for i, r in enumerate(value)]
+        for i in range(3):
+            for j in range(i):
+                if not math.isclose(rows[i][j], rows[j][i], rel_tol=1e-9, abs_tol=1e-12):
+                    raise ProblemError(
+                        f"{path}[{i}][{j}]", f"the inertia matrix must be symmetric: {rows[i][j]} != {rows[j][i]}"
+                    )
+    elif isinstance(value, list) and len(value) == 6:
+        xx, yy, zz, xy, xz, yz = vector(value, path, 6)
+        rows = [(xx, xy, xz), (xy, yy, yz), (xz, yz, zz)]
+    else:
+        raise ProblemError(
+            path, f"expected a 3 x 3 matrix or [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg m^2), found {found(value)}"
+        )
+    from numpy.linalg import eigvalsh  # principal moments: >= 0 and each at most the sum of the others
+
+    for i, r in enumerate(rows):
+        for j, v in enumerate(r):
+            _bounded(v, f"{path}[{i}][{j}]" if isinstance(value[0], list) else path)
+    principal = eigvalsh(rows)
+    scale = max(abs(float(principal[-1])), 1e-300)
+    if principal[0] < -1e-9 * scale or principal[2] > principal[0] + principal[1] + 1e-9 * scale:
+        raise ProblemError(
+            path,
+            f"not the inertia of a body: principal moments {', '.join(f'{v:.6g}' for v in principal)} kg m^2 "
+            "(each must be >= 0 and at most the sum of the other two)",
+        )
+    return tuple(tuple(v / metres**2 for v in r) for r in rows)
+
+
+def payload(node, unit: Units) -> Optional[Payload]:
+    """``payload: {mass, center_of_mass, inertia, gravity}`` (mass required), or None."""
+    if node is None:
+        return None
+    mapping(node, "payload", ("mass",), ("center_of_mass", "inertia", "gravity"))
+    mass = _bounded(number(node["mass"], "payload.mass", positive=True), "payload.mass")
+    com = magnitudes.lengths(
+        vector(node.get("center_of_mass", [0, 0, 0]), "payload.center_of_mass", 3), "payload.center_of_mass"
+    )
+    inertia = _inertia(node["inertia"], "payload.inertia", LENGTH_UNITS[unit.length]) if "inertia" in node else None
+    gravity = vector(node.get("gravity", list(STANDARD_GRAVITY)), "payload.gravity", 3)
+    for i, g in enumerate(gravity):
+        _bounded(g, f"payload.gravity[{i}]")
+    return Payload(mass, com, inertia or Payload.inertia, gravity)
+
+
+def check(problem) -> None:
+    """What the objective and the constraints need from these sections, and where a leg
+    stiffness cannot be axial (a revolute DH actuator)."""
+    c, o = problem.constraints, problem.objective
+    if problem.workspace_box is not None:
+        for key in ("max_deflection", "max_leg_force"):
+            if getattr(c, key) is not None:
+                raise ProblemError(
+                    f"constraints.{key}",
+                    "a box workspace's worst-pose search and certificate do not cover the load constraints; "
+                    "use a grid workspace for them",
+                )
+    if problem.stiffness is not None and problem.model == "dh_loops":
+        for name in problem.actuators:
+            for mat in problem.mechanism.matrices.values():
+                if name in mat.theta.names:
+                    raise ProblemError(
+                        "stiffness.leg",
+                        f"actuator {name} is revolute (in the theta of {mat.name}): an axial leg stiffness "
+                        "(N/m) does not apply to it",
+                    )
+    needs_k = [("objective.kind", o.kind == "compliance"), ("constraints.max_deflection", c.max_deflection is not None)]
+    for path, used in needs_k:
+        if used and problem.stiffness is None:
+            raise ProblemError(path, "a deflection needs the legs' stiffness: add stiffness: {leg: {k: N/m}}")
+    wrench = problem.payload is not None or any(problem.load.force) or any(problem.load.moment)
+    needs_w = needs_k + [("constraints.max_leg_force", c.max_leg_force is not None)]
+    for path, used in needs_w:
+        if used and not wrench:
+            raise ProblemError(path, "there is nothing to carry: add payload: {mass, ...} or a non-zero load")
