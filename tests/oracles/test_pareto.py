@@ -79,6 +79,19 @@ def test_front_is_monotone_bounded_feasible_and_recomputed(problem, result):
     assert result.converged and result.objective.final == pytest.approx(pts[pf.knee].objectives["precision"], rel=1e-7)
 
 
+def _loaded(data):
+    """A problem from a mapping with ``extends`` (resolved by the file loader: written to a
+    temporary file beside nothing else)."""
+    import tempfile
+
+    import yaml
+
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "problem.yaml"
+        path.write_text(yaml.safe_dump(data))
+        return casadi_pm.load_problem(path)
+
+
 def _inside(problem, design):
     return {d.name: min(max(design[d.name], d.lower), d.upper) for d in problem.design}
 
@@ -199,3 +212,26 @@ def test_the_exchange_solve_carries_the_bound(problem):
         for kind in KINDS:
             assert b.objectives[kind] == pytest.approx(a.objectives[kind], rel=1e-6)
     assert sub.points[1].bound_met
+
+
+def test_a_precision_compliance_front_with_leg_stiffness():
+    """The compliance kind (precision/stiffness.py) on the same 8 poses with E A / L legs and a
+    payload: 3 points, monotone, the compliance bound met, each point's compliance again by
+    ``analyze`` of its design with that objective."""
+    import yaml
+
+    data = yaml.safe_load(SMALL.read_text())
+    data["extends"] = str(SMALL.parent / data["extends"])
+    data["stiffness"] = {"leg": {"E": 2.1e11, "area": 1.0e-4}}
+    data["payload"] = {"mass": 50.0, "center_of_mass": [0.0, 0.0, 0.1], "inertia": [1, 1, 1.5, 0, 0, 0]}
+    problem = _loaded(data)
+    res = casadi_pm.api.pareto(problem, "precision,compliance", 3)
+    pts = res.pareto.points
+    assert all(p.success for p in pts) and len(pts) == 3
+    f1 = [p.objectives["precision"] for p in pts]
+    f2 = [p.objectives["compliance"] for p in pts]
+    assert all(b >= a - 1e-9 for a, b in zip(f1, f1[1:])) and all(b <= a + 1e-9 for a, b in zip(f2, f2[1:]))
+    assert pts[1].objectives["compliance"] <= pts[1].eps * (1 + 1e-6)
+    for p in pts:
+        again = casadi_pm.analyze(_kind(problem, "compliance").with_design(_inside(problem, p.design)))
+        assert again.objective.initial == pytest.approx(p.objectives["compliance"], rel=1e-7)
