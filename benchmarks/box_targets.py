@@ -35,6 +35,8 @@ from end_to_end import compile_bytecode, fmt, run_cli  # noqa: E402
 
 BOX = ROOT / "benchmarks" / "h811_box.yaml"
 ANGLES = (-10, -5, 0, 5, 10)
+# extends: replaces a section whole, so a variant's workspace states the box again
+BOX_LINE = "  box: {x: [-17, 17], y: [-17, 17], z: [78.5, 91.5], phi: [-10, 10], psi: [-10, 10], theta: [-10, 10]}\n"
 
 
 def _variant(folder: Path, name: str, body: str) -> Path:
@@ -75,8 +77,10 @@ def main() -> None:
     cache = Path(tempfile.mkdtemp(prefix="casadi_pm_box_cache_"))
     with tempfile.TemporaryDirectory(prefix="casadi_pm_box_bench_") as tmp:
         folder = Path(tmp)
-        no_map = _variant(folder, "h811_box_no_map", "workspace:\n  box_search: {map_seconds: 0}\n")
-        no_cert = _variant(folder, "h811_box_no_certificate", "workspace:\n  box_search: {certify_seconds: 0}\n")
+        no_map = _variant(folder, "h811_box_no_map", "workspace:\n" + BOX_LINE + "  box_search: {map_seconds: 0}\n")
+        no_cert = _variant(
+            folder, "h811_box_no_certificate", "workspace:\n" + BOX_LINE + "  box_search: {certify_seconds: 0}\n"
+        )
         grid = _variant(folder, "h811_grid_15625", _grid_body())
         start = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
         load0 = os.getloadavg()[0]
