@@ -18,7 +18,6 @@ the certificate's.
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
@@ -37,10 +36,12 @@ def _evaluate(evaluator, lo, hi) -> tuple:
     return np.concatenate(bounds), np.concatenate(reached), np.vstack(smear)
 
 
-def certified_map(evaluator, lo, hi, cells: int, rtol: float, seconds: float, cap: float = np.inf) -> dict:
+def certified_map(evaluator, lo, hi, cells: int, rtol: float, seconds: float, cap: float = np.inf, seeds=None) -> dict:
     """The map of the module docstring, for result.json (grids [y][x], null where not finite);
     ``cap``: an upper bound over the whole box already proved (the certificate's), which no
-    cell's bound needs to exceed."""
+    cell's bound needs to exceed; ``seeds``: poses (k, 6) whose values are known to matter
+    (the pose set, the worst poses found): their point values (rigorous, as a box's midpoint)
+    start their cells' reached values, so a cell holding the box's worst pose shows it."""
     t0 = time.perf_counter()
     lo, hi = np.asarray(lo, float), np.asarray(hi, float)
     n = [cells if hi[k] > lo[k] else 1 for k in range(2)]
@@ -54,6 +55,11 @@ def certified_map(evaluator, lo, hi, cells: int, rtol: float, seconds: float, ca
     bound = np.minimum(bound, cap)
     best = np.full(len(i), -np.inf)
     np.maximum.at(best, cell, reached)
+    if seeds is not None and len(seeds):
+        pts = np.clip(np.asarray(seeds, float).reshape(-1, 6), lo, hi)
+        _, at, _ = _evaluate(evaluator, pts, pts)
+        si, sj = (np.clip(np.searchsorted(edges[k], pts[:, k], side="right") - 1, 0, n[k] - 1) for k in range(2))
+        np.maximum.at(best, sj * n[0] + si, at)
     boxes = len(i)
     while time.perf_counter() - t0 < seconds and boxes < MAX_BOXES:
         gap = bound / np.where(best[cell] > 0, best[cell], np.nan)  # inf / nan: no value reached yet
@@ -88,7 +94,15 @@ def certified_map(evaluator, lo, hi, cells: int, rtol: float, seconds: float, ca
     within = top <= (1 + rtol) * best
 
     def grid(values, up: bool):
-        return [[_six_digits(v, up) if np.isfinite(v) else None for v in row] for row in values.reshape(n[1], n[0])]
+        """Six significant digits, rounded outward (a bound up, a reached value down)."""
+
+        def rounded(v):
+            r = float(f"{v:.6g}")
+            if (r < v) if up else (r > v):
+                r = float(f"{v * (1 + 1e-6 if up else 1 - 1e-6):.6g}")
+            return r
+
+        return [[rounded(v) if np.isfinite(v) else None for v in row] for row in values.reshape(n[1], n[0])]
 
     return {
         "x_edges": [float(v) for v in edges[0]],
@@ -102,16 +116,3 @@ def certified_map(evaluator, lo, hi, cells: int, rtol: float, seconds: float, ca
         "seconds": round(time.perf_counter() - t0, 3),
         "over": "per (x, y) cell: max |objective entry| over every z and orientation of the box",
     }
-
-
-def _six_digits(v: float, up: bool) -> float:
-    """``v`` to 6 significant digits, rounded up (a bound stays a bound) or down (a value
-    reached stays reached), never to nearest."""
-    out = float(f"{v:.6g}")
-    if out == v or (out > v) == up:
-        return out
-    step = 10.0 ** (math.floor(math.log10(abs(v))) - 5)
-    out = float(f"{out + step if up else out - step:.6g}")
-    if (out < v) == up:  # the decimal's nearest double on the wrong side
-        out = float(np.nextafter(out, np.inf if up else -np.inf))
-    return out

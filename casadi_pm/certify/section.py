@@ -8,6 +8,7 @@ from typing import Optional
 
 import numpy as np
 
+from ..design.pose_map import pose_vector
 from ..notices import notice
 from ..progress import Progress
 from .certificate import certify_box
@@ -26,6 +27,12 @@ def certificate_section(problem, design, target: Optional[float], engine=None) -
         f"{box.certify_seconds:g} s, {box.certify_boxes:,} boxes"
         + (f", on {engine.description}" if engine is not None else "")
     )
+    if engine is not None and getattr(engine, "cluster", None) is not None:
+        notice(
+            "certificate: its boxes are small NumPy batches, so local worker processes share this machine's "
+            "cores with the transfers: measured slower than in this process on 2 cores (README); "
+            "a budget in seconds then decides fewer boxes"
+        )
     with Progress("certificate", box.certify_boxes, "box", bound=True) as bar:
         done = [0]
 
@@ -48,6 +55,7 @@ def certificate_section(problem, design, target: Optional[float], engine=None) -
                 region_cells=box.map_cells if box.map_seconds > 0 else 0,
                 region_rtol=box.map_rtol,
                 region_seconds=box.map_seconds,
+                region_seeds=[pose_vector(pose) for pose in problem.poses],
             )
         except ValueError as exc:  # what the certificate cannot treat (an op, a non-hexapod, robust)
             notice(f"certificate: not computed: {exc}")

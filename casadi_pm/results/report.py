@@ -20,6 +20,7 @@ import numpy as np
 
 from .active_report import active_summary, actuator_unit
 from .box_report import box_paragraph
+from .load_report import report_lines as load_lines
 from .precision import report_lines as precision_lines
 from .types import EulerAngles, PoseDesign, PoseFailure, Result, SingularPose
 from .units import with_unit
@@ -150,6 +151,12 @@ def warnings(result: Result) -> list:
         out.append(
             f"- The 'initial' design in this report is {what} ({search.final}), "
             "not the file's design; search.md lists every start and the optima they reached."
+        )
+    elif getattr(result, "pareto", None) is not None:  # the main point of a Pareto front
+        pf = result.pareto
+        out.append(
+            f"- This is one point of a Pareto front {pf.kinds[0]} / {pf.kinds[1]}: {pf.main}; its objective is "
+            f"{pf.kinds[0]} under the bound on {pf.kinds[1]} (pareto.md lists every point)."
         )
     elif d.worse_than_start:
         line = f"- **The result is worse than the start**: objective {o.initial:.6g} -> {_num(o.final)}."
@@ -432,10 +439,17 @@ def _pose_line(k, pose, optimized, unit="", length="") -> str:
     )
 
 
-def _exchange_paragraph(rounds) -> list:
-    """One paragraph on an exchange solve (design/exchange.py): the rounds, their subsets and objectives."""
+def _exchange_paragraph(rounds, box_rounds: int = 0) -> list:
+    """One paragraph on an exchange solve (design/exchange.py): the rounds, their subsets and
+    objectives; ``box_rounds`` > 1: it is the last of a box's solves (design/box_exchange.py)."""
     if not rounds:
         return []
+    within = (
+        f" This is the solve of the last of the {box_rounds} box rounds (each round's solve is under "
+        "Continuous workspace below)."
+        if box_rounds > 1
+        else ""
+    )
     parts = [
         f"round {r['round']}: {r['poses']} poses, {r['iterations']} iterations, objective "
         f"{_num(r['objective_start'])} -> {_num(r['objective'])}, {len(r['added'])} added"
@@ -445,7 +459,7 @@ def _exchange_paragraph(rounds) -> list:
         f"Solved by exchange (active poses, design/exchange.py): the NLP on a subset of the poses, grown "
         f"by the poses that beat its objective or violate a constraint at its optimum, in {len(rounds)} "
         f"round(s): {'; '.join(parts)}. The objective below is recomputed over every pose; the iterations "
-        f"above are summed over the rounds.",
+        f"above are summed over the rounds." + within,
         "",
     ]
 
@@ -475,7 +489,7 @@ def render(result: Result, plots=()) -> str:
             f"{s.max_constraint_violation:.2e}, KKT stationarity {s.kkt_stationarity:.2e}.",
             "",
         ]
-        lines += _exchange_paragraph(s.exchange)
+        lines += _exchange_paragraph(s.exchange, len((result.workspace_box or {}).get("rounds", [])))
     lines += box_paragraph(result.workspace_box, result.units)
     lines += _design_table(result) + [""]
     if result.optimized:
@@ -501,6 +515,7 @@ def render(result: Result, plots=()) -> str:
     lines += _worst_lines(result)
     lines += _accuracy_lines(result)
     lines += precision_lines(result)  # the error budget of tolerances: (results/precision.py)
+    lines += load_lines(result)  # stiffness and payload (results/loads.py)
     if result.constraints is not None:
         inter = result.constraints.interference
         if inter.d_min is None:  # the rule's tables without a d_min only say where it would apply

@@ -35,14 +35,17 @@ class Engine:
         return len(self.client.scheduler_info().get("workers", {}))
 
 
-def start_engine(workers: Optional[int], scheduler: Optional[str]) -> Engine:
+def start_engine(workers: Optional[int], scheduler: Optional[str], what: str = "the Dask engine") -> Engine:
     """A client of the cluster at ``scheduler``, else of a new LocalCluster of ``workers``
-    single-threaded processes (SetupError when Dask is missing or the scheduler unreachable)."""
+    single-threaded processes (SetupError when Dask is missing or the scheduler unreachable;
+    ``what`` names the run in that message)."""
     try:
         import dask
         from distributed import Client, LocalCluster
     except ImportError as exc:  # pragma: no cover - a dependency of the package
-        raise SetupError(f"the Dask engine needs Dask distributed ({exc}); pip install 'dask[distributed]'") from None
+        raise SetupError(
+            f"{what} needs Dask distributed ({exc}); pip install 'dask[distributed]' or use --workers 1"
+        ) from None
     if scheduler is not None:
         try:
             client = Client(scheduler, timeout="20s")
@@ -65,7 +68,12 @@ def start_engine(workers: Optional[int], scheduler: Optional[str]) -> Engine:
             silence_logs=40,
             preload=["casadi_pm.search.worker_setup"],  # the workers leave a Ctrl-C to this process
         )
-    return Engine(Client(cluster), cluster, f"Dask LocalCluster ({n} single-threaded worker processes)")
+    try:
+        client = Client(cluster)
+    except BaseException:
+        cluster.close()
+        raise
+    return Engine(client, cluster, f"Dask LocalCluster ({n} single-threaded worker processes)")
 
 
 def close_engine(engine: Optional[Engine]) -> None:

@@ -124,11 +124,7 @@ def run_tasks(
     if scheduler is None and workers is not None and int(workers) < 1:
         raise ProblemError("search.workers", f"expected a positive integer, found {workers}")
     notes: List[str] = []
-    if scheduler is None and workers is not None and int(workers) > available_cores():
-        # more single-threaded processes than cores only share the cores (and memory): capped
-        notes.append(f"{int(workers)} workers asked for, {available_cores()} started (the cores of this machine)")
-        say(f"search: {notes[-1]}")
-        workers = available_cores()
+    workers = capped_workers(workers, scheduler, notes, say)
     if shared is None and scheduler is None and (workers or default_workers()) == 1:
         prog = Progress(len(designs), 1, report)
         plans, tasks, sched = _run_in_process(problem, designs, modes_per_start, max_iter, say, way_in, prog, mlsl)
@@ -153,11 +149,9 @@ def run_tasks(
     try:
         early.__enter__()
         if shared is None:
-            started = start_engine(int(workers or default_workers()), scheduler)
-            cluster = started.cluster
+            cluster, client, engine = start_cluster(workers, scheduler)
         else:  # the caller's engine (a search on a box keeps it for the exchange): not closed here
-            started = shared
-        client, engine = started.client, started.description
+            client, engine = shared.client, shared.description
         n_workers = len(client.scheduler_info().get("workers", {}))
         timing["cluster_start_s"] = round(time.perf_counter() - t0, 3)
         pre = early.stop()
@@ -178,11 +172,7 @@ def run_tasks(
         # only logs errors about connections nobody needs to read
         lost = incomplete is not None or (client is not None and client.status != "running")
         closing = time.perf_counter()
-        with _dask_logs_silenced(interrupted or lost):
-            if client is not None and shared is None:
-                client.close()
-            if cluster is not None:
-                cluster.close()
+        close_cluster(None if shared is not None else client, cluster, interrupted or lost)
         timing["close_s"] = round(time.perf_counter() - closing, 3)
     stamped(tasks.ran, epoch0)
     wall = time.perf_counter() - t0
@@ -198,6 +188,35 @@ def run_tasks(
         skipped=tasks.skipped,
         mlsl=sched.describe() if sched else "",
     )
+
+
+def capped_workers(workers, scheduler, notes: List[str], say, what: str = "search"):
+    """``workers``, capped at this machine's cores for a LocalCluster (said in ``notes`` and by ``say``)."""
+    if scheduler is None and workers is not None and int(workers) > available_cores():
+        # more single-threaded processes than cores only share the cores (and memory): capped
+        notes.append(f"{int(workers)} workers asked for, {available_cores()} started (the cores of this machine)")
+        say(f"{what}: {notes[-1]}")
+        return available_cores()
+    return workers
+
+
+def start_cluster(workers, scheduler, what: str = "the search"):
+    """(cluster or None, client, engine description): a client of the Dask scheduler at
+    ``scheduler``, else of a LocalCluster of ``workers`` single-threaded worker processes on
+    127.0.0.1 (default one per core; search/cluster.py starts it).  Shared by the search and
+    the Pareto front's runs (search/pareto_run.py); :func:`close_cluster` ends it."""
+    started = start_engine(int(workers or default_workers()), scheduler, what)
+    return started.cluster, started.client, started.description
+
+
+def close_cluster(client, cluster, silenced: bool) -> None:
+    """Close ``client`` and ``cluster`` (either may be None); ``silenced``: after an interrupt
+    or a lost scheduler, Dask's shutdown logs only errors about connections nobody needs."""
+    with _dask_logs_silenced(silenced):
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
 
 
 class _NoTraceback(logging.Filter):

@@ -15,7 +15,7 @@ from pathlib import Path
 import yaml
 
 from ..errors import ProblemError
-from . import dh_loops, hexapod, magnitudes, sections, tolerances, units, workspace
+from . import dh_loops, hexapod, loads, magnitudes, sections, tolerances, units, workspace
 from .checks import found, identifier, mapping, show, type_name, vector
 from .schema import EULER_CONVENTIONS, Hexapod, Platform, Problem
 
@@ -37,6 +37,8 @@ COMMON_OPTIONAL = (
     "search",
     "tolerances",
     "units",
+    "stiffness",
+    "payload",
 )
 FRONT_ENDS = {
     "dh_loops": (dh_loops.REQUIRED + ("poses",), COMMON_OPTIONAL),
@@ -264,6 +266,10 @@ def problem_from_dict(data, source=None, default_name="problem") -> Problem:
     sections.check_parameter_names(params, set(owners), dnames)
 
     unit = units.units(data.get("units"), model)
+    for d in data.get("design", {}) or {}:  # a degree file's angles are degrees: pi there is a slip
+        spec = data["design"][d]
+        for key in ("initial", "lower", "upper"):
+            units.refuse_pi_in_degrees(spec.get(key), f"design.{d}.{key}", unit)
     if model == "hexapod":
         platform = _platform(data.get("platform", {}) or {}, ())
         mech = hexapod.mechanism(data["hexapod"], dnames | set(params), unit)
@@ -308,9 +314,12 @@ def problem_from_dict(data, source=None, default_name="problem") -> Problem:
         ),
         units=unit,
         workspace_box=box,
+        stiffness=loads.stiffness(data.get("stiffness"), len(actuators), model, unit),
+        payload=loads.payload(data.get("payload"), unit),
         description=description,
         source=source,
     )
+    loads.check(problem)
     workspace.check_box_objective(problem)
     magnitudes.check(problem)  # 1e300 in a length or an angle: refused here, before any numerics
     return problem

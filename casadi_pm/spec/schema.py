@@ -21,6 +21,8 @@ from .units import Units
 
 # Rows of the platform Jacobian: position of P, then the Euler angles in the paper's order
 OUTPUT_ROWS = ("X", "Y", "Z", "phi", "psi", "theta")
+# Rows of a deflection (objective.kind compliance): P's translation, then the small rotation vector
+DEFLECTION_ROWS = ("X", "Y", "Z", "rx", "ry", "rz")
 EULER_CONVENTIONS = ("zyx", "zxz")
 DH_FIELDS = ("theta", "s", "a", "alpha")
 HEXAPOD_UNKNOWNS = ("pose_x", "pose_y", "pose_z", "pose_yaw", "pose_pitch", "pose_roll")
@@ -179,7 +181,9 @@ class Load:
 
 @dataclass(frozen=True)
 class Objective:
-    kind: str = "precision"  # precision | force | robust (worst-case error bound of the tolerances)
+    # precision | force | robust (worst-case error bound of the tolerances) | compliance (deflection
+    # under the payload and load, precision/stiffness.py; its rows are DEFLECTION_ROWS)
+    kind: str = "precision"
     rows: Tuple[str, ...] = ("X", "Y", "Z")
     characteristic_length: float = 1.0
 
@@ -253,12 +257,27 @@ def all_pairs(n_act: int) -> Tuple[Tuple[int, int], ...]:
 
 
 @dataclass(frozen=True)
+class ObjectiveBound:
+    """The epsilon constraint of a Pareto front's point (design/pareto.py): max |e_j| <= bound
+    over every pose, for the entries e_j of ``objective`` (another objective kind than the one
+    minimised).  Not read from a problem file: :func:`casadi_pm.api.pareto` sets it."""
+
+    objective: Objective
+    bound: float
+
+
+@dataclass(frozen=True)
 class Constraints:
     interference: Optional[Interference] = None
     stroke: Optional[Tuple[Tuple[float, float], ...]] = None  # (lo, hi) per actuator
     joint_limits: Tuple[JointLimit, ...] = ()
     joint_cones: Tuple[JointCone, ...] = ()
     leg_clearance: Optional[LegClearance] = None
+    objective_bound: Optional[ObjectiveBound] = None  # a Pareto point's epsilon constraint
+    # precision under load (precision/stiffness.py): |translation of P under the payload and load|
+    # per axis at every pose (file length unit), |static leg force| at every pose (N)
+    max_deflection: Optional[float] = None
+    max_leg_force: Optional[float] = None
 
 
 @dataclass(frozen=True)
@@ -301,8 +320,8 @@ class WorkspaceBox:
     certify_boxes: int = 200_000
     # the certified accuracy map over (x, y) (certify/region_map.py): cells per axis (0: none),
     # the relative gap each cell is refined to, and its budget
-    map_cells: int = 12
-    map_rtol: float = 0.02
+    map_cells: int = 8
+    map_rtol: float = 0.05
     map_seconds: float = 10.0
 
 
@@ -311,6 +330,40 @@ class Accuracy:
     """Accuracy and singularity report settings."""
 
     actuator_resolution: float = 1e-5
+
+
+# ----------------------------------------------------------------------------- precision under load (spec/loads.py)
+
+STANDARD_GRAVITY = (0.0, 0.0, -9.81)  # m/s^2, base frame
+
+
+@dataclass(frozen=True)
+class Stiffness:
+    """Axial leg stiffness: ``k`` per leg (N per the file's length unit), or ``ea`` per leg
+    (E A in N: k_i = E A_i / L_i at each pose)."""
+
+    k: Optional[Tuple[float, ...]] = None
+    ea: Optional[Tuple[float, ...]] = None
+    given: str = "k"  # "k" or "E, area": what the file wrote (for the report)
+
+    @property
+    def per_length(self) -> bool:
+        return self.ea is not None
+
+
+@dataclass(frozen=True)
+class Payload:
+    """A rigid payload fixed to the platform; the legs are massless."""
+
+    mass: float  # kg
+    center_of_mass: Tuple[float, float, float] = (0.0, 0.0, 0.0)  # platform frame, file length unit
+    inertia: Tuple[Tuple[float, ...], ...] = ((0.0,) * 3,) * 3  # kg (length unit)^2 about the CoM, platform frame
+    gravity: Tuple[float, float, float] = STANDARD_GRAVITY  # m/s^2, base frame
+
+    @property
+    def weight(self) -> Tuple[float, float, float]:
+        """m g in N, base frame."""
+        return tuple(self.mass * g for g in self.gravity)  # type: ignore[return-value]
 
 
 # ----------------------------------------------------------------------------- the problem
@@ -334,6 +387,8 @@ class Problem:
     tolerances: Optional[Tolerances] = None  # geometric tolerances (spec/tolerances.py)
     units: Units = field(default_factory=Units)  # what the file's lengths and angles are written in
     workspace_box: Optional[WorkspaceBox] = None  # a continuous workspace; poses are then its current pose set
+    stiffness: Optional[Stiffness] = None  # leg stiffness (spec/loads.py)
+    payload: Optional[Payload] = None  # the rigid payload on the platform (spec/loads.py)
     description: str = ""
     source: Optional[str] = None
 
