@@ -60,7 +60,10 @@ def test_every_cell_bound_holds_and_is_within_its_tolerance():
     true = _cell_maxima(problem, design, m["x_edges"], m["y_edges"])
     assert np.all(bound >= true * (1 - 1e-9)), (bound - true).min()
     assert np.all(bound <= (1 + 0.03) * reached * (1 + 1e-12))
-    assert np.all(bound <= cert.bound * (1 + 1e-12))  # never looser than the whole box's bound
+    # never looser than the whole box's bound, but for the grid's 6 digits rounded up
+    # (a capped cell at 1.193016715 is printed 1.19302)
+    digit = 10.0 ** (np.floor(np.log10(cert.bound)) - 5)
+    assert np.all(bound <= cert.bound + digit)
     # the certificate's worst pose is in its cell (six digits, rounded down)
     assert np.nanmax(reached) >= cert.reached * (1 - 2e-6)
     # the map is not one colour: the cells differ by more than its tolerance
