@@ -90,7 +90,7 @@ STOP_REASONS = {
     "Maximum_Iterations_Exceeded": "the iteration limit {iters} was reached (solver.max_iter or --max-iter)",
     "Infeasible_Problem_Detected": "the constraints look infeasible (the final design's violations, listed "
     "with the warnings and in report.md, say which: check constraints.stroke, joint_cones, leg_clearance, "
-    "joint_limits and interference.d_min against the poses)",
+    "joint_limits, interference.d_min, max_leg_force and max_deflection against the poses)",
     "Restoration_Failed": "IPOPT could not find a feasible point near its iterate (restoration failed)",
     "Search_Direction_Becomes_Too_Small": "the steps became too small to make progress",
     "Diverging_Iterates": "the iterates diverged",

@@ -47,7 +47,7 @@ workspace:
 
 # Legs: steel actuator rods, E = 210 GPa, a 120 mm^2 effective section (the rod and the
 # screw in series, as one number); k_i = E A / L_i at each pose, ~2e7 N/m at 1.25 m.
-# SI as written (Pa, m^2): E A = 25.2 kN is a force, L_i the leg length in mm.
+# SI as written (Pa, m^2): E A = 25.2 MN is a force, L_i the leg length in mm.
 stiffness:
   leg: {E: 210.0e9, area: 1.2e-4}
 

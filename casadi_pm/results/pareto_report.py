@@ -101,6 +101,12 @@ def render_markdown(pf: ParetoFront, problem) -> str:
         )
     else:
         lines.append("- convex: no point lies above the chord of its neighbours (normalised objectives)")
+    lines.append(
+        "- knee: the point farthest from the straight line through the two anchors, with both objectives "
+        "normalised by the anchors' values: where the front bends most, so that moving away from it along "
+        "the front costs more of one objective per unit of the other gained"
+        + (f" (point {pf.knee})" if pf.knee is not None else " (none: fewer than 3 usable points)")
+    )
     lines += [f"- {NBI_NOTE}", ""]
     head = ["point", "role", "eps", k1, k2, "status", "iter", "KKT", "viol", "from", "feasible", "marks"] + names
     lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]

@@ -120,6 +120,9 @@ def warnings(result: Result) -> list:
         last = d.last_iterate_violations or []
         if last:
             out += [head + " Constraints violated there:", *_listing(last, "diagnostics.last_iterate_violations")]
+        elif d.final_violations:  # constraints the last-iterate check does not cover (e.g. the load limits)
+            kinds = sorted({v.kind for v in d.final_violations})
+            out.append(head + f" The final design violates {', '.join(kinds)} (listed below).")
         else:
             out.append(
                 head + " No checked constraint (closure, pose, stroke, interference, joint limits, joint cones, "

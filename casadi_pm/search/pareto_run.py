@@ -244,7 +244,7 @@ def _line(rec: ParetoPoint, kinds, n_points, t0) -> str:
     else:
         vals = rec.error or "no values"
     return (
-        f"pareto: point {rec.index + 1} of {n_points} ({what}): {rec.status or 'failed'}, {rec.iterations} "
+        f"pareto: point {rec.index} (of 0..{n_points - 1}) ({what}): {rec.status or 'failed'}, {rec.iterations} "
         f"iterations, {vals}; {time.perf_counter() - t0:.1f} s elapsed"
     )
 

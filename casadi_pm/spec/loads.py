@@ -59,6 +59,25 @@ def _per_leg(value, path, n_act, positive=True) -> tuple:
     return (_bounded(number(value, path, positive=positive), path),) * n_act
 
 
+# what a parallel manipulator's legs have, as written in SI: outside it, a unit slip is likely
+# (said once on stderr, not refused: a flexure stage or a giant platform may be outside)
+K_PLAUSIBLE = (1e4, 1e11)  # N/m: 10 N/mm .. 1e8 N/mm
+E_PLAUSIBLE = (1e8, 1e12)  # Pa: polymers to steels and beyond
+AREA_PLAUSIBLE = (1e-8, 1e-1)  # m^2: 0.01 mm^2 .. 0.1 m^2
+
+
+def _plausible(values, path: str, bounds: tuple, unit: str, slip: str) -> None:
+    lo, hi = bounds
+    odd = [v for v in values if not lo <= v <= hi]
+    if odd:
+        from ..notices import notice
+
+        notice(
+            f"warning: {path}: {odd[0]:g} {unit} is outside what a parallel manipulator's legs have "
+            f"({lo:g} .. {hi:g} {unit}); values here are SI as written ({slip}?)"
+        )
+
+
 def stiffness(node, n_act: int, model: str, unit: Units) -> Optional[Stiffness]:
     """``stiffness: {leg: {k} | {E, area}}``, or None when absent."""
     if node is None:
@@ -71,7 +90,9 @@ def stiffness(node, n_act: int, model: str, unit: Units) -> Optional[Stiffness]:
         raise ProblemError(path, "give either k (N/m) or E (Pa) and area (m^2), found " + show(sorted(leg)))
     metres = LENGTH_UNITS[unit.length]
     if "k" in leg:  # N/m -> N per length unit
-        return Stiffness(k=tuple(v * metres for v in _per_leg(leg["k"], f"{path}.k", n_act)))
+        k = _per_leg(leg["k"], f"{path}.k", n_act)
+        _plausible(k, f"{path}.k", K_PLAUSIBLE, "N/m", "a leg of N/mm written as N/m is 1000 times too soft")
+        return Stiffness(k=tuple(v * metres for v in k))
     for key in ("E", "area"):
         if key not in leg:
             raise ProblemError(f"{path}.{key}", "required key is missing (E and area go together)")
@@ -83,6 +104,8 @@ def stiffness(node, n_act: int, model: str, unit: Units) -> Optional[Stiffness]:
             "leg): give k (N/m) per leg",
         )
     e_mod, area = _per_leg(leg["E"], f"{path}.E", n_act), _per_leg(leg["area"], f"{path}.area", n_act)
+    _plausible(e_mod, f"{path}.E", E_PLAUSIBLE, "Pa", "E in MPa or GPa written as Pa")
+    _plausible(area, f"{path}.area", AREA_PLAUSIBLE, "m^2", "an area in mm^2 written as m^2 is 1e6 times too large")
     return Stiffness(ea=tuple(e * a for e, a in zip(e_mod, area)), given="E, area")
 
 

@@ -409,3 +409,21 @@ def test_precision_objective_with_a_leg_force_limit_in_mm():
     assert result.solver.success
     assert result.objective.final_epigraph_t == pytest.approx(result.objective.final, rel=1e-6)
     assert max(np.abs(_virtual_work(data, m)[0]).max() for m in modes(result, "final")) <= limit * (1 + 1e-6)
+
+
+@pytest.mark.parametrize(
+    "leg, key",
+    [({"k": 3.0e4 / 1e3}, "stiffness.leg.k"), ({"E": 2.1e11, "area": 150.0}, "stiffness.leg.area")],
+    ids=["k in N/mm as N/m", "area in mm^2 as m^2"],
+)
+def test_a_stiffness_unit_slip_is_said_once_at_load(leg, key, capsys):
+    import yaml
+
+    data = yaml.safe_load((Path(__file__).parents[2] / "problems" / "hexapod_payload.yaml").read_text())
+    data["stiffness"] = {"leg": leg}
+    casadi_pm.load_problem(data)
+    err = capsys.readouterr().err
+    assert f"warning: {key}:" in err and "SI as written" in err
+    data["stiffness"] = {"leg": {"E": 2.1e11, "area": 1.2e-4}}  # the shipped legs: nothing said
+    casadi_pm.load_problem(data)
+    assert "warning" not in capsys.readouterr().err
