@@ -27,6 +27,7 @@ from ..design.objectives import objective_entries, pose_state
 from ..spec.schema import default_pairs
 from . import types as T
 from .accuracy import accuracy_section
+from .dynamics import dynamics_section
 from .loads import load_violations, loads_section
 from .precision import MC_FAILED_WARN, apply_robust_objective, mc_lost_most, precision_section
 from .units import actuator_unit, design_units
@@ -482,6 +483,7 @@ def analysis_result(problem, analyzer, poses, design=None) -> T.Result:
     result.accuracy = accuracy_section(problem, analyzer.kin, [("initial", poses, p)])
     result.precision = precision_section(problem, analyzer.kin, [("initial", poses, p)])
     result.loads = loads_section(problem, result)
+    result.dynamics = dynamics_section(problem, result)
     apply_robust_objective(problem, result)
     _orient_accuracy(result)
     result.constraints = constraint_records(problem, analyzer.kin, [("initial", poses, p)])
@@ -773,6 +775,7 @@ def optimization_result(problem, analyzer, initial_poses, outcome, total_wall_s)
     result.accuracy = accuracy_section(problem, kin, per_design)
     result.precision = precision_section(problem, kin, per_design)
     result.loads = loads_section(problem, result)
+    result.dynamics = dynamics_section(problem, result)
     apply_robust_objective(problem, result)
     _orient_accuracy(result)
     diag = _diagnostics(problem, result)

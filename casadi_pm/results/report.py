@@ -20,6 +20,7 @@ import numpy as np
 
 from .active_report import active_summary, actuator_unit
 from .box_report import box_paragraph
+from .dynamics_report import report_lines as dynamics_lines
 from .load_report import report_lines as load_lines
 from .precision import report_lines as precision_lines
 from .types import EulerAngles, PoseDesign, PoseFailure, Result, SingularPose
@@ -516,6 +517,7 @@ def render(result: Result, plots=()) -> str:
     lines += _accuracy_lines(result)
     lines += precision_lines(result)  # the error budget of tolerances: (results/precision.py)
     lines += load_lines(result)  # stiffness and payload (results/loads.py)
+    lines += dynamics_lines(result)  # a timed trajectory (results/dynamics.py)
     if result.constraints is not None:
         inter = result.constraints.interference
         if inter.d_min is None:  # the rule's tables without a d_min only say where it would apply

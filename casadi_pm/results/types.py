@@ -458,6 +458,8 @@ class Result(Record):
     accuracy: Optional[Dict[str, Accuracy]] = _omit_none()
     precision: Optional[Dict[str, Precision]] = _omit_none()  # per design, with tolerances
     loads: Optional[Dict[str, Record]] = _omit_none()  # per design, with stiffness: / payload: (results/loads.py)
+    # per design, with workspace.trajectory.duration (results/dynamics.py): a record, or why there is none
+    dynamics: Optional[Dict[str, object]] = _omit_none()
     diagnostics: Optional[Diagnostics] = _omit_none()
     search: Optional[Record] = _omit_none()  # casadi_pm.search.aggregate.SearchSummary of a global search
     pareto: Optional[Record] = _omit_none()  # casadi_pm.results.pareto_report.ParetoFront of a Pareto front

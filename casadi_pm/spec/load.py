@@ -277,13 +277,15 @@ def problem_from_dict(data, source=None, default_name="problem") -> Problem:
         platform = _platform(data["platform"], ("frame",))
         mech = dh_loops.mechanism(data, owners, joints, actuators)
     poses = workspace.poses(data["poses"], len(actuators), model, unit)
-    box = None
+    box, times = None, None
     if data.get("workspace") is not None:
         if poses:
             raise ProblemError("workspace", "a workspace (platform poses) cannot be combined with poses")
         poses = workspace.workspace(data["workspace"], model, unit)
         if isinstance(data["workspace"], dict) and "box" in data["workspace"]:
             box = workspace.workspace_box(data["workspace"], unit)
+        if isinstance(data["workspace"], dict) and "trajectory" in data["workspace"]:
+            times = workspace.trajectory_times(data["workspace"]["trajectory"])
     if not poses:
         raise ProblemError("poses", "no poses: give poses (q or platform poses) or a workspace")
     constraints = sections.constraints(data.get("constraints", {}) or {}, len(actuators), joints)
@@ -316,6 +318,7 @@ def problem_from_dict(data, source=None, default_name="problem") -> Problem:
         workspace_box=box,
         stiffness=loads.stiffness(data.get("stiffness"), len(actuators), model, unit),
         payload=loads.payload(data.get("payload"), unit),
+        trajectory_times=times,
         description=description,
         source=source,
     )

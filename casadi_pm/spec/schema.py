@@ -389,6 +389,8 @@ class Problem:
     workspace_box: Optional[WorkspaceBox] = None  # a continuous workspace; poses are then its current pose set
     stiffness: Optional[Stiffness] = None  # leg stiffness (spec/loads.py)
     payload: Optional[Payload] = None  # the rigid payload on the platform (spec/loads.py)
+    # workspace.trajectory.duration: the time (s) of each pose, evenly spaced (precision/dynamics.py)
+    trajectory_times: Optional[Tuple[float, ...]] = None
     description: str = ""
     source: Optional[str] = None
 

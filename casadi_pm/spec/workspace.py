@@ -86,7 +86,7 @@ def workspace(node, model, unit: Units = RADIAN_METRES) -> tuple:
 
 
 def _trajectory(node, unit) -> tuple:
-    tr = mapping(node, "workspace.trajectory", ("points", "samples"), ("euler",))
+    tr = mapping(node, "workspace.trajectory", ("points", "samples"), ("euler", "duration"))
     pts = tr["points"]
     if not isinstance(pts, list) or len(pts) < 2 or len(pts) > MAX_POSES:
         raise ProblemError(
@@ -103,6 +103,7 @@ def _trajectory(node, unit) -> tuple:
     n = number(tr["samples"], "workspace.trajectory.samples", positive=True, integer=True)
     if n < 2 or n > MAX_POSES:
         raise ProblemError("workspace.trajectory.samples", f"expected 2..{MAX_POSES} samples, found {n}")
+    trajectory_times(node)  # a timed trajectory's duration and samples, checked with the rest
     # samples evenly spaced in the waypoint parameter (0 .. number of segments)
     out = []
     for k in range(n):
@@ -116,6 +117,32 @@ def _trajectory(node, unit) -> tuple:
             )
         )
     return tuple(out)
+
+
+MAX_DURATION = 86_400.0  # s: a trajectory's duration (a day; a manoeuvre lasts seconds)
+MIN_TIMED_SAMPLES = 4  # the one-sided second-order acceleration at an end needs four samples
+
+
+def trajectory_times(node) -> tuple | None:
+    """The sample times (s) of ``workspace.trajectory`` with ``duration: T``, or None without it.
+
+    The samples are evenly spaced in time, t_k = k T / (samples - 1), as they are in the
+    waypoint parameter: waypoint i is passed at i T / (points - 1), so each segment takes
+    T / (points - 1) at constant speed along it (a smooth manoeuvre is given by many waypoints)."""
+    if not isinstance(node, dict) or "duration" not in node:
+        return None
+    path = "workspace.trajectory.duration"
+    duration = number(node["duration"], path, positive=True)
+    if duration > MAX_DURATION:
+        raise ProblemError(path, f"expected a duration in seconds of at most {MAX_DURATION:g}, found {duration:g}")
+    n = int(number(node["samples"], "workspace.trajectory.samples", positive=True, integer=True))
+    if n < MIN_TIMED_SAMPLES:
+        raise ProblemError(
+            "workspace.trajectory.samples",
+            f"a timed trajectory (duration) needs at least {MIN_TIMED_SAMPLES} samples for its accelerations "
+            f"(second-order differences, one-sided at the ends), found {n}",
+        )
+    return tuple(k * duration / (n - 1) for k in range(n))
 
 
 def _grid(node, unit) -> tuple:

@@ -1,0 +1,148 @@
+"""Inverse dynamics along a timed trajectory (``workspace.trajectory.duration``): the
+platform's velocity and acceleration at every sample, the Newton-Euler wrench the legs must
+supply to move the payload so, and the leg forces that supply it (massless legs).
+
+Kinematics by finite differences in time of the sampled poses (:func:`time_derivatives`):
+second-order central differences inside, second-order one-sided ones at the two ends, for
+the platform point P and for the Euler angles, on the evenly spaced sample times:
+
+    x'_k  = (x_{k+1} - x_{k-1}) / 2h,        x''_k = (x_{k+1} - 2 x_k + x_{k-1}) / h^2
+    x'_0  = (-3 x_0 + 4 x_1 - x_2) / 2h,     x''_0 = (2 x_0 - 5 x_1 + 4 x_2 - x_3) / h^2
+
+(and their mirror images at the last sample).  The trajectory is piecewise linear between
+its waypoints (spec/workspace.py), so at a waypoint where the speed changes the differences
+see the change as an acceleration spread over two samples: a smooth manoeuvre is written as
+many waypoints.  The angular rates follow from the Euler rates exactly (the map E of
+:func:`casadi_pm.precision.stiffness.euler_rate_map`, w = E d(euler)):
+
+    omega = E(euler) euler',   alpha = d omega / dt = E euler'' + (dE/dt) euler'
+
+Then per sample (one CasADi Function, ``pose_dynamics``, mapped over the samples), with
+c = R (CoM - P) the arm from P to the centre of mass in the base frame and I = R I_C R^T:
+
+    a_C = a_P + alpha x c + omega x (omega x c)
+    F   = m (a_C - g)                                 the force the legs supply (N)
+    M_P = I alpha + omega x I omega + c x F           its moment about P (N length unit)
+    f   = J_t^T (F, M_P) - J^T load                   the dynamic leg forces (N, > 0 pushes)
+
+with J_t = [J_xyz; E J_euler] the twist Jacobian and the file's load as in the static model
+(:mod:`casadi_pm.precision.stiffness`): at rest (zero velocity and acceleration) the wrench
+is (-m g, -c x m g) = -w_p and f is the static leg force exactly.  Units: lengths in the
+file's unit, so the accelerations are converted to m/s^2 (and I alpha to N length unit) by
+the metres per length unit once, inside the Function.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Dict
+
+import casadi as ca
+import numpy as np
+
+from .stiffness import MAX_MODELS, LoadModel, euler_rate_map, load_model
+
+_FUNCTIONS: Dict[int, tuple] = {}  # id(LoadModel) -> (the LoadModel, kept so its id is not reused; its model)
+
+
+@dataclass
+class SampleDynamics:
+    """The numbers of :meth:`DynamicsModel.batch` for K samples (arrays with the sample first)."""
+
+    times: np.ndarray  # (K,) s
+    velocity: np.ndarray  # (K, 3) of P, length unit / s, base frame
+    acceleration: np.ndarray  # (K, 3) of P, length unit / s^2
+    omega: np.ndarray  # (K, 3) rad/s, base frame
+    alpha: np.ndarray  # (K, 3) rad/s^2
+    wrench: np.ndarray  # (K, 6) what the legs supply at P: F (N), M_P (N length unit)
+    leg_forces: np.ndarray  # (K, m) dynamic, N
+    static_leg_forces: np.ndarray  # (K, m) N, precision/stiffness.py at the same poses
+
+
+def time_derivatives(times, x):
+    """(x', x'') of samples ``x`` (K, d) at evenly spaced ``times`` (K >= 4): second order
+    everywhere (module docstring).  Raises ValueError on uneven times or fewer samples."""
+    t, x = np.asarray(times, float), np.asarray(x, float)
+    k = len(t)
+    if k < 4 or x.shape[0] != k:
+        raise ValueError(f"time derivatives need >= 4 samples, one per time: {k} times, {x.shape[0]} samples")
+    h = (t[-1] - t[0]) / (k - 1)
+    if not h > 0 or np.max(np.abs(np.diff(t) - h)) > 1e-9 * max(h, abs(t[-1])):
+        raise ValueError("time derivatives need evenly spaced, increasing times")
+    d1, d2 = np.empty_like(x), np.empty_like(x)
+    d1[1:-1] = (x[2:] - x[:-2]) / (2 * h)
+    d2[1:-1] = (x[2:] - 2 * x[1:-1] + x[:-2]) / h**2
+    d1[0] = (-3 * x[0] + 4 * x[1] - x[2]) / (2 * h)
+    d1[-1] = (3 * x[-1] - 4 * x[-2] + x[-3]) / (2 * h)
+    d2[0] = (2 * x[0] - 5 * x[1] + 4 * x[2] - x[3]) / h**2
+    d2[-1] = (2 * x[-1] - 5 * x[-2] + 4 * x[-3] - x[-4]) / h**2
+    return d1, d2
+
+
+def dynamics_model(problem) -> DynamicsModel:
+    """The :class:`DynamicsModel` of ``problem``'s load model (built once with it)."""
+    loads = load_model(problem)
+    hit = _FUNCTIONS.get(id(loads))
+    if hit is None or hit[0] is not loads:
+        if len(_FUNCTIONS) >= MAX_MODELS:
+            _FUNCTIONS.pop(next(iter(_FUNCTIONS)))
+        hit = _FUNCTIONS[id(loads)] = (loads, DynamicsModel(loads))
+    return hit[1]
+
+
+class DynamicsModel:
+    """The rigid payload's inverse dynamics on one problem's load model; its Functions."""
+
+    def __init__(self, loads: LoadModel):
+        self.loads = loads
+        self._maps: Dict[int, ca.Function] = {}
+        pay = loads.payload
+        self.mass = float(pay.mass) if pay else 0.0
+        self.inertia = np.asarray(pay.inertia, float) if pay else np.zeros((3, 3))  # kg (length unit)^2
+        self.gravity = np.asarray(pay.gravity, float) if pay else np.zeros(3)  # m/s^2
+        self.function = self._build()
+
+    def _build(self) -> ca.Function:
+        lm = self.loads
+        n = lm.n
+        jac, q = ca.SX.sym("J", 6, n), ca.SX.sym("q", n)
+        rot, eul = ca.SX.sym("R", 3, 3), ca.SX.sym("euler", 3)
+        d_eul, dd_eul, acc = ca.SX.sym("euler_rate", 3), ca.SX.sym("euler_acc", 3), ca.SX.sym("a_P", 3)
+        rates = euler_rate_map(lm.euler)(eul)
+        omega = ca.mtimes(rates, d_eul)
+        alpha = ca.mtimes(rates, dd_eul) + ca.mtimes(ca.jacobian(omega, eul), d_eul)
+        static = lm.pose_loads(jac, q, rot, eul)
+        f_static, jt = static[1], static[3]
+        c = ca.mtimes(rot, ca.DM(lm.arm))
+        a_c = acc + ca.cross(alpha, c) + ca.cross(omega, ca.cross(omega, c))
+        force = self.mass * (lm.metres * a_c - ca.DM(self.gravity))
+        inertia = ca.mtimes([rot, ca.DM(self.inertia), rot.T])
+        spin = ca.mtimes(inertia, alpha) + ca.cross(omega, ca.mtimes(inertia, omega))
+        moment = lm.metres * spin + ca.cross(c, force)
+        wrench = ca.vertcat(force, moment)
+        f = ca.mtimes(jt.T, wrench) - ca.mtimes(jac.T, ca.DM(lm.load))
+        return ca.Function(
+            "pose_dynamics",
+            [jac, q, rot, eul, d_eul, dd_eul, acc],
+            [omega, alpha, wrench, f, f_static],
+            ["J", "q", "R", "euler", "euler_rate", "euler_acc", "a_P"],
+            ["omega", "alpha", "W", "f", "f_static"],
+        )
+
+    def _mapped(self, k: int) -> ca.Function:
+        if k not in self._maps:
+            self._maps[k] = self.function.map(k)
+        return self._maps[k]
+
+    def batch(self, times, points, euls, jacs, qs, rots) -> SampleDynamics:
+        """Every number of the module docstring at K samples in one mapped call: ``times`` (K,)
+        s, ``points`` (K, 3) P, ``euls`` (K, 3) rad, ``jacs`` (K, 6, m), ``qs`` (K, m), ``rots``
+        (K, 3, 3)."""
+        points, euls = np.asarray(points, float), np.asarray(euls, float)
+        jacs, qs, rots = np.asarray(jacs, float), np.asarray(qs, float), np.asarray(rots, float)
+        vel, acc = time_derivatives(times, points)
+        d_eul, dd_eul = time_derivatives(times, euls)
+        kk = len(points)
+        out = self._mapped(kk)(np.hstack(list(jacs)), qs.T, np.hstack(list(rots)), euls.T, d_eul.T, dd_eul.T, acc.T)
+        omega, alpha, wrench, f, f_static = (np.asarray(v).T for v in out)
+        return SampleDynamics(np.asarray(times, float), vel, acc, omega, alpha, wrench, f, f_static)
