@@ -2,9 +2,9 @@
 # dynamics along the trajectory (casadi_pm/precision/dynamics.py; README "Dynamics along a
 # timed trajectory"), on the geometry and load case of hexapod_payload.yaml.
 #
-# Trajectory: one period of a surge/heave/pitch manoeuvre in 1.5 s, written as 31 waypoints
-# that are also the 31 samples (a waypoint every 0.05 s), so the finite differences in time
-# see the smooth curve and not the corners of a piecewise-linear path.  Peak surge
+# Trajectory: one period of a surge/heave/pitch manoeuvre (x, z, theta about y) in 1.5 s,
+# written as 31 waypoints that are also the 31 samples (a waypoint every 0.05 s), so the
+# finite differences in time see the smooth curve, not the corners of a piecewise-linear path.  Peak surge
 # acceleration 100 (2 pi / 1.5)^2 = 1755 mm/s^2 (0.18 g), heave 1053 mm/s^2.
 #
 # Objective: as hexapod_payload.yaml (the largest |dX|, |dY|, |dZ| under the static payload),
@@ -74,38 +74,38 @@ workspace:
       - [-40.6737, 0, 1105.1873]
       - [-20.7912, 0, 1101.3111]
       - [0.0, 0, 1100.0]
-    euler:             # deg (phi, psi, theta): pitch psi = 3 sin(2 pi t / 1.5)
-      - [0, 0.0, 0]
-      - [0, 0.6237, 0]
-      - [0, 1.2202, 0]
-      - [0, 1.7634, 0]
-      - [0, 2.2294, 0]
-      - [0, 2.5981, 0]
-      - [0, 2.8532, 0]
-      - [0, 2.9836, 0]
-      - [0, 2.9836, 0]
-      - [0, 2.8532, 0]
-      - [0, 2.5981, 0]
-      - [0, 2.2294, 0]
-      - [0, 1.7634, 0]
-      - [0, 1.2202, 0]
-      - [0, 0.6237, 0]
-      - [0, 0.0, 0]
-      - [0, -0.6237, 0]
-      - [0, -1.2202, 0]
-      - [0, -1.7634, 0]
-      - [0, -2.2294, 0]
-      - [0, -2.5981, 0]
-      - [0, -2.8532, 0]
-      - [0, -2.9836, 0]
-      - [0, -2.9836, 0]
-      - [0, -2.8532, 0]
-      - [0, -2.5981, 0]
-      - [0, -2.2294, 0]
-      - [0, -1.7634, 0]
-      - [0, -1.2202, 0]
-      - [0, -0.6237, 0]
-      - [0, 0.0, 0]
+    euler:             # deg (phi, psi, theta): pitch theta (about y, zyx) = 3 sin(2 pi t / 1.5)
+      - [0, 0, 0.0]
+      - [0, 0, 0.6237]
+      - [0, 0, 1.2202]
+      - [0, 0, 1.7634]
+      - [0, 0, 2.2294]
+      - [0, 0, 2.5981]
+      - [0, 0, 2.8532]
+      - [0, 0, 2.9836]
+      - [0, 0, 2.9836]
+      - [0, 0, 2.8532]
+      - [0, 0, 2.5981]
+      - [0, 0, 2.2294]
+      - [0, 0, 1.7634]
+      - [0, 0, 1.2202]
+      - [0, 0, 0.6237]
+      - [0, 0, 0.0]
+      - [0, 0, -0.6237]
+      - [0, 0, -1.2202]
+      - [0, 0, -1.7634]
+      - [0, 0, -2.2294]
+      - [0, 0, -2.5981]
+      - [0, 0, -2.8532]
+      - [0, 0, -2.9836]
+      - [0, 0, -2.9836]
+      - [0, 0, -2.8532]
+      - [0, 0, -2.5981]
+      - [0, 0, -2.2294]
+      - [0, 0, -1.7634]
+      - [0, 0, -1.2202]
+      - [0, 0, -0.6237]
+      - [0, 0, 0.0]
 
 # Legs: steel actuator rods, E = 210 GPa, a 120 mm^2 effective section (the rod and the
 # screw in series, as one number); k_i = E A / L_i at each pose, ~2e7 N/m at 1.25 m.
