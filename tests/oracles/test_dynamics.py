@@ -244,3 +244,20 @@ def test_example_cli_writes_the_section_and_bad_input_exits_2(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text(yaml.safe_dump(data))
     assert cli.main([str(bad), "--analyze-only", "--no-plots", "-o", str(tmp_path / "bad")]) == 2
+
+
+def test_max_leg_force_bounds_the_static_forces_only():
+    """A limit between the worst static and the worst dynamic force: no max_leg_force violation
+    (the constraint is static), and the report says the dynamic worst is beyond it."""
+    from casadi_pm.results.dynamics_report import report_lines
+
+    t, points, euler = _manoeuvre(21)
+    data = _problem(points, euler, float(t[-1]))
+    rec = casadi_pm.analyze(casadi_pm.load_problem(data)).dynamics["initial"]
+    static, dynamic = np.abs(rec.static_leg_forces).max(), np.abs(rec.leg_forces).max()
+    assert dynamic > 1.05 * static
+    data["constraints"] = {"max_leg_force": float((static + dynamic) / 2)}
+    result = casadi_pm.analyze(casadi_pm.load_problem(data))
+    assert not [v for v in result.diagnostics.initial_violations if v.kind == "max_leg_force"]
+    line = next(x for x in report_lines(result) if "max_leg_force" in x)
+    assert f"{dynamic:.4g} N is BEYOND it" in line
