@@ -103,7 +103,16 @@ def _trajectory(node, unit) -> tuple:
     n = number(tr["samples"], "workspace.trajectory.samples", positive=True, integer=True)
     if n < 2 or n > MAX_POSES:
         raise ProblemError("workspace.trajectory.samples", f"expected 2..{MAX_POSES} samples, found {n}")
-    trajectory_times(node)  # a timed trajectory's duration and samples, checked with the rest
+    if trajectory_times(node) is not None and n > len(pts):  # checked with the rest
+        from ..notices import notice
+
+        # between two waypoints the path is a straight segment at constant speed: a sample at a
+        # corner sees the change of velocity in one step, an acceleration that grows with samples
+        notice(
+            f"warning: workspace.trajectory: {n} samples on {len(pts)} waypoints; the path is straight between "
+            "waypoints, so the accelerations (and dynamic leg forces) at its corners are artefacts of the "
+            "sampling that grow with the samples; give one waypoint per sample for a smooth manoeuvre"
+        )
     # samples evenly spaced in the waypoint parameter (0 .. number of segments)
     out = []
     for k in range(n):

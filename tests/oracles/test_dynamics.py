@@ -261,3 +261,14 @@ def test_max_leg_force_bounds_the_static_forces_only():
     assert not [v for v in result.diagnostics.initial_violations if v.kind == "max_leg_force"]
     line = next(x for x in report_lines(result) if "max_leg_force" in x)
     assert f"{dynamic:.4g} N is BEYOND it" in line
+
+
+def test_more_samples_than_waypoints_is_said(capsys):
+    """Three waypoints sampled 12 times: the corners' accelerations are artefacts of the
+    sampling; the load says so once (one waypoint per sample: nothing said)."""
+    coarse = _problem([[0, 0, 1.1], [0, 0, 1.2], [0, 0, 1.1]], [[0, 0, 0]] * 3, 2.0)
+    coarse["workspace"]["trajectory"]["samples"] = 12
+    casadi_pm.load_problem(coarse)
+    assert "12 samples on 3 waypoints" in capsys.readouterr().err
+    casadi_pm.load_problem(_problem([[0, 0, 1.1 + 0.01 * k] for k in range(6)], [[0, 0, 0]] * 6, 2.0))
+    assert "waypoints" not in capsys.readouterr().err
