@@ -518,6 +518,10 @@ def main(argv=None) -> int:
     return run_guarded("pm-optimize", run, _parser().parse_args(argv), "problem file", "the problem file")
 
 
+# keys of a ProblemError that name a command-line option (or its API argument), not the file
+OPTION_KEYS = frozenset({"workers", "scheduler", "pareto", "points", "starts", "seed", "max_iter", "outdir"})
+
+
 def run_guarded(prog, run_fn, args, input_kind, report_with) -> int:
     """``run_fn(args)`` with every failure turned into one line on stderr and its exit code
     (the table in README.md); shared by ``pm-optimize`` and ``pm-calibrate``."""
@@ -544,6 +548,9 @@ def _run_reported(prog, run_fn, args, input_kind, report_with) -> int:
         )
         return EXIT_ENVIRONMENT
     except ProblemError as exc:
+        if exc.path in OPTION_KEYS or exc.path.startswith("--"):  # a command-line option, not the file
+            say(f"{prog}: error in the command-line options: {exc.path}: {exc.message}")
+            return EXIT_BAD_INPUT
         text = str(exc) if exc.source else f"{args.problem}: {exc}"  # errors found after loading name the file too
         say(f"{prog}: error in {input_kind}: {text}")
         return EXIT_BAD_INPUT
