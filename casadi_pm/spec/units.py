@@ -116,6 +116,9 @@ def euler_angles(values: tuple, path: str, unit: Units) -> tuple:
     """Euler angles as written at ``path``, in radians: converted from degrees where the file
     says so; in a radian file an angle beyond 2 pi is refused as a likely degree value."""
     if unit.degrees:
+        for i, v in enumerate(values):
+            if abs(v) > 360:
+                raise ProblemError(f"{path}[{i}]", f"Euler angle {v:g} deg is beyond a full turn (360 deg)")
         return tuple(math.radians(v) for v in values)
     for i, v in enumerate(values):
         if abs(v) > MAX_RADIAN_EULER:

@@ -136,3 +136,10 @@ def test_pi_in_degree_layouts_designs_and_cones_is_refused(edit, key):
     with pytest.raises(ProblemError) as err:
         load_problem(data)
     assert err.value.path == key and "uses pi" in str(err.value)
+
+
+def test_a_box_angle_beyond_a_full_turn_is_refused():
+    box = {"x": [-0.1, 0.1], "y": [0, 0], "z": [1, 1.1], "theta": [-500, 500]}
+    with pytest.raises(ProblemError) as err:
+        load_problem(with_workspace({"box": box}, units={"angle": "deg"}))
+    assert err.value.path == "workspace.box.theta[0]" and "full turn" in str(err.value)
