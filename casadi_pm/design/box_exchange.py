@@ -219,18 +219,37 @@ class BoxSearch:
         return self._refine(fun_grad, x0)
 
     def _refine_clearance(self, design, x0) -> np.ndarray:
-        """The gap of the pair nearest to touching at ``x0``, minimised with finite-difference
-        gradients (the segment distance has no CasADi form here)."""
+        """The gap of the pair nearest to touching at ``x0``, minimised with forward-difference
+        gradients (the segment distance has no CasADi form here), the pose and its 1 + n_free
+        steps evaluated in one batched call (scipy's own differences made one call per step:
+        1.23 s of a 6.3 s box exchange on the H-811 box, measured)."""
         from .clearance import pair_gaps
 
         lc = self.problem.constraints.leg_clearance
+        k = 1 + self.free.size
+        if not hasattr(self, "_joints_fd"):
+            self._joints_fd = self.maps.joints.map(k)
+        steps = 1e-7 * (self.hi - self.lo)[self.free]  # relative to the box's widths: mm and rad alike
 
-        def gaps(x):
-            b, c = (np.asarray(v) for v in self.maps.joints(design, x))
-            return pair_gaps(lc, b.T[None], c.T[None])[0][0]
+        def gaps(xs):
+            b, c = (np.asarray(v) for v in self._joints_fd(design, xs.T))
+            m = self.maps.n_act
+            return pair_gaps(lc, b.T.reshape(k, m, 3), c.T.reshape(k, m, 3))[0]
 
-        row = int(np.argmin(gaps(x0)))
-        return self._refine(lambda x: gaps(x)[row], x0, exact=False)
+        def poses(x):
+            xs = np.tile(x, (k, 1))
+            xs[np.arange(1, k), self.free] += steps
+            return xs
+
+        row = int(np.argmin(gaps(poses(x0))[0]))
+
+        def fun_grad(x):
+            g = gaps(poses(x))[:, row]
+            grad = np.zeros(6)
+            grad[self.free] = (g[1:] - g[0]) / steps
+            return g[0], grad
+
+        return self._refine(fun_grad, x0)
 
     def smallest_singular_value(self, design) -> float:
         """The smallest singular value of A = dq/dx over a fresh batch of samples at
