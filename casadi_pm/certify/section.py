@@ -27,12 +27,6 @@ def certificate_section(problem, design, target: Optional[float], engine=None) -
         f"{box.certify_seconds:g} s, {box.certify_boxes:,} boxes"
         + (f", on {engine.description}" if engine is not None else "")
     )
-    if engine is not None and getattr(engine, "cluster", None) is not None:
-        notice(
-            "certificate: its boxes are small NumPy batches, so local worker processes share this machine's "
-            "cores with the transfers: measured slower than in this process on 2 cores (README); "
-            "a budget in seconds then decides fewer boxes"
-        )
     with Progress("certificate", box.certify_boxes, "box", bound=True) as bar:
         done = [0]
 
