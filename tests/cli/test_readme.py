@@ -19,6 +19,7 @@ def test_readme_api_example_runs(tmp_path):
     # the example's paths are relative to a clone: run it from the repository root; it writes nothing
     script.write_text(readme_python_block())
     # the environment carries the session's private compile cache (tests/conftest.py)
+    before = _tree(ROOT / "pm_results")
     run = subprocess.run([sys.executable, str(script)], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr
     out = run.stdout
@@ -27,4 +28,13 @@ def test_readme_api_example_runs(tmp_path):
     # from a_1_12 = 0.15 the optimiser reaches the same local optimum as from the paper's start
     assert re.search(r"Solve_Succeeded 1\.203153", out), out
     assert "(6, 6)" in out
-    assert not list(ROOT.glob("pm_results"))  # nothing written into the clone
+    # nothing written into the clone: the README's set-up command may have made pm_results/
+    # before the suite (it is run first on a fresh machine), so compare what is there
+    assert _tree(ROOT / "pm_results") == before
+
+
+def _tree(folder):
+    """Every file under ``folder`` with its size and modification time (empty: no folder)."""
+    if not folder.exists():
+        return {}
+    return {str(p.relative_to(folder)): (p.stat().st_size, p.stat().st_mtime_ns) for p in folder.rglob("*")}
