@@ -26,9 +26,16 @@ def no_compiler(monkeypatch):
 
 @pytest.fixture(scope="module")
 def engine():
+    """Worker PROCESSES, as the engine's own: with thread workers (processes=False) two IPOPT
+    solves of the search ran at once in one process and aborted it now and then (Fatal Python
+    error: Aborted, at the fixture's teardown, seen 2 times in ~10 runs under xdist)."""
     from distributed import Client, LocalCluster
 
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None)
+    with pytest.MonkeyPatch.context() as mp:  # the workers inherit it: no gcc for the search's tasks
+        mp.setenv("CASADI_PM_CODEGEN", "0")
+        cluster = LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+        )
     with cluster, Client(cluster) as client:
         yield Engine(client, None, f"Dask scheduler {cluster.scheduler_address}")
 
@@ -69,8 +76,7 @@ def test_a_search_on_a_box_runs_its_exchange_on_the_search_cluster(engine, tmp_p
     assert "its local searches and certificate on Dask scheduler" in result.search.final, result.search.final
     assert box["converged"], box["stop_reason"]
     assert box["certificate"]["engine"].startswith("Dask scheduler"), box["certificate"]
-    bound = result.certificate["objective_bound"]  # None where the budget left regularity open (a loaded machine)
-    assert bound is None or bound >= box["largest_found"] * (1 - 1e-9), result.certificate
+    assert result.certificate["objective_bound"] >= box["largest_found"] * (1 - 1e-9), result.certificate
 
 
 def test_an_engine_for_an_analysis_without_a_box_is_refused():
