@@ -151,7 +151,7 @@ def optimize(problem, outdir=None, quiet=False, max_iter=None, plots=True, expor
 def _engine_options(problem, workers, scheduler) -> Optional[int]:
     """``workers`` checked (a positive integer, capped at this machine's cores with a line
     saying so); a Dask engine only serves a box workspace here."""
-    from .search.engine import available_cores
+    from .search.engine import capped_workers
 
     if workers is None and scheduler is None:
         return None
@@ -163,10 +163,7 @@ def _engine_options(problem, workers, scheduler) -> Optional[int]:
     n = _int_option(workers, "workers")
     if n is not None and n < 1:
         raise ProblemError("workers", f"expected a positive integer, found {n}")
-    if scheduler is None and n is not None and n > available_cores():
-        notice(f"{n} workers asked for, {available_cores()} started (the cores of this machine)")
-        n = available_cores()
-    return n
+    return capped_workers(n, scheduler, [], notice, "analysis")
 
 
 def _optimized(problem, outdir, quiet, max_iter, plots, export_dir, force, engine=None) -> tuple:
