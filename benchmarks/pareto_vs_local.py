@@ -30,6 +30,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from end_to_end import compile_bytecode, fmt, run_cli  # noqa: E402
+from search_vs_local import markdown  # noqa: E402
 
 WORKSPACE = ROOT / "problems" / "hexapod_workspace.yaml"
 LOADED = f"""extends: {WORKSPACE}
@@ -99,12 +100,6 @@ def rows(rounds: int = 3, points: int = 20):
     )
     title = "Pareto front against one local solve (hexapod_workspace + load, 100 poses; target: front <= 10x)"
     return title, HEADER, out, note
-
-
-def markdown(title, header, table, note) -> str:
-    lines = [f"### {title}", "", note, "", "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in table]
-    return "\n".join(lines) + "\n"
 
 
 def main(argv=None) -> None:
