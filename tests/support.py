@@ -114,3 +114,32 @@ def numpy_max_entry(base, plat_local, x):
     legs = x[:3] + r - base
     u = legs / np.linalg.norm(legs, axis=1)[:, None]
     return float(np.max(np.abs(np.linalg.inv(np.hstack([u, np.cross(r, u)]))[:3])))
+
+
+def loaded_hexapod(name: str, unit: str = "m", s: float = 1.0) -> dict:
+    """The semi-regular hexapod with a 250 kg payload (products of inertia included) and a
+    static load that the load-case oracles share (tests/oracles/test_stiffness.py,
+    test_dynamics.py), its lengths times ``s`` in the file's ``unit``; no stiffness, poses
+    or workspace (each test adds its own)."""
+    return {
+        "name": name,
+        "model": "hexapod",
+        "units": {"length": unit},
+        "hexapod": {
+            "leg_type": "UPS",
+            "layout": {
+                "kind": "semi_regular",
+                "base_radius": 0.8 * s,
+                "platform_radius": 0.5 * s,
+                "base_spacing": 0.35,
+                "platform_spacing": 0.4,
+            },
+        },
+        "platform": {"point": [0.02 * s, -0.01 * s, 0.05 * s]},
+        "payload": {
+            "mass": 250.0,
+            "center_of_mass": [0.05 * s, 0.03 * s, 0.25 * s],
+            "inertia": [40.0, 45.0, 60.0, 2.0, -1.5, 0.5],
+        },
+        "load": {"force": [120.0, -80.0, -300.0]},
+    }

@@ -14,6 +14,7 @@ import casadi_pm
 from casadi_pm import cli
 from casadi_pm.errors import ProblemError
 from casadi_pm.precision.dynamics import time_derivatives
+from support import loaded_hexapod
 from tests.support import zyx_rotation
 
 G = np.array([0.0, 0.0, -9.81])
@@ -22,36 +23,17 @@ EXAMPLE = Path(__file__).resolve().parents[2] / "problems" / "hexapod_motion.yam
 
 def _problem(points, euler, duration, unit="m", load=(120.0, -80.0, -300.0), **extra):
     s = {"m": 1.0, "mm": 1000.0}[unit]
-    data = {
-        "name": "moving",
-        "model": "hexapod",
-        "units": {"length": unit},
-        "hexapod": {
-            "leg_type": "UPS",
-            "layout": {
-                "kind": "semi_regular",
-                "base_radius": 0.8 * s,
-                "platform_radius": 0.5 * s,
-                "base_spacing": 0.35,
-                "platform_spacing": 0.4,
-            },
-        },
-        "platform": {"point": [0.02 * s, -0.01 * s, 0.05 * s], "euler": "zyx"},
-        "payload": {
-            "mass": 250.0,
-            "center_of_mass": [0.05 * s, 0.03 * s, 0.25 * s],
-            "inertia": [40.0, 45.0, 60.0, 2.0, -1.5, 0.5],
-        },
-        "load": {"force": list(load)},
-        "poses": [],
-        "workspace": {
-            "trajectory": {
-                "points": [[float(v) * s for v in p] for p in points],
-                "euler": [[float(v) for v in e] for e in euler],
-                "samples": len(points),
-                "duration": duration,
-            }
-        },
+    data = loaded_hexapod("moving", unit, s)
+    data["platform"]["euler"] = "zyx"
+    data["load"] = {"force": list(load)}
+    data["poses"] = []
+    data["workspace"] = {
+        "trajectory": {
+            "points": [[float(v) * s for v in p] for p in points],
+            "euler": [[float(v) for v in e] for e in euler],
+            "samples": len(points),
+            "duration": duration,
+        }
     }
     data.update(extra)
     return data

@@ -13,6 +13,7 @@ import scipy.linalg
 import casadi_pm
 from casadi_pm.errors import ProblemError
 from casadi_pm.precision.stiffness import load_model
+from support import loaded_hexapod
 from tests.support import solve
 
 G = np.array([0.0, 0.0, -9.81])
@@ -84,30 +85,8 @@ def test_cubic_configuration(stiffness):
 
 
 def _hexapod(unit="m", scale=1.0, **extra):
-    s = scale
-    problem = {
-        "name": "loaded",
-        "model": "hexapod",
-        "units": {"length": unit},
-        "hexapod": {
-            "leg_type": "UPS",
-            "layout": {
-                "kind": "semi_regular",
-                "base_radius": 0.8 * s,
-                "platform_radius": 0.5 * s,
-                "base_spacing": 0.35,
-                "platform_spacing": 0.4,
-            },
-        },
-        "platform": {"point": [0.02 * s, -0.01 * s, 0.05 * s]},
-        "stiffness": {"leg": {"E": 2.1e11, "area": [1.2e-4, 1.1e-4, 1.3e-4, 1.2e-4, 1.0e-4, 1.25e-4]}},
-        "payload": {
-            "mass": 250.0,
-            "center_of_mass": [0.05 * s, 0.03 * s, 0.25 * s],
-            "inertia": [40.0, 45.0, 60.0, 2.0, -1.5, 0.5],
-        },
-        "load": {"force": [120.0, -80.0, -300.0]},
-    }
+    problem = loaded_hexapod("loaded", unit, scale)
+    problem["stiffness"] = {"leg": {"E": 2.1e11, "area": [1.2e-4, 1.1e-4, 1.3e-4, 1.2e-4, 1.0e-4, 1.25e-4]}}
     problem.update(extra)
     return problem
 

@@ -11,6 +11,7 @@ from casadi_pm.api import load_problem
 from casadi_pm.certify import certify_box
 from casadi_pm.certify.box_eval import BoxEvaluator
 from casadi_pm.design.pose_map import PoseMap
+from support import zyx_rotation
 
 ROOT = Path(__file__).resolve().parents[2]
 H811 = ROOT / "tests" / "problems" / "h811_mm.yaml"
@@ -18,17 +19,9 @@ LO = np.array([16.0, -17.0, 90.5, 0.155, -0.1745, -0.1745])
 HI = np.array([17.0, -16.0, 91.5, 0.1745, -0.155, -0.155])
 
 
-def _rot(phi, psi, theta):
-    cz, sz, cy, sy, cx, sx = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta), np.cos(psi), np.sin(psi)
-    rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
-    ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
-    rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
-    return rz @ ry @ rx
-
-
 def _numpy_entries(base, plat_local, x):
     """|rows X, Y, Z of J| at pose x, in plain NumPy (zyx Euler angles, dq = [u, r x u])."""
-    rot = _rot(*x[3:])
+    rot = zyx_rotation(*x[3:])
     r = plat_local @ rot.T
     legs = x[:3] + r - base
     u = legs / np.linalg.norm(legs, axis=1)[:, None]
