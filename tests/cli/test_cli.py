@@ -2,11 +2,11 @@
 
 import json
 import os
-import re
 import subprocess
 import sys
 from pathlib import Path
 
+import paper_pins
 import pytest
 
 from casadi_pm.cli import main
@@ -19,7 +19,7 @@ def test_analyze_only_success_prints_the_modes(tmp_path, capsys):
     assert main([str(PAPER), "--analyze-only", "-o", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "6 assembly modes: every solution by homotopy (40 complex, 6 real" in out and "count certified" in out
-    assert re.search(r"objective \(initial design\): 1\.381465", out)
+    assert f"objective (initial design): {paper_pins.INITIAL_OBJECTIVE:.6f}" in out
     r = json.loads((tmp_path / "result.json").read_text())
     assert r["schema_version"] == 2 and r["evaluation"]["nlp"].startswith("none")
 
@@ -27,7 +27,8 @@ def test_analyze_only_success_prints_the_modes(tmp_path, capsys):
 def test_optimize_success_exit_0(tmp_path, capsys):
     assert main([str(PAPER), "-o", str(tmp_path), "--quiet", "--no-plots"]) == 0
     out = capsys.readouterr().out
-    assert "IPOPT: Solve_Succeeded" in out and "objective: 1.381465 -> 1.203153" in out
+    moved = f"objective: {paper_pins.INITIAL_OBJECTIVE:.6f} -> {paper_pins.FINAL_OBJECTIVE:.6f}"
+    assert "IPOPT: Solve_Succeeded" in out and moved in out
     assert (tmp_path / "report.md").exists() and not (tmp_path / "designs.png").exists()
 
 

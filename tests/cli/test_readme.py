@@ -5,6 +5,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import paper_pins
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -23,10 +25,10 @@ def test_readme_api_example_runs(tmp_path):
     run = subprocess.run([sys.executable, str(script)], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr
     out = run.stdout
-    # the paper's initial design (tests/regression/test_paper.py pins 1.381465308 and 6 modes)
-    assert "initial objective 1.3814653, 6 modes" in out
+    # the paper's initial design (the pin: tests/paper_pins.py)
+    assert f"initial objective {paper_pins.INITIAL_OBJECTIVE:.7f}, {paper_pins.N_MODES} modes" in out
     # from a_1_12 = 0.15 the optimiser reaches the same local optimum as from the paper's start
-    assert re.search(r"Solve_Succeeded 1\.203153", out), out
+    assert f"Solve_Succeeded {paper_pins.FINAL_OBJECTIVE:.6f}" in out, out
     assert "(6, 6)" in out
     # nothing written into the clone: the README's set-up command may have made pm_results/
     # before the suite (it is run first on a fresh machine), so compare what is there

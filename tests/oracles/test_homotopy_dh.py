@@ -63,3 +63,24 @@ def test_dh_homotopy_modes_equal_the_multistart_modes(paper_problem, paper_analy
     for conf in reference:
         key = pose_key(an, conf, p)
         assert sum(np.max(np.abs(key - f)) < 1e-8 for f in found) == 1
+
+
+# The paper's reported optimum (section 4: a_1,12 = 0.0547014, alpha_16 = -0.722398,
+# alpha_1,12 = 0.804420, its own literals); results/paper_example.md states that it does not
+# assemble at the paper's q under our reading.  Asserted here by two paths.
+PAPER_REPORTED_OPTIMUM = (0.0547014, -0.722398, 0.804420)
+
+
+def test_the_papers_reported_optimum_does_not_assemble(paper_problem, paper_analyzer):
+    from oracles.test_homotopy import multistart_real_solutions  # the NumPy multi-start, no casadi_pm
+
+    p = np.asarray(PAPER_REPORTED_OPTIMUM)
+    q = np.asarray(paper_problem.poses[0].q)
+    modes, stats = paper_analyzer.enumerate_modes(q, p, seed=1)
+    assert stats["method"] == "homotopy" and stats["certified"] is True
+    assert (stats["complex"], stats["real"], len(modes)) == (40, 0, 0)
+    base, plat = paper_centres(*p)  # the leg centres by the independent NumPy geometry
+    assert multistart_real_solutions(base, plat, np.abs(q), n_starts=1000, seed=3) == []
+    # the same multi-start is not blind: at the paper's initial design it finds the six modes
+    base0, plat0 = paper_centres(*paper_problem.design_initial)
+    assert len(multistart_real_solutions(base0, plat0, np.abs(q), n_starts=1000, seed=3)) == 6

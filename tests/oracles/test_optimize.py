@@ -2,6 +2,7 @@
 
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 import pytest
 
@@ -19,9 +20,20 @@ def test_kkt_and_feasibility(paper_run):
     sol, nlp = outcome.solution, outcome.nlp
     assert sol.kkt_stationarity < 1e-8
     assert sol.max_violation < 1e-10
-    # complementarity of the epigraph rows: a multiplier only where the entry is at +-t
-    g = np.asarray(nlp.interference_fn(sol.x)).ravel()
-    assert np.all(g >= -1e-10)
+    # complementarity, recomputed from g(x) and IPOPT's multipliers: a row carries a
+    # multiplier only where it sits on the bound the multiplier's sign names (CasADi's
+    # convention: lam_g > 0 presses on ubg, lam_g < 0 on lbg); the slack on the other
+    # side times |lam_g| is the complementarity residual, which must vanish
+    g = np.asarray(ca.Function("g_at_x", [nlp.x], [nlp.g])(sol.x)).ravel()
+    lam = np.asarray(sol.lam_g).ravel()
+    slack = np.where(lam > 0, nlp.ubg - g, g - nlp.lbg)
+    assert np.max(np.abs(lam) * np.abs(np.where(np.isfinite(slack), slack, 0.0))) < 1e-7
+    assert not np.any((np.abs(lam) > 1e-6) & ~np.isfinite(slack))  # no multiplier on a missing bound
+    # the epigraph's t (the last variable, f = t) is held by its active rows: the t-row of
+    # the Lagrangian's gradient, 1 + lam_g . dg/dt + lam_x(t) = 0, with dg/dt derived here
+    dg_dt = np.asarray(ca.Function("dg_dt", [nlp.x], [ca.jacobian(nlp.g, nlp.x)[:, -1]])(sol.x)).ravel()
+    assert 1.0 + lam @ dg_dt + np.asarray(sol.lam_x).ravel()[-1] == pytest.approx(0.0, abs=1e-8)
+    assert np.count_nonzero(np.abs(lam * dg_dt) > 1e-6) == len(result.objective.active_entries)
 
 
 def test_true_max_equals_independent_recomputation(paper_run):

@@ -12,6 +12,7 @@ import copy
 from pathlib import Path
 
 import numpy as np
+import paper_pins
 import pytest
 import yaml
 
@@ -165,7 +166,7 @@ def test_paper_example_in_millimetres_gives_the_same_optimum():
     _, metres = solve(casadi_pm.load_problem(_paper_times(1.0)))
     _, millimetres = solve(casadi_pm.load_problem(_paper_times(1000.0)))
     assert metres.solution.success and millimetres.solution.success
-    assert metres.objective == pytest.approx(1.203152575, abs=1e-9)  # results/paper_example/result.json
+    assert metres.objective == pytest.approx(paper_pins.FINAL_OBJECTIVE, abs=1e-9)
     assert np.allclose(millimetres.design, metres.design * [1000.0, 1.0, 1.0], rtol=1e-6)
     assert millimetres.objective == pytest.approx(metres.objective, rel=1e-6)
     it_m, it_mm = metres.solution.iterations, millimetres.solution.iterations

@@ -3,7 +3,9 @@ its platform pose (point and Euler angles, not q), the other poses are analysed 
 were not there; optimising from such a design is refused (exit 3) naming the pose.
 
 The singular pose is the known one of the semi-regular 6-6 platform: turned 90 deg about
-the vertical axis (Fichter's singularity)."""
+the vertical axis, at any height (E. F. Fichter, "A Stewart platform-based manipulator:
+general theory and practical construction", Int. J. Robotics Research 5(2):157-182, 1986,
+section on singular positions; re-derived here by the rank of the legs' Plucker lines)."""
 
 import json
 import math
@@ -55,6 +57,27 @@ def test_singular_pose_is_recorded_by_its_platform_pose(analysed):
     assert np.allclose(legs, list(rec.actuators.values()), atol=1e-10)
     d = r.to_dict()["poses"][2]["initial"]
     assert d["kind"] == "singular" and d["point"] == [0, 0, 1.2]
+
+
+def plucker_matrix(base, platform):
+    """Rows (u_i, b_i x u_i) of the six leg lines: the transposed inverse Jacobian of the
+    hexapod up to row scaling, so it is singular exactly where the pose is (NumPy only)."""
+    base, platform = np.asarray(base, float), np.asarray(platform, float)
+    u = (platform - base) / np.linalg.norm(platform - base, axis=1)[:, None]
+    return np.hstack([u, np.cross(base, u)])
+
+
+def test_fichters_pose_is_singular_by_the_rank_of_the_leg_lines(analysed):
+    """The recorded joint centres at pose 3 span five line directions only (sigma_6 / sigma_1
+    at rounding level); the regular poses' leg lines are far from that."""
+    _, _, r = analysed
+    sing = r.poses[2].initial.joint_centres
+    s = np.linalg.svd(plucker_matrix(sing.base, sing.platform), compute_uv=False)
+    assert s[-1] / s[0] < 1e-12
+    for k in (0, 1, 3):
+        jc = r.poses[k].initial.selected.joint_centres
+        s = np.linalg.svd(plucker_matrix(jc.base, jc.platform), compute_uv=False)
+        assert s[-1] / s[0] > 1e-2
 
 
 def test_the_other_poses_are_analysed_as_without_the_singular_one(analysed):

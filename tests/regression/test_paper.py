@@ -8,6 +8,7 @@ leg-vector Jacobian (oracles/test_optimize.py), the mode count by 2000 starts.
 """
 
 import numpy as np
+import paper_pins
 import pytest
 
 # Six real assembly modes at the paper's q and initial design: platform point P of each
@@ -29,7 +30,7 @@ def test_six_assembly_modes_at_the_paper_pose(paper_initial, paper_analyzer):
     for conf in poses[0].modes:
         point = kin.pose(conf.theta, conf.q, p)[0]
         found.append((point, float(np.max(np.abs(kin.jacobian(conf.theta, conf.q, p)[:3])))))
-    assert len(found) == 6
+    assert len(found) == paper_pins.N_MODES
     for point, objective in PAPER_MODES:
         match = [f for f in found if np.max(np.abs(f[0] - point)) < 1e-4]
         assert len(match) == 1, point
@@ -41,9 +42,9 @@ def test_six_assembly_modes_at_the_paper_pose(paper_initial, paper_analyzer):
 def test_paper_regression_numbers(paper_run):
     _, result, outcome = paper_run
     assert result.converged and outcome.solution.success
-    assert result.objective.initial == pytest.approx(1.381465308, abs=1e-8)  # section 4 initial design
-    assert result.objective.final == pytest.approx(1.203153, abs=1e-6)  # section 4 optimum (ours)
+    assert result.objective.initial == pytest.approx(paper_pins.INITIAL_OBJECTIVE, abs=1e-8)
+    assert result.objective.final == pytest.approx(paper_pins.FINAL_OBJECTIVE, abs=1e-8)
     fin = result.design.final
-    assert fin["a_1_12"] == pytest.approx(0.1764076, abs=1e-6)
-    assert fin["alpha_16"] == pytest.approx(-np.pi / 12, abs=1e-7)  # at its bound
-    assert fin["alpha_1_12"] == pytest.approx(2 * np.pi / 3 - np.pi / 12, abs=1e-7)  # at its bound
+    assert fin["a_1_12"] == pytest.approx(paper_pins.FINAL_DESIGN["a_1_12"], abs=1e-6)
+    for bound in ("alpha_16", "alpha_1_12"):
+        assert fin[bound] == pytest.approx(paper_pins.FINAL_DESIGN[bound], abs=1e-7)
