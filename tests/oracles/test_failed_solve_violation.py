@@ -16,7 +16,7 @@ import yaml
 from casadi_pm.numeric.analysis import Analyzer
 from casadi_pm.results import report
 from casadi_pm.spec import problem_from_dict
-from support import solve
+from support import solve, zyx_rotation
 
 ROOT = Path(__file__).resolve().parents[2]
 STROKE = (1.1, 1.45)
@@ -29,14 +29,6 @@ PLATFORM_PAIRS = [(-60, 1), (60, -1), (60, 1), (180, -1), (180, 1), (300, -1)]
 def circle(radius, spacing, pairs):
     ang = np.array([math.radians(c) + side * spacing / 2 for c, side in pairs])
     return radius * np.column_stack([np.cos(ang), np.sin(ang), np.zeros(6)])
-
-
-def rotation_zyx(yaw, pitch, roll):
-    cz, sz, cy, sy, cx, sx = np.cos(yaw), np.sin(yaw), np.cos(pitch), np.sin(pitch), np.cos(roll), np.sin(roll)
-    rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
-    ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
-    rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
-    return rz @ ry @ rx
 
 
 @pytest.fixture(scope="module")
@@ -61,7 +53,8 @@ def test_the_reported_violation_is_the_returned_iterates(failed_solve):
     worst = 0.0
     for theta, q, pose in zip(sol.thetas, sol.qs, problem.poses):
         theta, q = np.asarray(theta, float).ravel(), np.asarray(q, float).ravel()
-        t, rot = theta[:3], rotation_zyx(*theta[3:])
+        yaw, pitch, roll = theta[3:]  # the model's unknowns: Rz(yaw) Ry(pitch) Rx(roll)
+        t, rot = theta[:3], zyx_rotation(yaw, roll, pitch)  # support.zyx_rotation(phi, psi about x, theta about y)
         closure = np.linalg.norm(t + plat @ rot.T - base, axis=1) - q  # UPS: q_k is the length of leg k
         off_target = t - np.asarray(pose.point)  # P is the platform centre
         stroke = np.maximum(np.maximum(STROKE[0] - q, q - STROKE[1]), 0)

@@ -17,7 +17,7 @@ import casadi_pm
 from casadi_pm.model.geometric_errors import error_names
 from casadi_pm.precision import calibration as cal
 from casadi_pm.spec.measurements import Measurements
-from support import semi_regular_hexapod
+from support import semi_regular_hexapod, zyx_rotation
 
 
 @pytest.fixture(autouse=True)
@@ -48,18 +48,9 @@ BASE = np.array([circle(1.0, 0.3, *b) for b, _ in LAYOUT])
 PLAT = np.array([circle(0.5, 0.3, *c) for _, c in LAYOUT])
 
 
-def rot_zyx(phi, psi, theta):
-    """R = Rz(phi) Ry(theta) Rx(psi), the zyx convention of the problem files."""
-    cz, sz, cy, sy, cx, sx = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta), np.cos(psi), np.sin(psi)
-    rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
-    ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
-    rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
-    return rz @ ry @ rx
-
-
 def leg_lengths(point, euler, db, dc, dp, p_nominal=(0.0, 0.0, 0.0)):
     """Leg lengths of the perturbed machine with its (built) point P at ``point``."""
-    r = rot_zyx(*euler)
+    r = zyx_rotation(*euler)
     t = np.asarray(point) - r @ (np.asarray(p_nominal) + dp)
     return np.linalg.norm(t + (r @ (PLAT + dc).T).T - (BASE + db), axis=1)
 
@@ -170,8 +161,8 @@ def test_point_round_trip_flags_the_platform_orientation(problem, truth):
     same measured point, 3 more directions (6 in all)."""
     meas, (q, pts, eul) = simulate(problem, truth, "point", n=45, seed=5)
     db, dc, off, dp = truth
-    qrot = rot_zyx(0.01, -0.02, 0.015)  # the analytic null motion on the simulation itself
-    r = rot_zyx(*eul[0])
+    qrot = zyx_rotation(0.01, -0.02, 0.015)  # the analytic null motion on the simulation itself
+    r = zyx_rotation(*eul[0])
     t = pts[0] - r @ dp
     a = np.linalg.norm(t + (r @ (PLAT + dc).T).T - (BASE + db), axis=1)
     b = np.linalg.norm(t + ((r @ qrot.T) @ (qrot @ (PLAT + dc).T)).T - (BASE + db), axis=1)
@@ -263,7 +254,7 @@ def test_calibrated_problem_file_loads_and_carries_the_estimate(problem, truth, 
     # the file's machine at the measured poses, in NumPy: |t + R c_k - b_k| against sign_k (q_k + offset_k)
     gaps = []
     for qm, pm, em in zip(meas.q, meas.point, meas.euler):
-        r = rot_zyx(*em)
+        r = zyx_rotation(*em)
         length = np.linalg.norm(pm - r @ p0 + (r @ plat.T).T - base, axis=1)
         gaps.append(length - signs * (qm + offsets))
     gaps = np.array(gaps)
