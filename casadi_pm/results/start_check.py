@@ -1,5 +1,5 @@
 """The start design's violations, before the solve: the same checks report.md makes of the
-initial design (:func:`~.build.design_violations`: strokes, joint limits, the paper's
+initial design (:func:`~.diagnostics.design_violations`: strokes, joint limits, the paper's
 interference rule, joint cones, leg clearance; the deflection and leg-force limits of
 results/loads.py), said in a few lines while there is still
 time to stop a run that starts outside its constraints."""
@@ -10,6 +10,8 @@ from collections import Counter
 
 from . import build
 from . import types as T
+from .constraints import constraint_records
+from .diagnostics import design_violations
 from .loads import load_violations, loads_of_modes
 
 SHOWN = 6
@@ -19,10 +21,10 @@ def start_violations(problem, analyzer, poses, p) -> list:
     """Violations (typed records) of design ``p`` at its analysed ``poses``."""
     kin = analyzer.kin
     records = [build.pose_design(problem, kin, pa, p) for pa in poses]
-    constraints = build.constraint_records(problem, kin, [("initial", poses, p)])
+    constraints = constraint_records(problem, kin, [("initial", poses, p)])
     cones = constraints.joint_cones.initial if constraints.joint_cones is not None else None
     clearance = constraints.leg_clearance.initial if constraints.leg_clearance is not None else None
-    found = build.design_violations(problem, records, constraints.interference.initial, cones, clearance)
+    found = design_violations(problem, records, constraints.interference.initial, cones, clearance)
     if problem.constraints.max_deflection is not None or problem.constraints.max_leg_force is not None:
         modes = [(k + 1, rec.selected) for k, rec in enumerate(records) if isinstance(rec, T.PoseDesign)]
         found += load_violations(loads_of_modes(problem, modes))

@@ -148,15 +148,17 @@ def solve_point(problem, kinds, job: Job, start_design=None, start_tracked=None,
 
 def design_violations(problem, kin, poses, design) -> list:
     """The constraints ``design`` violates at the analysed ``poses``, by the report's own
-    independent checks (:func:`casadi_pm.results.build.design_violations`)."""
+    independent checks (:func:`casadi_pm.results.diagnostics.design_violations`)."""
     from ..results import build
+    from ..results import diagnostics as _diagnostics
+    from ..results.constraints import constraint_records
 
     p = np.asarray(design, float)
-    cons = build.constraint_records(problem, kin, [("initial", poses, p)])
+    cons = constraint_records(problem, kin, [("initial", poses, p)])
     records = [build.pose_design(problem, kin, pa, p) for pa in poses]
     cones = cons.joint_cones.initial if cons.joint_cones is not None else None
     clear = cons.leg_clearance.initial if cons.leg_clearance is not None else None
-    return build.design_violations(problem, records, cons.interference.initial, cones, clear)
+    return _diagnostics.design_violations(problem, records, cons.interference.initial, cones, clear)
 
 
 def chained(problem, kinds, job: Job, previous: Optional[PointRun] = None, max_iter=None) -> PointRun:

@@ -209,7 +209,7 @@ def test_a_stopped_round_reports_closure_errors_only_where_the_nlp_had_them():
     """Stopped by max_iter, the last iterate's closure errors are those of the subset the NLP
     solved; the poses outside were solved again at its design (the trial saw 486 closure
     'violations' of a 29-pose NLP: the outside poses kept the previous design's joints)."""
-    from casadi_pm.results import build
+    from casadi_pm.results import diagnostics
 
     problem = _with_exchange(load_problem(SHIPPED), "always")
     analyzer = Analyzer(problem)
@@ -217,7 +217,9 @@ def test_a_stopped_round_reports_closure_errors_only_where_the_nlp_had_them():
     outcome = optimize_design(problem, analyzer, initial, quiet=True, max_iter=2)
     assert not outcome.solution.success and outcome.exchange[-1].status == "Maximum_Iterations_Exceeded"
     closure = {
-        v.pose for v in build.last_iterate_violations(problem, analyzer.kin, outcome.solution) if v.kind == "closure"
+        v.pose
+        for v in diagnostics.last_iterate_violations(problem, analyzer.kin, outcome.solution)
+        if v.kind == "closure"
     }
     assert 0 < len(closure) <= outcome.exchange[-1].poses < problem.n_poses
 
