@@ -80,18 +80,18 @@ import casadi as ca
 import numpy as np
 import scipy.linalg
 
-from ..errors import KinematicsError, ProblemError
-from ..model import ModelFunctions
-from ..model.frontends import build_model, initial_guess
-from ..model.geometric_errors import DH_FIELDS, error_names
-from ..model.rotations import euler_angles, rotation
-from ..numeric.evaluate import NumericFunction
-from ..numeric.kinematics import Configuration, Kinematics
-from ..progress import Progress
-from ..spec.expr import resolve_all
-from ..spec.measurements import Measurements
-from .calibration_inputs import check_magnitudes, copied_rows_warning
-from .calibration_outliers import outlier_warning, rows_following, suspect_rows
+from ...errors import KinematicsError, ProblemError
+from ...model import ModelFunctions
+from ...model.frontends import build_model, initial_guess
+from ...model.geometric_errors import DH_FIELDS, error_names
+from ...model.rotations import euler_angles, rotation
+from ...numeric.evaluate import NumericFunction
+from ...numeric.kinematics import Configuration, Kinematics
+from ...progress import Progress
+from ...spec.expr import resolve_all
+from ...spec.measurements import Measurements
+from ..calibration_inputs import check_magnitudes, copied_rows_warning
+from ..calibration_outliers import outlier_warning, rows_following, suspect_rows
 
 SV_THRESHOLD = 1e-8  # relative to the largest singular value: below it a direction is unidentifiable
 RECOGNISED = 0.999  # |projection| of a named motion on the null space above which it is named
@@ -287,7 +287,7 @@ class IdentificationModel:
     def reference(self) -> Configuration:
         """The analysed mode of the drawing at the problem's first pose (the analysis' mode
         rule): where the direct kinematics of every measurement starts (DH loops)."""
-        from ..numeric.analysis import Analyzer
+        from ...numeric.analysis import Analyzer
 
         first = replace(self.problem, poses=self.problem.poses[:1])
         return Analyzer(first).analyze_design(self.design)[0].configuration
