@@ -1,6 +1,6 @@
 """The files of a calibration run, written as one output set (:mod:`.outputs`):
-``calibration.json`` (every number of :class:`~casadi_pm.precision.calibration.CalibrationResult`),
-``calibration.md`` (the report) and ``calibrated.yaml`` (the calibrated problem file, which
+``calibration.json`` (every number of :class:`~casadi_pm.precision.calibration.result.CalibrationResult`),
+``calibration.md`` (the report, :mod:`.calibration_report`) and ``calibrated.yaml`` (the calibrated problem file, which
 ``casadi_pm.load_problem`` reads); and of a pose selection: ``calibration_poses.csv`` (the
 poses to measure, in the measurement file's format, with the drawing's actuator values)
 and ``calibration_poses.md``.
@@ -15,6 +15,7 @@ import yaml
 from ..errors import OutputError, ProblemError
 from ..spec.load import _read_yaml, _resolve_extends, load_problem
 from ..spec.measurements import write_measurements_csv
+from .calibration_report import render_markdown, selection_markdown
 from .io import write_json
 from .outputs import output_set
 
@@ -69,7 +70,6 @@ def calibrated_yaml(mapping: dict, result) -> str:
 def write_calibration(result, outdir) -> list:
     """calibration.json, calibration.md and (when ``result.calibrated``) calibrated.yaml into ``outdir``."""
     from ..atomic import write_atomic
-    from ..precision.calibration import render_markdown
 
     names = list(CALIBRATION_FILES if result.calibrated is not None else CALIBRATION_FILES[:2])
     with output_set(outdir, kind="calibration") as staging:
@@ -90,7 +90,6 @@ def write_selection(problem, selection, outdir) -> list:
     import numpy as np
 
     from ..atomic import write_atomic
-    from ..precision.calibration import selection_markdown
 
     columns = [*problem.actuators, "x", "y", "z", "phi", "psi", "theta"]
     comment = (

@@ -1,4 +1,4 @@
-"""Kinematic calibration (casadi_pm/precision/calibration.py): synthetic round trips.
+"""Kinematic calibration (casadi_pm/precision/calibration/): synthetic round trips.
 
 A nominal semi-regular hexapod is perturbed within its tolerances (joint centres 20 um,
 leg offsets 10 um); measurements are simulated from the exact inverse kinematics of the
@@ -16,6 +16,7 @@ from scipy.stats import chi2
 import casadi_pm
 from casadi_pm.model.geometric_errors import error_names
 from casadi_pm.precision import calibration as cal
+from casadi_pm.precision.calibration.residuals import _Residuals
 from casadi_pm.spec.measurements import Measurements
 from support import semi_regular_hexapod
 
@@ -200,7 +201,7 @@ def test_point_jacobian_matches_the_geometric_sensitivity(problem):
     meas = Measurements("point", q, np.array([pose.point]), None, None, (1,), "x", ())
     im = cal.IdentificationModel(problem)
     cols = np.arange(len(names))
-    _, _, jac, _ = cal._Residuals(im, meas, cols, np.ones(len(cols)))(np.zeros(len(names)))
+    _, _, jac, _ = _Residuals(im, meas, cols, np.ones(len(cols)))(np.zeros(len(names)))
     theta = np.array([*pose.point, pose.euler[0], pose.euler[2], pose.euler[1]])  # P0 = 0: P is the origin
     dx_de = np.array(fn(theta, q[0], np.concatenate([problem.design_initial, np.zeros(len(names))]))[0])
     assert np.max(np.abs(jac - dx_de[:3])) < 1e-10 * np.max(np.abs(dx_de[:3]))

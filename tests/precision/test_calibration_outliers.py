@@ -1,4 +1,4 @@
-"""One outlier row in the shipped example (casadi_pm/precision/calibration.py): the fit
+"""One outlier row in the shipped example (casadi_pm/precision/calibration/): the fit
 converges (exit 0, the row named), the estimate is the generalised least-squares fit with
 the weights of the estimate held fixed, computed here again independently (plain NumPy
 leg lengths, finite-difference noise propagation and Jacobian, NumPy's lstsq); and of the rows

@@ -1,4 +1,4 @@
-"""A doubtful calibration says so (casadi_pm/precision/calibration.py ``fit_warnings``,
+"""A doubtful calibration says so (casadi_pm/precision/calibration/plausibility.py ``fit_warnings``,
 ``suspect_rows``): the shipped measurements give no warning; one gross outlier is named by
 its file line; angles written in degrees, or the wrong problem file, are called out; and
 calibrated.yaml carries the warnings in its header."""
