@@ -16,7 +16,6 @@ Independent checks used here (none goes through the module's Study formulation):
 from __future__ import annotations
 
 import ast
-import importlib.util
 import runpy
 from pathlib import Path
 
@@ -26,13 +25,7 @@ from scipy.linalg import expm
 from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
-try:
-    from casadi_pm.numeric import homotopy as H
-except ImportError:  # the package is being restructured: load the file itself
-    _p = Path(__file__).resolve().parents[2] / "casadi_pm" / "numeric" / "homotopy.py"
-    _spec = importlib.util.spec_from_file_location("casadi_pm_numeric_homotopy", _p)
-    H = importlib.util.module_from_spec(_spec)
-    _spec.loader.exec_module(H)
+from casadi_pm.numeric import homotopy as H
 
 ROOT = Path(__file__).resolve().parents[2]
 N_RANDOM = 20
@@ -190,14 +183,23 @@ def check_real_solutions(res, b, c, L):
 
 
 def test_module_imports_only_numpy_and_stdlib():
-    tree = ast.parse((ROOT / "casadi_pm" / "numeric" / "homotopy.py").read_text())
+    """Every module of the homotopy package imports NumPy, the standard library and its own
+    sibling modules only (no other casadi_pm module: it runs without CasADi)."""
+    folder = ROOT / "casadi_pm" / "numeric" / "homotopy"
+    own = {p.stem for p in folder.glob("*.py")} - {"__init__"}
+    files = sorted(folder.glob("*.py"))
+    assert len(files) > 1, files
     names = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Import):
-            names |= {a.name.split(".")[0] for a in node.names}
-        elif isinstance(node, ast.ImportFrom):
-            assert node.level == 0, "no relative imports (no other casadi_pm module)"
-            names.add(node.module.split(".")[0])
+    for path in files:
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                names |= {a.name.split(".")[0] for a in node.names}
+            elif isinstance(node, ast.ImportFrom):
+                if node.level:
+                    assert node.level == 1, f"{path.name}: only the package's own modules (no other casadi_pm module)"
+                    assert node.module in own, f"{path.name}: from .{node.module}"
+                    continue
+                names.add(node.module.split(".")[0])
     assert names <= {"__future__", "contextlib", "json", "time", "warnings", "dataclasses", "pathlib", "numpy"}, names
 
 

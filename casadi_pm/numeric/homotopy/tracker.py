@@ -137,7 +137,7 @@ __all__ = [
 
 N_SOLUTIONS = 40  # generic number of complex solutions of the 6-6 forward kinematics
 DEFAULT_SEED = 20260512  # seed of the shipped start system (scripts/make_start_system.py)
-DEFAULT_START_SYSTEM = Path(__file__).resolve().parents[1] / "data" / "stewart_start_system.npz"
+DEFAULT_START_SYSTEM = Path(__file__).resolve().parents[2] / "data" / "stewart_start_system.npz"
 
 # ----------------------------------------------------------------------------------------
 # quaternion algebra (q = (q0, q1, q2, q3), q0 the scalar part)
