@@ -32,6 +32,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from casadi_pm.numeric import homotopy as hom  # noqa: E402
+from casadi_pm.numeric.homotopy.study import _merge  # noqa: E402
 
 
 def build(seed=hom.DEFAULT_SEED, total_degree=True, verbose=True, max_loops=60):
@@ -42,7 +43,7 @@ def build(seed=hom.DEFAULT_SEED, total_degree=True, verbose=True, max_loops=60):
     res = start.residuals()
     if res.max() > 1e-12:
         raise RuntimeError(f"start solutions not accurate: max residual {res.max():.1e}")
-    if len(hom._merge([], start.solutions)) != hom.N_SOLUTIONS:
+    if len(_merge([], start.solutions)) != hom.N_SOLUTIONS:
         raise RuntimeError("start solutions not distinct")
     info = dict(
         start.info,
@@ -54,7 +55,7 @@ def build(seed=hom.DEFAULT_SEED, total_degree=True, verbose=True, max_loops=60):
     if total_degree:
         t0 = time.perf_counter()
         sols, td = hom.total_degree_solve(start.params, start.chart, seed=seed)
-        union = hom._merge(list(start.solutions), sols)
+        union = _merge(list(start.solutions), sols)
         info["total_degree"] = {
             "paths": td["paths"],
             "nonsingular_finite": td["nonsingular_finite"],

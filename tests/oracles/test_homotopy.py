@@ -26,6 +26,7 @@ from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
 from casadi_pm.numeric import homotopy as H
+from casadi_pm.numeric.homotopy import study as HS
 
 ROOT = Path(__file__).resolve().parents[2]
 N_RANDOM = 20
@@ -200,7 +201,8 @@ def test_module_imports_only_numpy_and_stdlib():
                     assert node.module in own, f"{path.name}: from .{node.module}"
                     continue
                 names.add(node.module.split(".")[0])
-    assert names <= {"__future__", "contextlib", "json", "time", "warnings", "dataclasses", "pathlib", "numpy"}, names
+    stdlib = {"__future__", "contextlib", "json", "time", "typing", "warnings", "dataclasses", "pathlib"}
+    assert names <= stdlib | {"numpy"}, names
 
 
 @pytest.fixture(scope="module")
@@ -235,11 +237,11 @@ def test_start_system_solutions_are_40_distinct_solutions(start):
 def test_monodromy_loops_find_no_new_solution(start):
     """Two loops through random complex platforms map the 40 onto themselves."""
     rng = np.random.default_rng(5)
-    keys = H._pose_keys(start.solutions)
+    keys = HS._pose_keys(start.solutions)
     for _ in range(2):
         x = H.monodromy_loop(start.solutions, start.params, start.chart, rng)
         assert len(x) == 40
-        k = H._pose_keys(x)
+        k = HS._pose_keys(x)
         d = np.linalg.norm(k[:, None] - keys[None], axis=-1)
         match = d.argmin(1)
         assert np.all(d.min(1) < 1e-8 * (1 + np.linalg.norm(k, axis=1)))
@@ -255,7 +257,7 @@ def test_script_regenerates_the_shipped_start_system(tmp_path, start):
     new = H.StartSystem.load(out)
     for a, b in zip(new.params, start.params):
         assert np.allclose(a, b, rtol=0, atol=1e-14)
-    assert len(H._merge(list(start.solutions), new.solutions)) == 40
+    assert len(HS._merge(list(start.solutions), new.solutions)) == 40
 
 
 # ---------------------------------------------------------------------------------------
