@@ -57,6 +57,7 @@ from pathlib import Path
 
 import casadi as ca
 
+from ..atomic import write_atomic
 from ..errors import CompilerError
 
 # -O1, not -O2: the paper's kinematics (the HOT Functions, 0.93 MB of C) compile in 6.4 s
@@ -377,25 +378,11 @@ def _compile(write_source, base, cc, flags, label, build):
     return out
 
 
-def _write_atomic(folder, name, write):
-    """``write(file)`` into a temp file in ``folder``, then rename it to ``name`` (never half a file)."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=folder)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, folder / name)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-
-
 def _install(built, folder, name, key, cc, flags, seconds):
     """Copy the built library into ``folder`` with its manifest; returns the library's path."""
     lib = folder / f"{name}.so"
     with open(built, "rb") as src:
-        _write_atomic(folder, lib.name, lambda f: shutil.copyfileobj(src, f))
+        write_atomic(folder / lib.name, lambda f: shutil.copyfileobj(src, f), mode=0o600, fsync=True)
     record = {
         "format": CACHE_FORMAT,
         "key": key,
@@ -408,7 +395,7 @@ def _install(built, folder, name, key, cc, flags, seconds):
         "build_seconds": round(seconds, 3),
     }
     try:
-        _write_atomic(folder, f"{name}.json", lambda f: f.write(json.dumps(record, indent=1).encode()))
+        write_atomic(folder / f"{name}.json", json.dumps(record, indent=1), mode=0o600, fsync=True)
     except BaseException:  # a library without its manifest would only be rejected later
         lib.unlink()
         raise

@@ -54,6 +54,7 @@ try:
 except ImportError:  # not POSIX: no lock between concurrent runs into one folder
     fcntl = None  # type: ignore[assignment]
 
+from ..atomic import is_temp_of, write_atomic
 from ..errors import OutputError
 
 MANIFEST = ".casadi_pm_outputs.json"
@@ -139,8 +140,14 @@ def recover(folder) -> None:
 
 
 def _manifest_debris(folder: Path) -> list:
-    """Temporary manifests (:func:`_write_manifest`) a kill left before their rename."""
-    return [n for n in os.listdir(folder) if n.startswith(f"{MANIFEST}.") and n.endswith(".tmp")]
+    """Temporary manifests (:func:`_write_manifest`) a kill left before their rename: the temp
+    files of :func:`~casadi_pm.atomic.write_atomic`, and ``.casadi_pm_outputs.json.*.tmp``,
+    the name an earlier version gave them."""
+    return [
+        n
+        for n in os.listdir(folder)
+        if is_temp_of(n, MANIFEST) or (n.startswith(f"{MANIFEST}.") and n.endswith(".tmp"))
+    ]
 
 
 def _remove_journal(folder: Path) -> None:
@@ -287,16 +294,7 @@ def _write_manifest(folder: Path, manifest: dict, complete: bool, pending=None) 
     }
     if pending is not None:
         data["pending"] = pending
-    fd, tmp = tempfile.mkstemp(prefix=f"{MANIFEST}.", suffix=".tmp", dir=folder)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(json.dumps(data, indent=2) + "\n")
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, folder / MANIFEST)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
+    write_atomic(folder / MANIFEST, json.dumps(data, indent=2) + "\n")
 
 
 def _sweep_stale(parent: Path, name: str) -> None:

@@ -240,9 +240,8 @@ def write_search_files(result, problem, outdir: Path, plots=True) -> list:
     write_atomic(outdir / "search.md", aggregate.render_markdown(result.search, problem.name))
     names = ["search.md"]
     if plots:
-        tmp = outdir / ".search.png.tmp"
-        aggregate.plot_search(tmp, result.search, problem, f"{problem.name}: global search")
-        tmp.replace(outdir / "search.png")
+        title = f"{problem.name}: global search"
+        write_atomic(outdir / "search.png", lambda f: aggregate.plot_search(f, result.search, problem, title))
         names.append("search.png")
     return names
 
