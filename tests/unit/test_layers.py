@@ -3,6 +3,10 @@
 spec -> model -> codegen -> numeric -> precision -> design -> results -> search -> api -> cli (errors,
 atomic file writes and package data are below everything).  Read from the source with ast, so a lazy import
 inside a function counts too.
+
+Inside a package split into one concept per module (INNER), the same rule one floor down: a
+module imports only the modules listed before it, and none imports its own package (the
+``__init__`` that re-exports them), so the package has no cycle hidden behind its re-exports.
 """
 
 import ast
@@ -31,6 +35,27 @@ RANK = {
     "cli": 9,
     "calibrate_cli": 9,
     "entry": 10,  # the console scripts: signal handling, then the CLI
+}
+
+# The modules of each package split into one concept per module, in their order (a module
+# imports only earlier ones); complete: every module of the package is listed.
+INNER = {
+    "casadi_pm.precision.calibration": [
+        "result",  # what a calibration returns
+        "model",  # the identification model
+        "parameters",  # which deviations, their scales
+        "residuals",  # whitened residuals and Jacobian
+        "null_space",  # naming what cannot be identified
+        "plausibility",  # the fit's warnings
+        "identify",  # Gauss-Newton: calibrate()
+        "calibrated",  # the calibrated problem mapping
+        "select",  # pose selection
+    ],
+    "casadi_pm.numeric.homotopy": ["study", "tracker", "start_system", "solve"],
+}
+# The same order for some modules of a package that holds others too (those not listed are free).
+INNER_PARTIAL = {
+    "casadi_pm.results": ["constraints", "diagnostics", "build"],  # the typed record's computation
 }
 
 
@@ -102,3 +127,52 @@ def test_no_import_cycle():
 def test_every_module_says_what_it_owns():
     missing = [module_name(p) for p in PKG.rglob("*.py") if ast.get_docstring(ast.parse(p.read_text())) is None]
     assert not missing, missing
+
+
+def test_inner_packages_list_every_module():
+    for package, order in INNER.items():
+        folder = PKG.parent.joinpath(*package.split("."))
+        found = {p.stem for p in folder.glob("*.py")} - {"__init__"}
+        assert found == set(order), (package, sorted(found ^ set(order)))
+
+
+def test_no_module_imports_a_later_one_of_its_package():
+    g = graph()
+    bad = []
+    for package, order in {**INNER, **INNER_PARTIAL}.items():
+        rank = {f"{package}.{name}": k for k, name in enumerate(order)}
+        for m, k in rank.items():
+            bad += [(m, t) for t in g.get(m, ()) if t in rank and rank[t] > k]
+    assert not bad, bad
+
+
+def _own_package_imports(path: Path) -> list:
+    """``from <own package> import name`` where ``name`` is not a module of it: an import of
+    the package's ``__init__`` (its re-exports) from inside the package."""
+    me = module_name(path).split(".")
+    package = me if path.name == "__init__.py" else me[:-1]
+    folder = path.parent
+    out = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if not isinstance(node, ast.ImportFrom):
+            continue
+        if node.level:
+            base = package[: len(package) - node.level + 1]
+            target = base + (node.module.split(".") if node.module else [])
+        else:
+            target = (node.module or "").split(".")
+        if target != package or path.name == "__init__.py":
+            continue
+        out += [a.name for a in node.names if not (folder / f"{a.name}.py").exists() and not (folder / a.name).is_dir()]
+    return out
+
+
+def test_no_module_imports_its_own_package():
+    bad = {}
+    for package in {**INNER, **INNER_PARTIAL}:
+        folder = PKG.parent.joinpath(*package.split("."))
+        for path in folder.glob("*.py"):
+            names = _own_package_imports(path)
+            if names:
+                bad[module_name(path)] = names
+    assert not bad, bad
