@@ -52,7 +52,7 @@ class ParetoPoint(Record):
     max_violation: Optional[float] = None  # largest constraint violation of the NLP's last iterate
     design: Optional[Dict[str, float]] = None
     objectives: Optional[Dict[str, float]] = None  # kind -> max over every pose (NaN-free, or None)
-    # the independent re-checks of results/build.py at the final design (strokes, joint limits,
+    # the independent re-checks of results/diagnostics.py at the final design (strokes, joint limits,
     # the interference rule, cones, clearance): their messages, empty when feasible
     violations: Optional[List[str]] = None
     bound_met: Optional[bool] = None  # objective 2 <= eps (1e-6 relative) for an interior point

@@ -198,7 +198,7 @@ def test_failed_solve_names_what_the_last_iterate_violates():
 def test_the_active_line_says_which_strokes_the_start_leaves(monkeypatch):
     """The trial's optics hexapod: "strokes none" stood beside 4 listed stroke violations.
     The legs the start puts outside their strokes are named there, with their pose counts
-    (counted here from the violation records, which the NumPy checks of build.py make)."""
+    (counted here from the violation records, which the NumPy checks of results/diagnostics.py make)."""
     from pathlib import Path
 
     import yaml
