@@ -16,7 +16,6 @@ Independent checks used here (none goes through the module's Study formulation):
 from __future__ import annotations
 
 import ast
-import importlib.util
 import runpy
 from pathlib import Path
 
@@ -26,13 +25,8 @@ from scipy.linalg import expm
 from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
-try:
-    from casadi_pm.numeric import homotopy as H
-except ImportError:  # the package is being restructured: load the file itself
-    _p = Path(__file__).resolve().parents[2] / "casadi_pm" / "numeric" / "homotopy.py"
-    _spec = importlib.util.spec_from_file_location("casadi_pm_numeric_homotopy", _p)
-    H = importlib.util.module_from_spec(_spec)
-    _spec.loader.exec_module(H)
+from casadi_pm.numeric import homotopy as H
+from casadi_pm.numeric.homotopy import study as HS
 
 ROOT = Path(__file__).resolve().parents[2]
 N_RANDOM = 20
@@ -190,15 +184,25 @@ def check_real_solutions(res, b, c, L):
 
 
 def test_module_imports_only_numpy_and_stdlib():
-    tree = ast.parse((ROOT / "casadi_pm" / "numeric" / "homotopy.py").read_text())
+    """Every module of the homotopy package imports NumPy, the standard library and its own
+    sibling modules only (no other casadi_pm module: it runs without CasADi)."""
+    folder = ROOT / "casadi_pm" / "numeric" / "homotopy"
+    own = {p.stem for p in folder.glob("*.py")} - {"__init__"}
+    files = sorted(folder.glob("*.py"))
+    assert len(files) > 1, files
     names = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Import):
-            names |= {a.name.split(".")[0] for a in node.names}
-        elif isinstance(node, ast.ImportFrom):
-            assert node.level == 0, "no relative imports (no other casadi_pm module)"
-            names.add(node.module.split(".")[0])
-    assert names <= {"__future__", "contextlib", "json", "time", "warnings", "dataclasses", "pathlib", "numpy"}, names
+    for path in files:
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                names |= {a.name.split(".")[0] for a in node.names}
+            elif isinstance(node, ast.ImportFrom):
+                if node.level:
+                    assert node.level == 1, f"{path.name}: only the package's own modules (no other casadi_pm module)"
+                    assert node.module in own, f"{path.name}: from .{node.module}"
+                    continue
+                names.add(node.module.split(".")[0])
+    stdlib = {"__future__", "contextlib", "json", "time", "typing", "warnings", "dataclasses", "pathlib"}
+    assert names <= stdlib | {"numpy"}, names
 
 
 @pytest.fixture(scope="module")
@@ -233,11 +237,11 @@ def test_start_system_solutions_are_40_distinct_solutions(start):
 def test_monodromy_loops_find_no_new_solution(start):
     """Two loops through random complex platforms map the 40 onto themselves."""
     rng = np.random.default_rng(5)
-    keys = H._pose_keys(start.solutions)
+    keys = HS._pose_keys(start.solutions)
     for _ in range(2):
         x = H.monodromy_loop(start.solutions, start.params, start.chart, rng)
         assert len(x) == 40
-        k = H._pose_keys(x)
+        k = HS._pose_keys(x)
         d = np.linalg.norm(k[:, None] - keys[None], axis=-1)
         match = d.argmin(1)
         assert np.all(d.min(1) < 1e-8 * (1 + np.linalg.norm(k, axis=1)))
@@ -253,7 +257,7 @@ def test_script_regenerates_the_shipped_start_system(tmp_path, start):
     new = H.StartSystem.load(out)
     for a, b in zip(new.params, start.params):
         assert np.allclose(a, b, rtol=0, atol=1e-14)
-    assert len(H._merge(list(start.solutions), new.solutions)) == 40
+    assert len(HS._merge(list(start.solutions), new.solutions)) == 40
 
 
 # ---------------------------------------------------------------------------------------
