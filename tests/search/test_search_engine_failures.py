@@ -93,19 +93,24 @@ def test_a_cluster_without_workers_is_reported_then_ends_the_search(dask_cluster
     monkeypatch.setattr(engine, "STALL_REPORT_S", 1.0, raising=False)
     monkeypatch.setattr(engine, "NO_WORKERS_GIVE_UP_S", 2.0, raising=False)
     problem = casadi_pm.load_problem(wide[0])
-    seen, outcome = [], {}
+    seen, outcome, killed = [], {}, threading.Event()
 
     def progress(line):
         seen.append(line)
         if line.startswith("task ") and procs[1].poll() is None:
             procs[1].kill()
             procs[1].wait(timeout=10)
+            killed.set()
 
     def search():
         outcome["summary"] = run_search(problem, starts=24, seed=1, scheduler=address, progress=progress)[0]
 
     runner = threading.Thread(target=search, daemon=True)
     runner.start()
+    # the bound is on the wait after the worker's death (the give-up is 2 s here), not on the
+    # first task, which took 50-57 s on a machine loaded 10x over its cores
+    while runner.is_alive() and not killed.wait(timeout=1.0):
+        pass
     runner.join(timeout=60)
     assert not runner.is_alive(), "the search still waits:\n" + "\n".join(seen[-5:])
     summary = outcome["summary"]
