@@ -97,11 +97,20 @@ def parameter_patterns(value) -> Optional[list]:
 
 
 def analyze(
-    problem, outdir=None, export_dir=None, design=None, plots=True, force=False, workers=None, scheduler=None
+    problem,
+    outdir=None,
+    export_dir=None,
+    design=None,
+    plots=True,
+    force=False,
+    workers=None,
+    scheduler=None,
+    view=True,
 ) -> Result:
     """Analyse ``design`` (the initial one if None) of ``problem`` (a Problem, a path or a
     mapping) at every pose; write result.json, report.md and (with ``plots``) designs.png,
-    view.html and the accuracy maps to ``outdir`` if given.  A singular platform pose is
+    view.html (with ``view``; it loads the plotly.min.js written beside it) and the accuracy
+    maps to ``outdir`` if given.  A singular platform pose is
     recorded in the result (named by its pose), the others are analysed.  On a box
     workspace, ``workers`` (more than 1) or ``scheduler`` run its box search's local
     maximisations and its certificate's boxes on a Dask engine (search/cluster.py);
@@ -110,7 +119,7 @@ def analyze(
     p = np.asarray(problem.design_vector(design), float)
     workers = _engine_options(problem, workers, scheduler)
     if outdir is not None:
-        check_outdir(outdir, problem, force=force, plots=plots, optimization=False)
+        check_outdir(outdir, problem, force=force, plots=plots, optimization=False, view=view)
     if export_dir is not None:
         check_writable(export_dir)
     _check_export_dir(export_dir, force)
@@ -130,12 +139,15 @@ def analyze(
         if export_dir is not None:
             _export(problem, analyzer, p, poses[0].configuration, export_dir, force)
         if outdir is not None:
-            write_outputs(result, problem, Path(outdir), plots=plots, pool=pool, force=force)
+            write_outputs(result, problem, Path(outdir), plots=plots, pool=pool, force=force, view=view)
     return result
 
 
-def optimize(problem, outdir=None, quiet=False, max_iter=None, plots=True, export_dir=None, force=False) -> Result:
-    """Analyse, optimise, re-analyse; write result.json, report.md and PNGs to ``outdir``.
+def optimize(
+    problem, outdir=None, quiet=False, max_iter=None, plots=True, export_dir=None, force=False, view=True
+) -> Result:
+    """Analyse, optimise, re-analyse; write result.json, report.md, PNGs and (with ``view``)
+    view.html and its plotly.min.js to ``outdir``.
 
     A solve that does not converge is not an exception: the result says so
     (``result.converged``, ``result.solver.status``) and is written all the same, with the
@@ -144,8 +156,8 @@ def optimize(problem, outdir=None, quiet=False, max_iter=None, plots=True, expor
     problem = _problem(problem)
     max_iter = _int_option(max_iter, "max_iter")
     if outdir is not None:
-        check_outdir(outdir, problem, force=force, plots=plots)
-    return _optimized(problem, outdir, quiet, max_iter, plots, export_dir, force)[0]
+        check_outdir(outdir, problem, force=force, plots=plots, view=view)
+    return _optimized(problem, outdir, quiet, max_iter, plots, export_dir, force, view=view)[0]
 
 
 def _engine_options(problem, workers, scheduler) -> Optional[int]:
@@ -166,7 +178,7 @@ def _engine_options(problem, workers, scheduler) -> Optional[int]:
     return capped_workers(n, scheduler, [], notice, "analysis")
 
 
-def _optimized(problem, outdir, quiet, max_iter, plots, export_dir, force, engine=None) -> tuple:
+def _optimized(problem, outdir, quiet, max_iter, plots, export_dir, force, engine=None, view=True) -> tuple:
     """:func:`optimize` after its argument checks: (the Result, the problem its poses are
     those of: a box workspace's final pose set, else ``problem``).  ``engine``: a running
     Dask engine for a box workspace's local maximisations and certificate (left open)."""
@@ -219,7 +231,7 @@ def _optimized(problem, outdir, quiet, max_iter, plots, export_dir, force, engin
             design = outcome.design if outcome.final_poses else np.asarray(problem.design_initial, float)
             _export(problem, analyzer, design, poses[0].configuration, export_dir, force)
         if outdir is not None:
-            write_outputs(result, problem, Path(outdir), plots=plots, pool=pool, force=force)
+            write_outputs(result, problem, Path(outdir), plots=plots, pool=pool, force=force, view=view)
     return result, problem
 
 
@@ -306,6 +318,7 @@ def search(
     way_in=False,
     force=False,
     mlsl=None,
+    view=True,
 ) -> Result:
     """Global design search (:mod:`casadi_pm.search`): ``starts`` start designs (0: the file's
     initial design, then scrambled Sobol points, ``seed``), every assembly mode at the first
@@ -319,13 +332,14 @@ def search(
     records whether that reached a design that assembles).  Dask starts its local workers
     by spawn: a script calling this with more than one worker needs ``if __name__ == "__main__":``.
     ``force``: replace files of the same name in ``outdir`` that casadi_pm did not write.
+    ``view``: with ``plots``, also view.html and the plotly.min.js it loads.
     ``mlsl``: best starts first and near starts skipped (:mod:`casadi_pm.search.mlsl`; None:
     the problem's ``search.mlsl``, default on; False runs every start)."""
     from .search import search as _search
 
     problem = _problem(problem)
     if outdir is not None:
-        check_outdir(outdir, problem, force=force, plots=plots, search=True)
+        check_outdir(outdir, problem, force=force, plots=plots, search=True, view=view)
     with contextlib.ExitStack() as stack:
         shared = None
         if problem.workspace_box is not None:  # one cluster for the tasks, the exchange and the certificate
@@ -366,7 +380,7 @@ def search(
             )
             result.search = summary
     if outdir is not None:
-        write_outputs(result, problem, Path(outdir), plots=plots, force=force)
+        write_outputs(result, problem, Path(outdir), plots=plots, force=force, view=view)
     return result
 
 
@@ -393,6 +407,7 @@ def pareto(
     plots=True,
     progress=None,
     force=False,
+    view=True,
 ) -> Result:
     """A two-objective Pareto front by the epsilon-constraint method (:mod:`casadi_pm.design.pareto`,
     :mod:`casadi_pm.search.pareto_run`): ``kinds`` (two objective kinds, or "precision,force"),
@@ -401,7 +416,8 @@ def pareto(
     calling it with workers needs ``if __name__ == "__main__":``).  Returns the Result of the
     knee's design (re-solved here from the knee's own design; anchor 1 when there is no knee)
     with ``result.pareto`` (a ``ParetoFront``) holding every point; ``outdir`` also gets
-    pareto.md and pareto.png.  Every option is checked before any solve (ProblemError)."""
+    pareto.md and pareto.png (and, with ``plots`` and ``view``, view.html and its plotly.min.js).
+    Every option is checked before any solve (ProblemError)."""
     from .search.pareto_driver import check_pareto, run_pareto
 
     problem = _problem(problem)
@@ -410,11 +426,11 @@ def pareto(
     if scheduler is None and workers is not None and (_int_option(workers, "workers") or 0) < 1:
         raise ProblemError("workers", f"expected a positive integer, found {workers!r:.60}")
     if outdir is not None:
-        check_outdir(outdir, problem, force=force, plots=plots, pareto=True)
+        check_outdir(outdir, problem, force=force, plots=plots, pareto=True, view=view)
     with progress_quiet():  # the front's progress is its point lines
         result = run_pareto(problem, kinds, points, workers, scheduler, max_iter, progress)
     if outdir is not None:
-        write_outputs(result, problem, Path(outdir), plots=plots, force=force)
+        write_outputs(result, problem, Path(outdir), plots=plots, force=force, view=view)
     return result
 
 

@@ -130,7 +130,14 @@ def _parser():
         help="no solver progress on the terminal, no progress bar: a progress line a minute on stderr for long work",
     )
     ap.add_argument("--max-iter", type=_non_negative_int, default=None, help="override solver.max_iter")
-    ap.add_argument("--no-plots", action="store_true", help="do not write the PNG plots")
+    ap.add_argument(
+        "--no-plots", action="store_true", help="do not write the figures (the PNGs and the 3D view view.html)"
+    )
+    ap.add_argument(
+        "--no-view",
+        action="store_true",
+        help="write the PNGs but not the 3D view (view.html and the 4.8 MB plotly.min.js it loads beside it)",
+    )
     ap.add_argument(
         "--force",
         action="store_true",
@@ -354,6 +361,7 @@ def run(args, out=None) -> int:
             quiet=True,
             max_iter=args.max_iter,
             plots=not args.no_plots,
+            view=not args.no_view,
             progress=None if args.quiet else progress_printer(),
             way_in=args.way_in,
             force=args.force,
@@ -365,7 +373,9 @@ def run(args, out=None) -> int:
         figures = (
             []
             if args.no_plots
-            else ["designs.png", "view.html", "search.png"] + (["history.png"] if result.solver is not None else [])
+            else ["designs.png", "search.png"]
+            + ([] if args.no_view else ["view.html", "plotly.min.js"])
+            + (["history.png"] if result.solver is not None else [])
         )
         print(
             f"wrote {outdir / 'result.json'}, {outdir / 'report.md'}, {outdir / 'search.md'}"
@@ -394,6 +404,7 @@ def run(args, out=None) -> int:
             outdir,
             export_dir=args.export_c,
             plots=not args.no_plots,
+            view=not args.no_view,
             force=args.force,
             workers=args.workers,
             scheduler=args.scheduler,
@@ -407,6 +418,7 @@ def run(args, out=None) -> int:
             max_iter=args.max_iter,
             export_dir=args.export_c,
             plots=not args.no_plots,
+            view=not args.no_view,
             force=args.force,
         )
         print_optimization(result, out)
@@ -463,6 +475,7 @@ def run_pareto(args, problem, outdir, out) -> int:
         outdir=outdir,
         max_iter=args.max_iter,
         plots=not args.no_plots,
+        view=not args.no_view,
         progress=None if args.quiet else progress_printer(),
         force=args.force,
     )

@@ -1,7 +1,7 @@
 """The files of one run's result as a set: which names a run may write (checked before any
 work, :func:`check_outdir`), and writing them together (:func:`write_outputs`): result.json,
-report.md, the figures (drawn by a figure pool while this process writes the rest), view.html,
-and a search's or a Pareto front's own files; staged and moved in at once
+report.md, the figures (drawn by a figure pool while this process writes the rest), view.html
+and the plotly.min.js it loads, and a search's or a Pareto front's own files; staged and moved in at once
 (:mod:`casadi_pm.results.outputs`). Used by :mod:`casadi_pm.api` (its public names are
 re-exported there)."""
 
@@ -17,17 +17,19 @@ from .errors import OutputError, ProblemError
 from .results.io import write_json
 from .results.outputs import check_ownership, output_set
 from .results.types import Result
+from .results.view3d import PLOTLY_JS
 from .spec.schema import Problem
 
 FORCE_OPTION = "--force (force=True)"
 
 
-def result_file_names(plots=True, optimization=True, search=False, workspace=True, pareto=False) -> tuple:
+def result_file_names(plots=True, optimization=True, search=False, workspace=True, pareto=False, view=True) -> tuple:
     """Names (glob patterns) of the files a run may write into its output folder: what
-    :func:`check_outdir` looks for before any work (:func:`_write_output_files` writes them)."""
+    :func:`check_outdir` looks for before any work (:func:`_write_output_files` writes them).
+    ``view``: with ``plots``, the 3D view (view.html and the plotly.min.js beside it)."""
     names = ["result.json", "report.md"] + (["search.md"] if search else []) + (["pareto.md"] if pareto else [])
     if plots:
-        names += ["designs.png", "view.html", "precision.png", "region.png"]
+        names += ["designs.png", "precision.png", "region.png"] + (["view.html", PLOTLY_JS] if view else [])
         names += (["history.png"] if optimization else []) + (["accuracy_*.png"] if workspace else [])
         names += ["search.png"] if search else []
         names += ["pareto.png"] if pareto else []
@@ -71,12 +73,18 @@ def _figure_pool(outdir, plots):
 
 
 def write_outputs(
-    result: Result, problem: Problem, outdir: Path, plots: bool = True, pool=None, force: bool = False
+    result: Result,
+    problem: Problem,
+    outdir: Path,
+    plots: bool = True,
+    pool=None,
+    force: bool = False,
+    view: bool = True,
 ) -> list:
-    """result.json, report.md and (with ``plots``) designs.png, view.html (interactive 3D),
-    history.png (an optimisation) and the accuracy maps (a workspace) of ``result``, an
-    analysis or an optimisation; a search's result also search.md and (with ``plots``)
-    search.png.  Returns the names of the figures written.
+    """result.json, report.md and (with ``plots``) designs.png, view.html (interactive 3D;
+    with ``view``) and the plotly.min.js it loads, history.png (an optimisation) and the
+    accuracy maps (a workspace) of ``result``, an analysis or an optimisation; a search's
+    result also search.md and (with ``plots``) search.png.  Returns the names of the figures written.
 
     The files are one output set (:mod:`casadi_pm.results.outputs`): staged, then moved
     in together, so ``outdir`` never holds a mix of two runs; other files there are kept,
@@ -85,19 +93,19 @@ def write_outputs(
     :class:`~.results.figure_pool.FigurePool`; one is made here if None)."""
     if not plots:
         with output_set(outdir, force=force, option=FORCE_OPTION) as staging:
-            return _write_output_files(result, problem, staging, None)
+            return _write_output_files(result, problem, staging, None, view)
     from .results.figure_pool import FigurePool
 
     with contextlib.ExitStack() as stack:
         if pool is None:
             pool = stack.enter_context(FigurePool())
         with output_set(outdir, force=force, option=FORCE_OPTION) as staging:
-            return _write_output_files(result, problem, staging, pool)
+            return _write_output_files(result, problem, staging, pool, view)
 
 
-def _write_output_files(result: Result, problem: Problem, outdir: Path, pool) -> list:
+def _write_output_files(result: Result, problem: Problem, outdir: Path, pool, view: bool = True) -> list:
     """Every file of the set into ``outdir``; figures (``pool`` not None) drawn by the pool
-    while this process writes view.html, result.json and report.md."""
+    while this process writes view.html (with ``view``), result.json and report.md."""
     from .results import report
 
     names: list = []
@@ -108,7 +116,7 @@ def _write_output_files(result: Result, problem: Problem, outdir: Path, pool) ->
             from .results.view3d import write_view
 
             pool.draw(figures.plot_result_designs, outdir / "designs.png", result)
-            names += ["designs.png", "view.html"]
+            names += ["designs.png"] + (["view.html"] if view else [])
             if result.solver is not None:
                 title = f"{problem.name}: IPOPT {result.solver.status}"
                 pool.draw(figures.plot_history, outdir / "history.png", result.solver.history, title)
@@ -128,7 +136,8 @@ def _write_output_files(result: Result, problem: Problem, outdir: Path, pool) ->
 
                 pool.draw(plot_precision, outdir / "precision.png", result, problem.name)
                 names.append("precision.png")
-            write_view(outdir / "view.html", result)
+            if view:  # view.html and plotly.min.js: files of this set
+                write_view(outdir / "view.html", result)
         _write(write_json, outdir / "result.json", result)
         _write(write_atomic, outdir / "report.md", report.render(result, names))
         if result.search is not None:  # search.md, search.png: files of the same set

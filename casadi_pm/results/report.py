@@ -544,7 +544,9 @@ def render(result: Result, plots=()) -> str:
     lines.append("")
     for p in plots:
         if str(p).endswith(".html"):
-            lines.append(f"Interactive 3D view (open in a browser, works offline): [{p}]({p})")
+            lines.append(
+                f"Interactive 3D view (open in a browser, works offline with the plotly.min.js beside it): [{p}]({p})"
+            )
         else:
             lines.append(f"![{p}]({p})")
     return "\n".join(lines) + "\n"

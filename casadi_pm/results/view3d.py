@@ -1,4 +1,4 @@
-"""view.html: an interactive 3D view of a result (plotly), self-contained and offline.
+"""view.html: an interactive 3D view of a result (plotly), offline.
 
 One 3D scene per design (initial, and final after an optimisation), side by side with
 the same axes: the base and the platform as filled polygons in two colours (with their
@@ -8,13 +8,18 @@ frame).  A singular pose is drawn from the configuration inverse kinematics reac
 there and titled as singular.  Lengths are labelled with ``result.units``.
 
 The figure is a plain dict (``view_figure``), embedded as JSON in a
-``<script type="application/json" id="casadi-pm-view">`` block; plotly.js itself is
-inlined from the installed ``plotly`` package, so the file opens without a network.
+``<script type="application/json" id="casadi-pm-view">`` block.  plotly.js (4.8 MB) is not
+inlined: the page loads ``plotly.min.js`` from its own folder, where :func:`write_view`
+writes it (from the installed ``plotly`` package, as plotly's own
+``include_plotlyjs="directory"`` does) as a file of the same output set, so the page opens
+without a network and a run's folder holds one plotly.js, not one per page.  A page whose
+plotly.min.js is missing (view.html copied alone) says so instead of drawing nothing.
 """
 
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 
@@ -24,6 +29,7 @@ from .report import euler_text, vector_text
 from .types import PoseDesign, Result, SingularPose, to_plain
 
 VIEW_ID = "casadi-pm-view"
+PLOTLY_JS = "plotly.min.js"  # beside view.html, in the same output set
 TRACES = ("base", "base outline", "platform", "platform outline", "legs", "joint centres", "P")
 
 
@@ -300,7 +306,8 @@ def view_figure(result: Result) -> dict:
     return to_plain({"data": frames[0]["data"], "layout": layout, "frames": frames})
 
 
-def _plotly_js() -> str:
+def plotly_js() -> str:
+    """plotly.js of the installed ``plotly`` package (what ``include_plotlyjs`` writes)."""
     try:
         from plotly.offline import get_plotlyjs
     except ImportError:  # a declared dependency; say what to install if it is missing
@@ -308,8 +315,16 @@ def _plotly_js() -> str:
     return get_plotlyjs()
 
 
+MISSING_PLOTLY = (
+    f"This 3D view needs {PLOTLY_JS} in the same folder as this page; pm-optimize writes it beside "
+    "view.html (the folder was copied without it, or the view was written without it): run pm-optimize again "
+    "into this folder."
+)
+
+
 def render_html(figure: dict, title: str) -> str:
-    """A self-contained HTML page: plotly.js inline, the figure as embedded JSON."""
+    """An HTML page that loads plotly.js from ``PLOTLY_JS`` beside it (no network), the
+    figure as embedded JSON."""
     payload = json.dumps(figure, separators=(",", ":")).replace("</", "<\\/")
     safe = title.replace("&", "&amp;").replace("<", "&lt;")
     return f"""<!DOCTYPE html>
@@ -317,7 +332,7 @@ def render_html(figure: dict, title: str) -> str:
 <head>
 <meta charset="utf-8">
 <title>{safe}</title>
-<script type="text/javascript">{_plotly_js()}</script>
+<script type="text/javascript" src="{PLOTLY_JS}" charset="utf-8"></script>
 <style>body {{ margin: 0; font-family: sans-serif; }} #plot {{ width: 100vw; height: 96vh; }}</style>
 </head>
 <body>
@@ -325,6 +340,10 @@ def render_html(figure: dict, title: str) -> str:
 <script type="application/json" id="{VIEW_ID}">{payload}</script>
 <script type="text/javascript">
 (function () {{
+  if (typeof Plotly === "undefined") {{
+    document.getElementById("plot").textContent = {json.dumps(MISSING_PLOTLY)};
+    return;
+  }}
   var fig = JSON.parse(document.getElementById("{VIEW_ID}").textContent);
   Plotly.newPlot("plot", fig.data, fig.layout, {{responsive: true, displaylogo: false}}).then(function () {{
     if (fig.frames && fig.frames.length > 1) {{ Plotly.addFrames("plot", fig.frames); }}
@@ -342,6 +361,11 @@ def read_view_figure(html: str) -> dict:
     return json.loads(html[start : html.index("</script>", start)])  # JSON reads the escaped "<\\/" itself
 
 
-def write_view(path, result: Result) -> None:
-    """view.html of ``result``, written atomically."""
+def write_view(path, result: Result) -> list:
+    """view.html of ``result`` at ``path`` and plotly.js beside it (``PLOTLY_JS``), each
+    written atomically; into an output set's staging folder they are moved in together with
+    the rest of the set.  Returns the two names."""
+    path = Path(path)
+    write_atomic(path.parent / PLOTLY_JS, plotly_js())
     write_atomic(path, render_html(view_figure(result), f"{result.problem}: 3D view"))
+    return [path.name, PLOTLY_JS]

@@ -1,4 +1,4 @@
-"""view.html: a self-contained plotly page whose embedded figure draws, for every pose and
+"""view.html: a plotly page (plotly.min.js beside it) whose embedded figure draws, for every pose and
 every design, the base and the platform (distinct filled polygons through the joint
 centres of the result), the legs, the joint centres and P, with units on the axes."""
 
@@ -83,17 +83,54 @@ def test_optimised_view_draws_initial_and_final_design(paper_run):
     assert "sliders" not in fig["layout"]  # one pose: nothing to slide
 
 
-def test_html_is_self_contained_and_valid_plotly(workspace_result, tmp_path):
+def test_html_loads_the_plotly_js_written_beside_it_and_is_valid_plotly(workspace_result, tmp_path):
+    """Offline without inlining plotly.js: the page's one external script is plotly.min.js in
+    its own folder, written there from the installed plotly package (byte for byte)."""
     import plotly.graph_objects as go
+    from plotly.offline import get_plotlyjs
 
     path = tmp_path / "view.html"
-    view3d.write_view(path, workspace_result)
+    assert view3d.write_view(path, workspace_result) == ["view.html", "plotly.min.js"]
     html = path.read_text(encoding="utf-8")
-    assert not re.search(r"<script[^>]+src=", html)  # plotly.js inline: no network needed
-    assert "Plotly.newPlot" in html and len(html) > 1_000_000
+    assert re.findall(r"<script[^>]+src=\"([^\"]*)\"", html) == ["plotly.min.js"]  # beside the page: no network
+    assert "Plotly.newPlot" in html and len(html) < 200_000  # the figure only, not 4.8 MB of plotly.js
+    js = (tmp_path / "plotly.min.js").read_text(encoding="utf-8")
+    assert js == get_plotlyjs() and js.startswith("/**\n* plotly.js v")
     fig = view3d.read_view_figure(html)
     assert len(fig["frames"]) == len(workspace_result.poses)
     go.Figure(fig)  # plotly's own validator accepts every trace, the layout and the frames
+
+
+def test_the_view_is_a_file_pair_of_the_output_set_or_none(workspace_result, tmp_path):
+    """write_outputs: view.html and plotly.min.js are written and listed as ours together
+    (a user's own plotly.min.js is refused like a user's report.md); with view=False the PNGs
+    are written, the pair is not, and report.md does not link a view."""
+    from casadi_pm.errors import OutputError
+    from casadi_pm.result_set import check_outdir, write_outputs
+    from casadi_pm.results.outputs import read_manifest
+    from casadi_pm.spec import problem_from_dict
+
+    problem = problem_from_dict(
+        semi_regular_hexapod(name="three_poses", poses=[{"point": [0, 0, 1.1]}, {"point": [0.1, 0, 1.2]}])
+    )
+    full, small = tmp_path / "full", tmp_path / "small"
+    names = write_outputs(workspace_result, problem, full)
+    mine = read_manifest(full)["results"]
+    assert {"view.html", "plotly.min.js", "designs.png"} <= set(mine) and "view.html" in names
+    assert (full / "plotly.min.js").stat().st_size > 1_000_000 and "[view.html](view.html)" in (
+        full / "report.md"
+    ).read_text(encoding="utf-8")
+    names = write_outputs(workspace_result, problem, small, view=False)
+    listed = sorted(p.name for p in small.iterdir() if not p.name.startswith("."))
+    assert listed == read_manifest(small)["results"] and "designs.png" in listed
+    assert not {"view.html", "plotly.min.js"} & set(listed) and "view.html" not in names
+    assert "view.html" not in (small / "report.md").read_text(encoding="utf-8")
+    theirs = tmp_path / "theirs"
+    theirs.mkdir()
+    (theirs / "plotly.min.js").write_text("// the user's own copy\n")
+    with pytest.raises(OutputError, match="plotly.min.js"):
+        check_outdir(theirs, problem)
+    check_outdir(theirs, problem, view=False)  # a run without the view leaves it alone: nothing to refuse
 
 
 def test_the_poses_active_at_the_optimum_are_marked(monkeypatch):
