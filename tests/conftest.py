@@ -8,11 +8,33 @@ import pytest
 
 from casadi_pm.numeric.analysis import Analyzer
 from casadi_pm.spec import load_problem
+from extras import EXTRAS, missing
 from support import solve
 
 TESTS = Path(__file__).resolve().parent
 ROOT = TESTS.parent
 PAPER = ROOT / "problems" / "paper_example.yaml"
+
+
+def pytest_addoption(parser):
+    parser.addoption(
+        "--require-extras",
+        action="store_true",
+        help="fail, not skip, a test whose optional extra (needs_mujoco, needs_browser) is missing: .ci/run "
+        "installs every extra, so there a missing one is a broken install",
+    )
+
+
+def pytest_runtest_setup(item):
+    """A test marked with an optional extra (tests/extras.py) is skipped, with the reason,
+    where the extra is missing; failed instead under --require-extras."""
+    for marker in sorted({m.name for m in item.iter_markers()} & set(EXTRAS)):
+        reason = missing(marker)
+        if reason is None:
+            continue
+        if item.config.getoption("--require-extras"):
+            pytest.fail(f"{reason} (--require-extras)", pytrace=False)
+        pytest.skip(reason)
 
 
 @pytest.fixture(scope="session", autouse=True)

@@ -5,11 +5,13 @@ import os
 import stat
 from pathlib import Path
 
-import mujoco
 import numpy as np
 import pytest
 
 from casadi_pm.cli import main
+from extras import optional_module
+
+mujoco = optional_module("mujoco")  # loading the written model: tests marked needs_mujoco
 
 ROOT = Path(__file__).resolve().parents[2]
 HEXAPOD = ROOT / "problems" / "hexapod_workspace.yaml"
@@ -36,6 +38,7 @@ def keyframe_ctrl(xml: Path) -> np.ndarray:
     return model.key("analysed").ctrl.copy()
 
 
+@pytest.mark.needs_mujoco
 def test_analyze_only_writes_the_initial_design(tmp_path, capsys):
     xml = tmp_path / "models" / "design.xml"
     code = main(
@@ -50,6 +53,7 @@ def test_analyze_only_writes_the_initial_design(tmp_path, capsys):
     assert "initial design, pose 1" in xml.read_text()
 
 
+@pytest.mark.needs_mujoco
 def test_optimisation_writes_the_final_design(tmp_path, capsys):
     xml = tmp_path / "design.xml"
     code = main(

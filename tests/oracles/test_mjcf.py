@@ -12,14 +12,14 @@ with strokes and declared leg bodies, of three sizes: the workspace example (1 m
 radius), an H-811-class one (70 mm base, 50 mm platform radius, 85 mm high, 8 mm leg
 capsules) and a big one (5 m base radius).
 
-``mujoco`` is an optional extra that CI installs (``.[test,dev,mujoco]``): imported
-plainly, so a missing package fails here rather than skipping.
+``mujoco`` is an optional extra (``.[mujoco]``): every test here is marked ``needs_mujoco``,
+skipped with the reason where it is missing (tests/extras.py); CI installs it and runs with
+``--require-extras``, so there a missing package fails rather than skipping.
 """
 
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-import mujoco
 import numpy as np
 import pytest
 import yaml
@@ -27,6 +27,10 @@ import yaml
 import casadi_pm
 from casadi_pm.errors import ProblemError
 from casadi_pm.numeric.analysis import Analyzer
+from extras import optional_module
+
+mujoco = optional_module("mujoco")
+pytestmark = pytest.mark.needs_mujoco
 
 ROOT = Path(__file__).resolve().parents[2]
 PAPER = ROOT / "problems" / "paper_example.yaml"
