@@ -9,8 +9,10 @@ from ..atomic import write_atomic
 from .types import to_plain
 
 # Indented JSON goes through the json module's pure-Python encoder (8 s for a 1000-pose
-# result, measured); above this many characters of compact JSON the file stays compact.
-INDENT_MAX_CHARS = 2_000_000
+# result, measured) and is twice the size (hexapod_payload's 135 poses: 1.05 MB compact,
+# 2.26 MB indented); above this many characters of compact JSON the file stays compact
+# (a one-pose paper example, 27 kB, or a 64-start search, 107 kB, stays indented for reading).
+INDENT_MAX_CHARS = 200_000
 
 
 def write_json(path, obj) -> Path:

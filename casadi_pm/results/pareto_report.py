@@ -148,6 +148,8 @@ def plot_pareto(path, pf: ParetoFront, title: str) -> None:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
+    from .plots import save_png
+
     fig = Figure(figsize=(7, 5))
     FigureCanvasAgg(fig)
     ax = fig.subplots()
@@ -176,4 +178,4 @@ def plot_pareto(path, pf: ParetoFront, title: str) -> None:
     ax.grid(True, lw=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_png(fig, path, dpi=110)

@@ -9,6 +9,12 @@ matplotlib is imported only when a figure is drawn, and figures are drawn on a
 :class:`matplotlib.figure.Figure` with the Agg canvas: no global backend switch, so a
 user's Jupyter session keeps its backend.  The ``*_figure`` functions return the figure
 (tests read its axes); the ``plot_*`` functions write a PNG atomically at ``DPI``.
+
+Every PNG of a run (here, search.png, pareto.png) is written by :func:`save_png` as an
+indexed-colour PNG: the figure's pixels reduced to a palette of at most 256 colours by
+Pillow (which matplotlib requires) and deflated with ``optimize``.  A line figure of a few
+flat colours and antialiased edges keeps its look while the file is about a third of
+matplotlib's RGBA PNG (designs.png of hexapod_workspace: 512 kB -> 169 kB).
 """
 
 from __future__ import annotations
@@ -31,13 +37,30 @@ def _figure(**kw):
     return Figure(**kw)
 
 
-def _save(fig, path) -> None:
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
+PNG_COLOURS = 256  # the palette of a written PNG (the most an indexed PNG holds)
 
-    FigureCanvasAgg(fig)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=DPI)
-    write_atomic(path, buf.getvalue())
+
+def png_bytes(fig, dpi=DPI) -> bytes:
+    """``fig`` as an indexed-colour PNG (at most ``PNG_COLOURS`` colours, see the module docstring)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from PIL import Image
+
+    if not isinstance(fig.canvas, FigureCanvasAgg):
+        FigureCanvasAgg(fig)
+    raw = io.BytesIO()
+    fig.savefig(raw, format="png", dpi=dpi)
+    out = io.BytesIO()
+    Image.open(raw).convert("RGB").quantize(PNG_COLOURS).save(out, format="PNG", optimize=True)
+    return out.getvalue()
+
+
+def save_png(fig, path, dpi=DPI) -> None:
+    """``fig`` written atomically to ``path`` as an indexed-colour PNG (:func:`png_bytes`)."""
+    write_atomic(path, png_bytes(fig, dpi))
+
+
+def _save(fig, path) -> None:
+    save_png(fig, path, DPI)
 
 
 def polygon_order(points) -> np.ndarray:

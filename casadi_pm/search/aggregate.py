@@ -317,6 +317,8 @@ def plot_search(path, summary: SearchSummary, problem, title: str = "") -> None:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
+    from ..results.plots import save_png
+
     fig = Figure(figsize=(11, 4.5))
     FigureCanvasAgg(fig)
     ax1, ax2 = fig.subplots(1, 2)
@@ -369,7 +371,7 @@ def plot_search(path, summary: SearchSummary, problem, title: str = "") -> None:
     if title:
         fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=110, format="png")
+    save_png(fig, path, dpi=110)
 
 
 def summary_lines(summary, top: int = 5) -> List[str]:

@@ -99,6 +99,26 @@ def test_png_written_at_paper_resolution(tmp_path):
     assert plots.DPI >= 150 and (width, height) == (10 * plots.DPI, 4 * plots.DPI)
 
 
+def test_png_is_the_figure_in_at_most_256_colours_and_a_third_of_the_size(workspace_result, tmp_path):
+    """save_png against matplotlib's own RGBA PNG of the same figure: an indexed PNG of at
+    most 256 colours, the same size in pixels, within a few levels of it on average (the
+    quantisation is invisible on a line figure) and at most half its bytes."""
+    import io
+
+    from PIL import Image
+
+    fig = plots.design_figure(plots.result_design_panels(workspace_result), workspace_result.units)
+    plots.save_png(fig, tmp_path / "d.png")
+    ours = Image.open(tmp_path / "d.png")
+    raw = io.BytesIO()
+    fig.savefig(raw, format="png", dpi=plots.DPI)
+    reference = Image.open(io.BytesIO(raw.getvalue()))
+    assert ours.mode == "P" and len(ours.getcolors(maxcolors=256) or []) > 16 and ours.size == reference.size
+    diff = np.abs(np.asarray(ours.convert("RGB"), float) - np.asarray(reference.convert("RGB"), float))
+    assert diff.mean() < 1.5 and np.mean(diff.max(axis=2) > 32) < 0.01, (diff.mean(), np.mean(diff.max(axis=2) > 32))
+    assert (tmp_path / "d.png").stat().st_size < 0.5 * len(raw.getvalue())
+
+
 def test_design_figure_base_and_platform_distinct_with_units(workspace_result):
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
