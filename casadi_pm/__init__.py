@@ -9,11 +9,18 @@ The public API (see :mod:`casadi_pm.api`)::
     J = casadi_pm.jacobian_at(problem, {"a_1_12": 0.1}, pose=0)
     casadi_pm.export_mjcf(problem, "design.xml", result=result)  # MuJoCo model of the design
 
+    hexapod = casadi_pm.Machine("problems/hexapod_workspace.yaml")  # one design, Functions built once
+    q = casadi_pm.ik(hexapod, {"point": [0, 0, 1.1], "euler": [0, 0, 0]})
+    state = casadi_pm.fk(hexapod, q)  # PlatformState: P, Euler angles, rotation, q, condition
+    J = hexapod.jacobian(state, kind="geometric")  # d(v_P, omega)/dq; kind="euler": d(X..theta)/dq
+
 Layers, one way: ``spec`` (problem files) -> ``model`` (symbolic CasADi) -> ``numeric``
 (kinematics, analysis), ``design`` (objective, epigraph, NLP), ``codegen`` (compiled C,
 export) -> ``results`` (typed result, report, plots) -> ``api`` -> ``cli``.
 """
 
+import sys
+import types
 from typing import TYPE_CHECKING
 
 from .errors import (
@@ -34,11 +41,13 @@ if TYPE_CHECKING:
         default_outdir,
         export,
         export_mjcf,
-        jacobian_at,
         load_problem,
         optimize,
+        pareto,
+        search,
         select_calibration_poses,
     )
+    from .machine import Machine, PlatformState, fk, ik, jacobian_at
     from .results.types import Result
     from .spec.schema import Problem
 
@@ -50,9 +59,14 @@ _LAZY = {
     "default_outdir": "api",
     "export": "api",
     "export_mjcf": "api",
-    "jacobian_at": "api",
+    "jacobian_at": "machine",
     "load_problem": "api",
     "optimize": "api",
+    "pareto": "api",
+    "fk": "machine",
+    "ik": "machine",
+    "Machine": "machine",
+    "PlatformState": "machine",
     "select_calibration_poses": "api",
     "Result": "results.types",
     "Problem": "spec.schema",
@@ -74,11 +88,36 @@ def __getattr__(name):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
+class _Package(types.ModuleType):
+    """``casadi_pm.search`` is the API's :func:`~casadi_pm.api.search`, not the subpackage of that
+    name: importing one of its modules (``casadi_pm.search.engine``) sets the package's attribute
+    to the subpackage, which this property ignores.  The modules are imported by name as before
+    (``from casadi_pm.search.engine import ...``)."""
+
+    @property
+    def search(self):
+        from .api import search
+
+        return search
+
+    @search.setter
+    def search(self, value) -> None:
+        pass  # the subpackage casadi_pm.search stays in sys.modules
+
+
+sys.modules[__name__].__class__ = _Package
+
 __version__ = "0.2.0"
 __all__ = [
     "load_problem",
     "analyze",
     "optimize",
+    "search",
+    "pareto",
+    "fk",
+    "ik",
+    "Machine",
+    "PlatformState",
     "export",
     "export_mjcf",
     "jacobian_at",

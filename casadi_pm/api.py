@@ -4,6 +4,7 @@
     result = casadi_pm.analyze(problem)                 # typed Result, nothing written
     result = casadi_pm.optimize(problem, outdir="out")  # result.json, report.md, PNGs
     J = casadi_pm.jacobian_at(problem, {"a_1_12": 0.2}, pose=0)
+    state = casadi_pm.fk(problem, q)                    # direct, inverse kinematics (casadi_pm.machine)
 
 Functions raise the project's exceptions (:mod:`casadi_pm.errors`) and return results;
 exit codes are the CLI's business.
@@ -25,6 +26,7 @@ import numpy as np
 
 from .atomic import special_kind
 from .errors import OutputError, ProblemError
+from .machine import Machine, PlatformState, fk, ik, jacobian_at  # noqa: F401  (public names of the API)
 from .notices import notice
 from .numeric.analysis import Analyzer
 from .progress import quiet as progress_quiet
@@ -41,7 +43,7 @@ from .results import build
 from .results.outputs import check_ownership, check_target, output_set
 from .results.types import Result
 from .spec import load_problem as _load
-from .spec.schema import ActuatorPose, PlatformPose, Problem
+from .spec.schema import Problem
 
 DEFAULT_OUTPUT_ROOT = Path("pm_results")
 
@@ -500,37 +502,6 @@ def export_mjcf(problem, path, result: Optional[Result] = None, pose: int = 0, f
     if result is None:
         result = analyze(problem)
     return write_mjcf(path, problem, ModelFunctions(build_model(problem)), result, pose=pose)
-
-
-def _as_pose(problem: Problem, pose):
-    if isinstance(pose, (int, np.integer)) and not isinstance(pose, bool):
-        if not 0 <= pose < problem.n_poses:
-            raise ProblemError("pose", f"expected a pose index 0..{problem.n_poses - 1}, found {pose}")
-        return problem.poses[int(pose)]
-    if isinstance(pose, (ActuatorPose, PlatformPose)):
-        return pose
-    if isinstance(pose, dict):
-        from .spec import workspace
-
-        return workspace.poses([pose], len(problem.actuators), problem.model, problem.units)[0]
-    raise ProblemError(
-        "pose",
-        f"expected a pose index, a mapping {{q: [...]}} or {{point: [...], euler: [...]}}, found {type(pose).__name__}",
-    )
-
-
-def jacobian_at(problem, design=None, pose=0) -> np.ndarray:
-    """The 6 x m platform Jacobian d(X, Y, Z, phi, psi, theta)/dq of the selected mode.
-
-    ``design``: a mapping name -> value (others keep their initial values), a sequence, or
-    None (initial); ``pose``: an index into the problem's poses, a mapping ``{q: [...]}`` or
-    ``{point: [...], euler: [...]}``.  The mode is chosen by the first-pose rule."""
-    problem = _problem(problem)
-    p = np.asarray(problem.design_vector(design), float)
-    one = replace(problem, poses=(_as_pose(problem, pose),))
-    analyzer = Analyzer(one)
-    conf = analyzer.analyze_design(p)[0].configuration
-    return analyzer.kin.jacobian(conf.theta, conf.q, p)
 
 
 # ----------------------------------------------------------------------------- calibration (pm-calibrate)

@@ -29,6 +29,7 @@ from .cli import (
     _GuardedStdout,
     _non_negative_int,
     run_guarded,
+    version_text,
 )
 from .errors import ProblemError
 from .results.calibration_outputs import write_selection
@@ -56,6 +57,7 @@ def _parser():
         epilog="exit codes: 0 done, 1 not converged (results written), 2 bad input, 3 kinematics, "
         "4 environment (unwritable output), 130 interrupted",
     )
+    ap.add_argument("--version", action="version", version=version_text(PROG))
     ap.add_argument("problem", help="problem file (YAML) of the machine as drawn")
     ap.add_argument(
         "measurements",

@@ -39,6 +39,22 @@ EXIT_SOLVED, EXIT_NOT_CONVERGED, EXIT_BAD_INPUT, EXIT_KINEMATICS, EXIT_ENVIRONME
 EXIT_INTERRUPTED, EXIT_INTERNAL = 130, 70
 
 
+def version_text(prog: str) -> str:
+    """``pm-optimize 0.2.0 (casadi 3.6.7)``: what ``--version`` prints, the installed package's
+    version read from its metadata (the source tree's ``casadi_pm.__version__`` when it is not installed)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        ours = version("casadi_pm")
+    except PackageNotFoundError:
+        from . import __version__ as ours
+    try:
+        casadi = version("casadi")
+    except PackageNotFoundError:
+        casadi = "not installed"
+    return f"{prog} {ours} (casadi {casadi})"
+
+
 def _non_negative_int(text):
     try:
         value = int(text)
@@ -121,6 +137,7 @@ def _parser():
         epilog="exit codes: 0 solved, 1 not converged (results written), 2 bad input, 3 kinematics "
         "(unassemblable, singular), 4 environment (compiler, unwritable output), 130 interrupted",
     )
+    ap.add_argument("--version", action="version", version=version_text("pm-optimize"))
     ap.add_argument("problem", help="problem file (YAML)")
     ap.add_argument("-o", "--outdir", help=f"output folder (default: {api.DEFAULT_OUTPUT_ROOT}/<problem name>/)")
     ap.add_argument("--analyze-only", action="store_true", help="analyse the initial design, do not optimise")

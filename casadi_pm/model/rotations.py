@@ -85,3 +85,24 @@ def gibbs_vector(r):
     ``gibbs_vector(R) = 0`` linearise to the identity on the three rotations."""
     vee = ca.vertcat(r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1])
     return 2 * vee / (1 + r[0, 0] + r[1, 1] + r[2, 2])
+
+
+def angular_velocity_map(angles, convention="zyx"):
+    """E with omega = E (dphi, dpsi, dtheta)/dt: the platform's angular velocity in the fixed
+    frame from the rates of its Euler angles, listed in the paper's order (CasADi or NumPy).
+
+    ``zyx`` (R = Rz(phi) Ry(theta) Rx(psi)): omega = dphi z + dtheta Rz(phi) y + dpsi Rz(phi) Ry(theta) x,
+    singular where cos(theta) = 0.  ``zxz`` (R = Rz(phi) Rx(theta) Rz(psi)):
+    omega = dphi z + dtheta Rz(phi) x + dpsi Rz(phi) Rx(theta) z, singular where sin(theta) = 0."""
+    phi, _psi, theta = (angles[i] for i in range(3))
+    lib, sym = _ops(phi, theta)
+    if not sym:
+        phi, theta = float(phi), float(theta)
+    cf, sf, ct, st = lib.cos(phi), lib.sin(phi), lib.cos(theta), lib.sin(theta)
+    if convention == "zyx":  # columns: z, Rz Ry x, Rz y
+        rows = [[0, cf * ct, -sf], [0, sf * ct, cf], [1, -st, 0]]
+    elif convention == "zxz":  # columns: z, Rz Rx z, Rz x
+        rows = [[0, sf * st, cf], [0, -cf * st, sf], [1, ct, 0]]
+    else:
+        raise ValueError(f"unknown Euler convention {convention!r}")
+    return _matrix(rows, sym)

@@ -197,7 +197,7 @@ class Analyzer:
                         else f"with {stats['starts']} starts (seed {a.seed})"
                     )
                     raise AssemblyError(f"no assembly mode found at q = {q.tolist()} {how}; check the dimensions")
-                sel = self._first_selection(modes, p)
+                sel = self.first_selection(modes, p)
             else:
                 prev = out[-1].configuration
                 conf = self.kin.continuation(q, p, prev.theta, prev.q, steps=20)
@@ -421,7 +421,9 @@ class Analyzer:
             configuration=conf,
         )
 
-    def _first_selection(self, modes, p):
+    def first_selection(self, modes, p) -> int:
+        """The first pose's mode among ``modes``: nearest ``assembly.platform_point`` if given,
+        else the best-conditioned (smallest condition number of dF/dtheta)."""
         target = self.problem.assembly.platform_point
         if target is None:
             return int(np.argmin([c.condition for c in modes]))

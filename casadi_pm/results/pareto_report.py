@@ -20,7 +20,7 @@ NBI_NOTE = (
 )
 
 
-@dataclass
+@dataclass(repr=False)
 class ParetoFront(Record):
     kinds: List[str]  # [objective 1 (minimised), objective 2 (bounded by eps)]
     units: List[str]  # what each objective's values are, with its unit where known

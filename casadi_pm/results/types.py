@@ -24,7 +24,13 @@ def _omit_none(**kw):
 
 
 class Record:
-    """Base of every result dataclass: ``to_dict`` walks the fields in order."""
+    """Base of every result dataclass: ``to_dict`` walks the fields in order; the repr is one
+    line, each field by its size (``Mode(joints={6 keys}, platform_point=array(3), ...)``)."""
+
+    def __repr__(self) -> str:
+        parts = ", ".join(f"{name}={brief(getattr(self, name))}" for name, _, _ in _layout(type(self)))
+        text = f"{type(self).__name__}({parts})"
+        return text if len(text) <= REPR_WIDTH else text[: REPR_WIDTH - 5] + " ...)"
 
     def to_dict(self) -> dict:
         out = {}
@@ -48,6 +54,28 @@ def _layout(cls) -> list:
             for f in fields(cls)  # every subclass of Record is a dataclass
         ]
     return _LAYOUTS[cls]
+
+
+REPR_WIDTH = 240  # a Record's repr is cut to this many characters
+
+
+def brief(x) -> str:
+    """A field in a repr: numbers and short strings as they are, containers by their size."""
+    if x is None or isinstance(x, (bool, int, np.integer)):
+        return repr(x)
+    if isinstance(x, (float, np.floating)):
+        return f"{float(x):.6g}"
+    if isinstance(x, str):
+        return repr(x) if len(x) <= 40 else repr(x[:37] + "...")
+    if isinstance(x, np.ndarray):
+        return f"array({', '.join(map(str, x.shape))})"
+    if isinstance(x, Record):
+        return f"{type(x).__name__}(...)"
+    if isinstance(x, dict):
+        return f"{{{len(x)} keys}}"
+    if isinstance(x, (list, tuple)):
+        return f"[{len(x)} items]"
+    return type(x).__name__
 
 
 def to_plain(x):
@@ -78,7 +106,7 @@ def to_plain(x):
 # ----------------------------------------------------------------------------- per mode and pose
 
 
-@dataclass
+@dataclass(repr=False)
 class EulerAngles(Record):
     convention: str
     phi: float
@@ -86,13 +114,13 @@ class EulerAngles(Record):
     theta: float
 
 
-@dataclass
+@dataclass(repr=False)
 class JointCentres(Record):
     base: np.ndarray  # (m, 3), fixed frame
     platform: np.ndarray  # (m, 3), fixed frame
 
 
-@dataclass
+@dataclass(repr=False)
 class Mode(Record):
     """One verified assembly mode of one design at one pose."""
 
@@ -116,7 +144,7 @@ class Mode(Record):
     inverse_jacobian_condition: Optional[float] = _omit_none()
 
 
-@dataclass
+@dataclass(repr=False)
 class PoseDesign(Record):
     """The modes of one design at one pose and which one is selected."""
 
@@ -129,14 +157,14 @@ class PoseDesign(Record):
         return self.modes[self.selected_mode]
 
 
-@dataclass
+@dataclass(repr=False)
 class PoseFailure(Record):
     """The analysis of a design at a pose failed (e.g. the final design does not assemble)."""
 
     error: str
 
 
-@dataclass
+@dataclass(repr=False)
 class SingularPose(PoseFailure):
     """A platform pose where the design is singular: recorded, not analysed (no Jacobian).
 
@@ -153,7 +181,7 @@ class SingularPose(PoseFailure):
     kind: str = "singular"
 
 
-@dataclass
+@dataclass(repr=False)
 class Pose(Record):
     q: np.ndarray
     initial: Union[PoseDesign, SingularPose]
@@ -163,7 +191,7 @@ class Pose(Record):
 # ----------------------------------------------------------------------------- objective, constraints, solver
 
 
-@dataclass
+@dataclass(repr=False)
 class WorstPose(Record):
     pose: int  # 1-based
     value: float
@@ -171,7 +199,7 @@ class WorstPose(Record):
     euler: Optional[EulerAngles] = _omit_none()  # orientation of the platform there
 
 
-@dataclass
+@dataclass(repr=False)
 class Objective(Record):
     kind: str
     rows: List[str]
@@ -191,7 +219,7 @@ class Objective(Record):
         return out
 
 
-@dataclass
+@dataclass(repr=False)
 class InterferenceCheck(Record):
     """The paper's rule for one pair at one pose, evaluated independently in NumPy."""
 
@@ -202,7 +230,7 @@ class InterferenceCheck(Record):
     satisfied: bool
 
 
-@dataclass
+@dataclass(repr=False)
 class Interference(Record):
     d_min: Optional[float]
     formulation: str
@@ -211,7 +239,7 @@ class Interference(Record):
     final: List[List[InterferenceCheck]]
 
 
-@dataclass
+@dataclass(repr=False)
 class JointConeCheck(Record):
     """One passive joint's cone over the poses of one design (angles by the independent NumPy check)."""
 
@@ -223,13 +251,13 @@ class JointConeCheck(Record):
     violated_poses: List[int]  # 1-based poses where it exceeds the limit by more than the tolerance
 
 
-@dataclass
+@dataclass(repr=False)
 class JointConeSet(Record):
     joints: List[JointConeCheck]
     angles_deg: List[Optional[List[float]]]  # per pose, per joint in the order of joints; None: no configuration
 
 
-@dataclass
+@dataclass(repr=False)
 class JointCones(Record):
     formulation: str
     axes: Dict[str, Union[str, List[float]]]  # joint -> "normal" or the unit axis [x, y, z] in its side's frame
@@ -238,7 +266,7 @@ class JointCones(Record):
     final: Optional[JointConeSet] = _omit_none()
 
 
-@dataclass
+@dataclass(repr=False)
 class ClearanceCheck(Record):
     """One pair of legs over the poses of one design: the smallest surface gap of their bodies
     (segment distances by the independent NumPy check, minus the radii)."""
@@ -251,13 +279,13 @@ class ClearanceCheck(Record):
     violated_poses: List[int]  # gap below the clearance
 
 
-@dataclass
+@dataclass(repr=False)
 class ClearanceSet(Record):
     pairs: List[ClearanceCheck]
     gaps: List[Optional[List[float]]]  # per pose, per pair in the order of pairs: the smallest body gap
 
 
-@dataclass
+@dataclass(repr=False)
 class LegClearance(Record):
     clearance: float
     bodies: Dict[str, float]  # {"radius": r} or {"cylinder_length", "cylinder_radius", "rod_radius"}
@@ -268,7 +296,7 @@ class LegClearance(Record):
     final: Optional[ClearanceSet] = _omit_none()
 
 
-@dataclass
+@dataclass(repr=False)
 class Constraints(Record):
     interference: Interference
     stroke: Optional[List[List[float]]] = _omit_none()
@@ -276,7 +304,7 @@ class Constraints(Record):
     leg_clearance: Optional[LegClearance] = _omit_none()  # constraints.leg_clearance, when the problem has it
 
 
-@dataclass
+@dataclass(repr=False)
 class Solver(Record):
     name: str
     status: str
@@ -296,7 +324,7 @@ class Solver(Record):
 # ----------------------------------------------------------------------------- accuracy
 
 
-@dataclass
+@dataclass(repr=False)
 class AccuracyPose(Record):
     pose: int
     point: np.ndarray
@@ -306,7 +334,7 @@ class AccuracyPose(Record):
     closure_condition: float
 
 
-@dataclass
+@dataclass(repr=False)
 class Accuracy(Record):
     actuator_resolution: float
     worst_error_bound: Dict[str, WorstPose]
@@ -319,7 +347,7 @@ class Accuracy(Record):
 # ----------------------------------------------------------------------------- precision (tolerances)
 
 
-@dataclass
+@dataclass(repr=False)
 class Contributor(Record):
     """One deviation's (or actuator's) term of an axis's worst-case error bound."""
 
@@ -329,7 +357,7 @@ class Contributor(Record):
     variance_share: float  # of the axis's variance
 
 
-@dataclass
+@dataclass(repr=False)
 class PrecisionPose(Record):
     """The first-order error budget at one pose; per axis X Y Z rx ry rz (rx..rz: the small
     rotation vector, rad)."""
@@ -342,7 +370,7 @@ class PrecisionPose(Record):
     three_sigma: Dict[str, float]
 
 
-@dataclass
+@dataclass(repr=False)
 class PrecisionMonteCarlo(Record):
     """The budget at one pose against seeded samples of the exact kinematics (per axis)."""
 
@@ -361,7 +389,7 @@ class PrecisionMonteCarlo(Record):
     vertex_rel_error: Dict[str, float]
 
 
-@dataclass
+@dataclass(repr=False)
 class Precision(Record):
     """Error budget of the geometric tolerances and the actuator resolution over the poses."""
 
@@ -378,7 +406,7 @@ class Precision(Record):
 # ----------------------------------------------------------------------------- diagnostics
 
 
-@dataclass
+@dataclass(repr=False)
 class BoundHit(Record):
     """A design variable on (or within 1e-6 relative of) one of its bounds."""
 
@@ -388,7 +416,7 @@ class BoundHit(Record):
     limit: float
 
 
-@dataclass
+@dataclass(repr=False)
 class Violation(Record):
     """A constraint a configuration violates (checked in NumPy on the typed records)."""
 
@@ -402,7 +430,7 @@ class Violation(Record):
     message: str
 
 
-@dataclass
+@dataclass(repr=False)
 class Diagnostics(Record):
     """What a designer should know about a result beyond its numbers (report.md's warnings)."""
 
@@ -428,13 +456,13 @@ class Diagnostics(Record):
 # ----------------------------------------------------------------------------- the result
 
 
-@dataclass
+@dataclass(repr=False)
 class Evaluation(Record):
     kinematics: str
     nlp: str = NO_NLP
 
 
-@dataclass
+@dataclass(repr=False)
 class Design(Record):
     initial: Dict[str, float]
     final: Optional[Dict[str, float]] = _omit_none()
@@ -444,8 +472,36 @@ class Design(Record):
     units: Optional[Dict[str, str]] = _omit_none()
 
 
-@dataclass
+@dataclass(repr=False)
 class Result(Record):
+    """The typed result of :func:`casadi_pm.analyze`, :func:`casadi_pm.optimize`,
+    :func:`casadi_pm.search` or :func:`casadi_pm.api.pareto`; ``to_dict()`` is result.json.
+
+    Fields:
+        problem: the problem's name.  source: its file, if it came from one.
+        casadi_version: the CasADi that computed it.
+        evaluation: how the kinematics and the NLP were evaluated (:class:`Evaluation`).
+        design: the design values, initial and final, with bounds and units (:class:`Design`).
+        objective: its kind, rows, initial and final values, worst poses (:class:`Objective`).
+        poses: per pose, the actuator values and the modes of the initial (and final) design (:class:`Pose`).
+        constraints: the independent NumPy checks of strokes, interference, joint cones, clearance.
+        solver: IPOPT's status, iterations, times and last iterate (None for an analysis).
+        accuracy: per design, error bounds from the actuator resolution (with ``accuracy:``).
+        precision: per design, the error budget of the tolerances (with ``tolerances:``).
+        loads: per design, stiffness and leg forces (with ``stiffness:`` / ``payload:``).
+        dynamics: per design, the trajectory's dynamics (with ``workspace.trajectory.duration``).
+        diagnostics: bounds hit, violations, singular poses: report.md's warnings.
+        search: a global search's record (:func:`casadi_pm.search`).
+        pareto: a Pareto front (:func:`casadi_pm.api.pareto`).
+        workspace_box: the box workspace's exchange rounds and box search.
+        certificate: what the interval certificate proved over the box.
+        units, angle_units, units_note, actuator_units: the units the problem file writes.
+        schema_version: result.json's layout.
+
+    Properties: ``optimized`` (a solve ran), ``converged`` (IPOPT succeeded and the final
+    design was re-analysed at every pose).
+    """
+
     problem: str
     source: Optional[str]
     casadi_version: str
@@ -479,6 +535,21 @@ class Result(Record):
     def to_dict(self) -> dict:
         out = super().to_dict()
         return {"schema_version": out.pop("schema_version"), **out}
+
+    def __repr__(self) -> str:
+        """``Result('paper_example': optimisation converged (Solve_Succeeded, 23 iterations), 1 pose,
+        precision 1.21 -> 0.853)``: the problem, what ran and how it ended, the objective."""
+        obj = self.objective
+        if self.solver is None:
+            run, values = "analysis", f"{obj.initial:.6g}"
+        else:
+            s = self.solver
+            how = "converged" if self.converged else "not converged"
+            run = f"optimisation {how} ({s.status}, {s.iterations} iterations)"
+            values = f"{obj.initial:.6g} -> " + ("not analysed" if obj.final is None else f"{obj.final:.6g}")
+        extra = "".join(f", {name}" for name in ("search", "pareto", "certificate") if getattr(self, name) is not None)
+        poses = f"{len(self.poses)} pose{'s' if len(self.poses) != 1 else ''}"
+        return f"Result({self.problem!r}: {run}, {poses}, {obj.kind} {values}{extra})"
 
     @property
     def optimized(self) -> bool:

@@ -26,7 +26,7 @@ def same_objective(a: float, b: float, objective_tol: float = OBJECTIVE_TOL) -> 
     return abs(a - b) <= objective_tol * max(abs(a), abs(b))
 
 
-@dataclass
+@dataclass(repr=False)
 class Optimum(Record):
     rank: int  # 1 = best
     objective: float
@@ -40,7 +40,7 @@ class Optimum(Record):
     on_bounds: List[str] = field(default_factory=list)
 
 
-@dataclass
+@dataclass(repr=False)
 class StartSummary(Record):
     start: int
     design: Dict[str, float]
@@ -50,7 +50,7 @@ class StartSummary(Record):
     skipped: int = 0  # its tasks skipped by the order and skip rule (search/mlsl.py)
 
 
-@dataclass
+@dataclass(repr=False)
 class SearchSummary(Record):
     starts: int
     seed: int

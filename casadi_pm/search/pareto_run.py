@@ -36,7 +36,7 @@ from .tasks import OK_STATUSES, _where, analyzer_for
 ANCHOR_1, ANCHOR_2, INTERIOR = "anchor 1", "anchor 2", "eps"
 
 
-@dataclass
+@dataclass(repr=False)
 class ParetoPoint(Record):
     """One point of the front: what was solved, how it went, and both objectives recomputed
     in NumPy at every pose of the final design."""

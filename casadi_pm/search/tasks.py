@@ -37,7 +37,7 @@ OK_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 _ANALYZERS: Dict[str, object] = {}  # per process: problem digest -> Analyzer
 
 
-@dataclass
+@dataclass(repr=False)
 class StartPlan(Record):
     """The modes found at one start design (or why there are none)."""
 
@@ -49,7 +49,7 @@ class StartPlan(Record):
     wall_s: float = 0.0
 
 
-@dataclass
+@dataclass(repr=False)
 class TaskRecord(Record):
     """One (start, mode) local solve."""
 

@@ -371,6 +371,24 @@ class Payload:
 
 @dataclass(frozen=True)
 class Problem:
+    """A validated problem (:func:`casadi_pm.load_problem`): the mechanism, its poses and
+    everything the problem file says; immutable (``with_design`` gives a modified copy).
+
+    Fields:
+        name: the problem's name.  description: its text.  source: the file it came from.
+        mechanism: the DH loops or the hexapod's legs (``model`` says which).
+        poses: all actuator poses (q) or all platform poses (point, Euler angles).
+        design: the design variables (name, initial value, bounds).
+        parameters: dependent quantities, name -> expression.
+        platform: the point P in the platform frame and the Euler convention.
+        assembly: how assembly modes are enumerated and selected.
+        load, objective, constraints, solver: the optimisation.
+        accuracy, search, tolerances, stiffness, payload: the optional sections.
+        units: the units the file writes lengths and angles in.
+        workspace_box: a continuous workspace (its current pose set is ``poses``).
+        trajectory_times: the time of each pose of a timed trajectory.
+    """
+
     name: str
     mechanism: Mechanism
     poses: Tuple[Pose, ...]  # all of one kind
@@ -393,6 +411,15 @@ class Problem:
     trajectory_times: Optional[Tuple[float, ...]] = None
     description: str = ""
     source: Optional[str] = None
+
+    def __repr__(self) -> str:
+        kind = "platform pose" if self.poses and self.platform_poses else "actuator pose"
+        kind += "s" if len(self.poses) != 1 else ""
+        box = ", a workspace box" if self.workspace_box is not None else ""
+        return (
+            f"Problem({self.name!r}: {self.model}, {len(self.actuators)} actuators, {len(self.poses)} {kind}, "
+            f"{len(self.design)} design variables{box}, objective {self.objective.kind})"
+        )
 
     @property
     def model(self) -> str:

@@ -1,6 +1,6 @@
 """The one-way layers of the package: no import cycle, and no room imports a later one.
 
-spec -> model -> codegen -> numeric -> precision -> design -> results -> search -> api -> cli (errors,
+spec -> model -> codegen -> numeric -> precision -> design -> results -> search -> api (and machine) -> cli (errors,
 atomic file writes and package data are below everything).  Read from the source with ast, so a lazy import
 inside a function counts too.
 """
@@ -26,6 +26,7 @@ RANK = {
     "results": 6,
     "search": 7,
     "api": 8,
+    "machine": 8,  # fk, ik and both Jacobians of one design (casadi_pm.fk, ...): the API's, over numeric
     "result_set": 8,  # the files of a run's result as a set: the API's own writer
     "__init__": 9,
     "cli": 9,
