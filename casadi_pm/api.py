@@ -49,13 +49,25 @@ DEFAULT_OUTPUT_ROOT = Path("pm_results")
 
 
 def load_problem(path_or_dict, *, name: Optional[str] = None) -> Problem:
-    """A validated problem from a YAML file path or an already-parsed mapping."""
+    """A validated problem from a YAML file or an already-parsed mapping.
+
+    Args:
+        path_or_dict: the problem file's path, or its content as a mapping.
+        name: the problem's name (default: the file's ``name:``, else the file's stem).
+
+    Returns:
+        The :class:`~casadi_pm.spec.schema.Problem`; a malformed file is a ProblemError naming its key path.
+    """
     return _load(path_or_dict, name=name)
 
 
 def default_outdir(problem: Problem) -> Path:
     """Where the CLI writes when no ``-o`` is given: ``pm_results/<problem name>/`` in the
-    working folder (never the committed ``results/`` of a clone)."""
+    working folder (never the committed ``results/`` of a clone).
+
+    Args:
+        problem: a loaded Problem.
+    """
     return DEFAULT_OUTPUT_ROOT / problem.name
 
 
@@ -101,13 +113,26 @@ def parameter_patterns(value) -> Optional[list]:
 def analyze(
     problem, outdir=None, export_dir=None, design=None, plots=True, force=False, workers=None, scheduler=None
 ) -> Result:
-    """Analyse ``design`` (the initial one if None) of ``problem`` (a Problem, a path or a
-    mapping) at every pose; write result.json, report.md and (with ``plots``) designs.png,
-    view.html and the accuracy maps to ``outdir`` if given.  A singular platform pose is
-    recorded in the result (named by its pose), the others are analysed.  On a box
-    workspace, ``workers`` (more than 1) or ``scheduler`` run its box search's local
-    maximisations and its certificate's boxes on a Dask engine (search/cluster.py);
-    without a box they are refused."""
+    """Analyse one design of a problem at every pose, without optimising.
+
+    A singular platform pose is recorded in the result (named by its pose), the others are
+    analysed.
+
+    Args:
+        problem: a Problem, a problem file path or a parsed mapping.
+        outdir: write result.json, report.md and (with ``plots``) designs.png, view.html and
+            the accuracy maps there; None writes nothing.
+        export_dir: also write the self-contained C of the design there (:func:`export`).
+        design: the design values (a mapping name -> value, a sequence, or None: the initial design).
+        plots: write the figures too.
+        force: replace files in ``outdir`` / ``export_dir`` that casadi_pm did not write.
+        workers: on a box workspace, run its box search's local maximisations and its
+            certificate's boxes on that many Dask processes (refused without a box).
+        scheduler: on a box workspace, the address of a running Dask scheduler to use instead.
+
+    Returns:
+        The :class:`~casadi_pm.results.types.Result` (``result.solver`` is None).
+    """
     problem = _problem(problem)
     p = np.asarray(problem.design_vector(design), float)
     workers = _engine_options(problem, workers, scheduler)
@@ -137,11 +162,23 @@ def analyze(
 
 
 def optimize(problem, outdir=None, quiet=False, max_iter=None, plots=True, export_dir=None, force=False) -> Result:
-    """Analyse, optimise, re-analyse; write result.json, report.md and PNGs to ``outdir``.
+    """Analyse the initial design, optimise it by IPOPT, re-analyse the final design.
 
     A solve that does not converge is not an exception: the result says so
     (``result.converged``, ``result.solver.status``) and is written all the same, with the
     last iterate and its constraint violation.
+
+    Args:
+        problem: a Problem, a problem file path or a parsed mapping.
+        outdir: write result.json, report.md and the figures there; None writes nothing.
+        quiet: progress as plain lines and no IPOPT output.
+        max_iter: IPOPT's iteration limit instead of the file's ``solver.max_iter``.
+        plots: write the figures too.
+        export_dir: also write the self-contained C of the final design there.
+        force: replace files in ``outdir`` / ``export_dir`` that casadi_pm did not write.
+
+    Returns:
+        The :class:`~casadi_pm.results.types.Result`.
     """
     problem = _problem(problem)
     max_iter = _int_option(max_iter, "max_iter")
@@ -309,20 +346,33 @@ def search(
     force=False,
     mlsl=None,
 ) -> Result:
-    """Global design search (:mod:`casadi_pm.search`): ``starts`` start designs (0: the file's
-    initial design, then scrambled Sobol points, ``seed``), every assembly mode at the first
-    pose (up to ``modes_per_start``), one local solve per (start, mode) on Dask (``workers``
-    local processes, default one per core; ``workers=1`` in-process; ``scheduler`` a
-    ``tcp://HOST:PORT`` cluster).  Arguments left None come from the problem's ``search:``
-    section.  Returns the Result of the best task's re-run, with ``result.search`` holding
-    every task's record and the ranked optima; ``outdir`` also gets search.png, search.md.
-    ``progress``: a callable given one line per finished task.  ``way_in``: a start without
-    assembly also runs the NLP from its least-squares configuration (``result.search.way_in``
-    records whether that reached a design that assembles).  Dask starts its local workers
-    by spawn: a script calling this with more than one worker needs ``if __name__ == "__main__":``.
-    ``force``: replace files of the same name in ``outdir`` that casadi_pm did not write.
-    ``mlsl``: best starts first and near starts skipped (:mod:`casadi_pm.search.mlsl`; None:
-    the problem's ``search.mlsl``, default on; False runs every start)."""
+    """Global design search: many start designs, every assembly mode, one local solve each, on Dask.
+
+    Dask starts its local workers by spawn: a script calling this with more than one worker
+    needs ``if __name__ == "__main__":``.  Arguments left None come from the problem's
+    ``search:`` section.
+
+    Args:
+        problem: a Problem, a problem file path or a parsed mapping.
+        starts: how many start designs (0: the file's initial design, then scrambled Sobol points).
+        seed: the Sobol points' seed.
+        modes_per_start: at most this many assembly modes at the first pose per start.
+        workers: local Dask processes (default one per core; 1 runs in this process).
+        scheduler: a running Dask scheduler's address ``tcp://HOST:PORT`` instead.
+        outdir: write result.json, report.md, search.md, search.png and the figures there.
+        quiet: no IPOPT output from the tasks.
+        max_iter: IPOPT's iteration limit per task instead of the file's.
+        plots: write the figures too.
+        progress: a callable given one line per finished task.
+        way_in: a start without assembly also runs the NLP from its least-squares configuration
+            (``result.search.way_in`` records whether that reached a design that assembles).
+        force: replace files of the same name in ``outdir`` that casadi_pm did not write.
+        mlsl: best starts first and near starts skipped (:mod:`casadi_pm.search.mlsl`; None:
+            the problem's ``search.mlsl``, default on; False runs every start).
+
+    Returns:
+        The Result of the best task's re-run, ``result.search`` holding every task's record and the ranked optima.
+    """
     from .search import search as _search
 
     problem = _problem(problem)
@@ -397,13 +447,25 @@ def pareto(
     force=False,
 ) -> Result:
     """A two-objective Pareto front by the epsilon-constraint method (:mod:`casadi_pm.design.pareto`,
-    :mod:`casadi_pm.search.pareto_run`): ``kinds`` (two objective kinds, or "precision,force"),
-    ``points`` points from the anchor minimising kind 1 to the one minimising kind 2.  Runs in
-    this process, or on Dask with ``workers`` > 1 / ``scheduler`` (as :func:`search`: a script
-    calling it with workers needs ``if __name__ == "__main__":``).  Returns the Result of the
-    knee's design (re-solved here from the knee's own design; anchor 1 when there is no knee)
-    with ``result.pareto`` (a ``ParetoFront``) holding every point; ``outdir`` also gets
-    pareto.md and pareto.png.  Every option is checked before any solve (ProblemError)."""
+    :mod:`casadi_pm.search.pareto_run`).  Every option is checked before any solve (ProblemError).
+
+    Args:
+        problem: a Problem, a problem file path or a parsed mapping.
+        kinds: the two objective kinds, a pair or one string ``"precision,force"``.
+        points: how many points from the anchor minimising kind 1 to the one minimising kind 2.
+        workers: more than 1: on that many local Dask processes (as :func:`search`: a script
+            calling it with workers needs ``if __name__ == "__main__":``); None: in this process.
+        scheduler: a running Dask scheduler's address instead.
+        outdir: write result.json, report.md, pareto.md, pareto.png and the figures there.
+        max_iter: IPOPT's iteration limit per point instead of the file's.
+        plots: write the figures too.
+        progress: a callable given one line per finished point.
+        force: replace files of the same name in ``outdir`` that casadi_pm did not write.
+
+    Returns:
+        The Result of the knee's design (re-solved from the knee's own design; anchor 1 when
+        there is no knee), ``result.pareto`` (a ``ParetoFront``) holding every point.
+    """
     from .search.pareto_driver import check_pareto, run_pareto
 
     problem = _problem(problem)
@@ -426,11 +488,21 @@ def _within_bounds(problem, values: dict) -> dict:
 
 
 def export(problem, outdir, design=None, force=False) -> Path:
-    """Self-contained C for ``design`` (the initial one if None), see :mod:`casadi_pm.codegen.export`.
+    """Self-contained C of one design's kinematics (:mod:`casadi_pm.codegen.export`).
 
     The reference configuration embedded for continuation is the selected mode at the
-    first pose of an analysis of that design.  A non-empty ``outdir`` that casadi_pm did
-    not write is refused (OutputError) unless ``force``."""
+    first pose of an analysis of that design.
+
+    Args:
+        problem: a Problem, a problem file path or a parsed mapping.
+        outdir: the folder to write; a non-empty one casadi_pm did not write is refused
+            (OutputError) unless ``force``.
+        design: the design values (a mapping, a sequence, or None: the initial design).
+        force: replace a folder's files casadi_pm did not write.
+
+    Returns:
+        The folder written.
+    """
     problem = _problem(problem)
     p = np.asarray(problem.design_vector(design), float)
     check_writable(outdir)
@@ -517,11 +589,19 @@ def calibrate(problem, measurements, outdir=None, parameters=None, threshold=Non
     Problem) from ``measurements`` (a CSV path, :mod:`casadi_pm.spec.measurements`, or a
     ``Measurements``) by Gauss-Newton on the closure (:mod:`casadi_pm.precision.calibration`).
 
-    ``parameters``: glob patterns of the deviations to identify (default: those with a
-    tolerance, else all); ``threshold``: relative singular value below which a combination is
-    unidentifiable (default 1e-8).  Returns a ``CalibrationResult`` whose ``calibrated`` is
-    the calibrated problem mapping (when the problem's file or mapping is known); with
-    ``outdir``, writes calibration.json, calibration.md and calibrated.yaml there."""
+    Args:
+        problem: the machine as drawn: a Problem, a problem file path or a parsed mapping.
+        measurements: a measurement CSV's path or a ``Measurements``.
+        outdir: write calibration.json, calibration.md and calibrated.yaml there.
+        parameters: glob patterns of the deviations to identify (default: those with a
+            tolerance, else all), a list or one comma-separated string.
+        threshold: relative singular value below which a combination is unidentifiable (default 1e-8).
+        max_iter: Gauss-Newton iterations (default 30).
+
+    Returns:
+        A ``CalibrationResult`` whose ``calibrated`` is the calibrated problem mapping (when
+        the problem's file or mapping is known).
+    """
     from .precision import calibration as cal
     from .results.calibration_outputs import CALIBRATION_FILES, raw_mapping, write_calibration
     from .spec.measurements import Measurements, read_measurements
@@ -555,9 +635,15 @@ def calibrate(problem, measurements, outdir=None, parameters=None, threshold=Non
 
 def select_calibration_poses(problem, n, kind="pose", outdir=None, parameters=None):
     """The ``n`` poses of ``problem``'s workspace where measuring makes the identification
-    best conditioned (observability index O1, :func:`casadi_pm.precision.calibration.select_poses`);
-    ``kind``: ``pose`` (full poses measured) or ``point``.  With ``outdir``, writes
-    calibration_poses.csv (a measurement file to fill in) and calibration_poses.md."""
+    best conditioned (observability index O1, :func:`casadi_pm.precision.calibration.select_poses`).
+
+    Args:
+        problem: a Problem, a problem file path or a parsed mapping.
+        n: how many poses.
+        kind: ``pose`` (full poses measured) or ``point`` (the platform point only).
+        outdir: write calibration_poses.csv (a measurement file to fill in) and calibration_poses.md there.
+        parameters: glob patterns of the deviations to identify (as :func:`calibrate`).
+    """
     from .precision import calibration as cal
     from .results.calibration_outputs import SELECTION_FILES, write_selection
 

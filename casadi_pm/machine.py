@@ -120,7 +120,7 @@ class Machine:
         return arr
 
     def target(self, pose: Any) -> tuple:
-        """(point (3,), rotation (3, 3)) of a platform pose: a :class:`PlatformState`, a
+        """(point (3,), rotation (3, 3)) of a platform pose ``pose``: a :class:`PlatformState`, a
         :class:`~casadi_pm.spec.schema.PlatformPose`, an index into the problem's platform
         poses, or a mapping ``{point: [...], euler: [...]}`` read as a pose of the problem file
         (its angle unit: degrees in a file with ``units: {angle: deg}``)."""
@@ -152,7 +152,7 @@ class Machine:
     # ---------------------------------------------------------------- kinematics
 
     def state(self, conf: Configuration, modes: Optional[int] = None) -> PlatformState:
-        """The :class:`PlatformState` of a solved configuration."""
+        """The :class:`PlatformState` of a solved configuration ``conf`` (``modes``: how many were found)."""
         point, rot, euler = self.analyzer.kin.pose(conf.theta, conf.q, self.design)[:3]
         return PlatformState(
             point=point,
@@ -191,13 +191,13 @@ class Machine:
         return self.state(selected, len(found))
 
     def ik(self, pose: Any) -> np.ndarray:
-        """Inverse kinematics: the actuator values (m,) holding P at a platform pose (any form
-        :meth:`target` reads).  AssemblyError where the legs cannot reach it, SingularPoseError
+        """Inverse kinematics: the actuator values (m,) holding P at a platform pose ``pose`` (any
+        form :meth:`target` reads).  AssemblyError where the legs cannot reach it, SingularPoseError
         at a singular pose."""
         return self.ik_state(pose).q
 
     def ik_state(self, pose: Any) -> PlatformState:
-        """:meth:`ik` with the whole configuration (passive joints, condition) as a :class:`PlatformState`."""
+        """:meth:`ik` at ``pose`` with the whole configuration (passive joints, condition): a PlatformState."""
         point, rot = self.target(pose)
         theta0 = initial_guess(self.problem, point, rot)
         conf = self.analyzer.kin.solve_ik(point, rot, self.design, theta0, np.zeros(len(self.problem.actuators)))

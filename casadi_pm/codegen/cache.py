@@ -54,6 +54,7 @@ import time
 from datetime import datetime, timezone
 from functools import cache
 from pathlib import Path
+from typing import Optional, Tuple
 
 import casadi as ca
 
@@ -78,9 +79,9 @@ STALE_TMP_SECONDS = 600
 STALE_BUILD_SECONDS = 24 * 3600
 BUILD_PREFIX = "casadi_pm_cg_"
 
-_warned = set()  # messages already said on stderr (tests reset it)
-_memo = {}  # ("path" | "functions", key) -> (stat signature of the .so, its Path, Path | {name: Function})
-_private = []  # the private fallback folder once made (at most one per process)
+_warned: set = set()  # messages already said on stderr (tests reset it)
+_memo: dict = {}  # ("path" | "functions", key) -> (stat signature of the .so, its Path, Path | {name: Function})
+_private: list = []  # the private fallback folder once made (at most one per process)
 
 
 # ----------------------------------------------------------------------------- settings
@@ -449,7 +450,7 @@ def _build(folder, name, key, write_source, cc, flags, label):
         shutil.rmtree(build, ignore_errors=True)
 
 
-def _library(kind, functions, flags, write_source, label, texts=(), build=True):
+def _library(kind, functions, flags, write_source, label, texts=(), build=True) -> Optional[Tuple[str, Path]]:
     """(key, verified library path) for ``functions``, built on a miss (unless not ``build``:
     then None); None without a compiler."""
     cc = _backend_or_none()

@@ -30,7 +30,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, List, Optional
+from typing import TYPE_CHECKING, List, Optional, Tuple
 
 import numpy as np
 
@@ -378,7 +378,8 @@ def solve_box(problem, analyzer, quiet=False, max_iter=None, engine=None) -> Box
     design = np.asarray(problem.design_initial, float)
     rounds: List[BoxRound] = []
     converged, reason = False, f"{box.max_rounds} rounds without convergence"
-    current, an, outcome, largest = problem, analyzer, None, (None, None)
+    current, an, outcome = problem, analyzer, None
+    largest: Tuple[Optional[float], Optional[List[float]]] = (None, None)
     solved: list = []
     for r in range(1, box.max_rounds + 1):
         t0 = time.perf_counter()

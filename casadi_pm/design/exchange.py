@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import List, Optional
+from typing import Dict, List, Optional
 
 import numpy as np
 
@@ -182,7 +182,7 @@ def frame_margins(problem, q, rot, base, plat) -> dict:
 def start_subset(problem, analyzer, block, design, poses) -> List[int]:
     """The first round's poses (0-based, sorted): worst per objective entry and overall,
     nearest to active per constraint kind, nearest the corners of the workspace."""
-    chosen = set()
+    chosen: set = set()
     ent = pose_maxima(problem, analyzer, block, design, poses)
     chosen.update(int(k) for k in np.argmax(ent, axis=0))
     chosen.update(int(k) for k in np.argsort(-ent.max(axis=1))[:START_WORST_OVERALL])
@@ -240,7 +240,7 @@ def _candidates(problem, analyzer, block, design, poses, subset, rtol):
     inside = np.zeros(len(poses), bool)
     inside[subset] = True
     sub_obj = float(ent[inside].max())
-    violated = {}  # outside pose -> its largest relative violation (the solved subset meets its own)
+    violated: dict = {}  # outside pose -> its largest relative violation (the solved subset meets its own)
     for slack in constraint_margins(problem, analyzer, poses, design).values():
         for k in np.where((slack < -VIOLATION_RTOL) & ~inside)[0]:
             violated[int(k)] = max(violated.get(int(k), 0.0), float(-slack[k]))
@@ -262,7 +262,8 @@ def solve_by_exchange(
     poses = initial_poses
     subset = start_subset(problem, analyzer, block, design, poses)
     rounds: List[ExchangeRound] = []
-    iterations, ipopt_wall, history = 0, 0.0, {"obj": [], "inf_pr": [], "inf_du": []}
+    iterations, ipopt_wall = 0, 0.0
+    history: Dict[str, list] = {"obj": [], "inf_pr": [], "inf_du": []}
     status, success, final_error, nlp, sol = "Exchange_Rounds_Exceeded", False, None, None, None
     for r in range(1, MAX_ROUNDS + 1):
         confs = [poses[k].configuration for k in subset]

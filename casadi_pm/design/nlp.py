@@ -68,7 +68,7 @@ def _mapped(fn, name, n, reduce_out):
     return fn.map(name, "serial", n, [], reduce_out)
 
 
-_said = set()
+_said: set = set()
 
 
 @dataclass
@@ -231,7 +231,7 @@ class DesignNLP:
             _, rot, eul, _, _ = (np.asarray(v) for v in self.functions.platform_pose(conf.theta, conf.q, design))
             state = pose_state(self.problem, np.asarray(conf.q, float), rot, eul.ravel())
             ents.append(objective_entries(jac, self.problem.objective, self.problem.load, state))
-        parts.append([float(np.max(np.abs(np.concatenate(ents))))])
+        parts.append(np.array([np.max(np.abs(np.concatenate(ents)))], float))
         return np.concatenate(parts)
 
     def unpack(self, x):

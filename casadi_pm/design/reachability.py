@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass, field
-from typing import List, Optional
+from typing import Any, List, Optional
 
 import casadi as ca
 import numpy as np
@@ -163,7 +163,7 @@ def check_reachable(problem) -> Reachability:
     tol = TOLERANCE * np.maximum(hi - lo, 1e-300)
     fn = leg_actuators(problem).map(n)
     feasible = None
-    start_q = None
+    start_q: Any = None
     best, best_excess = designs[0], np.inf
     for i, d in enumerate(designs):
         q = np.asarray(fn(d, points, rots), float)
@@ -178,7 +178,7 @@ def check_reachable(problem) -> Reachability:
         excess = _largest_excess(q, lo, hi)
         if excess < best_excess:
             best, best_excess = d, excess
-    least = None
+    least: Any = None
     if feasible is None:  # the samples missed it, or there is none: minimise the largest excess from the best
         least, least_excess = _least_excess_design(problem, fn, points, rots, lo, hi, best)
         if least_excess <= float(np.max(tol)):

@@ -51,7 +51,7 @@ import math
 import sys
 from dataclasses import dataclass, replace
 from decimal import Decimal
-from typing import Any, Dict, Optional
+from typing import Any, Dict, Optional, Tuple
 
 import numpy as np
 
@@ -72,7 +72,13 @@ from ..spec.tolerances import classes_of
 
 LENGTH, ANGLE = 1, 0  # exponents of the length unit
 TRIG = ("sin", "cos", "tan")
-LENGTH_TOLERANCE_CLASSES = ("base_joints", "platform_joints", "joint_centres", "leg_offsets", "platform_point")
+LENGTH_TOLERANCE_CLASSES: Tuple[str, ...] = (
+    "base_joints",
+    "platform_joints",
+    "joint_centres",
+    "leg_offsets",
+    "platform_point",
+)
 LENGTH_TOLERANCE_CLASSES += ("dh_s", "dh_a")
 
 _said: set = set()
@@ -157,7 +163,7 @@ def dimensions(problem) -> Dict[str, int]:
         found.update({n: LENGTH if n in HEXAPOD_UNKNOWNS[:3] else ANGLE for n in problem.joints})
         found.update(dict.fromkeys(problem.actuators, LENGTH))
         where.update(dict.fromkeys((*problem.joints, *problem.actuators), "the hexapod's unknowns"))
-    pending = []
+    pending: list = []
     for expr, ctx in _fields(problem):
         _uses(expr.tree, ctx, pending)
         where.update({n: expr.path or expr.text for n, _ in pending if n not in where})
@@ -237,6 +243,7 @@ class Scaling:
 
     def _expr(self, expr: Expr, exponent: int) -> Expr:
         """``expr`` of the dimensionless names, in units of L**exponent."""
+        tree: tuple
         if expr.tree[0] == "num":  # a constant: its decimal point moved
             tree = ("num", self.down(expr.tree[1], exponent))
         elif expr.tree[0] == "name" and self.exponents.get(expr.tree[1]) == exponent:  # the scaled name itself
@@ -421,7 +428,7 @@ def reduction(problem, kin, first_configuration, length=None) -> Optional[Scalin
     bound_kind = bound.objective.kind if bound is not None else None
     if "force" in (kind, bound_kind):
         size = max(np.linalg.norm(problem.load.force), np.linalg.norm(problem.load.moment) / L)
-        k_force = decades(size) if size > 0 else 0
+        k_force = decades(float(size)) if size > 0 else 0
     k_deflection = 0
     if uses_loads(problem):
         k_force, k_deflection = _load_decades(problem, L)

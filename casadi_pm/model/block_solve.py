@@ -31,7 +31,7 @@ QR (``"dense"``).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Tuple
+from typing import Optional, Tuple
 
 import casadi as ca
 
@@ -92,13 +92,14 @@ def detect(sparsity: ca.Sparsity, rows_per_block: int = ROWS_PER_LOOP) -> Struct
     if n1 != n:
         return Structure("dense", n, (), (), f"not square ({n1} x {n})")
     rows, cols = (list(v) for v in sparsity.get_triplet())
-    used = [set() for _ in range(n)]
+    used: list = [set() for _ in range(n)]
     for r, c in zip(rows, cols):
         used[c].add(r // rows_per_block)
     small = n <= MAX_UNROLLED
     one = Structure("householder", n, ((tuple(range(n)), tuple(range(n))),), (), "")
     if any(not u for u in used):
         return Structure("dense", n, (), (), "a column of dF/dtheta is structurally zero (singular)")
+    why: Optional[str]
     if n % rows_per_block:
         why = f"{n} equations are not loops of {rows_per_block}"
         return _replace(one, why) if small else Structure("dense", n, (), (), why)
@@ -216,7 +217,8 @@ def _structured(structure, a, b):
         r_own, _, reflectors = _qr(a[rows, own], no)
         w = ca.SX.eye(m)[:, no:]  # W = Q [0; I] = H_0 H_1 ... H_{no-1} [0; I]
         for j in reversed(range(no)):
-            w[j:, :] = _apply(*reflectors[j], w[j:, :])
+            v, beta = reflectors[j]
+            w[j:, :] = _apply(v, beta, w[j:, :])
         reduced_a.append(ca.mtimes(w.T, b_sh))
         reduced_b.append(ca.mtimes(w.T, rhs))
         kept.append((own, r_own, b_sh, rhs, reflectors))

@@ -72,7 +72,7 @@ def check_closure_rank(model, design_values, samples=3, seed=12345, source=None)
         ["F_theta"],
     )
     rng = np.random.default_rng(seed)
-    best, null = -1, None
+    best, null = -1, np.zeros(n)  # the best rank's null vector (set by the first sample)
     for _ in range(samples):
         j = np.array(jac(rng.uniform(-np.pi, np.pi, n), rng.uniform(0.5, 2.0, model.n_actuators), design_values))
         sv = np.linalg.svd(j, compute_uv=True)

@@ -84,9 +84,9 @@ def _reach(problem) -> float:
     for leg in problem.mechanism.legs:
         b = np.asarray(ca.DM(ca.evalf(joint_point(leg.base, env)))).ravel()
         c = np.asarray(ca.DM(ca.evalf(joint_point(leg.platform, env)))).ravel()
-        size = max(size, np.linalg.norm(b) + np.linalg.norm(c))
+        size = max(size, float(np.linalg.norm(b) + np.linalg.norm(c)))
     if problem.platform_poses:
-        return size + max(np.linalg.norm(pose.point) for pose in problem.poses)
+        return size + max(float(np.linalg.norm(pose.point)) for pose in problem.poses)
     legs = problem.mechanism.legs
     return size + max(abs(v + leg.offset) for pose in problem.poses for v, leg in zip(pose.q, legs))
 

@@ -56,7 +56,7 @@ from ..progress import Progress
 from ..spec.schema import PlatformPose
 from .distance_legs import DistanceLegs
 from .homotopy import solve_distance_fk
-from .kinematics import Kinematics, poses_match, wrap
+from .kinematics import Configuration, Kinematics, poses_match, wrap
 
 # adaptive multi-start (models outside the distance class): stop once no new mode appeared in
 # the last max(MULTISTART_WINDOW, MULTISTART_FACTOR * found) starts, or at MULTISTART_CAP starts.
@@ -105,7 +105,7 @@ class SingularPoseInfo:
     condition: float
     sigma_min: float
     message: str
-    configuration: Optional[object] = None  # Configuration reached without the regularity check, if any
+    configuration: Optional[Configuration] = None  # reached without the regularity check, if any
 
 
 @dataclass
@@ -369,6 +369,7 @@ class Analyzer:
                 prog.step()
         if out and all(pa.singular is not None for pa in out):
             first = out[0].singular
+            assert first is not None  # every pose is
             raise SingularPoseError(
                 f"every pose is singular; the first: {first.message}",
                 condition=first.condition,

@@ -23,13 +23,13 @@ class NumericFunction:
             if not sp.is_dense():
                 raise ValueError(f"{self.name}: input {function.name_in(i)} must be dense")
             a = np.zeros(sp.nnz())
-            self._buf.set_arg(i, memoryview(a))
+            self._buf.set_arg(i, a.data)  # a memoryview of a
             self._args.append(a)
         self._res, self._scatter = [], []
         for i in range(function.n_out()):
             sp = function.sparsity_out(i)
             r = np.zeros(sp.nnz())
-            self._buf.set_res(i, memoryview(r))
+            self._buf.set_res(i, r.data)
             self._res.append(r)
             rows, cols = sp.get_triplet()
             self._scatter.append((sp.size1(), sp.size2(), np.asarray(rows, int), np.asarray(cols, int), sp.is_dense()))

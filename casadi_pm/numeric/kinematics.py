@@ -81,7 +81,7 @@ class Kinematics:
         # (see placement), which P does not move
         self.platform_offset = np.zeros(3) if platform_offset is None else np.asarray(platform_offset, float)
         self.codegen = codegen  # run the hot Functions as generated C where a compiler is found
-        self._newton_maps = {}
+        self._newton_maps: dict = {}
         self._batch_maps: dict = {}  # name -> (batch size, mapped NumericFunction), see _batch_map
 
     @cached_property
@@ -89,7 +89,8 @@ class Kinematics:
         """({name: Function} of the hot Functions, backend description): compiled C where
         possible, else CasADi's virtual machine."""
         fns = self.functions
-        compiled = compile_derived(HOT, *fns.hot_recipe(), fns.hot) if self.codegen else None
+        sources, texts = fns.hot_recipe()
+        compiled = compile_derived(HOT, sources, texts, fns.hot) if self.codegen else None
         if compiled:
             return compiled, describe_backend()
         return {f.name(): f for f in fns.hot()}, "CasADi virtual machine"
@@ -268,10 +269,12 @@ class Kinematics:
             f[ok], jac[ok], cost[ok] = fc[ok], jc[ok], cc[ok]
             lam[active] = np.where(ok[active], np.maximum(lam[active] / 3, 1e-12), np.minimum(lam[active] * 4, 1e8))
         candidates = np.where(cost < 1e-8)[0]
-        modes, hits, rejected = [], [], {"singular": 0, "no_polish": 0}
-        first = []  # per mode: the index of the first start that reached it (for adaptive stopping rules)
+        modes: list = []
+        hits: list = []
+        rejected = {"singular": 0, "no_polish": 0}
+        first: list = []  # per mode: the index of the first start that reached it (for adaptive stopping rules)
         # coarse dedupe by platform pose before polishing: polish one start per cluster
-        clusters = []
+        clusters: list = []
         for k in candidates:
             origin, rot = self.placement(th[:, k], q, p)
             key = np.concatenate([origin, rot.ravel()])

@@ -256,7 +256,9 @@ def load_rows(problem, pose: LoadedPose, jac):
     """The NLP's rows of ``constraints.max_deflection`` (dX, dY, dZ) and ``max_leg_force`` (f),
     with their bounds: (rows (SX), lower, upper); empty when the problem has neither."""
     c = problem.constraints
-    parts, lb, ub = [], [], []
+    parts: list = []
+    lb: list = []
+    ub: list = []
     if c.max_deflection is None and c.max_leg_force is None:
         return parts, lb, ub
     out = pose.loads._call(jac, pose.q, pose.rotation, pose.euler)

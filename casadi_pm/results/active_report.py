@@ -70,11 +70,11 @@ def active_summary(result: Result, tag: str) -> str:
         parts.append("interference " + (", ".join(_active_interference(c.interference, rows)) or "none"))
     if c.joint_cones is not None and getattr(c.joint_cones, tag) is not None:
         cone_rows = getattr(c.joint_cones, tag).joints
-        joints = [j.joint for j in cone_rows if j.active_poses]
+        at_cone = [j.joint for j in cone_rows if j.active_poses]
         beyond = [f"{j.joint} ({len(j.violated_poses)} pose(s))" for j in cone_rows if j.violated_poses]
         parts.append(
             "joint cones "
-            + (", ".join(joints) if joints else "none")
+            + (", ".join(at_cone) if at_cone else "none")
             + (f" (**beyond their cone**: {', '.join(beyond)})" if beyond else "")
         )
     if c.leg_clearance is not None and getattr(c.leg_clearance, tag) is not None:

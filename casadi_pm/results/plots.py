@@ -202,6 +202,7 @@ def accuracy_grids(result: Result, tag: str) -> dict:
     ``position`` (max over the cell of max(error bound X, Y, Z)), ``condition`` (max
     cond(J)), ``count`` (poses per cell) and ``singular`` (cells holding a singular pose),
     each grid indexed [y, x]."""
+    assert result.accuracy is not None  # drawn only for a result with accuracy
     acc = result.accuracy[tag]
     pts = np.array([r.point for r in acc.poses], float).reshape(-1, 3)
     singular_pts = []
@@ -245,6 +246,7 @@ def cell_edges(centres, other=None) -> np.ndarray:
 
 def accuracy_figure(result: Result, tag: str, title: str):
     g = accuracy_grids(result, tag)
+    assert result.accuracy is not None
     acc = result.accuracy[tag]
     xs, ys, u = g["xs"], g["ys"], result.units
     zs = np.unique(np.round([r.point[2] for r in acc.poses], 9))

@@ -15,6 +15,7 @@ outside the legs" from a real small distance), the joint-cone and leg-clearance 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -110,7 +111,7 @@ def _near_bounds(result) -> list:
 def warnings(result: Result) -> list:
     """The bullet lines of the report's opening section (empty when there is nothing to flag)."""
     d, o, s = result.diagnostics, result.objective, result.solver
-    out = []
+    out: list = []
     if d is None:
         return out
     if s is not None and not s.success:
@@ -157,7 +158,7 @@ def warnings(result: Result) -> list:
             "not the file's design; search.md lists every start and the optima they reached."
         )
     elif getattr(result, "pareto", None) is not None:  # the main point of a Pareto front
-        pf = result.pareto
+        pf: Any = result.pareto  # a ParetoFront (results/pareto_report.py)
         out.append(
             f"- This is one point of a Pareto front {pf.kinds[0]} / {pf.kinds[1]}: {pf.main}; its objective is "
             f"{pf.kinds[0]} under the bound on {pf.kinds[1]} (pareto.md lists every point)."
@@ -207,8 +208,8 @@ def warnings(result: Result) -> list:
         ]
     for line in d.precision_warnings or ():
         out.append(f"- **Error budget:** {line}.")
-    singular = [(k, result.poses[k - 1].initial) for k in d.singular_poses]
-    singular = [(k, rec) for k, rec in singular if isinstance(rec, SingularPose)]
+    recorded = [(k, result.poses[k - 1].initial) for k in d.singular_poses]
+    singular = [(k, rec) for k, rec in recorded if isinstance(rec, SingularPose)]
     if singular:
         out.append(
             f"- **{len(singular)} singular pose(s), not analysed** (dF/dtheta near-singular: no platform "
@@ -229,7 +230,7 @@ def warnings(result: Result) -> list:
 
 def _design_table(result: Result) -> list:
     final, bounds = result.design.final, result.design.bounds or {}
-    hits = {}
+    hits: dict = {}
     for tag, items in result.diagnostics.on_bounds.items() if result.diagnostics else ():
         for h in items:
             hits.setdefault(h.name, []).append(f"{tag} on {h.bound} bound")
@@ -255,7 +256,7 @@ def _interference_table(inter, tag, rows_per_pose, unit="") -> list:
         "does not apply |",
         "|---|---|---|---|---|",
     ]
-    by_pair = {}
+    by_pair: dict = {}
     for k, rows in enumerate(rows_per_pose):
         for r in rows:
             by_pair.setdefault(tuple(r.pair), []).append((k + 1, r))
@@ -395,11 +396,11 @@ def _accuracy_lines(result: Result) -> list:
     lines.append("")
     for tag, a in result.accuracy.items():
         worst = max(("X", "Y", "Z"), key=lambda ax: a.worst_error_bound[ax].value)
-        w = a.worst_error_bound[worst]
-        orient = f", {euler_text(w.euler)}" if w.euler is not None else ""
+        at = a.worst_error_bound[worst]
+        orient = f", {euler_text(at.euler)}" if at.euler is not None else ""
         lines.append(
-            f"- {tag} design: largest position error bound {w.value:.3g} {u} ({worst}) at pose {w.pose}, "
-            f"P = {point_text(w.point, u)}{orient}"
+            f"- {tag} design: largest position error bound {at.value:.3g} {u} ({worst}) at pose {at.pose}, "
+            f"P = {point_text(at.point, u)}{orient}"
         )
     return lines + [""]
 

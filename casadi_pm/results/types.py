@@ -478,7 +478,8 @@ class Result(Record):
     :func:`casadi_pm.search` or :func:`casadi_pm.api.pareto`; ``to_dict()`` is result.json.
 
     Fields:
-        problem: the problem's name.  source: its file, if it came from one.
+        problem: the problem's name.
+        source: its file, if it came from one.
         casadi_version: the CasADi that computed it.
         evaluation: how the kinematics and the NLP were evaluated (:class:`Evaluation`).
         design: the design values, initial and final, with bounds and units (:class:`Design`).
@@ -495,7 +496,11 @@ class Result(Record):
         pareto: a Pareto front (:func:`casadi_pm.api.pareto`).
         workspace_box: the box workspace's exchange rounds and box search.
         certificate: what the interval certificate proved over the box.
-        units, angle_units, units_note, actuator_units: the units the problem file writes.
+        units: the length unit of the problem file (``units.length``), for every label.
+        angle_units: the unit the file writes angles in (design values use it; Euler angles
+            and joint values are radians whatever it says).
+        units_note: the units as the report says them.
+        actuator_units: the actuators' unit (absent when they differ).
         schema_version: result.json's layout.
 
     Properties: ``optimized`` (a solve ran), ``converged`` (IPOPT succeeded and the final
@@ -533,6 +538,7 @@ class Result(Record):
     schema_version: int = SCHEMA_VERSION
 
     def to_dict(self) -> dict:
+        """The result.json layout (``schema_version`` first), JSON-ready."""
         out = super().to_dict()
         return {"schema_version": out.pop("schema_version"), **out}
 

@@ -85,7 +85,8 @@ def variable_units(problem) -> Optional[Dict[str, str]]:
         dims = dimensions(problem)
     except MixedDimension:
         return None
-    in_file_unit, in_radians = set(), _trig_names(problem)
+    in_file_unit: set = set()
+    in_radians = _trig_names(problem)
     for expr, follows_file in _angle_fields(problem):
         names: Dict[str, bool] = {}
         _read(expr.tree, True, names)

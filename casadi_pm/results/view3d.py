@@ -127,7 +127,10 @@ def design_traces(geometry, tag, scene, units, show_legend) -> list:
     base, plat, point, _ = geometry
     out = _polygon(base, BASE_COLOUR, names[0], names[1], scene, show[0])
     out += _polygon(plat, PLATFORM_COLOUR, names[2], names[3], scene, show[2])
-    lx, ly, lz, text = [], [], [], []
+    lx: list = []
+    ly: list = []
+    lz: list = []
+    text: list = []
     for k in range(len(base)):
         length = float(np.linalg.norm(plat[k] - base[k]))
         for axis, lst in enumerate((lx, ly, lz)):
@@ -235,7 +238,8 @@ def view_figure(result: Result) -> dict:
     scenes = ["scene" if i == 0 else f"scene{i + 1}" for i in range(len(tags))]
     per_pose = [[_pose_geometry(getattr(p, tag)) for tag in tags] for p in result.poses]
     active = active_poses(result)  # marked on the slider (*) and in the frame's title
-    frames, allp = [], []
+    frames: list = []
+    allp: list = []
     for k, geos in enumerate(per_pose):
         data = []
         for i, (tag, geo) in enumerate(zip(tags, geos)):

@@ -99,6 +99,7 @@ def cluster_optima(problem, tasks: List[TaskRecord], design_tol=DESIGN_TOL, obje
     )
     groups: List[dict] = []
     for t in ok:
+        assert t.final_design is not None and t.objective is not None  # the filter above
         x = (np.array([t.final_design[n] for n in names]) - lo) / width
         for g in groups:
             close_obj = same_objective(t.objective, g["objective"], objective_tol)
@@ -108,10 +109,11 @@ def cluster_optima(problem, tasks: List[TaskRecord], design_tol=DESIGN_TOL, obje
         else:
             groups.append({"x": x, "objective": t.objective, "members": [t]})
     # a task stopped in a known optimum's basin (search/basin.py) counts for that optimum
-    owner = {(t.start, t.mode): g for g in groups for t in g["members"]}
+    owner: Dict[tuple, dict] = {(t.start, t.mode): g for g in groups for t in g["members"]}
     for t in tasks:
-        if getattr(t, "basin", None) is not None and tuple(t.basin) in owner:
-            owner[tuple(t.basin)].setdefault("basin", []).append(t)
+        basin = getattr(t, "basin", None)
+        if basin is not None and tuple(basin) in owner:
+            owner[tuple(basin)].setdefault("basin", []).append(t)
     optima = []
     for rank, g in enumerate(groups, start=1):
         best = g["members"][0]

@@ -380,7 +380,8 @@ def _run_dask(
             submit(run_task, "task", i, mode, f"task-{i}-{mode['mode']}", *args)
             running[0] += 1
 
-    plans, firsts = [], {}
+    plans: list = []
+    firsts: dict = {}
 
     def planned_start(value) -> None:
         plans.append(value)

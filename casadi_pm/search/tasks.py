@@ -26,7 +26,7 @@ import pickle
 import time
 import traceback
 from dataclasses import dataclass, field
-from typing import Dict, List, Optional
+from typing import Any, Dict, List, Optional
 
 import numpy as np
 
@@ -128,7 +128,7 @@ def plan_start(problem, start: int, design, modes_per_start: Optional[int] = Non
         if problem.platform_poses:
             poses = analyzer.analyze_design(p)
             conf = poses[0].configuration
-            modes = [
+            modes: List[dict] = [
                 {
                     "mode": 0,
                     "theta": None,
@@ -196,7 +196,7 @@ def initial_poses(problem, analyzer, design, theta):
     if problem.platform_poses:
         return analyzer.analyze_design(p)
     kin = analyzer.kin
-    out = []
+    out: list = []
     for k, pose in enumerate(problem.poses):
         q = np.asarray(pose.q, float)
         if k == 0:
@@ -220,13 +220,14 @@ def least_squares_poses(problem, analyzer, design, tries=10, seed=0):
     n = analyzer.model.n_unknowns
     ranges = np.asarray(analyzer.model.sample_ranges or [(-np.pi, np.pi)] * n, float)
     rng = np.random.default_rng(seed)
-    out, previous = [], None
+    out: list = []
+    previous = None
     for pose in problem.poses:
         q = np.asarray(pose.q, float)
         guesses = (
             [previous] if previous is not None else [rng.uniform(ranges[:, 0], ranges[:, 1]) for _ in range(tries)]
         )
-        best = None
+        best: Any = None  # scipy's OptimizeResult of the lowest cost
         for th0 in guesses:
             r = least_squares(
                 lambda th, q=q: kin.closure_and_jacobian(th, q, p)[0],
@@ -335,7 +336,7 @@ def run_task(
             rec.error += " | " + traceback.format_exc(limit=2)[-300:]
     rec.wall_s = time.perf_counter() - t0
     rec.timing = _timing(rec.wall_s, setup_s, ipopt_s, epoch)
-    if rec.basin is None and budgets.over_budget(rec, budget, file_iter, file_wall):
+    if rec.basin is None and budget is not None and budgets.over_budget(rec, budget, file_iter, file_wall):
         rec.stopped = budgets.stopped_text(rec, budget)
     return rec
 
@@ -350,7 +351,7 @@ def _timing(wall_s: float, setup_s, ipopt_s, epoch: float) -> dict:
     return out
 
 
-def skipped_record(problem, start: int, design, mode: dict, reason: str, near) -> TaskRecord:
+def skipped_record(problem, start: int, design, mode: dict, reason: Optional[str], near) -> TaskRecord:
     """The record of a task that did not run (search/mlsl.py): its start, its reason."""
     return TaskRecord(
         start=int(start),

@@ -47,7 +47,7 @@ class Expr:
     @property
     def names(self) -> frozenset:
         """Every free name the expression refers to (constants excluded)."""
-        out = set()
+        out: set = set()
         _collect(self.tree, out)
         return frozenset(out)
 

@@ -17,7 +17,7 @@ import yaml
 from ..errors import ProblemError
 from . import dh_loops, hexapod, loads, magnitudes, sections, tolerances, units, workspace
 from .checks import found, identifier, mapping, show, type_name, vector
-from .schema import EULER_CONVENTIONS, Hexapod, Platform, Problem
+from .schema import EULER_CONVENTIONS, Hexapod, Mechanism, Platform, Problem
 
 MAX_FILE_BYTES = 4 * 1024 * 1024  # a problem file is a page of YAML; refuse /dev/zero and friends
 MAX_EXTENDS_DEPTH = 16
@@ -67,7 +67,7 @@ class _FastUniqueKeyLoader(_FAST_LOADER or yaml.SafeLoader):  # type: ignore[mis
 
 
 def _construct_mapping(loader, node, deep=False):
-    seen = {}
+    seen: dict = {}
     for key_node, _ in node.value:
         if not isinstance(key_node, yaml.ScalarNode) or key_node.tag == "tag:yaml.org,2002:merge":
             continue  # merge keys (<<) may legitimately be overridden; other keys fail later if unhashable
@@ -254,7 +254,7 @@ def problem_from_dict(data, source=None, default_name="problem") -> Problem:
         joints, actuators = dh_loops.joint_names(data)
 
     # one namespace: a name is a design variable, a parameter, a joint or an actuator
-    owners = {}
+    owners: dict = {}
     for section, names in (("design", dnames), ("parameters", params), ("joints", joints), ("actuators", actuators)):
         for n in names:
             if n in owners:
@@ -272,7 +272,7 @@ def problem_from_dict(data, source=None, default_name="problem") -> Problem:
             units.refuse_pi_in_degrees(spec.get(key), f"design.{d}.{key}", unit)
     if model == "hexapod":
         platform = _platform(data.get("platform", {}) or {}, ())
-        mech = hexapod.mechanism(data["hexapod"], dnames | set(params), unit)
+        mech: Mechanism = hexapod.mechanism(data["hexapod"], dnames | set(params), unit)
     else:
         platform = _platform(data["platform"], ("frame",))
         mech = dh_loops.mechanism(data, owners, joints, actuators)

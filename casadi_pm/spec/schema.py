@@ -28,7 +28,7 @@ DH_FIELDS = ("theta", "s", "a", "alpha")
 HEXAPOD_UNKNOWNS = ("pose_x", "pose_y", "pose_z", "pose_yaw", "pose_pitch", "pose_roll")
 LEG_TYPES = ("UPS", "SPS", "SPU", "UPU")
 
-Vector3 = Tuple[float, float, float]
+Vector3 = Tuple[float, ...]  # three numbers (the spec checks the length; built as tuple(...) from lists)
 
 
 @dataclass(frozen=True)
@@ -88,7 +88,7 @@ class DHLoops:
 class CartesianPoint:
     """A joint centre given by its three coordinates (expressions of design variables)."""
 
-    coords: Tuple[Expr, Expr, Expr]
+    coords: Tuple[Expr, ...]  # three
 
 
 @dataclass(frozen=True)
@@ -375,15 +375,24 @@ class Problem:
     everything the problem file says; immutable (``with_design`` gives a modified copy).
 
     Fields:
-        name: the problem's name.  description: its text.  source: the file it came from.
+        name: the problem's name.
+        description: its text.
+        source: the file it came from (None for a mapping).
         mechanism: the DH loops or the hexapod's legs (``model`` says which).
         poses: all actuator poses (q) or all platform poses (point, Euler angles).
         design: the design variables (name, initial value, bounds).
         parameters: dependent quantities, name -> expression.
         platform: the point P in the platform frame and the Euler convention.
         assembly: how assembly modes are enumerated and selected.
-        load, objective, constraints, solver: the optimisation.
-        accuracy, search, tolerances, stiffness, payload: the optional sections.
+        load: the force and moment on the platform (the force objective and the driving forces).
+        objective: its kind (precision, force, robust, compliance), rows and characteristic length.
+        constraints: strokes, interference, joint limits and cones, leg clearance, bounds under load.
+        solver: IPOPT's options.
+        accuracy: the actuator resolution (``accuracy:``), or None.
+        search: the global search's settings (``search:``), or None.
+        tolerances: the geometric tolerances (``tolerances:``), or None.
+        stiffness: the legs' stiffness (``stiffness:``), or None.
+        payload: the rigid payload on the platform (``payload:``), or None.
         units: the units the file writes lengths and angles in.
         workspace_box: a continuous workspace (its current pose set is ``poses``).
         trajectory_times: the time of each pose of a timed trajectory.
@@ -452,8 +461,8 @@ class Problem:
         return tuple(d.initial for d in self.design)
 
     def design_vector(self, values=None) -> Tuple[float, ...]:
-        """Design values in declaration order from a mapping name -> value (missing names
-        keep their initial value), a sequence in declaration order, or None (initial).
+        """Design values in declaration order from ``values``: a mapping name -> value (missing
+        names keep their initial value), a sequence in declaration order, or None (initial).
         Anything else, or a value that is not a finite number, is a ProblemError."""
         if values is None:
             return self.design_initial
@@ -487,8 +496,9 @@ class Problem:
         return tuple(out)
 
     def with_design(self, values=None, **named) -> Problem:
-        """The same problem starting from other design values (by name or in order),
-        checked against the bounds: ``problem.with_design(a_1_12=0.2)``."""
+        """The same problem starting from other design values, checked against the bounds:
+        ``values`` (a mapping or a sequence, as :meth:`design_vector`) and/or by name,
+        ``problem.with_design(a_1_12=0.2)``."""
         merged = dict(values) if isinstance(values, dict) else {}
         merged.update(named)
         vec = self.design_vector(merged if merged or values is None else values)

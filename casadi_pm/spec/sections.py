@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import Any, Dict
 
 from ..errors import ProblemError
 from . import expr as _expr
@@ -64,7 +65,7 @@ def parameters(node) -> dict:
 def check_parameter_names(params, declared, design_names) -> None:
     """Parameters may use design variables and other parameters (no cycles), never joints:
     they are evaluated before any joint value is known."""
-    state = {}
+    state: dict = {}
 
     def visit(n, stack):
         if state.get(n) == "done":
@@ -296,7 +297,7 @@ def constraints(node, n_act, joints) -> Constraints:
         limits.append(JointLimit(name, *interval(p, path)))
     cones = _joint_cones(node["joint_cones"], n_act) if node.get("joint_cones") is not None else ()
     clear = _leg_clearance(node["leg_clearance"], n_act) if node.get("leg_clearance") is not None else None
-    under_load = {  # a length (the file's unit) and a force (N): precision/stiffness.py
+    under_load: Dict[str, Any] = {  # a length (the file's unit) and a force (N): precision/stiffness.py
         key: magnitudes.length(number(node[key], f"constraints.{key}", positive=True), f"constraints.{key}")
         for key in ("max_deflection", "max_leg_force")
         if node.get(key) is not None

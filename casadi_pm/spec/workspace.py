@@ -39,7 +39,7 @@ def poses(node, n_act, model, unit: Units = RADIAN_METRES) -> tuple:
         raise ProblemError("poses", f"expected a list of poses, found {type_name(node)}")
     if len(node) > MAX_POSES:
         raise ProblemError("poses", f"{len(node)} poses; at most {MAX_POSES} are supported")
-    out = []
+    out: list = []
     for i, pose in enumerate(node):
         path = f"poses[{i}]"
         if isinstance(pose, dict) and "q" in pose:
