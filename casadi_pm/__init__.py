@@ -88,21 +88,36 @@ def __getattr__(name):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
+class _SearchPackage(types.ModuleType):
+    """The subpackage ``casadi_pm.search``, callable: ``casadi_pm.search(problem, starts=8)`` is
+    :func:`casadi_pm.api.search` (``inspect.signature`` and the docstring test read it through
+    ``__wrapped__``).  A function of that name at the top could not stay: importing any of the
+    subpackage's modules sets the package's attribute ``search`` to the subpackage."""
+
+    def __call__(self, *args, **kwargs):
+        from .api import search
+
+        return search(*args, **kwargs)
+
+
 class _Package(types.ModuleType):
-    """``casadi_pm.search`` is the API's :func:`~casadi_pm.api.search`, not the subpackage of that
-    name: importing one of its modules (``casadi_pm.search.engine``) sets the package's attribute
-    to the subpackage, which this property ignores.  The modules are imported by name as before
-    (``from casadi_pm.search.engine import ...``)."""
+    """``casadi_pm`` itself: its attribute ``search`` is the subpackage made callable (on first use)."""
 
     @property
     def search(self):
-        from .api import search
+        import importlib
 
-        return search
+        package = importlib.import_module(".search", __name__)
+        if not isinstance(package, _SearchPackage):
+            from .api import search
+
+            package.__class__ = _SearchPackage
+            package.__wrapped__ = search  # type: ignore[attr-defined]
+        return package
 
     @search.setter
     def search(self, value) -> None:
-        pass  # the subpackage casadi_pm.search stays in sys.modules
+        pass  # the import system setting the subpackage: the getter returns it
 
 
 sys.modules[__name__].__class__ = _Package

@@ -1,5 +1,7 @@
 """Global design search: many starts and every assembly mode, on Dask.
 
+``casadi_pm.search(problem, ...)``, this package called, is :func:`casadi_pm.api.search`.
+
 - :mod:`.starts` the start designs (file's initial design + scrambled Sobol points)
 - :mod:`.tasks` what a worker does (plan a start: its modes; solve one (start, mode))
 - :mod:`.engine` where tasks run (in-process, a LocalCluster, a user's scheduler)

@@ -23,16 +23,20 @@ def test_top_level_names_are_the_api():
         assert getattr(casadi_pm, name) is not None
 
 
-def test_search_is_the_apis_even_after_its_subpackage_is_imported():
-    """casadi_pm.search is api.search; the subpackage casadi_pm.search (whose import sets the
-    attribute of that name) stays importable by name."""
-    import casadi_pm.search.engine
-    from casadi_pm import api
-    from casadi_pm.search import driver
+def test_search_is_the_subpackage_and_calls_the_api(monkeypatch):
+    """casadi_pm.search is the subpackage (every import idiom of its modules works) and, called,
+    api.search with its signature."""
+    import inspect
 
-    assert casadi_pm.search is api.search
-    assert sys.modules["casadi_pm.search"].driver is driver
-    assert casadi_pm.search.__doc__.startswith("Global design search")
+    import casadi_pm.search.engine as engine
+    from casadi_pm import api
+
+    assert casadi_pm.search is sys.modules["casadi_pm.search"] and casadi_pm.search.engine is engine
+    assert inspect.signature(casadi_pm.search) == inspect.signature(api.search)
+    seen = []
+    monkeypatch.setattr(api, "search", lambda *a, **k: seen.append((a, k)) or "done")
+    assert casadi_pm.search("problem.yaml", starts=3) == "done"
+    assert seen == [(("problem.yaml",), {"starts": 3})]
 
 
 @pytest.mark.parametrize("main, prog", [(cli.main, "pm-optimize"), (calibrate_cli.main, "pm-calibrate")])

@@ -31,6 +31,7 @@ def public_objects() -> list:
     out = []
     for name in casadi_pm.__all__:
         obj = getattr(casadi_pm, name)
+        obj = getattr(obj, "__wrapped__", obj)  # casadi_pm.search, the subpackage called, is api.search
         out.append((name, obj))
         if inspect.isclass(obj) and not issubclass(obj, BaseException):
             for attr, member in vars(obj).items():
