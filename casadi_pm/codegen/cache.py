@@ -48,7 +48,6 @@ import shutil
 import signal
 import stat
 import subprocess
-import sys
 import tempfile
 import time
 from datetime import datetime, timezone
@@ -59,6 +58,7 @@ from typing import Optional, Tuple
 import casadi as ca
 
 from ..errors import CompilerError
+from ..notices import notice
 
 # -O1, not -O2: the paper's kinematics (the HOT Functions, 0.93 MB of C) compile in 6.4 s
 # instead of 13.1 s and evaluate within 4 % (FK 33.95 vs 32.75 us per pose in a batch of
@@ -131,7 +131,7 @@ def find_compiler():
 def _say_once(key, message):
     if key not in _warned:
         _warned.add(key)
-        print(f"casadi_pm: {message}", file=sys.stderr)
+        notice(message)
 
 
 def describe_backend(flags=FLAGS):

@@ -21,7 +21,6 @@ evaluating the block separately (benchmarks/run.py).
 from __future__ import annotations
 
 import math
-import sys
 import time
 from dataclasses import dataclass
 from typing import Optional
@@ -144,10 +143,9 @@ class DesignNLP:
                 compiled = compile_derived(BLOCK_FUNCTIONS, sources, code, lambda: fns, flags=BLOCK_FLAGS)
             elif "large" not in _said:
                 _said.add("large")
-                print(
-                    f"casadi_pm: the NLP's pose block has {size} instructions (more than {COMPILE_MAX_INSTRUCTIONS}); "
-                    f"its derivatives run on CasADi's virtual machine instead of being compiled",
-                    file=sys.stderr,
+                notice(
+                    f"the NLP's pose block has {size} instructions (more than {COMPILE_MAX_INSTRUCTIONS}); "
+                    f"its derivatives run on CasADi's virtual machine instead of being compiled"
                 )
         what = "(exact Hessian assembled from one pose block)"
         if compiled:

@@ -48,7 +48,6 @@ of the NLP that was solved (``outcome.nlp``): dimensionless, like IPOPT's own re
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import dataclass, replace
 from decimal import Decimal
 from typing import Any, Dict, Optional, Tuple
@@ -57,6 +56,7 @@ import numpy as np
 
 from ..errors import KinematicsError
 from ..model.functions import ModelFunctions
+from ..notices import notice
 from ..precision.stiffness import uses_loads
 from ..spec.expr import Expr
 from ..spec.schema import (
@@ -91,7 +91,7 @@ POSE_DIGITS = 10
 def _say_once(message: str) -> None:
     if message not in _said:
         _said.add(message)
-        print(f"casadi_pm: {message}", file=sys.stderr)
+        notice(message)
 
 
 def decades(value: float) -> int:
