@@ -37,7 +37,6 @@ from .errors import (
 if TYPE_CHECKING:
     from .api import (
         analyze,
-        calibrate,
         default_outdir,
         export,
         export_mjcf,
@@ -45,8 +44,8 @@ if TYPE_CHECKING:
         optimize,
         pareto,
         search,
-        select_calibration_poses,
     )
+    from .calibration_api import calibrate, select_calibration_poses
     from .machine import Machine, PlatformState, fk, ik, jacobian_at
     from .results.types import Result
     from .spec.schema import Problem
@@ -55,7 +54,7 @@ if TYPE_CHECKING:
 # command line installs its Ctrl-C handling before those imports (casadi_pm/startup.py)
 _LAZY = {
     "analyze": "api",
-    "calibrate": "api",
+    "calibrate": "calibration_api",
     "default_outdir": "api",
     "export": "api",
     "export_mjcf": "api",
@@ -67,7 +66,7 @@ _LAZY = {
     "ik": "machine",
     "Machine": "machine",
     "PlatformState": "machine",
-    "select_calibration_poses": "api",
+    "select_calibration_poses": "calibration_api",
     "Result": "results.types",
     "Problem": "spec.schema",
 }

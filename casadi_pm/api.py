@@ -13,20 +13,27 @@ exit codes are the CLI's business.
 from __future__ import annotations
 
 import contextlib
-import math
 import os
 import signal
 import threading
 import time
-from dataclasses import replace
 from pathlib import Path
-from typing import Optional
+from typing import Any, Callable, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
 from .atomic import special_kind
 from .errors import OutputError, ProblemError
-from .machine import Machine, PlatformState, fk, ik, jacobian_at  # noqa: F401  (public names of the API)
+from .machine import (  # noqa: F401  (public names of the API)
+    DesignValues,
+    Machine,
+    PathLike,
+    PlatformState,
+    ProblemLike,
+    fk,
+    ik,
+    jacobian_at,
+)
 from .notices import notice
 from .numeric.analysis import Analyzer
 from .progress import quiet as progress_quiet
@@ -40,7 +47,7 @@ from .result_set import (  # noqa: F401  (public names of the API)
     write_outputs,
 )
 from .results import build
-from .results.outputs import check_ownership, check_target, output_set
+from .results.outputs import check_target, output_set
 from .results.types import Result
 from .spec import load_problem as _load
 from .spec.schema import Problem
@@ -48,7 +55,7 @@ from .spec.schema import Problem
 DEFAULT_OUTPUT_ROOT = Path("pm_results")
 
 
-def load_problem(path_or_dict, *, name: Optional[str] = None) -> Problem:
+def load_problem(path_or_dict: Union[PathLike, Mapping[str, Any]], *, name: Optional[str] = None) -> Problem:
     """A validated problem from a YAML file or an already-parsed mapping.
 
     Args:
@@ -83,35 +90,15 @@ def _int_option(value, name: str) -> Optional[int]:
     return int(value)
 
 
-def threshold_option(value) -> Optional[float]:
-    """The calibration's relative singular-value threshold, a number in (0, 1), or None (the default);
-    ``pm-calibrate --threshold`` refuses the same values with the same message."""
-    if value is None:
-        return None
-    number = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
-    if not (number and math.isfinite(value) and 0 < value < 1):
-        raise ProblemError("threshold", f"expected a number in (0, 1), found {value!r:.60}")
-    return float(value)
-
-
-def parameter_patterns(value) -> Optional[list]:
-    """The deviations to identify: glob patterns as one comma-separated string (as
-    ``pm-calibrate --parameters``) or a list of strings; None: the default set."""
-    if value is None:
-        return None
-    if isinstance(value, str):
-        return [p.strip() for p in value.split(",") if p.strip()]
-    if isinstance(value, (list, tuple)) and all(isinstance(p, str) for p in value):
-        return [p.strip() for p in value if p.strip()]
-    raise ProblemError(
-        "parameters",
-        "expected glob patterns of the deviations to identify, a comma-separated string or a list of strings "
-        f"(e.g. 'base_joint_*,leg_offset_*'), found {type(value).__name__} {value!r:.60}",
-    )
-
-
 def analyze(
-    problem, outdir=None, export_dir=None, design=None, plots=True, force=False, workers=None, scheduler=None
+    problem: ProblemLike,
+    outdir: Optional[PathLike] = None,
+    export_dir: Optional[PathLike] = None,
+    design: DesignValues = None,
+    plots: bool = True,
+    force: bool = False,
+    workers: Optional[int] = None,
+    scheduler: Optional[str] = None,
 ) -> Result:
     """Analyse one design of a problem at every pose, without optimising.
 
@@ -161,7 +148,15 @@ def analyze(
     return result
 
 
-def optimize(problem, outdir=None, quiet=False, max_iter=None, plots=True, export_dir=None, force=False) -> Result:
+def optimize(
+    problem: ProblemLike,
+    outdir: Optional[PathLike] = None,
+    quiet: bool = False,
+    max_iter: Optional[int] = None,
+    plots: bool = True,
+    export_dir: Optional[PathLike] = None,
+    force: bool = False,
+) -> Result:
     """Analyse the initial design, optimise it by IPOPT, re-analyse the final design.
 
     A solve that does not converge is not an exception: the result says so
@@ -205,7 +200,7 @@ def _engine_options(problem, workers, scheduler) -> Optional[int]:
     return capped_workers(n, scheduler, [], notice, "analysis")
 
 
-def _optimized(problem, outdir, quiet, max_iter, plots, export_dir, force, engine=None) -> tuple:
+def _optimized(problem, outdir, quiet, max_iter, plots, export_dir, force, engine=None) -> Tuple[Result, Problem]:
     """:func:`optimize` after its argument checks: (the Result, the problem its poses are
     those of: a box workspace's final pose set, else ``problem``).  ``engine``: a running
     Dask engine for a box workspace's local maximisations and certificate (left open)."""
@@ -331,20 +326,20 @@ def _export(problem, analyzer, design, conf, outdir, force=False):
 
 
 def search(
-    problem,
-    starts=None,
-    seed=None,
-    modes_per_start=None,
-    workers=None,
-    scheduler=None,
-    outdir=None,
-    quiet=True,
-    max_iter=None,
-    plots=True,
-    progress=None,
-    way_in=False,
-    force=False,
-    mlsl=None,
+    problem: ProblemLike,
+    starts: Optional[int] = None,
+    seed: Optional[int] = None,
+    modes_per_start: Optional[int] = None,
+    workers: Optional[int] = None,
+    scheduler: Optional[str] = None,
+    outdir: Optional[PathLike] = None,
+    quiet: bool = True,
+    max_iter: Optional[int] = None,
+    plots: bool = True,
+    progress: Optional[Callable[[str], None]] = None,
+    way_in: bool = False,
+    force: bool = False,
+    mlsl: Optional[bool] = None,
 ) -> Result:
     """Global design search: many start designs, every assembly mode, one local solve each, on Dask.
 
@@ -435,16 +430,16 @@ def _box_engine(problem, starts, seed, modes_per_start, workers, scheduler):
 
 
 def pareto(
-    problem,
-    kinds=("precision", "force"),
-    points=20,
-    workers=None,
-    scheduler=None,
-    outdir=None,
-    max_iter=None,
-    plots=True,
-    progress=None,
-    force=False,
+    problem: ProblemLike,
+    kinds: Union[str, Sequence[str]] = ("precision", "force"),
+    points: int = 20,
+    workers: Optional[int] = None,
+    scheduler: Optional[str] = None,
+    outdir: Optional[PathLike] = None,
+    max_iter: Optional[int] = None,
+    plots: bool = True,
+    progress: Optional[Callable[[str], None]] = None,
+    force: bool = False,
 ) -> Result:
     """A two-objective Pareto front by the epsilon-constraint method (:mod:`casadi_pm.design.pareto`,
     :mod:`casadi_pm.search.pareto_run`).  Every option is checked before any solve (ProblemError).
@@ -487,7 +482,7 @@ def _within_bounds(problem, values: dict) -> dict:
     return {d.name: min(max(values[d.name], d.lower), d.upper) for d in problem.design}
 
 
-def export(problem, outdir, design=None, force=False) -> Path:
+def export(problem: ProblemLike, outdir: PathLike, design: DesignValues = None, force: bool = False) -> Path:
     """Self-contained C of one design's kinematics (:mod:`casadi_pm.codegen.export`).
 
     The reference configuration embedded for continuation is the selected mode at the
@@ -547,7 +542,9 @@ def check_output_file(path, ours=None, force=False, option="path") -> Path:
     return path
 
 
-def export_mjcf(problem, path, result: Optional[Result] = None, pose: int = 0, force: bool = False) -> Path:
+def export_mjcf(
+    problem: ProblemLike, path: PathLike, result: Optional[Result] = None, pose: int = 0, force: bool = False
+) -> Path:
     """A MuJoCo model (MJCF XML) of a design at an analysed pose (index ``pose``), written
     atomically to ``path`` (layout: :mod:`casadi_pm.results.mjcf`).  The design is
     ``result``'s (the final one of an optimisation whose final design was analysed, else the
@@ -574,86 +571,3 @@ def export_mjcf(problem, path, result: Optional[Result] = None, pose: int = 0, f
     if result is None:
         result = analyze(problem)
     return write_mjcf(path, problem, ModelFunctions(build_model(problem)), result, pose=pose)
-
-
-# ----------------------------------------------------------------------------- calibration (pm-calibrate)
-
-
-def default_calibration_outdir(problem: Problem) -> Path:
-    """``pm_results/<problem name>_calibration/``: where pm-calibrate writes without ``-o``."""
-    return DEFAULT_OUTPUT_ROOT / f"{problem.name}_calibration"
-
-
-def calibrate(problem, measurements, outdir=None, parameters=None, threshold=None, max_iter=None):
-    """Identify the geometric deviations of ``problem``'s machine (a path, a mapping or a
-    Problem) from ``measurements`` (a CSV path, :mod:`casadi_pm.spec.measurements`, or a
-    ``Measurements``) by Gauss-Newton on the closure (:mod:`casadi_pm.precision.calibration`).
-
-    Args:
-        problem: the machine as drawn: a Problem, a problem file path or a parsed mapping.
-        measurements: a measurement CSV's path or a ``Measurements``.
-        outdir: write calibration.json, calibration.md and calibrated.yaml there.
-        parameters: glob patterns of the deviations to identify (default: those with a
-            tolerance, else all), a list or one comma-separated string.
-        threshold: relative singular value below which a combination is unidentifiable (default 1e-8).
-        max_iter: Gauss-Newton iterations (default 30).
-
-    Returns:
-        A ``CalibrationResult`` whose ``calibrated`` is the calibrated problem mapping (when
-        the problem's file or mapping is known).
-    """
-    from .precision import calibration as cal
-    from .results.calibration_outputs import CALIBRATION_FILES, raw_mapping, write_calibration
-    from .spec.measurements import Measurements, read_measurements
-
-    loaded = _problem(problem)  # validated first: a bad file is reported as pm-optimize would
-    threshold, parameters = threshold_option(threshold), parameter_patterns(parameters)
-    max_iter = _int_option(max_iter, "max_iter")
-    raw = raw_mapping(problem if isinstance(problem, dict) else loaded)
-    problem = loaded
-    cal.check_supported(problem)
-    if outdir is not None:
-        check_writable(outdir)
-        check_ownership(outdir, "calibration", CALIBRATION_FILES, option=None)
-    if not isinstance(measurements, Measurements):
-        if not isinstance(measurements, (str, os.PathLike)):
-            raise ProblemError("measurements", f"expected a CSV file path, found {type(measurements).__name__}")
-        measurements = read_measurements(measurements, problem.actuators, problem.platform.euler)
-    result = cal.calibrate(
-        problem,
-        measurements,
-        parameters=parameters,
-        threshold=cal.SV_THRESHOLD if threshold is None else threshold,
-        max_iter=cal.MAX_ITER if max_iter is None else max_iter,
-    )
-    if raw is not None:
-        result = replace(result, calibrated=cal.calibrated_mapping(problem, raw, result))
-    if outdir is not None:
-        write_calibration(result, Path(outdir))
-    return result
-
-
-def select_calibration_poses(problem, n, kind="pose", outdir=None, parameters=None):
-    """The ``n`` poses of ``problem``'s workspace where measuring makes the identification
-    best conditioned (observability index O1, :func:`casadi_pm.precision.calibration.select_poses`).
-
-    Args:
-        problem: a Problem, a problem file path or a parsed mapping.
-        n: how many poses.
-        kind: ``pose`` (full poses measured) or ``point`` (the platform point only).
-        outdir: write calibration_poses.csv (a measurement file to fill in) and calibration_poses.md there.
-        parameters: glob patterns of the deviations to identify (as :func:`calibrate`).
-    """
-    from .precision import calibration as cal
-    from .results.calibration_outputs import SELECTION_FILES, write_selection
-
-    problem = _problem(problem)
-    n = _int_option(n, "n")
-    parameters = parameter_patterns(parameters)
-    if outdir is not None:
-        check_writable(outdir)
-        check_ownership(outdir, "calibration-poses", SELECTION_FILES, option=None)
-    selection = cal.select_poses(problem, n or 0, kind=kind, parameters=parameters)
-    if outdir is not None:
-        write_selection(problem, selection, Path(outdir))
-    return selection

@@ -1,5 +1,5 @@
 """``pm-calibrate``: kinematic calibration on the command line, a thin layer over
-:func:`casadi_pm.api.calibrate` and :func:`casadi_pm.api.select_calibration_poses`.
+:func:`casadi_pm.calibrate` and :func:`casadi_pm.select_calibration_poses` (:mod:`casadi_pm.calibration_api`).
 
     pm-calibrate problem.yaml measurements.csv [-o OUTDIR] [--parameters 'base_joint_*,...']
     pm-calibrate problem.yaml --select-poses N [--kind pose|point] [-o OUTDIR]
@@ -22,7 +22,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from . import api
+from . import api, calibration_api
 from .cli import (
     EXIT_NOT_CONVERGED,
     EXIT_SOLVED,
@@ -43,7 +43,7 @@ def _threshold(text):
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a number in (0, 1), found {text[:60]!r}") from None
     try:
-        return api.threshold_option(value)  # the Python API's rule and message
+        return calibration_api.threshold_option(value)  # the Python API's rule and message
     except ProblemError as exc:
         raise argparse.ArgumentTypeError(exc.message) from None
 
@@ -137,15 +137,17 @@ def run(args, out=None) -> int:
     if args.measurements is None and args.select_poses is None:
         raise ProblemError("measurements", "give a measurement file, or --select-poses N to choose where to measure")
     problem = api.load_problem(args.problem)
-    outdir = Path(args.outdir) if args.outdir else api.default_calibration_outdir(problem)
+    outdir = Path(args.outdir) if args.outdir else calibration_api.default_calibration_outdir(problem)
     args.outdir_used = outdir
     api.check_writable(outdir)
     code = EXIT_SOLVED
     selection = None
     if args.select_poses is not None:  # its N and the problem's poses checked before the calibration runs
-        selection = api.select_calibration_poses(problem, args.select_poses, kind=args.kind, parameters=args.parameters)
+        selection = calibration_api.select_calibration_poses(
+            problem, args.select_poses, kind=args.kind, parameters=args.parameters
+        )
     if args.measurements is not None:
-        result = api.calibrate(
+        result = calibration_api.calibrate(
             args.problem,
             args.measurements,
             outdir=outdir,

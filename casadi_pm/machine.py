@@ -20,9 +20,10 @@ two Jacobians (:data:`JACOBIAN_KINDS`):
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, replace
 from functools import cached_property
-from typing import Any, Optional, Union
+from typing import Any, Mapping, Optional, Sequence, Union
 
 import numpy as np
 
@@ -35,6 +36,12 @@ from .spec import load_problem
 from .spec.schema import ActuatorPose, PlatformPose, Problem
 
 JACOBIAN_KINDS = ("euler", "geometric")
+PathLike = Union[str, "os.PathLike[str]"]
+# what the API takes as a problem: a Problem, a problem file's path or its parsed mapping
+ProblemLike = Union[Problem, PathLike, Mapping[str, Any]]
+# design values: a mapping name -> value (the others keep their initial values), a sequence in
+# declaration order, or None (the initial design)
+DesignValues = Union[Mapping[str, float], Sequence[float], None]
 
 
 def _vector(values) -> str:
@@ -87,7 +94,7 @@ class Machine:
             on CasADi's virtual machine).
     """
 
-    def __init__(self, problem: Any, design: Any = None, codegen: bool = True):
+    def __init__(self, problem: ProblemLike, design: DesignValues = None, codegen: bool = True):
         self.problem: Problem = problem if isinstance(problem, Problem) else load_problem(problem)
         self.design = np.asarray(self.problem.design_vector(design), float)
         self.codegen = codegen
@@ -235,7 +242,9 @@ def as_machine(machine: Any, design: Any = None) -> Machine:
     return Machine(machine, design)
 
 
-def fk(machine: Any, q: Any, design: Any = None, near: Optional[PoseLike] = None) -> PlatformState:
+def fk(
+    machine: Union[Machine, ProblemLike], q: Any, design: DesignValues = None, near: Optional[PoseLike] = None
+) -> PlatformState:
     """Direct kinematics: the platform pose reached at actuator values ``q``.
 
     Args:
@@ -252,7 +261,7 @@ def fk(machine: Any, q: Any, design: Any = None, near: Optional[PoseLike] = None
     return as_machine(machine, design).fk(q, near=near)
 
 
-def ik(machine: Any, pose: Any, design: Any = None) -> np.ndarray:
+def ik(machine: Union[Machine, ProblemLike], pose: PoseLike, design: DesignValues = None) -> np.ndarray:
     """Inverse kinematics: the actuator values holding the platform at ``pose``.
 
     Args:
@@ -286,7 +295,7 @@ def _as_pose(problem: Problem, pose: Any) -> Union[ActuatorPose, PlatformPose]:
     )
 
 
-def jacobian_at(problem: Any, design: Any = None, pose: Any = 0, kind: str = "euler") -> np.ndarray:
+def jacobian_at(problem: ProblemLike, design: DesignValues = None, pose: Any = 0, kind: str = "euler") -> np.ndarray:
     """The 6 x m platform Jacobian of the selected mode at one pose of one design.
 
     Args:

@@ -475,7 +475,7 @@ class Design(Record):
 @dataclass(repr=False)
 class Result(Record):
     """The typed result of :func:`casadi_pm.analyze`, :func:`casadi_pm.optimize`,
-    :func:`casadi_pm.search` or :func:`casadi_pm.api.pareto`; ``to_dict()`` is result.json.
+    :func:`casadi_pm.search` or :func:`casadi_pm.pareto`; ``to_dict()`` is result.json.
 
     Fields:
         problem: the problem's name.
@@ -493,7 +493,7 @@ class Result(Record):
         dynamics: per design, the trajectory's dynamics (with ``workspace.trajectory.duration``).
         diagnostics: bounds hit, violations, singular poses: report.md's warnings.
         search: a global search's record (:func:`casadi_pm.search`).
-        pareto: a Pareto front (:func:`casadi_pm.api.pareto`).
+        pareto: a Pareto front (:func:`casadi_pm.pareto`).
         workspace_box: the box workspace's exchange rounds and box search.
         certificate: what the interval certificate proved over the box.
         units: the length unit of the problem file (``units.length``), for every label.

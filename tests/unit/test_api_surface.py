@@ -14,10 +14,10 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_top_level_names_are_the_api():
-    from casadi_pm import api, machine
+    from casadi_pm import api, calibration_api, machine
 
     assert casadi_pm.fk is machine.fk and casadi_pm.ik is machine.ik
-    assert casadi_pm.calibrate is api.calibrate and casadi_pm.pareto is api.pareto
+    assert casadi_pm.calibrate is calibration_api.calibrate and casadi_pm.pareto is api.pareto
     assert casadi_pm.jacobian_at is api.jacobian_at is machine.jacobian_at
     for name in casadi_pm.__all__:
         assert getattr(casadi_pm, name) is not None

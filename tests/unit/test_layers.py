@@ -27,6 +27,7 @@ RANK = {
     "search": 7,
     "api": 8,
     "machine": 8,  # fk, ik and both Jacobians of one design (casadi_pm.fk, ...): the API's, over numeric
+    "calibration_api": 8,  # casadi_pm.calibrate and select_calibration_poses: the API's, for pm-calibrate
     "result_set": 8,  # the files of a run's result as a set: the API's own writer
     "__init__": 9,
     "cli": 9,
