@@ -9,11 +9,18 @@ The public API (see :mod:`casadi_pm.api`)::
     J = casadi_pm.jacobian_at(problem, {"a_1_12": 0.1}, pose=0)
     casadi_pm.export_mjcf(problem, "design.xml", result=result)  # MuJoCo model of the design
 
+    hexapod = casadi_pm.Machine("problems/hexapod_workspace.yaml")  # one design, Functions built once
+    q = casadi_pm.ik(hexapod, {"point": [0, 0, 1.1], "euler": [0, 0, 0]})
+    state = casadi_pm.fk(hexapod, q)  # PlatformState: P, Euler angles, rotation, q, condition
+    J = hexapod.jacobian(state, kind="geometric")  # d(v_P, omega)/dq; kind="euler": d(X..theta)/dq
+
 Layers, one way: ``spec`` (problem files) -> ``model`` (symbolic CasADi) -> ``numeric``
 (kinematics, analysis), ``design`` (objective, epigraph, NLP), ``codegen`` (compiled C,
 export) -> ``results`` (typed result, report, plots) -> ``api`` -> ``cli``.
 """
 
+import sys
+import types
 from typing import TYPE_CHECKING
 
 from .errors import (
@@ -30,15 +37,16 @@ from .errors import (
 if TYPE_CHECKING:
     from .api import (
         analyze,
-        calibrate,
         default_outdir,
         export,
         export_mjcf,
-        jacobian_at,
         load_problem,
         optimize,
-        select_calibration_poses,
+        pareto,
+        search,
     )
+    from .calibration_api import calibrate, select_calibration_poses
+    from .machine import Machine, PlatformState, fk, ik, jacobian_at
     from .results.types import Result
     from .spec.schema import Problem
 
@@ -46,14 +54,19 @@ if TYPE_CHECKING:
 # command line installs its Ctrl-C handling before those imports (casadi_pm/startup.py)
 _LAZY = {
     "analyze": "api",
-    "calibrate": "api",
+    "calibrate": "calibration_api",
     "default_outdir": "api",
     "export": "api",
     "export_mjcf": "api",
-    "jacobian_at": "api",
+    "jacobian_at": "machine",
     "load_problem": "api",
     "optimize": "api",
-    "select_calibration_poses": "api",
+    "pareto": "api",
+    "fk": "machine",
+    "ik": "machine",
+    "Machine": "machine",
+    "PlatformState": "machine",
+    "select_calibration_poses": "calibration_api",
     "Result": "results.types",
     "Problem": "spec.schema",
 }
@@ -74,11 +87,51 @@ def __getattr__(name):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
+class _SearchPackage(types.ModuleType):
+    """The subpackage ``casadi_pm.search``, callable: ``casadi_pm.search(problem, starts=8)`` is
+    :func:`casadi_pm.api.search` (``inspect.signature`` and the docstring test read it through
+    ``__wrapped__``).  A function of that name at the top could not stay: importing any of the
+    subpackage's modules sets the package's attribute ``search`` to the subpackage."""
+
+    def __call__(self, *args, **kwargs):
+        from .api import search
+
+        return search(*args, **kwargs)
+
+
+class _Package(types.ModuleType):
+    """``casadi_pm`` itself: its attribute ``search`` is the subpackage made callable (on first use)."""
+
+    @property
+    def search(self):
+        import importlib
+
+        package = importlib.import_module(".search", __name__)
+        if not isinstance(package, _SearchPackage):
+            from .api import search
+
+            package.__class__ = _SearchPackage
+            package.__wrapped__ = search  # type: ignore[attr-defined]
+        return package
+
+    @search.setter
+    def search(self, value) -> None:
+        pass  # the import system setting the subpackage: the getter returns it
+
+
+sys.modules[__name__].__class__ = _Package
+
 __version__ = "0.2.0"
 __all__ = [
     "load_problem",
     "analyze",
     "optimize",
+    "search",
+    "pareto",
+    "fk",
+    "ik",
+    "Machine",
+    "PlatformState",
     "export",
     "export_mjcf",
     "jacobian_at",

@@ -4,6 +4,7 @@
     result = casadi_pm.analyze(problem)                 # typed Result, nothing written
     result = casadi_pm.optimize(problem, outdir="out")  # result.json, report.md, PNGs
     J = casadi_pm.jacobian_at(problem, {"a_1_12": 0.2}, pose=0)
+    state = casadi_pm.fk(problem, q)                    # direct, inverse kinematics (casadi_pm.machine)
 
 Functions raise the project's exceptions (:mod:`casadi_pm.errors`) and return results;
 exit codes are the CLI's business.
@@ -12,19 +13,27 @@ exit codes are the CLI's business.
 from __future__ import annotations
 
 import contextlib
-import math
 import os
 import signal
 import threading
 import time
-from dataclasses import replace
 from pathlib import Path
-from typing import Optional
+from typing import Any, Callable, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
 from .atomic import special_kind
 from .errors import OutputError, ProblemError
+from .machine import (  # noqa: F401  (public names of the API)
+    DesignValues,
+    Machine,
+    PathLike,
+    PlatformState,
+    ProblemLike,
+    fk,
+    ik,
+    jacobian_at,
+)
 from .notices import notice
 from .numeric.analysis import Analyzer
 from .progress import quiet as progress_quiet
@@ -38,22 +47,34 @@ from .result_set import (  # noqa: F401  (public names of the API)
     write_outputs,
 )
 from .results import build
-from .results.outputs import check_ownership, check_target, output_set
+from .results.outputs import check_target, output_set
 from .results.types import Result
 from .spec import load_problem as _load
-from .spec.schema import ActuatorPose, PlatformPose, Problem
+from .spec.schema import Problem
 
 DEFAULT_OUTPUT_ROOT = Path("pm_results")
 
 
-def load_problem(path_or_dict, *, name: Optional[str] = None) -> Problem:
-    """A validated problem from a YAML file path or an already-parsed mapping."""
+def load_problem(path_or_dict: Union[PathLike, Mapping[str, Any]], *, name: Optional[str] = None) -> Problem:
+    """A validated problem from a YAML file or an already-parsed mapping.
+
+    Args:
+        path_or_dict: the problem file's path, or its content as a mapping.
+        name: the problem's name (default: the file's ``name:``, else the file's stem).
+
+    Returns:
+        The :class:`~casadi_pm.spec.schema.Problem`; a malformed file is a ProblemError naming its key path.
+    """
     return _load(path_or_dict, name=name)
 
 
 def default_outdir(problem: Problem) -> Path:
     """Where the CLI writes when no ``-o`` is given: ``pm_results/<problem name>/`` in the
-    working folder (never the committed ``results/`` of a clone)."""
+    working folder (never the committed ``results/`` of a clone).
+
+    Args:
+        problem: a loaded Problem.
+    """
     return DEFAULT_OUTPUT_ROOT / problem.name
 
 
@@ -69,52 +90,38 @@ def _int_option(value, name: str) -> Optional[int]:
     return int(value)
 
 
-def threshold_option(value) -> Optional[float]:
-    """The calibration's relative singular-value threshold, a number in (0, 1), or None (the default);
-    ``pm-calibrate --threshold`` refuses the same values with the same message."""
-    if value is None:
-        return None
-    number = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
-    if not (number and math.isfinite(value) and 0 < value < 1):
-        raise ProblemError("threshold", f"expected a number in (0, 1), found {value!r:.60}")
-    return float(value)
-
-
-def parameter_patterns(value) -> Optional[list]:
-    """The deviations to identify: glob patterns as one comma-separated string (as
-    ``pm-calibrate --parameters``) or a list of strings; None: the default set."""
-    if value is None:
-        return None
-    if isinstance(value, str):
-        return [p.strip() for p in value.split(",") if p.strip()]
-    if isinstance(value, (list, tuple)) and all(isinstance(p, str) for p in value):
-        return [p.strip() for p in value if p.strip()]
-    raise ProblemError(
-        "parameters",
-        "expected glob patterns of the deviations to identify, a comma-separated string or a list of strings "
-        f"(e.g. 'base_joint_*,leg_offset_*'), found {type(value).__name__} {value!r:.60}",
-    )
-
-
 def analyze(
-    problem,
-    outdir=None,
-    export_dir=None,
-    design=None,
-    plots=True,
-    force=False,
-    workers=None,
-    scheduler=None,
-    view=True,
+    problem: ProblemLike,
+    outdir: Optional[PathLike] = None,
+    export_dir: Optional[PathLike] = None,
+    design: DesignValues = None,
+    plots: bool = True,
+    force: bool = False,
+    view: bool = True,
+    workers: Optional[int] = None,
+    scheduler: Optional[str] = None,
 ) -> Result:
-    """Analyse ``design`` (the initial one if None) of ``problem`` (a Problem, a path or a
-    mapping) at every pose; write result.json, report.md and (with ``plots``) designs.png,
-    view.html (with ``view``; it loads the plotly.min.js written beside it) and the accuracy
-    maps to ``outdir`` if given.  A singular platform pose is
-    recorded in the result (named by its pose), the others are analysed.  On a box
-    workspace, ``workers`` (more than 1) or ``scheduler`` run its box search's local
-    maximisations and its certificate's boxes on a Dask engine (search/cluster.py);
-    without a box they are refused."""
+    """Analyse one design of a problem at every pose, without optimising.
+
+    A singular platform pose is recorded in the result (named by its pose), the others are
+    analysed.
+
+    Args:
+        problem: a Problem, a problem file path or a parsed mapping.
+        outdir: write result.json, report.md and (with ``plots``) designs.png, view.html and
+            the accuracy maps there; None writes nothing.
+        export_dir: also write the self-contained C of the design there (:func:`export`).
+        design: the design values (a mapping name -> value, a sequence, or None: the initial design).
+        plots: write the figures too.
+        force: replace files in ``outdir`` / ``export_dir`` that casadi_pm did not write.
+        view: with ``plots``, also view.html and the plotly.min.js it loads (written beside it).
+        workers: on a box workspace, run its box search's local maximisations and its
+            certificate's boxes on that many Dask processes (refused without a box).
+        scheduler: on a box workspace, the address of a running Dask scheduler to use instead.
+
+    Returns:
+        The :class:`~casadi_pm.results.types.Result` (``result.solver`` is None).
+    """
     problem = _problem(problem)
     p = np.asarray(problem.design_vector(design), float)
     workers = _engine_options(problem, workers, scheduler)
@@ -144,14 +151,33 @@ def analyze(
 
 
 def optimize(
-    problem, outdir=None, quiet=False, max_iter=None, plots=True, export_dir=None, force=False, view=True
+    problem: ProblemLike,
+    outdir: Optional[PathLike] = None,
+    quiet: bool = False,
+    max_iter: Optional[int] = None,
+    plots: bool = True,
+    export_dir: Optional[PathLike] = None,
+    force: bool = False,
+    view: bool = True,
 ) -> Result:
-    """Analyse, optimise, re-analyse; write result.json, report.md, PNGs and (with ``view``)
-    view.html and its plotly.min.js to ``outdir``.
+    """Analyse the initial design, optimise it by IPOPT, re-analyse the final design.
 
     A solve that does not converge is not an exception: the result says so
     (``result.converged``, ``result.solver.status``) and is written all the same, with the
     last iterate and its constraint violation.
+
+    Args:
+        problem: a Problem, a problem file path or a parsed mapping.
+        outdir: write result.json, report.md and the figures there; None writes nothing.
+        quiet: progress as plain lines and no IPOPT output.
+        max_iter: IPOPT's iteration limit instead of the file's ``solver.max_iter``.
+        plots: write the figures too.
+        export_dir: also write the self-contained C of the final design there.
+        force: replace files in ``outdir`` / ``export_dir`` that casadi_pm did not write.
+        view: with ``plots``, also view.html and the plotly.min.js it loads (written beside it).
+
+    Returns:
+        The :class:`~casadi_pm.results.types.Result`.
     """
     problem = _problem(problem)
     max_iter = _int_option(max_iter, "max_iter")
@@ -178,7 +204,9 @@ def _engine_options(problem, workers, scheduler) -> Optional[int]:
     return capped_workers(n, scheduler, [], notice, "analysis")
 
 
-def _optimized(problem, outdir, quiet, max_iter, plots, export_dir, force, engine=None, view=True) -> tuple:
+def _optimized(
+    problem, outdir, quiet, max_iter, plots, export_dir, force, engine=None, view=True
+) -> Tuple[Result, Problem]:
     """:func:`optimize` after its argument checks: (the Result, the problem its poses are
     those of: a box workspace's final pose set, else ``problem``).  ``engine``: a running
     Dask engine for a box workspace's local maximisations and certificate (left open)."""
@@ -304,37 +332,50 @@ def _export(problem, analyzer, design, conf, outdir, force=False):
 
 
 def search(
-    problem,
-    starts=None,
-    seed=None,
-    modes_per_start=None,
-    workers=None,
-    scheduler=None,
-    outdir=None,
-    quiet=True,
-    max_iter=None,
-    plots=True,
-    progress=None,
-    way_in=False,
-    force=False,
-    mlsl=None,
-    view=True,
+    problem: ProblemLike,
+    starts: Optional[int] = None,
+    seed: Optional[int] = None,
+    modes_per_start: Optional[int] = None,
+    workers: Optional[int] = None,
+    scheduler: Optional[str] = None,
+    outdir: Optional[PathLike] = None,
+    quiet: bool = True,
+    max_iter: Optional[int] = None,
+    plots: bool = True,
+    progress: Optional[Callable[[str], None]] = None,
+    way_in: bool = False,
+    force: bool = False,
+    view: bool = True,
+    mlsl: Optional[bool] = None,
 ) -> Result:
-    """Global design search (:mod:`casadi_pm.search`): ``starts`` start designs (0: the file's
-    initial design, then scrambled Sobol points, ``seed``), every assembly mode at the first
-    pose (up to ``modes_per_start``), one local solve per (start, mode) on Dask (``workers``
-    local processes, default one per core; ``workers=1`` in-process; ``scheduler`` a
-    ``tcp://HOST:PORT`` cluster).  Arguments left None come from the problem's ``search:``
-    section.  Returns the Result of the best task's re-run, with ``result.search`` holding
-    every task's record and the ranked optima; ``outdir`` also gets search.png, search.md.
-    ``progress``: a callable given one line per finished task.  ``way_in``: a start without
-    assembly also runs the NLP from its least-squares configuration (``result.search.way_in``
-    records whether that reached a design that assembles).  Dask starts its local workers
-    by spawn: a script calling this with more than one worker needs ``if __name__ == "__main__":``.
-    ``force``: replace files of the same name in ``outdir`` that casadi_pm did not write.
-    ``view``: with ``plots``, also view.html and the plotly.min.js it loads.
-    ``mlsl``: best starts first and near starts skipped (:mod:`casadi_pm.search.mlsl`; None:
-    the problem's ``search.mlsl``, default on; False runs every start)."""
+    """Global design search: many start designs, every assembly mode, one local solve each, on Dask.
+
+    Dask starts its local workers by spawn: a script calling this with more than one worker
+    needs ``if __name__ == "__main__":``.  Arguments left None come from the problem's
+    ``search:`` section.
+
+    Args:
+        problem: a Problem, a problem file path or a parsed mapping.
+        starts: how many start designs (0: the file's initial design, then scrambled Sobol points).
+        seed: the Sobol points' seed.
+        modes_per_start: at most this many assembly modes at the first pose per start.
+        workers: local Dask processes (default one per core; 1 runs in this process).
+        scheduler: a running Dask scheduler's address ``tcp://HOST:PORT`` instead.
+        outdir: write result.json, report.md, search.md, search.png and the figures there.
+        quiet: no IPOPT output from the tasks.
+        max_iter: IPOPT's iteration limit per task instead of the file's.
+        plots: write the figures too.
+        progress: a callable given one line per finished task.
+        way_in: a start without assembly also runs the NLP from its least-squares configuration
+            (``result.search.way_in`` records whether that reached a design that assembles).
+        force: replace files of the same name in ``outdir`` that casadi_pm did not write.
+        view: with ``plots``, also view.html and the plotly.min.js it loads (written beside it).
+        mlsl: best starts first and near starts skipped (:mod:`casadi_pm.search.mlsl`; None:
+            the problem's ``search.mlsl``, default on; False runs every start).
+
+    Returns:
+        The Result of the best task's re-run, ``result.search`` holding every task's record and the ranked optima.
+    """
     from .search import search as _search
 
     problem = _problem(problem)
@@ -397,27 +438,39 @@ def _box_engine(problem, starts, seed, modes_per_start, workers, scheduler):
 
 
 def pareto(
-    problem,
-    kinds=("precision", "force"),
-    points=20,
-    workers=None,
-    scheduler=None,
-    outdir=None,
-    max_iter=None,
-    plots=True,
-    progress=None,
-    force=False,
-    view=True,
+    problem: ProblemLike,
+    kinds: Union[str, Sequence[str]] = ("precision", "force"),
+    points: int = 20,
+    workers: Optional[int] = None,
+    scheduler: Optional[str] = None,
+    outdir: Optional[PathLike] = None,
+    max_iter: Optional[int] = None,
+    plots: bool = True,
+    progress: Optional[Callable[[str], None]] = None,
+    force: bool = False,
+    view: bool = True,
 ) -> Result:
     """A two-objective Pareto front by the epsilon-constraint method (:mod:`casadi_pm.design.pareto`,
-    :mod:`casadi_pm.search.pareto_run`): ``kinds`` (two objective kinds, or "precision,force"),
-    ``points`` points from the anchor minimising kind 1 to the one minimising kind 2.  Runs in
-    this process, or on Dask with ``workers`` > 1 / ``scheduler`` (as :func:`search`: a script
-    calling it with workers needs ``if __name__ == "__main__":``).  Returns the Result of the
-    knee's design (re-solved here from the knee's own design; anchor 1 when there is no knee)
-    with ``result.pareto`` (a ``ParetoFront``) holding every point; ``outdir`` also gets
-    pareto.md and pareto.png (and, with ``plots`` and ``view``, view.html and its plotly.min.js).
-    Every option is checked before any solve (ProblemError)."""
+    :mod:`casadi_pm.search.pareto_run`).  Every option is checked before any solve (ProblemError).
+
+    Args:
+        problem: a Problem, a problem file path or a parsed mapping.
+        kinds: the two objective kinds, a pair or one string ``"precision,force"``.
+        points: how many points from the anchor minimising kind 1 to the one minimising kind 2.
+        workers: more than 1: on that many local Dask processes (as :func:`search`: a script
+            calling it with workers needs ``if __name__ == "__main__":``); None: in this process.
+        scheduler: a running Dask scheduler's address instead.
+        outdir: write result.json, report.md, pareto.md, pareto.png and the figures there.
+        max_iter: IPOPT's iteration limit per point instead of the file's.
+        plots: write the figures too.
+        progress: a callable given one line per finished point.
+        force: replace files of the same name in ``outdir`` that casadi_pm did not write.
+        view: with ``plots``, also view.html and the plotly.min.js it loads (written beside it).
+
+    Returns:
+        The Result of the knee's design (re-solved from the knee's own design; anchor 1 when
+        there is no knee), ``result.pareto`` (a ``ParetoFront``) holding every point.
+    """
     from .search.pareto_driver import check_pareto, run_pareto
 
     problem = _problem(problem)
@@ -439,12 +492,22 @@ def _within_bounds(problem, values: dict) -> dict:
     return {d.name: min(max(values[d.name], d.lower), d.upper) for d in problem.design}
 
 
-def export(problem, outdir, design=None, force=False) -> Path:
-    """Self-contained C for ``design`` (the initial one if None), see :mod:`casadi_pm.codegen.export`.
+def export(problem: ProblemLike, outdir: PathLike, design: DesignValues = None, force: bool = False) -> Path:
+    """Self-contained C of one design's kinematics (:mod:`casadi_pm.codegen.export`).
 
     The reference configuration embedded for continuation is the selected mode at the
-    first pose of an analysis of that design.  A non-empty ``outdir`` that casadi_pm did
-    not write is refused (OutputError) unless ``force``."""
+    first pose of an analysis of that design.
+
+    Args:
+        problem: a Problem, a problem file path or a parsed mapping.
+        outdir: the folder to write; a non-empty one casadi_pm did not write is refused
+            (OutputError) unless ``force``.
+        design: the design values (a mapping, a sequence, or None: the initial design).
+        force: replace a folder's files casadi_pm did not write.
+
+    Returns:
+        The folder written.
+    """
     problem = _problem(problem)
     p = np.asarray(problem.design_vector(design), float)
     check_writable(outdir)
@@ -489,7 +552,9 @@ def check_output_file(path, ours=None, force=False, option="path") -> Path:
     return path
 
 
-def export_mjcf(problem, path, result: Optional[Result] = None, pose: int = 0, force: bool = False) -> Path:
+def export_mjcf(
+    problem: ProblemLike, path: PathLike, result: Optional[Result] = None, pose: int = 0, force: bool = False
+) -> Path:
     """A MuJoCo model (MJCF XML) of a design at an analysed pose (index ``pose``), written
     atomically to ``path`` (layout: :mod:`casadi_pm.results.mjcf`).  The design is
     ``result``'s (the final one of an optimisation whose final design was analysed, else the
@@ -516,103 +581,3 @@ def export_mjcf(problem, path, result: Optional[Result] = None, pose: int = 0, f
     if result is None:
         result = analyze(problem)
     return write_mjcf(path, problem, ModelFunctions(build_model(problem)), result, pose=pose)
-
-
-def _as_pose(problem: Problem, pose):
-    if isinstance(pose, (int, np.integer)) and not isinstance(pose, bool):
-        if not 0 <= pose < problem.n_poses:
-            raise ProblemError("pose", f"expected a pose index 0..{problem.n_poses - 1}, found {pose}")
-        return problem.poses[int(pose)]
-    if isinstance(pose, (ActuatorPose, PlatformPose)):
-        return pose
-    if isinstance(pose, dict):
-        from .spec import workspace
-
-        return workspace.poses([pose], len(problem.actuators), problem.model, problem.units)[0]
-    raise ProblemError(
-        "pose",
-        f"expected a pose index, a mapping {{q: [...]}} or {{point: [...], euler: [...]}}, found {type(pose).__name__}",
-    )
-
-
-def jacobian_at(problem, design=None, pose=0) -> np.ndarray:
-    """The 6 x m platform Jacobian d(X, Y, Z, phi, psi, theta)/dq of the selected mode.
-
-    ``design``: a mapping name -> value (others keep their initial values), a sequence, or
-    None (initial); ``pose``: an index into the problem's poses, a mapping ``{q: [...]}`` or
-    ``{point: [...], euler: [...]}``.  The mode is chosen by the first-pose rule."""
-    problem = _problem(problem)
-    p = np.asarray(problem.design_vector(design), float)
-    one = replace(problem, poses=(_as_pose(problem, pose),))
-    analyzer = Analyzer(one)
-    conf = analyzer.analyze_design(p)[0].configuration
-    return analyzer.kin.jacobian(conf.theta, conf.q, p)
-
-
-# ----------------------------------------------------------------------------- calibration (pm-calibrate)
-
-
-def default_calibration_outdir(problem: Problem) -> Path:
-    """``pm_results/<problem name>_calibration/``: where pm-calibrate writes without ``-o``."""
-    return DEFAULT_OUTPUT_ROOT / f"{problem.name}_calibration"
-
-
-def calibrate(problem, measurements, outdir=None, parameters=None, threshold=None, max_iter=None):
-    """Identify the geometric deviations of ``problem``'s machine (a path, a mapping or a
-    Problem) from ``measurements`` (a CSV path, :mod:`casadi_pm.spec.measurements`, or a
-    ``Measurements``) by Gauss-Newton on the closure (:mod:`casadi_pm.precision.calibration`).
-
-    ``parameters``: glob patterns of the deviations to identify (default: those with a
-    tolerance, else all); ``threshold``: relative singular value below which a combination is
-    unidentifiable (default 1e-8).  Returns a ``CalibrationResult`` whose ``calibrated`` is
-    the calibrated problem mapping (when the problem's file or mapping is known); with
-    ``outdir``, writes calibration.json, calibration.md and calibrated.yaml there."""
-    from .precision import calibration as cal
-    from .results.calibration_outputs import CALIBRATION_FILES, raw_mapping, write_calibration
-    from .spec.measurements import Measurements, read_measurements
-
-    loaded = _problem(problem)  # validated first: a bad file is reported as pm-optimize would
-    threshold, parameters = threshold_option(threshold), parameter_patterns(parameters)
-    max_iter = _int_option(max_iter, "max_iter")
-    raw = raw_mapping(problem if isinstance(problem, dict) else loaded)
-    problem = loaded
-    cal.check_supported(problem)
-    if outdir is not None:
-        check_writable(outdir)
-        check_ownership(outdir, "calibration", CALIBRATION_FILES, option=None)
-    if not isinstance(measurements, Measurements):
-        if not isinstance(measurements, (str, os.PathLike)):
-            raise ProblemError("measurements", f"expected a CSV file path, found {type(measurements).__name__}")
-        measurements = read_measurements(measurements, problem.actuators, problem.platform.euler)
-    result = cal.calibrate(
-        problem,
-        measurements,
-        parameters=parameters,
-        threshold=cal.SV_THRESHOLD if threshold is None else threshold,
-        max_iter=cal.MAX_ITER if max_iter is None else max_iter,
-    )
-    if raw is not None:
-        result = replace(result, calibrated=cal.calibrated_mapping(problem, raw, result))
-    if outdir is not None:
-        write_calibration(result, Path(outdir))
-    return result
-
-
-def select_calibration_poses(problem, n, kind="pose", outdir=None, parameters=None):
-    """The ``n`` poses of ``problem``'s workspace where measuring makes the identification
-    best conditioned (observability index O1, :func:`casadi_pm.precision.calibration.select_poses`);
-    ``kind``: ``pose`` (full poses measured) or ``point``.  With ``outdir``, writes
-    calibration_poses.csv (a measurement file to fill in) and calibration_poses.md."""
-    from .precision import calibration as cal
-    from .results.calibration_outputs import SELECTION_FILES, write_selection
-
-    problem = _problem(problem)
-    n = _int_option(n, "n")
-    parameters = parameter_patterns(parameters)
-    if outdir is not None:
-        check_writable(outdir)
-        check_ownership(outdir, "calibration-poses", SELECTION_FILES, option=None)
-    selection = cal.select_poses(problem, n or 0, kind=kind, parameters=parameters)
-    if outdir is not None:
-        write_selection(problem, selection, Path(outdir))
-    return selection

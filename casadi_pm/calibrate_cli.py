@@ -1,5 +1,5 @@
 """``pm-calibrate``: kinematic calibration on the command line, a thin layer over
-:func:`casadi_pm.api.calibrate` and :func:`casadi_pm.api.select_calibration_poses`.
+:func:`casadi_pm.calibrate` and :func:`casadi_pm.select_calibration_poses` (:mod:`casadi_pm.calibration_api`).
 
     pm-calibrate problem.yaml measurements.csv [-o OUTDIR] [--parameters 'base_joint_*,...']
     pm-calibrate problem.yaml --select-poses N [--kind pose|point] [-o OUTDIR]
@@ -22,13 +22,14 @@ import argparse
 import sys
 from pathlib import Path
 
-from . import api
+from . import api, calibration_api
 from .cli import (
     EXIT_NOT_CONVERGED,
     EXIT_SOLVED,
     _GuardedStdout,
     _non_negative_int,
     run_guarded,
+    version_text,
 )
 from .errors import ProblemError
 from .results.calibration_outputs import write_selection
@@ -42,7 +43,7 @@ def _threshold(text):
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a number in (0, 1), found {text[:60]!r}") from None
     try:
-        return api.threshold_option(value)  # the Python API's rule and message
+        return calibration_api.threshold_option(value)  # the Python API's rule and message
     except ProblemError as exc:
         raise argparse.ArgumentTypeError(exc.message) from None
 
@@ -56,6 +57,7 @@ def _parser():
         epilog="exit codes: 0 done, 1 not converged (results written), 2 bad input, 3 kinematics, "
         "4 environment (unwritable output), 130 interrupted",
     )
+    ap.add_argument("--version", action="version", version=version_text(PROG))
     ap.add_argument("problem", help="problem file (YAML) of the machine as drawn")
     ap.add_argument(
         "measurements",
@@ -135,15 +137,17 @@ def run(args, out=None) -> int:
     if args.measurements is None and args.select_poses is None:
         raise ProblemError("measurements", "give a measurement file, or --select-poses N to choose where to measure")
     problem = api.load_problem(args.problem)
-    outdir = Path(args.outdir) if args.outdir else api.default_calibration_outdir(problem)
+    outdir = Path(args.outdir) if args.outdir else calibration_api.default_calibration_outdir(problem)
     args.outdir_used = outdir
     api.check_writable(outdir)
     code = EXIT_SOLVED
     selection = None
     if args.select_poses is not None:  # its N and the problem's poses checked before the calibration runs
-        selection = api.select_calibration_poses(problem, args.select_poses, kind=args.kind, parameters=args.parameters)
+        selection = calibration_api.select_calibration_poses(
+            problem, args.select_poses, kind=args.kind, parameters=args.parameters
+        )
     if args.measurements is not None:
-        result = api.calibrate(
+        result = calibration_api.calibrate(
             args.problem,
             args.measurements,
             outdir=outdir,

@@ -48,17 +48,18 @@ import shutil
 import signal
 import stat
 import subprocess
-import sys
 import tempfile
 import time
 from datetime import datetime, timezone
 from functools import cache
 from pathlib import Path
+from typing import Optional, Tuple
 
 import casadi as ca
 
 from ..atomic import write_atomic
 from ..errors import CompilerError
+from ..notices import notice
 
 # -O1, not -O2: the paper's kinematics (the HOT Functions, 0.93 MB of C) compile in 6.4 s
 # instead of 13.1 s and evaluate within 4 % (FK 33.95 vs 32.75 us per pose in a batch of
@@ -79,9 +80,9 @@ STALE_TMP_SECONDS = 600
 STALE_BUILD_SECONDS = 24 * 3600
 BUILD_PREFIX = "casadi_pm_cg_"
 
-_warned = set()  # messages already said on stderr (tests reset it)
-_memo = {}  # ("path" | "functions", key) -> (stat signature of the .so, its Path, Path | {name: Function})
-_private = []  # the private fallback folder once made (at most one per process)
+_warned: set = set()  # messages already said on stderr (tests reset it)
+_memo: dict = {}  # ("path" | "functions", key) -> (stat signature of the .so, its Path, Path | {name: Function})
+_private: list = []  # the private fallback folder once made (at most one per process)
 
 
 # ----------------------------------------------------------------------------- settings
@@ -131,7 +132,7 @@ def find_compiler():
 def _say_once(key, message):
     if key not in _warned:
         _warned.add(key)
-        print(f"casadi_pm: {message}", file=sys.stderr)
+        notice(message)
 
 
 def describe_backend(flags=FLAGS):
@@ -436,7 +437,7 @@ def _build(folder, name, key, write_source, cc, flags, label):
         shutil.rmtree(build, ignore_errors=True)
 
 
-def _library(kind, functions, flags, write_source, label, texts=(), build=True):
+def _library(kind, functions, flags, write_source, label, texts=(), build=True) -> Optional[Tuple[str, Path]]:
     """(key, verified library path) for ``functions``, built on a miss (unless not ``build``:
     then None); None without a compiler."""
     cc = _backend_or_none()

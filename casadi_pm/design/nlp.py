@@ -21,7 +21,6 @@ evaluating the block separately (benchmarks/run.py).
 from __future__ import annotations
 
 import math
-import sys
 import time
 from dataclasses import dataclass
 from typing import Optional
@@ -68,7 +67,7 @@ def _mapped(fn, name, n, reduce_out):
     return fn.map(name, "serial", n, [], reduce_out)
 
 
-_said = set()
+_said: set = set()
 
 
 @dataclass
@@ -144,10 +143,9 @@ class DesignNLP:
                 compiled = compile_derived(BLOCK_FUNCTIONS, sources, code, lambda: fns, flags=BLOCK_FLAGS)
             elif "large" not in _said:
                 _said.add("large")
-                print(
-                    f"casadi_pm: the NLP's pose block has {size} instructions (more than {COMPILE_MAX_INSTRUCTIONS}); "
-                    f"its derivatives run on CasADi's virtual machine instead of being compiled",
-                    file=sys.stderr,
+                notice(
+                    f"the NLP's pose block has {size} instructions (more than {COMPILE_MAX_INSTRUCTIONS}); "
+                    f"its derivatives run on CasADi's virtual machine instead of being compiled"
                 )
         what = "(exact Hessian assembled from one pose block)"
         if compiled:
@@ -231,7 +229,7 @@ class DesignNLP:
             _, rot, eul, _, _ = (np.asarray(v) for v in self.functions.platform_pose(conf.theta, conf.q, design))
             state = pose_state(self.problem, np.asarray(conf.q, float), rot, eul.ravel())
             ents.append(objective_entries(jac, self.problem.objective, self.problem.load, state))
-        parts.append([float(np.max(np.abs(np.concatenate(ents))))])
+        parts.append(np.array([np.max(np.abs(np.concatenate(ents)))], float))
         return np.concatenate(parts)
 
     def unpack(self, x):

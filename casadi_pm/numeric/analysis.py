@@ -56,7 +56,7 @@ from ..progress import Progress
 from ..spec.schema import PlatformPose
 from .distance_legs import DistanceLegs
 from .homotopy import solve_distance_fk
-from .kinematics import Kinematics, poses_match, wrap
+from .kinematics import Configuration, Kinematics, poses_match, wrap
 
 # adaptive multi-start (models outside the distance class): stop once no new mode appeared in
 # the last max(MULTISTART_WINDOW, MULTISTART_FACTOR * found) starts, or at MULTISTART_CAP starts.
@@ -105,7 +105,7 @@ class SingularPoseInfo:
     condition: float
     sigma_min: float
     message: str
-    configuration: Optional[object] = None  # Configuration reached without the regularity check, if any
+    configuration: Optional[Configuration] = None  # reached without the regularity check, if any
 
 
 @dataclass
@@ -197,7 +197,7 @@ class Analyzer:
                         else f"with {stats['starts']} starts (seed {a.seed})"
                     )
                     raise AssemblyError(f"no assembly mode found at q = {q.tolist()} {how}; check the dimensions")
-                sel = self._first_selection(modes, p)
+                sel = self.first_selection(modes, p)
             else:
                 prev = out[-1].configuration
                 conf = self.kin.continuation(q, p, prev.theta, prev.q, steps=20)
@@ -369,6 +369,7 @@ class Analyzer:
                 prog.step()
         if out and all(pa.singular is not None for pa in out):
             first = out[0].singular
+            assert first is not None  # every pose is
             raise SingularPoseError(
                 f"every pose is singular; the first: {first.message}",
                 condition=first.condition,
@@ -421,7 +422,9 @@ class Analyzer:
             configuration=conf,
         )
 
-    def _first_selection(self, modes, p):
+    def first_selection(self, modes, p) -> int:
+        """The first pose's mode among ``modes``: nearest ``assembly.platform_point`` if given,
+        else the best-conditioned (smallest condition number of dF/dtheta)."""
         target = self.problem.assembly.platform_point
         if target is None:
             return int(np.argmin([c.condition for c in modes]))

@@ -8,6 +8,8 @@ here."""
 
 from __future__ import annotations
 
+from typing import Dict, Optional
+
 import casadi as ca
 import numpy as np
 
@@ -147,7 +149,7 @@ def analysis_result(problem, analyzer, poses, design=None) -> T.Result:
     p = np.asarray(problem.design_initial if design is None else design, float)
     result.accuracy = accuracy_section(problem, analyzer.kin, [("initial", poses, p)])
     result.precision = precision_section(problem, analyzer.kin, [("initial", poses, p)])
-    result.loads = loads_section(problem, result)
+    result.loads = _loads(problem, result)
     result.dynamics = dynamics_section(problem, result)
     apply_robust_objective(problem, result)
     _orient_accuracy(result)
@@ -227,7 +229,7 @@ def optimization_result(problem, analyzer, initial_poses, outcome, total_wall_s)
         o.worst_pose["final"] = _worst_pose([r.final for r in result.poses])
     result.accuracy = accuracy_section(problem, kin, per_design)
     result.precision = precision_section(problem, kin, per_design)
-    result.loads = loads_section(problem, result)
+    result.loads = _loads(problem, result)
     result.dynamics = dynamics_section(problem, result)
     apply_robust_objective(problem, result)
     _orient_accuracy(result)
@@ -239,3 +241,9 @@ def optimization_result(problem, analyzer, initial_poses, outcome, total_wall_s)
         diag.last_iterate_at_limits = last_iterate_at_limits(problem, sol)
     result.diagnostics = diag
     return result
+
+
+def _loads(problem, result) -> Optional[Dict[str, T.Record]]:
+    """The loads section as the Result's field holds it (a Loads is a Record; Dict is invariant)."""
+    section = loads_section(problem, result)
+    return None if section is None else dict(section)

@@ -198,17 +198,21 @@ def add_cone_and_clearance(problem, kin, constraints, per_design) -> None:
         return
     frames = {tag: [_frames(kin, pa, np.asarray(p, float)) for pa in poses] for tag, poses, p in per_design}
     if cons.joint_cones:
-        sets = {tag: cone_set(problem, f) for tag, f in frames.items()}
+        cone_sets = {tag: cone_set(problem, f) for tag, f in frames.items()}
+        initial_cones = cone_sets["initial"]
+        assert initial_cones is not None  # the problem has cones and the initial design has frames
         constraints.joint_cones = T.JointCones(
             formulation=_cones.FORMULATION,
             axes={c.label: "normal" if c.normal else list(c.axis) for c in cons.joint_cones},
             tolerance_deg=CONE_TOL_DEG,
-            initial=sets["initial"],
-            final=sets.get("final"),
+            initial=initial_cones,
+            final=cone_sets.get("final"),
         )
     lc = cons.leg_clearance
     if lc is not None:
-        sets = {tag: clearance_set(problem, f) for tag, f in frames.items()}
+        clearance_sets = {tag: clearance_set(problem, f) for tag, f in frames.items()}
+        initial_gaps = clearance_sets["initial"]
+        assert initial_gaps is not None  # the problem has leg clearance and the initial design has frames
         if lc.split:
             bodies = {"cylinder_length": lc.cylinder_length, "cylinder_radius": lc.cylinder_radius}
             bodies["rod_radius"] = lc.rod_radius
@@ -220,6 +224,6 @@ def add_cone_and_clearance(problem, kin, constraints, per_design) -> None:
             smoothing=lc.smoothing,
             formulation=_clearance.FORMULATION,
             active_band=2 * _clearance.margin(lc),
-            initial=sets["initial"],
-            final=sets.get("final"),
+            initial=initial_gaps,
+            final=clearance_sets.get("final"),
         )

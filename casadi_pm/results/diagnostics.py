@@ -296,7 +296,7 @@ def precision_warnings(precision) -> list:
             bad = {ax: v for ax, v in mc.nonlinearity.items() if np.isfinite(v) and v > NONLINEARITY_WARN}
             broken = [ax for ax, v in mc.nonlinearity.items() if not np.isfinite(v)]
             if bad or broken:
-                worst = max(bad, key=bad.get) if bad else broken[0]
+                worst = max(bad, key=lambda ax: bad[ax]) if bad else broken[0]
                 size = f"{100 * bad[worst]:.3g} %" if bad else "not finite"
                 advice = (
                     "tighten the tolerances (the Monte Carlo lost too many machines to be trusted either)"
