@@ -38,3 +38,36 @@ def _tree(folder):
     if not folder.exists():
         return {}
     return {str(p.relative_to(folder)): (p.stat().st_size, p.stat().st_mtime_ns) for p in folder.rglob("*")}
+
+
+def test_readme_is_a_newcomers_page():
+    """About 100 lines: what it is, the two set-up commands, one picture, where to read on; the long
+    parts live in docs/ (a path outside the clone, as the paper's folder was, is not named)."""
+    text = (ROOT / "README.md").read_text()
+    assert len(text.splitlines()) <= 120
+    assert "../shared" not in text and "shared/paper" not in text
+    # the two set-up commands, as .ci/run and a new user run them (tests/cli/test_readme.py runs the API block)
+    assert (
+        "    python3 -m venv .venv && .venv/bin/pip install . && .venv/bin/pm-optimize problems/paper_example.yaml\n"
+        in text
+    )
+    assert (
+        "    python3 -m venv .venv && .venv/bin/pip install '.[test,mujoco]' && .venv/bin/python -m pytest -q\n" in text
+    )
+    pictures = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text)
+    assert len(pictures) == 1 and (ROOT / pictures[0]).is_file(), pictures
+    named = set(re.findall(r"`((?:docs|results|problems)/[^`*]+?)`", text))
+    missing = [p for p in named if not (ROOT / p).exists()]
+    assert named and not missing, missing
+
+
+def test_readme_exit_code_table_is_the_clis():
+    """The exit-code table (README.md, included by docs/reference/cli.md) gives the codes cli.py returns."""
+    from casadi_pm import cli
+
+    text = (ROOT / "README.md").read_text()
+    table = text[text.index("[start:exit-codes]") : text.index("[end:exit-codes]")]
+    codes = {int(c) for c in re.findall(r"^\| (\d+) \|", table, re.M)}
+    declared = {v for k, v in vars(cli).items() if k.startswith("EXIT_") and isinstance(v, int)}
+    assert codes == declared
+    assert '--8<-- "README.md:exit-codes"' in (ROOT / "docs" / "reference" / "cli.md").read_text()
