@@ -1,8 +1,8 @@
 """The one-way layers of the package: no import cycle, and no room imports a later one.
 
-spec -> model -> codegen -> numeric -> precision -> design -> results -> search -> api -> cli (errors,
-atomic file writes and package data are below everything).  Read from the source with ast, so a lazy import
-inside a function counts too.
+The order is written once, in the table of docs/internals/layers.md, with what each room owns;
+RANK below is that table's ranks (tests/docs/test_docs_layers.py fails when they differ).  Read
+from the source with ast, so a lazy import inside a function counts too.
 """
 
 import ast
