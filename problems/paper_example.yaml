@@ -1,5 +1,5 @@
 # The worked example of section 4 of "Increase precision of parallel manipulators"
-# (../shared/paper/increase-precision-of-parallel-manipulators.md).
+# (cited by its title: a clone holds no copy of the paper; docs/method.md gives its equations as implemented).
 #
 # Mechanism (section 2.1, eq. 1): five loops, loop i = leg 1 + leg i+1, closed through the
 # base and the platform:  A_i1 A_12 A_13 A_14 A_15 A_i6 A_i7 A_i8 A_i9 A_i,10 A_i,11 A_i,12 = I.

@@ -71,3 +71,15 @@ def test_readme_exit_code_table_is_the_clis():
     declared = {v for k, v in vars(cli).items() if k.startswith("EXIT_") and isinstance(v, int)}
     assert codes == declared
     assert '--8<-- "README.md:exit-codes"' in (ROOT / "docs" / "reference" / "cli.md").read_text()
+
+
+def test_no_page_names_a_folder_outside_the_clone():
+    """The paper is cited by its title: README, docs and the problem files name no ../shared path."""
+    pages = [
+        ROOT / "README.md",
+        ROOT / "CHANGELOG.md",
+        *(ROOT / "docs").rglob("*.md"),
+        *(ROOT / "problems").glob("*.yaml"),
+    ]
+    named = [str(p.relative_to(ROOT)) for p in pages if "../shared" in p.read_text() or "shared/paper" in p.read_text()]
+    assert not named, named
