@@ -7,9 +7,10 @@ import numpy as np
 
 from ..spec.expr import resolve_all
 from ..spec.magnitudes import dh_chain_size
+from ..spec.schema import LOOP_EQUATIONS
 from . import dh, screw_jacobian
 from .geometric_errors import DH_FIELDS, ErrorSymbols, error_names
-from .kinematic_model import KinematicModel, loop_residual
+from .kinematic_model import ROW_NAMES, KinematicModel, loop_residual
 
 
 def build(problem, with_errors: bool = False) -> KinematicModel:
@@ -41,6 +42,18 @@ def build(problem, with_errors: bool = False) -> KinematicModel:
         products.append(dh.to_full(c))
     # dF/d(theta, q) by screw theory from the chain's partial products (see screw_jacobian)
     f_unknowns = screw_jacobian.closure_jacobian(chains, field_jacobians, unknowns.numel())
+    # a declared loop (equations: planar | spherical | all) keeps its rows; a bare list keeps
+    # all six, which frontends.check_closure_rank may reduce to the independent ones
+    kinds = mech.loop_equations or ("auto",) * len(mech.loops)
+    keep, labels, droppable = [], [], []
+    for i, kind in enumerate(kinds):
+        for r in LOOP_EQUATIONS.get(kind, range(6)):
+            keep.append(6 * i + r)
+            labels.append(f"loop {i + 1} {ROW_NAMES[r]}")
+            droppable.append(kind == "auto")
+    closure = ca.vertcat(*residuals)
+    if len(keep) < closure.numel():  # all six of every loop: the graph as it was
+        closure, f_unknowns = closure[keep], f_unknowns[keep, :]
 
     def frame(fp):
         return dh.chain_compact([compact[m] for m in mech.loops[fp.loop][: fp.index]])
@@ -65,7 +78,7 @@ def build(problem, with_errors: bool = False) -> KinematicModel:
         theta=theta,
         q=q,
         p=p_ext,
-        closure=ca.vertcat(*residuals),
+        closure=closure,
         closure_jacobian=(f_unknowns[:, : theta.numel()], f_unknowns[:, theta.numel() :]),
         loop_products=tuple(products),
         platform_point=point,
@@ -75,6 +88,8 @@ def build(problem, with_errors: bool = False) -> KinematicModel:
         euler=problem.platform.euler,
         sample_ranges=ranges,
         periodic=periodic,
+        closure_labels=tuple(labels),
+        droppable=tuple(droppable),
     )
 
 

@@ -7,11 +7,12 @@ mechanism's ``kind`` and refuses, for both, a closure that cannot determine its 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable, Optional
 
 import casadi as ca
 import numpy as np
+import scipy.linalg
 
 from ..errors import ProblemError
 from . import dh_loops, hexapod
@@ -24,17 +25,18 @@ class FrontEnd:
     initial_guess: Optional[Callable] = None  # (problem, point, rotation) -> unknowns; None: no platform poses
 
 
+RANK_TOL = 1e-9  # singular values below RANK_TOL * max(sigma_max, 1) count as zero
 FRONT_ENDS = {"dh_loops": FrontEnd(dh_loops.build), "hexapod": FrontEnd(hexapod.build, hexapod.initial_guess)}
 
 
 def build_model(problem, with_errors: bool = False) -> KinematicModel:
-    """The symbolic model of ``problem``, whichever front end describes it, rank-checked.
+    """The symbolic model of ``problem``, whichever front end describes it, rank-checked
+    (and reduced to its independent closure equations, :func:`check_closure_rank`).
     ``with_errors``: ``p`` is ``[design; geometric deviations]``
     (:mod:`.geometric_errors`; the deviations are zero on the drawing)."""
     model = FRONT_ENDS[problem.mechanism.kind].build(problem, with_errors=with_errors)
     n_e = model.p.numel() - len(problem.design)
-    check_closure_rank(model, list(problem.design_initial) + [0.0] * n_e, source=problem.source)
-    return model
+    return check_closure_rank(model, list(problem.design_initial) + [0.0] * n_e, source=problem.source)
 
 
 def initial_guess(problem, point, rotation) -> np.ndarray:
@@ -49,21 +51,21 @@ def initial_guess(problem, point, rotation) -> np.ndarray:
     return guess(problem, point, rotation)
 
 
-def check_closure_rank(model, design_values, samples=3, seed=12345, source=None) -> None:
-    """Refuse a closure that cannot determine its unknowns.
+def check_closure_rank(model, design_values, samples=3, seed=12345, source=None) -> KinematicModel:
+    """Refuse a closure that cannot determine its unknowns; reduce a redundant one.
 
-    Counts first (equations vs. unknowns), then the generic rank of dF/dtheta at random
-    joint values: a closure that is rank-deficient everywhere (a joint that only appears
-    in a sum with another, a hexapod with coincident legs) can never be solved by Newton.
+    The generic rank r of dF/dtheta at random joint values (``samples`` draws, the largest):
+    a closure of rank r < n (a joint that only appears in a sum with another, a hexapod with
+    coincident legs) can never be solved by Newton.  A closure of more equations than
+    unknowns whose rank is n (a planar or spherical mechanism written as bare loops: only
+    3 of each loop's 6 equations are independent) is reduced once, here, to n independent
+    rows: the rows of declared loops (``equations:``) are kept, the others are chosen by a
+    QR factorisation with column pivoting of dF/dtheta^T at the first draw (the rows that
+    add most to the span first).  Returns the model, reduced or as it was.
     """
     n, neq = model.n_unknowns, model.closure.numel()
-    if neq != n:
-        raise ProblemError(
-            "joints",
-            f"the {neq // 6} loops give {neq} closure equations but {n} passive joints are "
-            f"declared; they must be equal (move joints to actuators or add loops)",
-            source=source,
-        )
+    labels = model.closure_labels or tuple(f"equation {i + 1}" for i in range(neq))
+    droppable = np.array(model.droppable or (False,) * neq, bool)
     jac = ca.Function(
         "closure_rank_probe",
         [model.theta, model.q, model.p],
@@ -72,14 +74,23 @@ def check_closure_rank(model, design_values, samples=3, seed=12345, source=None)
         ["F_theta"],
     )
     rng = np.random.default_rng(seed)
-    best, null = -1, None
-    for _ in range(samples):
-        j = np.array(jac(rng.uniform(-np.pi, np.pi, n), rng.uniform(0.5, 2.0, model.n_actuators), design_values))
-        sv = np.linalg.svd(j, compute_uv=True)
-        rank = int(np.sum(sv[1] > 1e-9 * max(sv[1][0], 1.0)))
-        if rank > best:
-            best, null = rank, sv[2][-1]
+    draws = [
+        np.array(jac(rng.uniform(-np.pi, np.pi, n), rng.uniform(0.5, 2.0, model.n_actuators), design_values))
+        for _ in range(samples)
+    ]
+    ranks = [_rank(j) for j in draws]
+    best = max(ranks)
+    found = _found(model, labels, draws[int(np.argmax(ranks))], best)
+    if neq < n or (neq > n and (best < n or not droppable.any())):
+        raise ProblemError(
+            "joints",
+            f"the {_loop_count(labels)} give {neq} closure equations but {n} passive joints are declared; "
+            f"{found}; they must be equal (move joints to actuators or add loops"
+            f"{'' if neq < n else ', or write a loop as {matrices: [...], equations: planar | spherical}'})",
+            source=source,
+        )
     if best < n:
+        null = np.linalg.svd(draws[int(np.argmax(ranks))])[2][-1]
         names = [model.unknown_names[i] for i in np.argsort(-np.abs(null))[:3] if abs(null[i]) > 1e-6]
         raise ProblemError(
             "joints",
@@ -87,3 +98,83 @@ def check_closure_rank(model, design_values, samples=3, seed=12345, source=None)
             f"joints {', '.join(names)} cannot be determined independently",
             source=source,
         )
+    if neq == n:
+        return model
+    keep = _independent_rows(draws[int(np.argmax(ranks))], droppable, n)
+    if keep is None:
+        raise ProblemError(
+            "loops",
+            f"{found}, but the equations of the declared loops (equations: ...) are not independent "
+            f"of each other; declare fewer equations or write the loops as bare lists",
+            source=source,
+        )
+    dropped = [i for i in range(neq) if i not in set(keep)]
+    _check_dropped_constants(model, dropped, labels, design_values, source)
+    given = model.closure_jacobian
+    return replace(
+        model,
+        closure=model.closure[keep],
+        closure_jacobian=(given[0][keep, :], given[1][keep, :]) if given else None,
+        closure_labels=tuple(labels[i] for i in keep),
+        droppable=(False,) * len(keep),
+    )
+
+
+def _rank(j) -> int:
+    sv = np.linalg.svd(j, compute_uv=False)
+    return int(np.sum(sv > RANK_TOL * max(sv[0] if sv.size else 0.0, 1.0)))
+
+
+def _loop_count(labels) -> str:
+    loops = {lab.rsplit(" ", 1)[0] for lab in labels if lab.startswith("loop ")}
+    if not loops:
+        return f"{len(labels)} equations"
+    return f"{len(loops)} loop{'s' if len(loops) != 1 else ''}"
+
+
+def _found(model, labels, j, rank) -> str:
+    """What the rank check found, for its messages: the generic rank, and per loop."""
+    per = {}
+    for i, lab in enumerate(labels):
+        per.setdefault(lab.rsplit(" ", 1)[0] if lab.startswith("loop ") else "", []).append(i)
+    text = f"at random joint values they have generic rank {rank}"
+    if len(per) > 1 or "" not in per:
+        text += " (" + ", ".join(f"{k}: rank {_rank(j[rows, :])} of {len(rows)}" for k, rows in per.items()) + ")"
+    return text
+
+
+def _independent_rows(j, droppable, n):
+    """n row indices of ``j`` (sorted) that are independent: every row that is not
+    droppable, then the droppable rows in the pivot order of a QR of what the kept rows do
+    not span; None if the kept rows are dependent."""
+    fixed = np.flatnonzero(~droppable)
+    if fixed.size and _rank(j[fixed, :]) < fixed.size:
+        return None
+    basis = np.linalg.qr(j[fixed, :].T)[0] if fixed.size else np.zeros((j.shape[1], 0))
+    free = np.flatnonzero(droppable)
+    rest = j[free, :].T - basis @ (basis.T @ j[free, :].T)  # columns: the free rows off the kept span
+    _, r, piv = scipy.linalg.qr(rest, pivoting=True, mode="economic")
+    need = n - fixed.size
+    scale = max(float(np.abs(j).max()), 1.0)
+    if need > min(r.shape) or abs(r[need - 1, need - 1]) <= RANK_TOL * scale:
+        return None
+    return sorted([*fixed.tolist(), *free[piv[:need]].tolist()])
+
+
+def _check_dropped_constants(model, dropped, labels, design_values, source) -> None:
+    """A dropped row that no joint moves must hold by itself: a planar loop whose z
+    translation is not zero at the initial design never closes."""
+    joints = ca.vertcat(model.theta, model.q)
+    for i in dropped:
+        row = model.closure[i]
+        if ca.depends_on(row, joints):
+            continue
+        f = ca.Function("closure_constant_row", [model.p], [row], ["p"], ["F"])
+        value = float(f(design_values))
+        if abs(value) > 1e-9:
+            raise ProblemError(
+                "loops",
+                f"{labels[i]} is {value:.6g} whatever the joints (a redundant equation no joint moves): "
+                f"the loop can never close at the initial design",
+                source=source,
+            )

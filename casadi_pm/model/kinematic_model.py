@@ -38,6 +38,10 @@ class KinematicModel:
     # (dF/dtheta, dF/dq) when the front end builds them cheaper than ca.jacobian (DH loops: by
     # screw theory, model/screw_jacobian.py); None: differentiated by CasADi
     closure_jacobian: Optional[tuple] = None
+    # per closure row: its name (DH loops: "loop 2 t_x"; see ROW_NAMES) and whether the rank
+    # check may drop it as redundant (a loop written as a bare list); None: all rows kept
+    closure_labels: Optional[Tuple[str, ...]] = None
+    droppable: Optional[Tuple[bool, ...]] = None
 
     @property
     def n_unknowns(self) -> int:
@@ -46,6 +50,10 @@ class KinematicModel:
     @property
     def n_actuators(self) -> int:
         return self.q.numel()
+
+
+# the six rows of :func:`loop_residual`, in order
+ROW_NAMES = ("t_x", "t_y", "t_z", "g_x", "g_y", "g_z")
 
 
 def loop_residual(product3x4):

@@ -6,7 +6,7 @@ from __future__ import annotations
 from ..errors import ProblemError
 from . import expr as _expr
 from .checks import identifier, mapping, names_list, number, show, type_name
-from .schema import DH_FIELDS, DHLoops, DHMatrix, FramePoint, Leg
+from .schema import DH_FIELDS, LOOP_EQUATIONS, DHLoops, DHMatrix, FramePoint, Leg
 
 REQUIRED = ("joints", "actuators", "matrices", "loops", "platform", "legs")
 
@@ -18,7 +18,7 @@ def joint_names(data) -> tuple:
 
 def mechanism(data, owners, joints, actuators) -> DHLoops:
     matrices = _matrices(data["matrices"], owners)
-    loops = _loops(data["loops"], matrices)
+    loops, equations = _loops(data["loops"], matrices)
     used = set()
     for loop in loops:
         for m in loop:
@@ -30,7 +30,7 @@ def mechanism(data, owners, joints, actuators) -> DHLoops:
                 raise ProblemError(f"{section}[{i}]", f"joint variable {show(n)} appears in no matrix of any loop")
     frame = _frame_point(data["platform"]["frame"], "platform.frame", loops)  # platform checked by the loader
     legs = _legs(data["legs"], loops, len(actuators))
-    return DHLoops(joints, actuators, matrices, loops, frame, legs)
+    return DHLoops(joints, actuators, matrices, loops, frame, legs, loop_equations=equations)
 
 
 def _matrices(node, owners):
@@ -59,18 +59,33 @@ def _matrices(node, owners):
 
 
 def _loops(node, matrices):
+    """(loops, equations): each loop a list of matrix names, or ``{matrices: [...],
+    equations: planar | spherical | all}`` (which of its six closure equations are
+    independent, :data:`~casadi_pm.spec.schema.LOOP_EQUATIONS`); a bare list is ``auto``:
+    all six, or the independent ones a rank-revealing factorisation finds when the loops'
+    equations are redundant (:mod:`casadi_pm.model.frontends`)."""
     if not isinstance(node, list) or not node:
         raise ProblemError("loops", f"expected a list of loops (each a list of matrix names), found {type_name(node)}")
-    out = []
+    out, equations = [], []
     for i, loop in enumerate(node):
         path = f"loops[{i}]"
+        kind = "auto"
+        if isinstance(loop, dict):
+            mapping(loop, path, ("matrices",), ("equations",))
+            kind = loop.get("equations", "all")
+            if kind not in LOOP_EQUATIONS:
+                raise ProblemError(
+                    f"{path}.equations", f"expected one of {', '.join(LOOP_EQUATIONS)}, found {show(kind)}"
+                )
+            loop, path = loop["matrices"], f"{path}.matrices"
         if not isinstance(loop, list) or len(loop) < 2:
             raise ProblemError(path, f"expected a list of at least 2 matrix names, found {show(loop)}")
         for j, m in enumerate(loop):
             if not isinstance(m, str) or m not in matrices:
                 raise ProblemError(f"{path}[{j}]", f"undefined matrix {show(m)}; declare it under matrices")
         out.append(tuple(loop))
-    return tuple(out)
+        equations.append(kind)
+    return tuple(out), tuple(equations)
 
 
 def _frame_point(node, path, loops):

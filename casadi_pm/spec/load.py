@@ -10,14 +10,15 @@ Expressions are parsed by :mod:`casadi_pm.spec.expr`, never evaluated by Python.
 from __future__ import annotations
 
 import os
+from dataclasses import replace
 from pathlib import Path
 
 import yaml
 
 from ..errors import ProblemError
-from . import dh_loops, hexapod, loads, magnitudes, sections, tolerances, units, workspace
+from . import dh_loops, hexapod, loads, magnitudes, planar_3rpr, sections, tolerances, units, workspace
 from .checks import found, identifier, mapping, show, type_name, vector
-from .schema import EULER_CONVENTIONS, Hexapod, Platform, Problem
+from .schema import EULER_CONVENTIONS, OUTPUT_ROWS, Hexapod, Platform, Problem
 
 MAX_FILE_BYTES = 4 * 1024 * 1024  # a problem file is a page of YAML; refuse /dev/zero and friends
 MAX_EXTENDS_DEPTH = 16
@@ -43,6 +44,8 @@ COMMON_OPTIONAL = (
 FRONT_ENDS = {
     "dh_loops": (dh_loops.REQUIRED + ("poses",), COMMON_OPTIONAL),
     "hexapod": (hexapod.REQUIRED + ("poses",), COMMON_OPTIONAL + ("platform",)),
+    # a family template: written out as DH loops (spec/planar_3rpr.py) before anything else is read
+    "planar_3rpr": (planar_3rpr.REQUIRED + ("poses",), COMMON_OPTIONAL + ("platform",)),
 }
 # every top-level key some problem file may hold (an extended file is checked against it)
 SECTIONS = frozenset(k for keys in FRONT_ENDS.values() for group in keys for k in group) | {"extends"}
@@ -238,8 +241,10 @@ def problem_from_dict(data, source=None, default_name="problem") -> Problem:
         raise ProblemError("", f"expected a mapping of sections, found {type_name(data)}", source=source)
     model = data.get("model", "dh_loops")
     if not isinstance(model, str) or model not in FRONT_ENDS:
-        raise ProblemError("model", f"expected dh_loops or hexapod, found {show(model)}")
+        raise ProblemError("model", f"expected dh_loops or hexapod (or a family: planar_3rpr), found {show(model)}")
     mapping(data, "", *FRONT_ENDS[model])
+    if model == "planar_3rpr":
+        data, model = planar_3rpr.expand(data), "dh_loops"
     name = identifier(data.get("name", default_name), "name")
     description = data.get("description", "")
     if not isinstance(description, str):
@@ -306,7 +311,9 @@ def problem_from_dict(data, source=None, default_name="problem") -> Problem:
         platform=platform,
         assembly=sections.assembly(data.get("assembly", {}) or {}),
         load=sections.load(data.get("load", {}) or {}),
-        objective=sections.objective(data.get("objective", {}) or {}),
+        objective=_objective_in_task_space(
+            data.get("objective"), platform, sections.objective(data.get("objective", {}) or {}), len(actuators)
+        ),
         constraints=constraints,
         solver=sections.solver(data.get("solver", {}) or {}),
         accuracy=sections.accuracy(data.get("accuracy")),
@@ -330,9 +337,54 @@ def problem_from_dict(data, source=None, default_name="problem") -> Problem:
 
 def _platform(node, front_end_keys) -> Platform:
     """``platform.point`` and ``platform.euler``; ``frame`` belongs to the DH front end."""
-    mapping(node, "platform", front_end_keys, ("point", "euler"))
+    mapping(node, "platform", front_end_keys, ("point", "euler", "dof"))
     point = magnitudes.lengths(vector(node.get("point", [0, 0, 0]), "platform.point", 3), "platform.point")
     euler = node.get("euler", "zyx")
     if euler not in EULER_CONVENTIONS:
         raise ProblemError("platform.euler", f"expected one of {', '.join(EULER_CONVENTIONS)}, found {show(euler)}")
-    return Platform(point, euler)
+    return Platform(point, euler, _dof(node["dof"]) if "dof" in node else None)
+
+
+def _dof(node) -> tuple:
+    """``platform.dof``: rows of the platform Jacobian the mechanism moves (x, y, z may be
+    written in lower case)."""
+    if not isinstance(node, list) or not node:
+        raise ProblemError(
+            "platform.dof", f"expected a non-empty list out of {', '.join(OUTPUT_ROWS)}, found {show(node)}"
+        )
+    out = []
+    for i, r in enumerate(node):
+        r = r.upper() if r in ("x", "y", "z") else r
+        if r not in OUTPUT_ROWS:
+            raise ProblemError(f"platform.dof[{i}]", f"expected one of {', '.join(OUTPUT_ROWS)}, found {show(node[i])}")
+        if r in out:
+            raise ProblemError(f"platform.dof[{i}]", f"{show(r)} is listed twice")
+        out.append(r)
+    return tuple(out)
+
+
+def _objective_in_task_space(node, platform, objective, n_actuators):
+    """With ``platform.dof``: as many degrees of freedom as actuators, the objective's rows
+    default to the dof's translations (all of it if it has none) and may not leave it."""
+    dof = platform.dof
+    if dof is None:
+        return objective
+    if len(dof) != n_actuators:
+        raise ProblemError(
+            "platform.dof",
+            f"{len(dof)} degrees of freedom for {n_actuators} actuators: a mechanism that is neither "
+            f"redundant nor under-actuated moves as many task coordinates as it has actuators",
+        )
+    if objective.kind not in ("precision", "force"):
+        return objective
+    given = isinstance(node, dict) and "rows" in node
+    if not given and objective.kind == "precision":
+        rows = tuple(r for r in dof if r in OUTPUT_ROWS[:3]) or dof
+        return replace(objective, rows=rows)
+    for i, r in enumerate(objective.rows if given else ()):
+        if r not in dof:
+            raise ProblemError(
+                f"objective.rows[{i}]",
+                f"{show(r)} is not a degree of freedom of the platform (platform.dof: {', '.join(dof)})",
+            )
+    return objective

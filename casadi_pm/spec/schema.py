@@ -21,6 +21,11 @@ from .units import Units
 
 # Rows of the platform Jacobian: position of P, then the Euler angles in the paper's order
 OUTPUT_ROWS = ("X", "Y", "Z", "phi", "psi", "theta")
+# which of a loop's six closure rows (t_x, t_y, t_z, g_x, g_y, g_z: the translation and the
+# Gibbs vector of the loop product, model/kinematic_model.py) a declared loop keeps: a planar
+# loop (every joint axis along z, every translation in the xy-plane of the loop's first
+# frame) moves in the plane, a spherical loop (every axis through one point) only rotates
+LOOP_EQUATIONS = {"planar": (0, 1, 5), "spherical": (3, 4, 5), "all": (0, 1, 2, 3, 4, 5)}
 # Rows of a deflection (objective.kind compliance): P's translation, then the small rotation vector
 DEFLECTION_ROWS = ("X", "Y", "Z", "rx", "ry", "rz")
 EULER_CONVENTIONS = ("zyx", "zxz")
@@ -78,6 +83,9 @@ class DHLoops:
     loops: Tuple[Tuple[str, ...], ...]
     platform_frame: FramePoint  # the loop prefix whose product is the platform frame M
     legs: Tuple[Leg, ...]  # one per actuator
+    # per loop: "auto" (a bare list: all six equations, or the independent ones found by a
+    # rank-revealing factorisation when they are redundant) or one of LOOP_EQUATIONS
+    loop_equations: Tuple[str, ...] = ()
     kind: str = "dh_loops"
 
 
@@ -163,6 +171,10 @@ Pose = Union[ActuatorPose, PlatformPose]
 class Platform:
     point: Vector3 = (0.0, 0.0, 0.0)  # P in the platform frame
     euler: str = "zyx"
+    # the task space of a lower-mobility mechanism: the OUTPUT_ROWS it moves (a planar one
+    # [X, Y, phi] with zyx angles, a Delta [X, Y, Z]); None: all six.  objective.rows
+    # default to it and may not leave it.
+    dof: Optional[Tuple[str, ...]] = None
 
 
 @dataclass(frozen=True)
