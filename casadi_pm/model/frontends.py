@@ -74,10 +74,8 @@ def check_closure_rank(model, design_values, samples=3, seed=12345, source=None)
         ["F_theta"],
     )
     rng = np.random.default_rng(seed)
-    draws = [
-        np.array(jac(rng.uniform(-np.pi, np.pi, n), rng.uniform(0.5, 2.0, model.n_actuators), design_values))
-        for _ in range(samples)
-    ]
+    points = [(rng.uniform(-np.pi, np.pi, n), rng.uniform(0.5, 2.0, model.n_actuators)) for _ in range(samples)]
+    draws = [np.array(jac(th, q, design_values)) for th, q in points]
     ranks = [_rank(j) for j in draws]
     best = max(ranks)
     found = _found(model, labels, draws[int(np.argmax(ranks))], best)
@@ -109,7 +107,7 @@ def check_closure_rank(model, design_values, samples=3, seed=12345, source=None)
             source=source,
         )
     dropped = [i for i in range(neq) if i not in set(keep)]
-    _check_dropped_constants(model, dropped, labels, design_values, source)
+    _check_dropped_constants(model, dropped, labels, design_values, points, source)
     given = model.closure_jacobian
     return replace(
         model,
@@ -161,17 +159,25 @@ def _independent_rows(j, droppable, n):
     return sorted([*fixed.tolist(), *free[piv[:need]].tolist()])
 
 
-def _check_dropped_constants(model, dropped, labels, design_values, source) -> None:
-    """A dropped row that no joint moves must hold by itself: a planar loop whose z
-    translation is not zero at the initial design never closes."""
+def _check_dropped_constants(model, dropped, labels, design_values, points, source) -> None:
+    """A dropped row that no joint moves (its gradient zero at every draw) must hold by
+    itself: a planar loop whose z translation is not zero at the initial design never closes."""
+    if not dropped:
+        return
+    rows = model.closure[dropped]
     joints = ca.vertcat(model.theta, model.q)
-    for i in dropped:
-        row = model.closure[i]
-        if ca.depends_on(row, joints):
-            continue
-        f = ca.Function("closure_constant_row", [model.p], [row], ["p"], ["F"])
-        value = float(f(design_values))
-        if abs(value) > 1e-9:
+    f = ca.Function(
+        "closure_dropped_rows",
+        [model.theta, model.q, model.p],
+        [rows, ca.jacobian(rows, joints)],
+        ["theta", "q", "p"],
+        ["F", "F_z"],
+    )
+    evaluated = [f(th, q, design_values) for th, q in points]
+    for k, i in enumerate(dropped):
+        grad = max(float(np.max(np.abs(np.array(g)[k, :]))) for _, g in evaluated)
+        value = float(np.array(evaluated[0][0])[k, 0])
+        if grad <= RANK_TOL * max(abs(value), 1.0) and abs(value) > 1e-9:
             raise ProblemError(
                 "loops",
                 f"{labels[i]} is {value:.6g} whatever the joints (a redundant equation no joint moves): "

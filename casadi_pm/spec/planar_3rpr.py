@@ -59,9 +59,6 @@ def expand(data: dict) -> dict:
         raise ProblemError("planar_3rpr.actuators", f"expected 3 names (the leg lengths), found {show(acts)}")
     for i, a in enumerate(acts):
         identifier(a, f"planar_3rpr.actuators[{i}]")
-    for key in ("joints", "actuators", "matrices", "loops", "legs"):
-        if key in data:
-            raise ProblemError(key, "a planar_3rpr problem writes its own DH loops; remove this key")
     platform = dict(data.get("platform") or {})
     if not isinstance(data.get("platform", {}) or {}, dict):
         raise ProblemError("platform", f"expected a mapping, found {show(data['platform'])}")
