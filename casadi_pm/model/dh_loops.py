@@ -7,7 +7,6 @@ import numpy as np
 
 from ..spec.expr import resolve_all
 from ..spec.magnitudes import dh_chain_size
-from ..spec.schema import LOOP_EQUATIONS
 from . import dh, screw_jacobian
 from .geometric_errors import DH_FIELDS, ErrorSymbols, error_names
 from .kinematic_model import ROW_NAMES, KinematicModel, loop_residual
@@ -47,7 +46,7 @@ def build(problem, with_errors: bool = False) -> KinematicModel:
     kinds = mech.loop_equations or ("auto",) * len(mech.loops)
     keep, labels, droppable = [], [], []
     for i, kind in enumerate(kinds):
-        for r in LOOP_EQUATIONS.get(kind, range(6)):
+        for r in range(6) if kind == "auto" else kind:
             keep.append(6 * i + r)
             labels.append(f"loop {i + 1} {ROW_NAMES[r]}")
             droppable.append(kind == "auto")

@@ -14,6 +14,7 @@ from typing import Optional, Tuple
 
 import casadi as ca
 
+from ..spec.schema import ROW_NAMES as SPEC_ROW_NAMES
 from .rotations import gibbs_vector
 
 
@@ -52,8 +53,7 @@ class KinematicModel:
         return self.q.numel()
 
 
-# the six rows of :func:`loop_residual`, in order
-ROW_NAMES = ("t_x", "t_y", "t_z", "g_x", "g_y", "g_z")
+ROW_NAMES = SPEC_ROW_NAMES  # the six rows of :func:`loop_residual`, in order
 
 
 def loop_residual(product3x4):

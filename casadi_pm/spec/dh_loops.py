@@ -6,7 +6,7 @@ from __future__ import annotations
 from ..errors import ProblemError
 from . import expr as _expr
 from .checks import identifier, mapping, names_list, number, show, type_name
-from .schema import DH_FIELDS, LOOP_EQUATIONS, DHLoops, DHMatrix, FramePoint, Leg
+from .schema import DH_FIELDS, LOOP_EQUATIONS, ROW_NAMES, DHLoops, DHMatrix, FramePoint, Leg
 
 REQUIRED = ("joints", "actuators", "matrices", "loops", "platform", "legs")
 
@@ -60,8 +60,9 @@ def _matrices(node, owners):
 
 def _loops(node, matrices):
     """(loops, equations): each loop a list of matrix names, or ``{matrices: [...],
-    equations: planar | spherical | all}`` (which of its six closure equations are
-    independent, :data:`~casadi_pm.spec.schema.LOOP_EQUATIONS`); a bare list is ``auto``:
+    equations: planar | spherical | all | [row names]}`` (which of its six closure equations
+    are independent, :data:`~casadi_pm.spec.schema.LOOP_EQUATIONS`, as row indices); a bare
+    list is ``auto``:
     all six, or the independent ones a rank-revealing factorisation finds when the loops'
     equations are redundant (:mod:`casadi_pm.model.frontends`)."""
     if not isinstance(node, list) or not node:
@@ -72,11 +73,7 @@ def _loops(node, matrices):
         kind = "auto"
         if isinstance(loop, dict):
             mapping(loop, path, ("matrices",), ("equations",))
-            kind = loop.get("equations", "all")
-            if kind not in LOOP_EQUATIONS:
-                raise ProblemError(
-                    f"{path}.equations", f"expected one of {', '.join(LOOP_EQUATIONS)}, found {show(kind)}"
-                )
+            kind = _equations(loop.get("equations", "all"), f"{path}.equations")
             loop, path = loop["matrices"], f"{path}.matrices"
         if not isinstance(loop, list) or len(loop) < 2:
             raise ProblemError(path, f"expected a list of at least 2 matrix names, found {show(loop)}")
@@ -86,6 +83,25 @@ def _loops(node, matrices):
         out.append(tuple(loop))
         equations.append(kind)
     return tuple(out), tuple(equations)
+
+
+def _equations(node, path) -> tuple:
+    """A loop's declared equations as row indices: a name of LOOP_EQUATIONS or a list of
+    the row names t_x, t_y, t_z, g_x, g_y, g_z."""
+    if isinstance(node, str) and node in LOOP_EQUATIONS:
+        return LOOP_EQUATIONS[node]
+    if not isinstance(node, list) or not node:
+        raise ProblemError(
+            path, f"expected one of {', '.join(LOOP_EQUATIONS)} or a list of {', '.join(ROW_NAMES)}, found {show(node)}"
+        )
+    rows = []
+    for i, r in enumerate(node):
+        if r not in ROW_NAMES:
+            raise ProblemError(f"{path}[{i}]", f"expected one of {', '.join(ROW_NAMES)}, found {show(r)}")
+        if ROW_NAMES.index(r) in rows:
+            raise ProblemError(f"{path}[{i}]", f"{show(r)} is listed twice")
+        rows.append(ROW_NAMES.index(r))
+    return tuple(sorted(rows))
 
 
 def _frame_point(node, path, loops):

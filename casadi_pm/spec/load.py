@@ -16,7 +16,7 @@ from pathlib import Path
 import yaml
 
 from ..errors import ProblemError
-from . import dh_loops, hexapod, loads, magnitudes, planar_3rpr, sections, tolerances, units, workspace
+from . import delta, dh_loops, hexapod, loads, magnitudes, planar_3rpr, sections, tolerances, units, workspace
 from .checks import found, identifier, mapping, show, type_name, vector
 from .schema import EULER_CONVENTIONS, OUTPUT_ROWS, Hexapod, Platform, Problem
 
@@ -44,9 +44,11 @@ COMMON_OPTIONAL = (
 FRONT_ENDS = {
     "dh_loops": (dh_loops.REQUIRED + ("poses",), COMMON_OPTIONAL),
     "hexapod": (hexapod.REQUIRED + ("poses",), COMMON_OPTIONAL + ("platform",)),
-    # a family template: written out as DH loops (spec/planar_3rpr.py) before anything else is read
+    # family templates: written out as DH loops (spec/planar_3rpr.py, spec/delta.py) before anything else is read
     "planar_3rpr": (planar_3rpr.REQUIRED + ("poses",), COMMON_OPTIONAL + ("platform",)),
+    "delta": (delta.REQUIRED + ("poses",), COMMON_OPTIONAL + ("platform",)),
 }
+TEMPLATES = {"planar_3rpr": planar_3rpr.expand, "delta": delta.expand}
 # every top-level key some problem file may hold (an extended file is checked against it)
 SECTIONS = frozenset(k for keys in FRONT_ENDS.values() for group in keys for k in group) | {"extends"}
 
@@ -241,10 +243,11 @@ def problem_from_dict(data, source=None, default_name="problem") -> Problem:
         raise ProblemError("", f"expected a mapping of sections, found {type_name(data)}", source=source)
     model = data.get("model", "dh_loops")
     if not isinstance(model, str) or model not in FRONT_ENDS:
-        raise ProblemError("model", f"expected dh_loops or hexapod (or a family: planar_3rpr), found {show(model)}")
+        families = ", ".join(TEMPLATES)
+        raise ProblemError("model", f"expected dh_loops or hexapod (or a family: {families}), found {show(model)}")
     mapping(data, "", *FRONT_ENDS[model])
-    if model == "planar_3rpr":
-        data, model = planar_3rpr.expand(data), "dh_loops"
+    if model in TEMPLATES:
+        data, model = TEMPLATES[model](data), "dh_loops"
     name = identifier(data.get("name", default_name), "name")
     description = data.get("description", "")
     if not isinstance(description, str):

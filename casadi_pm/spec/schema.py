@@ -26,6 +26,7 @@ OUTPUT_ROWS = ("X", "Y", "Z", "phi", "psi", "theta")
 # loop (every joint axis along z, every translation in the xy-plane of the loop's first
 # frame) moves in the plane, a spherical loop (every axis through one point) only rotates
 LOOP_EQUATIONS = {"planar": (0, 1, 5), "spherical": (3, 4, 5), "all": (0, 1, 2, 3, 4, 5)}
+ROW_NAMES = ("t_x", "t_y", "t_z", "g_x", "g_y", "g_z")  # the six, in order; a loop may list its own
 # Rows of a deflection (objective.kind compliance): P's translation, then the small rotation vector
 DEFLECTION_ROWS = ("X", "Y", "Z", "rx", "ry", "rz")
 EULER_CONVENTIONS = ("zyx", "zxz")
@@ -84,8 +85,9 @@ class DHLoops:
     platform_frame: FramePoint  # the loop prefix whose product is the platform frame M
     legs: Tuple[Leg, ...]  # one per actuator
     # per loop: "auto" (a bare list: all six equations, or the independent ones found by a
-    # rank-revealing factorisation when they are redundant) or one of LOOP_EQUATIONS
-    loop_equations: Tuple[str, ...] = ()
+    # rank-revealing factorisation when they are redundant) or the declared rows (indices
+    # into ROW_NAMES, from LOOP_EQUATIONS or listed)
+    loop_equations: Tuple[Union[str, Tuple[int, ...]], ...] = ()
     kind: str = "dh_loops"
 
 
