@@ -31,6 +31,13 @@ def test_declared_planar_loops_keep_their_rows():
     assert model.closure_jacobian[0].shape == (6, 6)
 
 
+def test_rows_declared_by_name_are_the_planar_ones():
+    data = as_dh(rpr())
+    data["loops"] = [{"matrices": m, "equations": ["g_z", "t_x", "t_y"]} for m in data["loops"]]
+    model = build_model(casadi_pm.load_problem(data))
+    assert model.closure_labels == tuple(f"loop {i} {r}" for i in (1, 2) for r in ("t_x", "t_y", "g_z"))
+
+
 def test_bare_loops_are_reduced_to_six_independent_rows():
     model = build_model(casadi_pm.load_problem(as_dh(rpr())))
     assert model.closure.numel() == 6 and len(model.closure_labels) == 6
@@ -69,9 +76,18 @@ def test_a_dropped_constant_row_must_vanish():
         ),
         (
             {"loops": [{"matrices": ["M_1_ax", "M_1_ay"], "equations": "flat"}]},
-            "loops[0].equations: expected one of planar, spherical, all, found 'flat'",
+            "loops[0].equations: expected one of planar, spherical, all or a list of t_x, t_y, t_z, g_x, g_y, g_z, "
+            "found 'flat'",
         ),
         ({"loops": [{"equations": "planar"}]}, "loops[0].matrices: required key is missing"),
+        (
+            {"loops": [{"matrices": ["M_1_ax", "M_1_ay"], "equations": ["t_x", "r_z"]}]},
+            "loops[0].equations[1]: expected one of t_x, t_y, t_z, g_x, g_y, g_z, found 'r_z'",
+        ),
+        (
+            {"loops": [{"matrices": ["M_1_ax", "M_1_ay"], "equations": ["t_x", "t_x"]}]},
+            "loops[0].equations[1]: 't_x' is listed twice",
+        ),
     ],
 )
 def test_loop_declaration_errors_name_the_key(edit, message):
