@@ -146,7 +146,10 @@ class Kinematics:
 
     def check(self, theta, q, p, iterations=0):
         f, jac = self.closure_and_jacobian(theta, q, p)
-        sv = np.linalg.svd(jac, compute_uv=False)
+        # a Newton iterate that ran off to inf/NaN (a loop product at a half-turn, where the
+        # Gibbs vector is undefined): no singular values, vouched for as singular, never as solved
+        finite = np.all(np.isfinite(jac)) and np.all(np.isfinite(theta))
+        sv = np.linalg.svd(jac, compute_uv=False) if finite else np.array([np.inf, 0.0])
         return _vouched(theta, q, f, sv, self.loop_products(theta, q, p), iterations)
 
     def _require_regular(self, conf, what):
@@ -171,7 +174,7 @@ class Kinematics:
         theta = np.array(theta0, float).ravel()
         q = np.asarray(q, float).ravel()
         fast, res = self.num["fk_newton"](theta, q, p)
-        if float(res[0, 0]) < tol:
+        if float(res[0, 0]) < tol and np.all(np.isfinite(fast)):  # ca.mmax skips NaN: a NaN iterate is no solution
             conf = self.check(fast.ravel(), q, p, iterations=FK_NEWTON_STEPS)
             if conf.loop_error < 1e-8:
                 return self._require_regular(conf, f"at q = {np.round(q, 6).tolist()}")

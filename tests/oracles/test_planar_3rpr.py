@@ -127,3 +127,13 @@ def test_general_geometry_modes_match_the_oracle(monkeypatch):
     assert len(roots) == 6 and len(oracle) >= 1
     assert len(modes) == len(oracle)
     assert np.allclose(modes, oracle, atol=1e-8)
+
+
+def test_a_non_finite_iterate_is_vouched_for_as_no_solution(monkeypatch):
+    """Newton can run off to inf/NaN (the Delta's multi-start did): the check then reports a
+    singular, unsolved configuration instead of failing in the SVD."""
+    monkeypatch.setenv("CASADI_PM_CODEGEN", "0")
+    analyzer = Analyzer(casadi_pm.load_problem(alias_problem()))
+    p = np.asarray(analyzer.problem.design_initial)
+    conf = analyzer.kin.check(np.full(6, np.nan), np.sqrt(SQUARED_LENGTHS), p)
+    assert conf.condition == np.inf and not conf.residual < 1e-9
