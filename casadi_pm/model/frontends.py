@@ -178,8 +178,9 @@ def _check_dropped_constants(model, dropped, labels, design_values, points, sour
         grad = max(float(np.max(np.abs(np.array(g)[k, :]))) for _, g in evaluated)
         value = float(np.array(evaluated[0][0])[k, 0])
         if grad <= RANK_TOL * max(abs(value), 1.0) and abs(value) > 1e-9:
+            words = labels[i].split()
             raise ProblemError(
-                "loops",
+                f"loops[{int(words[1]) - 1}]" if words[0] == "loop" else "loops",
                 f"{labels[i]} is {value:.6g} whatever the joints (a redundant equation no joint moves): "
                 f"the loop can never close at the initial design",
                 source=source,

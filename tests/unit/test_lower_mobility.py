@@ -63,7 +63,7 @@ def test_a_dropped_constant_row_must_vanish():
     """A planar loop lifted by a constant s never closes: its z row, dropped as redundant, says so."""
     data = as_dh(rpr())
     data["matrices"]["M_1_ax"]["s"] = 0.25
-    with pytest.raises(ProblemError, match=r"loops: loop 1 t_z is 0.25 whatever the joints"):
+    with pytest.raises(ProblemError, match=r"loops\[0\]: loop 1 t_z is 0.25 whatever the joints"):
         build_model(casadi_pm.load_problem(data))
 
 
