@@ -14,6 +14,7 @@ from typing import Optional, Tuple
 
 import casadi as ca
 
+from ..spec.schema import ROW_NAMES as SPEC_ROW_NAMES
 from .rotations import gibbs_vector
 
 
@@ -38,6 +39,10 @@ class KinematicModel:
     # (dF/dtheta, dF/dq) when the front end builds them cheaper than ca.jacobian (DH loops: by
     # screw theory, model/screw_jacobian.py); None: differentiated by CasADi
     closure_jacobian: Optional[tuple] = None
+    # per closure row: its name (DH loops: "loop 2 t_x"; see ROW_NAMES) and whether the rank
+    # check may drop it as redundant (a loop written as a bare list); None: all rows kept
+    closure_labels: Optional[Tuple[str, ...]] = None
+    droppable: Optional[Tuple[bool, ...]] = None
 
     @property
     def n_unknowns(self) -> int:
@@ -46,6 +51,9 @@ class KinematicModel:
     @property
     def n_actuators(self) -> int:
         return self.q.numel()
+
+
+ROW_NAMES = SPEC_ROW_NAMES  # the six rows of :func:`loop_residual`, in order
 
 
 def loop_residual(product3x4):
