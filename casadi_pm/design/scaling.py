@@ -303,6 +303,8 @@ class Scaling:
             max_deflection=c.max_deflection
             and shifted(c.max_deflection, self.deflection_decades - self.length_decades),
             max_leg_force=c.max_leg_force and shifted(c.max_leg_force, -self.force_decades),
+            # omega^2 of the dimensionless load case is L / 10**kd times its own (precision/frequency.py)
+            min_frequency=c.min_frequency and c.min_frequency * math.sqrt(self.length / 10.0**self.deflection_decades),
         )
         accuracy = problem.accuracy or Accuracy()  # the default resolution is in the file's units
         tol = problem.tolerances

@@ -170,6 +170,13 @@ class LoadModel:
         )
 
     @cached_property
+    def frequency(self) -> ca.Function:
+        """``pose_frequency`` of :mod:`casadi_pm.precision.frequency` (constraints.min_frequency)."""
+        from .frequency import frequency_function
+
+        return frequency_function(self)
+
+    @cached_property
     def _numeric(self) -> NumericFunction:
         return NumericFunction(self.pose_loads)  # bound NumPy buffers: ~10x faster than a DM call
 
@@ -253,10 +260,15 @@ def compliance_entries(pose: LoadedPose, jac, rows, characteristic_length):
 
 
 def load_rows(problem, pose: LoadedPose, jac):
-    """The NLP's rows of ``constraints.max_deflection`` (dX, dY, dZ) and ``max_leg_force`` (f),
-    with their bounds: (rows (SX), lower, upper); empty when the problem has neither."""
+    """The NLP's rows of ``constraints.max_deflection`` (dX, dY, dZ), ``max_leg_force`` (f) and
+    ``min_frequency`` (precision/frequency.py), with their bounds: (rows (SX), lower, upper);
+    empty when the problem has none of them."""
     c = problem.constraints
     parts, lb, ub = [], [], []
+    if c.min_frequency is not None:
+        from .frequency import frequency_rows
+
+        parts, lb, ub = frequency_rows(problem, pose, jac)
     if c.max_deflection is None and c.max_leg_force is None:
         return parts, lb, ub
     out = pose.loads._call(jac, pose.q, pose.rotation, pose.euler)
@@ -278,10 +290,13 @@ def load_margins(problem, loads: PoseLoads) -> dict:
         out["max_deflection"] = 1.0 - np.max(np.abs(loads.deflection[:, :3]), axis=1) / c.max_deflection
     if c.max_leg_force is not None:
         out["max_leg_force"] = 1.0 - np.max(np.abs(loads.leg_forces), axis=1) / c.max_leg_force
+    if c.min_frequency is not None and loads.frequencies is not None:
+        out["min_frequency"] = 1.0 - c.min_frequency / loads.frequencies[:, 0]
     return out
 
 
 def uses_loads(problem) -> bool:
     """Whether the NLP sees the load case (the compliance objective or a constraint under load)."""
     c = problem.constraints
-    return problem.objective.kind == "compliance" or c.max_deflection is not None or c.max_leg_force is not None
+    limits = (c.max_deflection, c.max_leg_force, c.min_frequency)
+    return problem.objective.kind == "compliance" or any(v is not None for v in limits)

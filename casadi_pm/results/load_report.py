@@ -68,11 +68,28 @@ def _design(tag, rec) -> list:
             + ", ".join(_g(f) for f in rec.frequencies_hz)
             + " Hz"
         )
+        firsts = rec.first_frequencies_hz
+        hi = int(max(range(len(firsts)), key=lambda k: firsts[k]))
+        line = (
+            f"- first natural frequency per pose over the {len(firsts)} poses: {_g(rec.first_frequency_hz, 6)} Hz "
+            f"(pose {rec.first_frequency_pose}) .. {_g(float(firsts[hi]), 6)} Hz (pose {rec.poses[hi]})"
+        )
+        if rec.min_frequency is not None:
+            low = [rec.poses[k] for k, f in enumerate(firsts) if f < rec.min_frequency * (1 + 1e-6)]
+            verdict = "within" if rec.first_frequency_hz >= rec.min_frequency * (1 - 1e-9) else "BELOW"
+            line += (
+                f"; constraints.min_frequency {rec.min_frequency:g} Hz: {verdict} "
+                f"(worst margin {100 * (rec.first_frequency_hz / rec.min_frequency - 1):+.3g} %, binding within "
+                f"1e-6 at {len(low)} pose(s){': ' + ', '.join(map(str, low[:8])) if low else ''})"
+            )
+        lines.append(line)
     limits = []
     if rec.max_deflection is not None:
         limits.append(f"max_deflection {rec.max_deflection:g} {u['length']}")
     if rec.max_leg_force is not None:
         limits.append(f"max_leg_force {rec.max_leg_force:g} N")
+    if rec.min_frequency is not None:
+        limits.append(f"min_frequency {rec.min_frequency:g} Hz")
     if limits:
         lines.append("- constraints: " + ", ".join(limits) + " (violations are listed under the warnings)")
     return lines + [""]

@@ -4,8 +4,9 @@ analysed design (``stiffness:``, ``payload:``; :mod:`casadi_pm.precision.stiffne
 Read from the typed pose records (their Jacobian, orientation, Euler angles, actuators and
 joint centres), so no kinematics is evaluated again: one mapped CasADi call per design for
 the closed forms, NumPy for the eigenvalues and the natural frequencies.  The constraints
-``max_deflection`` and ``max_leg_force`` are re-checked here, on those numbers, into the
-diagnostics (:func:`load_violations`).
+``max_deflection``, ``max_leg_force`` and ``min_frequency`` are re-checked here, on those
+numbers (the frequencies by NumPy's eigensolver, not the NLP's minors), into the diagnostics
+(:func:`load_violations`).
 """
 
 from __future__ import annotations
@@ -67,6 +68,7 @@ class Loads(T.Record):
     first_frequencies_hz: Optional[np.ndarray]  # (K,)
     max_deflection: Optional[float] = T._omit_none()  # the constraints, as given (length unit, N)
     max_leg_force: Optional[float] = T._omit_none()
+    min_frequency: Optional[float] = T._omit_none()  # Hz, as given
 
 
 def _regular(result, tag):
@@ -167,6 +169,7 @@ def loads_of_modes(problem, modes) -> Optional[Loads]:
         first_frequencies_hz=None if freqs is None else freqs[:, 0],
         max_deflection=problem.constraints.max_deflection,
         max_leg_force=problem.constraints.max_leg_force,
+        min_frequency=problem.constraints.min_frequency,
     )
 
 
@@ -184,10 +187,25 @@ def loads_section(problem, result) -> Optional[Dict[str, Loads]]:
 
 
 def load_violations(loads: Optional[Loads]) -> list:
-    """``max_deflection`` and ``max_leg_force`` re-checked on one design's numbers."""
+    """``max_deflection``, ``max_leg_force`` and ``min_frequency`` re-checked on one design's numbers."""
     out: list = []
     if loads is None:
         return out
+    f_min, firsts = loads.min_frequency, loads.first_frequencies_hz
+    if f_min is not None and firsts is not None:
+        for k in np.nonzero(firsts < f_min * (1 - LIMIT_RTOL))[0]:
+            v, pose = float(firsts[k]), loads.poses[k]
+            out.append(
+                T.Violation(
+                    "min_frequency",
+                    pose,
+                    "f1",
+                    v,
+                    f_min,
+                    f"pose {pose}: first natural frequency {v:.6g} Hz, below {f_min:.6g} Hz "
+                    "(constraints.min_frequency)",
+                )
+            )
     for limit, values, names, what, unit in (
         (loads.max_deflection, loads.deflection[:, :3], ("dX", "dY", "dZ"), "deflection", loads.units["length"]),
         (

@@ -23,7 +23,8 @@ def start_violations(problem, analyzer, poses, p) -> list:
     cones = constraints.joint_cones.initial if constraints.joint_cones is not None else None
     clearance = constraints.leg_clearance.initial if constraints.leg_clearance is not None else None
     found = build.design_violations(problem, records, constraints.interference.initial, cones, clearance)
-    if problem.constraints.max_deflection is not None or problem.constraints.max_leg_force is not None:
+    c = problem.constraints
+    if any(v is not None for v in (c.max_deflection, c.max_leg_force, c.min_frequency)):
         modes = [(k + 1, rec.selected) for k, rec in enumerate(records) if isinstance(rec, T.PoseDesign)]
         found += load_violations(loads_of_modes(problem, modes))
     return found

@@ -393,7 +393,7 @@ class Violation(Record):
     """A constraint a configuration violates (checked in NumPy on the typed records)."""
 
     # "stroke" | "interference" | "joint_limit" | "joint_cone" | "clearance" | "closure" | "pose" |
-    # "max_deflection" | "max_leg_force"
+    # "max_deflection" | "max_leg_force" | "min_frequency"
     kind: str
     pose: int  # 1-based
     what: str  # the actuator, the pair "2-3", the joint, the cone "base 2", "closure residual"

@@ -164,7 +164,7 @@ def check(problem) -> None:
     stiffness cannot be axial (a revolute DH actuator)."""
     c, o = problem.constraints, problem.objective
     if problem.workspace_box is not None:
-        for key in ("max_deflection", "max_leg_force"):
+        for key in ("max_deflection", "max_leg_force", "min_frequency"):
             if getattr(c, key) is not None:
                 raise ProblemError(
                     f"constraints.{key}",
@@ -189,3 +189,14 @@ def check(problem) -> None:
     for path, used in needs_w:
         if used and not wrench:
             raise ProblemError(path, "there is nothing to carry: add payload: {mass, ...} or a non-zero load")
+    if c.min_frequency is not None:
+        path = "constraints.min_frequency"
+        if problem.stiffness is None:
+            raise ProblemError(path, "a natural frequency needs the legs' stiffness: add stiffness: {leg: {k: N/m}}")
+        if problem.payload is None:
+            raise ProblemError(path, "a natural frequency needs the moving mass: add payload: {mass, inertia, ...}")
+        if len(problem.actuators) != 6:
+            raise ProblemError(
+                path,
+                f"the frequency rows need six actuators (a square twist Jacobian), found {len(problem.actuators)}",
+            )

@@ -278,6 +278,8 @@ class Constraints:
     # per axis at every pose (file length unit), |static leg force| at every pose (N)
     max_deflection: Optional[float] = None
     max_leg_force: Optional[float] = None
+    # the first natural frequency of the payload on the legs at every pose (Hz; precision/frequency.py)
+    min_frequency: Optional[float] = None
 
 
 @dataclass(frozen=True)

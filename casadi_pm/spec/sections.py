@@ -276,7 +276,16 @@ def constraints(node, n_act, joints) -> Constraints:
         node,
         "constraints",
         (),
-        ("interference", "stroke", "joint_limits", "joint_cones", "leg_clearance", "max_deflection", "max_leg_force"),
+        (
+            "interference",
+            "stroke",
+            "joint_limits",
+            "joint_cones",
+            "leg_clearance",
+            "max_deflection",
+            "max_leg_force",
+            "min_frequency",
+        ),
     )
     inter = _interference(node["interference"], n_act) if node.get("interference") is not None else None
     stroke = None
@@ -301,9 +310,17 @@ def constraints(node, n_act, joints) -> Constraints:
         for key in ("max_deflection", "max_leg_force")
         if node.get(key) is not None
     }
+    if node.get("min_frequency") is not None:  # Hz (precision/frequency.py)
+        f_min = number(node["min_frequency"], "constraints.min_frequency", positive=True)
+        if f_min > MAX_FREQUENCY:
+            raise ProblemError(
+                "constraints.min_frequency", f"expected a frequency in Hz of at most {MAX_FREQUENCY:g}, found {f_min:g}"
+            )
+        under_load["min_frequency"] = f_min
     return Constraints(inter, stroke, tuple(limits), cones, clear, **under_load)
 
 
+MAX_FREQUENCY = 1e6  # Hz: constraints.min_frequency (a platform's first mode is at most kHz)
 EXCHANGE_MODES = ("auto", "always", "never")
 MAX_SOLVER_ITER = 2**31 - 1  # IPOPT's iteration counter is a C int
 
