@@ -140,7 +140,10 @@ def constraint_margins(problem, analyzer, poses, design) -> dict:
     if uses_loads(problem):  # max_deflection, max_leg_force (precision/stiffness.py)
         jacs = [kin.jacobian(c.theta, c.q, design) for c in confs]
         eul = np.array([np.asarray(f[2], float).ravel() for f in frames])
-        loads = load_model(problem).batch(jacs, [c.q for c in confs], rot, eul)
+        wrenches = [getattr(pose, "wrench", None) for pose in problem.poses]
+        if len(wrenches) != len(confs) or any(w is None for w in wrenches):
+            wrenches = None  # not a timed trajectory's samples (or not one per pose)
+        loads = load_model(problem).batch(jacs, [c.q for c in confs], rot, eul, wrenches)
         out.update(load_margins(problem, loads))
     return {**frame_margins(problem, q, rot, base, plat), **out}
 

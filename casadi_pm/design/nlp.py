@@ -158,7 +158,10 @@ class DesignNLP:
     def _target_vectors(self):
         if not self.problem.platform_poses:
             return [np.zeros(12)] * self.K
-        return [np.concatenate([pt, np.asarray(r, float).ravel(order="F")]) for pt, r in self.target_poses()]
+        out = [np.concatenate([pt, np.asarray(r, float).ravel(order="F")]) for pt, r in self.target_poses()]
+        if self.block.dynamic:  # a timed sample's wrench (precision/dynamics.py; design/pose_block.py)
+            out = [np.concatenate([v, np.asarray(pose.wrench, float)]) for v, pose in zip(out, self.problem.poses)]
+        return out
 
     def _jacobian(self, jac, P, Z, T, targets) -> ca.Function:
         """``jac_g(x, p) -> (g, dg/dx)``: block-arrow, from the per-pose Jacobians."""

@@ -57,6 +57,7 @@ def shared_block(problem, functions) -> PoseBlock:
     for f in (functions.closure, functions.jacobian_parts, functions.platform_pose):
         h.update(f.serialize().encode())
     h.update(pickle.dumps((len(problem.design), problem.objective, problem.load, problem.platform_poses)))
+    h.update(pickle.dumps(problem.platform_poses and getattr(problem.poses[0], "wrench", None) is not None))
     h.update(pickle.dumps((problem.stiffness, problem.payload, problem.platform, problem.units.length)))
     # a Pareto point's epsilon: a bound of its rows (DesignNLP sets it), not part of the block
     h.update(pickle.dumps(without_bound_value(problem.constraints)))
@@ -78,7 +79,10 @@ class PoseBlock:
         # robust design: more per-pose variables (the adjoint and the slacks of |dX/de|, see .robust)
         self.robust = RobustRows(problem) if problem.objective.kind == "robust" else None
         self.nz = nz = n + na + n * na + (self.robust.n_extra if self.robust else 0)
-        p, z, t, target = ca.SX.sym("p", nd), ca.SX.sym("z", nz), ca.SX.sym("t"), ca.SX.sym("target", 12)
+        # target: P*, R* of a platform pose; a timed sample's wrench after them (precision/dynamics.py)
+        self.dynamic = dynamic = bool(problem.platform_poses and getattr(problem.poses[0], "wrench", None) is not None)
+        p, z, t = ca.SX.sym("p", nd), ca.SX.sym("z", nz), ca.SX.sym("t")
+        target = ca.SX.sym("target", 18 if dynamic else 12)
         self._sym = (p, z, t, target)
         fn = functions
         th, q, dk = z[:n], z[n : n + na], ca.reshape(z[n + na : n + na + n * na], n, na)
@@ -86,12 +90,14 @@ class PoseBlock:
         point, rot, eul, base, plat = fn.platform_pose(th, q, p)
         jac = g_q + ca.mtimes(g_th, dk)
         state = pose_state(problem, q, rot, eul)
+        if dynamic and state is not None:
+            state = state._replace(wrench=target[12:18])
         entries = objective_entries(jac, problem.objective, problem.load, state)
         if self.robust:  # its entries are the worst-case bounds; its rows go last (after clearance)
             robust_eq, robust_ineq, entries = self.robust.rows(th, q, p, z[n + na + n * na :])
         parts = [fn.closure(th, q, p)]
         if problem.platform_poses:  # the platform must stay at the workspace pose: 3 + 3 equations
-            parts.append(pose_residual(point, rot, target[:3], ca.reshape(target[3:], 3, 3)))
+            parts.append(pose_residual(point, rot, target[:3], ca.reshape(target[3:12], 3, 3)))
         parts.append(ca.vec(ca.mtimes(f_th, dk) + f_q))
         self.n_eq = sum(part.numel() for part in parts)
         epi, epi_lb, epi_ub = Epigraph.rows(entries, t)

@@ -281,7 +281,7 @@ class Scaling:
         poses = tuple(
             ActuatorPose(tuple(down(v, e) for v, e in zip(p.q, q_exps)))
             if isinstance(p, ActuatorPose)
-            else replace(p, point=tuple(_pose_coordinate(down(v)) for v in p.point))
+            else replace(p, point=tuple(_pose_coordinate(down(v)) for v in p.point), wrench=self._wrench(p.wrench))
             for p in problem.poses
         )
         design = tuple(
@@ -359,6 +359,14 @@ class Scaling:
                 inertia=tuple(tuple(shifted(v, -kf - 2 * kl) for v in row) for row in pay.inertia),
             )
         return {"stiffness": st, "payload": pay}
+
+    def _wrench(self, w):
+        """A trajectory sample's wrench (precision/dynamics.py) as the load: forces / 10**kf,
+        moments / (10**kf L)."""
+        if w is None:
+            return None
+        kf, kl = self.force_decades, self.length_decades
+        return tuple(shifted(v, -kf) for v in w[:3]) + tuple(shifted(v, -kf - kl) for v in w[3:])
 
     def _clearance(self, lc):
         def down(v):

@@ -100,7 +100,31 @@ class DynamicsModel:
         self.mass = float(pay.mass) if pay else 0.0
         self.inertia = np.asarray(pay.inertia, float) if pay else np.zeros((3, 3))  # kg (length unit)^2
         self.gravity = np.asarray(pay.gravity, float) if pay else np.zeros(3)  # m/s^2
+        self.wrench = self._wrench()
         self.function = self._build()
+
+    def _wrench(self) -> ca.Function:
+        """``pose_wrench(R, euler, euler_rate, euler_acc, a_P) -> (omega, alpha, W)``: the
+        Newton-Euler lines of the module docstring, the design's geometry not needed."""
+        lm = self.loads
+        rot, eul = ca.SX.sym("R", 3, 3), ca.SX.sym("euler", 3)
+        d_eul, dd_eul, acc = ca.SX.sym("euler_rate", 3), ca.SX.sym("euler_acc", 3), ca.SX.sym("a_P", 3)
+        rates = euler_rate_map(lm.euler)(eul)
+        omega = ca.mtimes(rates, d_eul)
+        alpha = ca.mtimes(rates, dd_eul) + ca.mtimes(ca.jacobian(omega, eul), d_eul)
+        c = ca.mtimes(rot, ca.DM(lm.arm))
+        a_c = acc + ca.cross(alpha, c) + ca.cross(omega, ca.cross(omega, c))
+        force = self.mass * (lm.metres * a_c - ca.DM(self.gravity))
+        inertia = ca.mtimes([rot, ca.DM(self.inertia), rot.T])
+        spin = ca.mtimes(inertia, alpha) + ca.cross(omega, ca.mtimes(inertia, omega))
+        moment = lm.metres * spin + ca.cross(c, force)
+        return ca.Function(
+            "pose_wrench",
+            [rot, eul, d_eul, dd_eul, acc],
+            [omega, alpha, ca.vertcat(force, moment)],
+            ["R", "euler", "euler_rate", "euler_acc", "a_P"],
+            ["omega", "alpha", "W"],
+        )
 
     def _build(self) -> ca.Function:
         lm = self.loads
@@ -108,18 +132,9 @@ class DynamicsModel:
         jac, q = ca.SX.sym("J", 6, n), ca.SX.sym("q", n)
         rot, eul = ca.SX.sym("R", 3, 3), ca.SX.sym("euler", 3)
         d_eul, dd_eul, acc = ca.SX.sym("euler_rate", 3), ca.SX.sym("euler_acc", 3), ca.SX.sym("a_P", 3)
-        rates = euler_rate_map(lm.euler)(eul)
-        omega = ca.mtimes(rates, d_eul)
-        alpha = ca.mtimes(rates, dd_eul) + ca.mtimes(ca.jacobian(omega, eul), d_eul)
         static = lm.pose_loads(jac, q, rot, eul)
         f_static, jt = static[1], static[3]
-        c = ca.mtimes(rot, ca.DM(lm.arm))
-        a_c = acc + ca.cross(alpha, c) + ca.cross(omega, ca.cross(omega, c))
-        force = self.mass * (lm.metres * a_c - ca.DM(self.gravity))
-        inertia = ca.mtimes([rot, ca.DM(self.inertia), rot.T])
-        spin = ca.mtimes(inertia, alpha) + ca.cross(omega, ca.mtimes(inertia, omega))
-        moment = lm.metres * spin + ca.cross(c, force)
-        wrench = ca.vertcat(force, moment)
+        omega, alpha, wrench = self.wrench(rot, eul, d_eul, dd_eul, acc)
         f = ca.mtimes(jt.T, wrench) - ca.mtimes(jac.T, ca.DM(lm.load))
         return ca.Function(
             "pose_dynamics",
@@ -146,3 +161,51 @@ class DynamicsModel:
         out = self._mapped(kk)(np.hstack(list(jacs)), qs.T, np.hstack(list(rots)), euls.T, d_eul.T, dd_eul.T, acc.T)
         omega, alpha, wrench, f, f_static = (np.asarray(v).T for v in out)
         return SampleDynamics(np.asarray(times, float), vel, acc, omega, alpha, wrench, f, f_static)
+
+    def sample_wrenches(self, times, points, euls) -> np.ndarray:
+        """(K, 6) W of the commanded samples (P (K, 3), Euler angles (K, 3) rad, their rotation
+        by the problem's convention): what the NLP's dynamic leg-force rows are fed, one per
+        pose (:func:`with_sample_wrenches`)."""
+        from ..model.rotations import rotation_from_euler
+
+        points, euls = np.asarray(points, float), np.asarray(euls, float)
+        _, acc = time_derivatives(times, points)
+        d_eul, dd_eul = time_derivatives(times, euls)
+        rots = [rotation_from_euler(e, self.loads.euler) for e in euls]
+        mapped = self.wrench.map(len(points))
+        out = mapped(np.hstack(rots), euls.T, d_eul.T, dd_eul.T, acc.T)
+        return np.asarray(out[2]).T
+
+
+def uses_dynamic_forces(problem) -> bool:
+    """Whether the design NLP bounds (or minimises) the dynamic leg forces: a timed trajectory
+    with a payload and ``constraints.max_leg_force`` (which then bounds the static and the
+    dynamic forces at every sample)."""
+    return (
+        problem.trajectory_times is not None
+        and problem.payload is not None
+        and problem.constraints.max_leg_force is not None
+    )
+
+
+def with_sample_wrenches(problem):
+    """``problem`` with each trajectory sample's W (module docstring) on its pose
+    (``PlatformPose.wrench``) when the NLP needs them (:func:`uses_dynamic_forces`): a pose then
+    carries the wrench of its own sample into any subset of the poses (the exchange solve)."""
+    from dataclasses import replace
+
+    if not uses_dynamic_forces(problem):
+        return problem
+    poses = problem.poses
+    w = dynamics_model(problem).sample_wrenches(
+        problem.trajectory_times, [p.point for p in poses], [p.euler for p in poses]
+    )
+    return replace(problem, poses=tuple(replace(p, wrench=tuple(map(float, wk))) for p, wk in zip(poses, w)))
+
+
+def dynamic_leg_forces(jt, jac, wrench, load):
+    """f = J_t^T W - J^T load (module docstring): NumPy (K, 6, m), (K, 6, m), (K, 6), (6,) ->
+    (K, m), or CasADi of one pose."""
+    if isinstance(jt, (ca.SX, ca.MX)):
+        return ca.mtimes(jt.T, wrench) - ca.mtimes(jac.T, ca.DM(load))
+    return np.einsum("kij,ki->kj", jt, wrench) - np.einsum("kij,i->kj", jac, load)

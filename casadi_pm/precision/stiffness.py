@@ -72,6 +72,7 @@ class LoadedPose(NamedTuple):
     q: object
     rotation: object
     euler: object
+    wrench: object = None  # a timed trajectory's sample: W of precision/dynamics.py (the pose's target)
 
 
 @dataclass
@@ -86,6 +87,8 @@ class PoseLoads:
     wrench: np.ndarray  # (K, 6) the payload's wrench at P (N, N length unit)
     # (K, 6) Hz, ascending (inf where M is singular); None without payload or with fewer than six legs
     frequencies: np.ndarray | None
+    # (K, m) N: J_t^T W - J^T load of a timed trajectory's samples (batch's ``wrenches``), else None
+    dynamic_leg_forces: np.ndarray | None = None
 
 
 def load_model(problem) -> LoadModel:
@@ -199,9 +202,10 @@ class LoadModel:
             cache[k] = self.pose_loads.map(k)
         return cache[k]
 
-    def batch(self, jacs, qs, rots, euls) -> PoseLoads:
+    def batch(self, jacs, qs, rots, euls, wrenches=None) -> PoseLoads:
         """Every number of the module docstring at K poses in one mapped call: ``jacs`` (K, 6, m),
-        ``qs`` (K, m), ``rots`` (K, 3, 3), ``euls`` (K, 3)."""
+        ``qs`` (K, m), ``rots`` (K, 3, 3), ``euls`` (K, 3); with ``wrenches`` (K, 6: the samples'
+        W of precision/dynamics.py) the dynamic leg forces too."""
         jacs, qs = np.asarray(jacs, float), np.asarray(qs, float)
         rots, euls = np.asarray(rots, float), np.asarray(euls, float)
         kk, n = qs.shape
@@ -211,7 +215,7 @@ class LoadModel:
             np.hstack(list(rots)) if kk else np.zeros((3, 0)),
             euls.T,
         )
-        dx, f, comp, _, k, w = (np.asarray(v) for v in out)
+        dx, f, comp, jt, k, w = (np.asarray(v) for v in out)
         comp = comp.reshape(6, kk, 6).transpose(1, 0, 2)
         comp = 0.5 * (comp + comp.transpose(0, 2, 1))
         full_rank = self.n >= 6 and bool(np.all(np.linalg.matrix_rank(comp) == 6))
@@ -219,7 +223,13 @@ class LoadModel:
         # the directions the legs hold, and the platform has free motions: no frequencies
         stiff = np.linalg.inv(comp) if full_rank else np.linalg.pinv(comp, hermitian=True)
         freqs = self._frequencies(comp, rots) if self.payload is not None and full_rank else None
-        return PoseLoads(dx.T, f.T, comp, 0.5 * (stiff + stiff.transpose(0, 2, 1)), k.T, w.T, freqs)
+        dyn = None
+        if wrenches is not None:
+            from .dynamics import dynamic_leg_forces
+
+            jts = jt.reshape(6, kk, n).transpose(1, 0, 2)
+            dyn = dynamic_leg_forces(jts, jacs, np.asarray(wrenches, float), self.load)
+        return PoseLoads(dx.T, f.T, comp, 0.5 * (stiff + stiff.transpose(0, 2, 1)), k.T, w.T, freqs, dyn)
 
     def mass_matrix(self, rots) -> np.ndarray:
         """(K, 6, 6) the rigid platform's mass matrix at P in the base frame (module docstring)."""
@@ -280,6 +290,10 @@ def load_rows(problem, pose: LoadedPose, jac):
         parts.append(out[1])
         lb += [-c.max_leg_force] * len(problem.actuators)
         ub += [c.max_leg_force] * len(problem.actuators)
+    if c.max_leg_force is not None and pose.wrench is not None:  # the dynamic ones (precision/dynamics.py)
+        parts.append(ca.mtimes(out[3].T, pose.wrench) - ca.mtimes(jac.T, ca.DM(pose.loads.load)))
+        lb += [-c.max_leg_force] * len(problem.actuators)
+        ub += [c.max_leg_force] * len(problem.actuators)
     return parts, lb, ub
 
 
@@ -289,7 +303,10 @@ def load_margins(problem, loads: PoseLoads) -> dict:
     if c.max_deflection is not None:
         out["max_deflection"] = 1.0 - np.max(np.abs(loads.deflection[:, :3]), axis=1) / c.max_deflection
     if c.max_leg_force is not None:
-        out["max_leg_force"] = 1.0 - np.max(np.abs(loads.leg_forces), axis=1) / c.max_leg_force
+        forces = np.abs(loads.leg_forces)
+        if loads.dynamic_leg_forces is not None:
+            forces = np.maximum(forces, np.abs(loads.dynamic_leg_forces))
+        out["max_leg_force"] = 1.0 - np.max(forces, axis=1) / c.max_leg_force
     if c.min_frequency is not None and loads.frequencies is not None:
         out["min_frequency"] = 1.0 - c.min_frequency / loads.frequencies[:, 0]
     return out

@@ -27,7 +27,7 @@ from ..design.objectives import objective_entries, pose_state
 from ..spec.schema import default_pairs
 from . import types as T
 from .accuracy import accuracy_section
-from .dynamics import dynamics_section
+from .dynamics import dynamic_violations, dynamics_section
 from .loads import load_violations, loads_section
 from .precision import MC_FAILED_WARN, apply_robust_objective, mc_lost_most, precision_section
 from .units import actuator_unit, design_units
@@ -413,12 +413,14 @@ def _diagnostics(problem, result) -> T.Diagnostics:
         ),
         singular_poses=[k + 1 for k, r in enumerate(result.poses) if isinstance(r.initial, T.SingularPose)],
     )
-    loads = result.loads or {}
-    diag.initial_violations += load_violations(loads.get("initial"))
+    loads, dyn = result.loads or {}, result.dynamics or {}
+    diag.initial_violations += load_violations(loads.get("initial")) + dynamic_violations(dyn.get("initial"))
     if any(isinstance(r.final, T.PoseDesign) for r in result.poses):
-        diag.final_violations = design_violations(
-            problem, [r.final for r in result.poses], inter.final, *_constraint_sets(result, "final")
-        ) + load_violations(loads.get("final"))
+        diag.final_violations = (
+            design_violations(problem, [r.final for r in result.poses], inter.final, *_constraint_sets(result, "final"))
+            + load_violations(loads.get("final"))
+            + dynamic_violations(dyn.get("final"))
+        )
     at_limits = {"initial": design_at_limits(problem, [r.initial for r in result.poses])}
     if any(isinstance(r.final, T.PoseDesign) for r in result.poses):
         at_limits["final"] = design_at_limits(problem, [r.final for r in result.poses])

@@ -59,7 +59,8 @@ class Dynamics(T.Record):
     wrench: np.ndarray  # (K, 6) what the legs supply at P: F (N), M_P (N length unit)
     leg_forces: np.ndarray  # (K, m) dynamic, N
     static_leg_forces: np.ndarray  # (K, m) N
-    max_leg_force: Optional[float] = T._omit_none()  # constraints.max_leg_force as given (static only)
+    # constraints.max_leg_force as given: it bounds the static and the dynamic forces of every sample
+    max_leg_force: Optional[float] = T._omit_none()
 
 
 METHOD = (
@@ -158,3 +159,28 @@ def dynamics_section(problem, result) -> Optional[Dict[str, object]]:
         else:
             out[tag] = dynamics_of_modes(problem, modes)
     return out or None
+
+
+LIMIT_RTOL = 1e-9  # as results/loads.py: beyond the limit by more than this (relative) is a violation
+
+
+def dynamic_violations(dynamics) -> list:
+    """``max_leg_force`` re-checked on the dynamic leg forces of one design's samples (the static
+    ones are results/loads.py's); [] without a record or a limit."""
+    if dynamics is None or isinstance(dynamics, str) or dynamics.max_leg_force is None:
+        return []
+    limit, out = dynamics.max_leg_force, []
+    for k, j in zip(*np.nonzero(np.abs(dynamics.leg_forces) > limit * (1 + LIMIT_RTOL))):
+        v, leg = float(dynamics.leg_forces[k, j]), dynamics.legs[j].actuator
+        out.append(
+            T.Violation(
+                "max_leg_force",
+                int(k) + 1,
+                leg,
+                v,
+                limit,
+                f"pose {k + 1} (t = {dynamics.times[k]:.4g} s): dynamic leg force {leg} = {v:.6g} N, beyond "
+                f"+-{limit:.6g} (constraints.max_leg_force)",
+            )
+        )
+    return out

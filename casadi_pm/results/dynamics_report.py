@@ -70,8 +70,8 @@ def report_lines(result) -> list:
             worst = max(abs(leg.worst_dynamic_force) for leg in rec.legs)
             verdict = "within" if worst <= rec.max_leg_force else "BEYOND"
             lines += [
-                f"- constraints.max_leg_force {rec.max_leg_force:g} N bounds the static forces only (the NLP rows); "
-                f"the worst dynamic force {worst:.4g} N is {verdict} it.",
+                f"- constraints.max_leg_force {rec.max_leg_force:g} N bounds the static and the dynamic forces at "
+                f"every sample (NLP rows for both); the worst dynamic force {worst:.4g} N is {verdict} it.",
                 "",
             ]
     return lines

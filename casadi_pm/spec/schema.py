@@ -147,6 +147,10 @@ class PlatformPose:
 
     point: Vector3
     euler: Vector3 = (0.0, 0.0, 0.0)
+    # a timed trajectory's sample: the wrench (N, N length unit, base frame, at P) the legs supply to
+    # move the payload through it, set at load when the NLP bounds the dynamic leg forces
+    # (precision/dynamics.py: with_sample_wrenches); None elsewhere
+    wrench: Optional[Tuple[float, ...]] = None
 
     def actuator_bounds(self, stroke):
         """q is free in the NLP, within the strokes."""

@@ -228,9 +228,10 @@ def test_example_cli_writes_the_section_and_bad_input_exits_2(tmp_path):
     assert cli.main([str(bad), "--analyze-only", "--no-plots", "-o", str(tmp_path / "bad")]) == 2
 
 
-def test_max_leg_force_bounds_the_static_forces_only():
-    """A limit between the worst static and the worst dynamic force: no max_leg_force violation
-    (the constraint is static), and the report says the dynamic worst is beyond it."""
+def test_max_leg_force_bounds_the_dynamic_forces_too():
+    """A limit between the worst static and the worst dynamic force: with a timed trajectory it
+    bounds the dynamic forces too, so the start violates it at exactly the samples and legs whose
+    NumPy Newton-Euler force is beyond it, and the report says so."""
     from casadi_pm.results.dynamics_report import report_lines
 
     t, points, euler = _manoeuvre(21)
@@ -238,11 +239,19 @@ def test_max_leg_force_bounds_the_static_forces_only():
     rec = casadi_pm.analyze(casadi_pm.load_problem(data)).dynamics["initial"]
     static, dynamic = np.abs(rec.static_leg_forces).max(), np.abs(rec.leg_forces).max()
     assert dynamic > 1.05 * static
-    data["constraints"] = {"max_leg_force": float((static + dynamic) / 2)}
+    limit = float((static + dynamic) / 2)
+    data["constraints"] = {"max_leg_force": limit}
     result = casadi_pm.analyze(casadi_pm.load_problem(data))
-    assert not [v for v in result.diagnostics.initial_violations if v.kind == "max_leg_force"]
+    found = sorted((v.pose, v.what) for v in result.diagnostics.initial_violations if v.kind == "max_leg_force")
+    beyond = []
+    for k, mode in enumerate(_modes(result)):
+        f, _ = _numpy_newton_euler(
+            data, mode, (rec.acceleration[k], rec.angular_velocity[k], rec.angular_acceleration[k])
+        )
+        beyond += [(k + 1, f"q{i + 1}") for i in np.nonzero(np.abs(f) > limit)[0]]
+    assert found and found == sorted(beyond)
     line = next(x for x in report_lines(result) if "max_leg_force" in x)
-    assert f"{dynamic:.4g} N is BEYOND it" in line
+    assert "the static and the dynamic forces" in line and f"{dynamic:.4g} N is BEYOND it" in line
 
 
 def test_more_samples_than_waypoints_is_said(capsys):
