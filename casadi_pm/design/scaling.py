@@ -350,6 +350,7 @@ class Scaling:
                 st,
                 k=st.k and tuple(shifted(v, kl - kf - kd) for v in st.k),
                 ea=st.ea and tuple(shifted(v, -kf - kd) for v in st.ea),
+                joint_k=st.joint_k and tuple(shifted(v, kl - kf - kd) for v in st.joint_k),
             )
         if pay is not None:
             pay = replace(

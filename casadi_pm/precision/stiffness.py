@@ -8,6 +8,7 @@ platform (base frame, R' = exp([w]x) R) by ``E(euler)``, w = E d(euler):
 
     J_t = [J_xyz; E J_euler]                         twist Jacobian (6 x m): (dP, w) = J_t dq
     K_q = diag(k_i), k_i given or E A_i / L_i        axial leg stiffness, L_i = sign_i (q_i + offset_i)
+    1 / k_i <- 1 / k_i + 1 / k_joint,i               with ``stiffness.joints``: the joints in series
     C = J_t K_q^-1 J_t^T,  K = C^-1 = J_t^-T K_q J_t^-1  compliance and Cartesian stiffness at P
     w_p = (m g, R (c - P) x m g)                     the payload's wrench at P (base frame)
     f = -J_t^T w_p - J^T (load.force, load.moment)   static leg forces (model/statics.py's sign:
@@ -24,6 +25,16 @@ rigid platform's mass matrix at P (massless legs; c = R (CoM - P) in the base fr
 computed as the eigenvalues mu of L^T M L with C = L L^T (mu = 1 / omega^2; a point mass,
 M of rank 3, gives three finite frequencies and three infinite ones).  Units: N, the
 file's length unit, rad; omega^2 = lambda / (metres per length unit) in s^-2.
+
+Joint compliance (``stiffness.joints.k``) is the simplest sound model: the two joints of a leg
+as one axial spring in series with the leg, so the leg force passes through both and their
+axial deflections add (1 / k_eff = 1 / k_leg + 1 / k_joint, Hooke's springs in series).  A
+massless UPS or SPS leg is a two-force member: its joints pass the axial leg force only, so of
+their compliance only the part along the leg axis is loaded, and it is in series with the leg
+(the transverse and rotational compliance of a joint carries no load here; in a mechanism whose
+joints carry moments it would need the virtual joint method's 6 x 6 stiffness per joint:
+Pashkevich, Chablat and Wenger, "Stiffness analysis of overconstrained parallel manipulators",
+Mechanism and Machine Theory 44(5), 2009).
 
 One CasADi Function (``pose_loads``) holds the closed forms: called with SX it gives the
 NLP's objective entries and constraint rows (:mod:`casadi_pm.design.objectives`,
@@ -140,14 +151,20 @@ class LoadModel:
         self.weight = np.asarray(pay.weight, float) if pay else np.zeros(3)
 
     def leg_stiffness(self, q):
-        """k_i (N per length unit): given, or E A_i / L_i with L_i = sign_i (q_i + offset_i)."""
+        """k_i (N per length unit): given, or E A_i / L_i with L_i = sign_i (q_i + offset_i); in
+        series with the joints' axial stiffness where given (module docstring)."""
         s = self.stiffness
         if s is None:  # leg forces alone (no stiffness given): the deflections are then per unit stiffness
             return ca.DM.ones(self.n)
         if not s.per_length:
-            return ca.DM(s.k)
-        length = (q + ca.DM(self.offsets)) * ca.DM(self.signs)
-        return ca.DM(s.ea) / length
+            k = ca.DM(s.k)
+        else:
+            length = (q + ca.DM(self.offsets)) * ca.DM(self.signs)
+            k = ca.DM(s.ea) / length
+        if s.joint_k is None:
+            return k
+        joint = ca.DM(s.joint_k)
+        return k * joint / (k + joint)
 
     @cached_property
     def pose_loads(self) -> ca.Function:

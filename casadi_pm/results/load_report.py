@@ -111,6 +111,13 @@ def report_lines(result) -> list:
         )
     )
     given = {"k": "k per leg", "E, area": "k_i = E A / L_i at each pose"}.get(first.stiffness_given or "", "none")
+    if first.joint_stiffness is not None:
+        js = first.joint_stiffness
+        k_j = _g(js[0]) if all(math.isclose(v, js[0]) for v in js) else ", ".join(_g(v) for v in js)
+        given += (
+            f", in series with the joints' axial stiffness {k_j} {first.units['stiffness']} "
+            "(1/k = 1/k_leg + 1/k_joints: the k in the table is the effective one)"
+        )
     lines += [
         f"Load case: {what}. Leg stiffness: {given}. Deflections of the platform point P (X, Y, Z in "
         f"{first.units['length']}) and its small rotation (rx, ry, rz, base frame); static leg forces by virtual "

@@ -50,6 +50,8 @@ class Loads(T.Record):
     """One design's load case over its regular poses (per-pose arrays in pose order)."""
 
     stiffness_given: Optional[str]  # "k", "E, area", or None (leg forces only)
+    # stiffness.joints.k per leg (N per length unit), in series with the leg: the legs' k_i are the effective ones
+    joint_stiffness: Optional[List[float]]
     payload: Optional[dict]  # mass (kg), center_of_mass (platform frame), gravity (m/s^2)
     units: Dict[str, str]  # force, length, stiffness, rotational stiffness, frequency
     poses: List[int]  # the regular poses (1-based) the arrays are over
@@ -142,6 +144,7 @@ def loads_of_modes(problem, modes) -> Optional[Loads]:
     u = problem.units.length
     return Loads(
         stiffness_given=problem.stiffness.given if given else None,
+        joint_stiffness=list(problem.stiffness.joint_k) if given and problem.stiffness.joint_k else None,
         payload=None
         if pay is None
         else {"mass": pay.mass, "center_of_mass": list(pay.center_of_mass), "gravity": list(pay.gravity)},

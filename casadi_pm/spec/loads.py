@@ -4,6 +4,8 @@ its legs are (precision under load, :mod:`casadi_pm.precision.stiffness`).
     stiffness:
       leg: {k: 2.0e7}                    # N/m, one value for every leg or a list of one per leg
       # leg: {E: 210e9, area: 1.2e-4}    # Pa and m^2 (each a number or a list): k_i = E A / L_i
+      joints: {k: 5.0e8}                 # optional, N/m: a leg's two joints together along its axis,
+                                         #   in series with it: 1 / k_eff = 1 / k_leg + 1 / k_joints
     payload:
       mass: 300                          # kg
       center_of_mass: [0, 0, 150]        # platform frame, the file's length unit
@@ -79,20 +81,27 @@ def _plausible(values, path: str, bounds: tuple, unit: str, slip: str) -> None:
 
 
 def stiffness(node, n_act: int, model: str, unit: Units) -> Optional[Stiffness]:
-    """``stiffness: {leg: {k} | {E, area}}``, or None when absent."""
+    """``stiffness: {leg: {k} | {E, area}, joints: {k}}``, or None when absent."""
     if node is None:
         return None
-    mapping(node, "stiffness", ("leg",))
+    mapping(node, "stiffness", ("leg",), ("joints",))
+    metres = LENGTH_UNITS[unit.length]
+    joint_k = None
+    if node.get("joints") is not None:
+        path = "stiffness.joints"
+        mapping(node["joints"], path, ("k",))
+        joint_k = _per_leg(node["joints"]["k"], f"{path}.k", n_act)
+        _plausible(joint_k, f"{path}.k", K_PLAUSIBLE, "N/m", "a joint of N/mm written as N/m is 1000 times too soft")
+        joint_k = tuple(v * metres for v in joint_k)
     leg = node["leg"]
     path = "stiffness.leg"
     mapping(leg, path, (), ("k", "E", "area"))
     if ("k" in leg) == ("E" in leg or "area" in leg):
         raise ProblemError(path, "give either k (N/m) or E (Pa) and area (m^2), found " + show(sorted(leg)))
-    metres = LENGTH_UNITS[unit.length]
     if "k" in leg:  # N/m -> N per length unit
         k = _per_leg(leg["k"], f"{path}.k", n_act)
         _plausible(k, f"{path}.k", K_PLAUSIBLE, "N/m", "a leg of N/mm written as N/m is 1000 times too soft")
-        return Stiffness(k=tuple(v * metres for v in k))
+        return Stiffness(k=tuple(v * metres for v in k), joint_k=joint_k)
     for key in ("E", "area"):
         if key not in leg:
             raise ProblemError(f"{path}.{key}", "required key is missing (E and area go together)")
@@ -106,7 +115,7 @@ def stiffness(node, n_act: int, model: str, unit: Units) -> Optional[Stiffness]:
     e_mod, area = _per_leg(leg["E"], f"{path}.E", n_act), _per_leg(leg["area"], f"{path}.area", n_act)
     _plausible(e_mod, f"{path}.E", E_PLAUSIBLE, "Pa", "E in MPa or GPa written as Pa")
     _plausible(area, f"{path}.area", AREA_PLAUSIBLE, "m^2", "an area in mm^2 written as m^2 is 1e6 times too large")
-    return Stiffness(ea=tuple(e * a for e, a in zip(e_mod, area)), given="E, area")
+    return Stiffness(ea=tuple(e * a for e, a in zip(e_mod, area)), given="E, area", joint_k=joint_k)
 
 
 def _inertia(value, path, metres) -> tuple:

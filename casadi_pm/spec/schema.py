@@ -351,6 +351,9 @@ class Stiffness:
     k: Optional[Tuple[float, ...]] = None
     ea: Optional[Tuple[float, ...]] = None
     given: str = "k"  # "k" or "E, area": what the file wrote (for the report)
+    # the axial stiffness of a leg's two joints together (N per length unit), in series with the
+    # leg: 1 / k_eff = 1 / k_leg + 1 / k_joint (precision/stiffness.py); None: rigid joints
+    joint_k: Optional[Tuple[float, ...]] = None
 
     @property
     def per_length(self) -> bool:
