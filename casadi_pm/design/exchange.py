@@ -143,6 +143,16 @@ def constraint_margins(problem, analyzer, poses, design) -> dict:
         wrenches = [getattr(pose, "wrench", None) for pose in problem.poses]
         if len(wrenches) != len(confs) or any(w is None for w in wrenches):
             wrenches = None  # not a timed trajectory's samples (or not one per pose)
+        elif getattr(problem.poses[0], "motion", None) is not None:  # leg masses (precision/leg_masses.py)
+            from ..precision.dynamics import dynamics_model
+            from ..precision.leg_masses import split_motion
+
+            legs = dynamics_model(problem).legs
+            points = [np.asarray(f[0], float).ravel() for f in frames]
+            wrenches = [
+                np.asarray(w, float) + np.asarray(legs(b, pt, *split_motion(pose.motion)), float).ravel()
+                for w, b, pt, pose in zip(wrenches, plat, points, problem.poses)
+            ]
         loads = load_model(problem).batch(jacs, [c.q for c in confs], rot, eul, wrenches)
         out.update(load_margins(problem, loads))
     return {**frame_margins(problem, q, rot, base, plat), **out}

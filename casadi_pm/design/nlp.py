@@ -161,6 +161,8 @@ class DesignNLP:
         out = [np.concatenate([pt, np.asarray(r, float).ravel(order="F")]) for pt, r in self.target_poses()]
         if self.block.dynamic:  # a timed sample's wrench (precision/dynamics.py; design/pose_block.py)
             out = [np.concatenate([v, np.asarray(pose.wrench, float)]) for v, pose in zip(out, self.problem.poses)]
+        if self.block.legs:  # and its motion for the leg masses (precision/leg_masses.py)
+            out = [np.concatenate([v, np.asarray(pose.motion, float)]) for v, pose in zip(out, self.problem.poses)]
         return out
 
     def _jacobian(self, jac, P, Z, T, targets) -> ca.Function:

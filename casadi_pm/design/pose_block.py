@@ -29,6 +29,8 @@ import casadi as ca
 import numpy as np
 
 from ..model.functions import pose_residual
+from ..precision.dynamics import dynamics_model
+from ..precision.leg_masses import split_motion
 from ..precision.stiffness import load_rows
 from .clearance import clearance_rows
 from .epigraph import Epigraph
@@ -39,6 +41,15 @@ from .pareto import bound_rows, without_bound_value
 from .robust import RobustRows
 
 BLOCK_IN = ["p", "z", "t", "target"]
+
+
+def dynamic_targets(problem) -> tuple:
+    """(the poses carry a timed sample's wrench, and its motion for leg masses): what the
+    target holds after P* and R* (precision/dynamics.py, precision/leg_masses.py)."""
+    first = problem.poses[0] if problem.platform_poses else None
+    return getattr(first, "wrench", None) is not None, getattr(first, "motion", None) is not None
+
+
 MAX_SHARED = 8  # pose blocks kept per process (:func:`shared_block`)
 _SHARED: Dict[str, PoseBlock] = {}
 
@@ -57,7 +68,7 @@ def shared_block(problem, functions) -> PoseBlock:
     for f in (functions.closure, functions.jacobian_parts, functions.platform_pose):
         h.update(f.serialize().encode())
     h.update(pickle.dumps((len(problem.design), problem.objective, problem.load, problem.platform_poses)))
-    h.update(pickle.dumps(problem.platform_poses and getattr(problem.poses[0], "wrench", None) is not None))
+    h.update(pickle.dumps(dynamic_targets(problem)))
     h.update(pickle.dumps((problem.stiffness, problem.payload, problem.platform, problem.units.length)))
     # a Pareto point's epsilon: a bound of its rows (DesignNLP sets it), not part of the block
     h.update(pickle.dumps(without_bound_value(problem.constraints)))
@@ -80,9 +91,10 @@ class PoseBlock:
         self.robust = RobustRows(problem) if problem.objective.kind == "robust" else None
         self.nz = nz = n + na + n * na + (self.robust.n_extra if self.robust else 0)
         # target: P*, R* of a platform pose; a timed sample's wrench after them (precision/dynamics.py)
-        self.dynamic = dynamic = bool(problem.platform_poses and getattr(problem.poses[0], "wrench", None) is not None)
+        # and with leg masses the sample's motion (precision/leg_masses.py)
+        self.dynamic, self.legs = dynamic, legs = dynamic_targets(problem)
         p, z, t = ca.SX.sym("p", nd), ca.SX.sym("z", nz), ca.SX.sym("t")
-        target = ca.SX.sym("target", 18 if dynamic else 12)
+        target = ca.SX.sym("target", 12 + 6 * dynamic + 12 * legs)
         self._sym = (p, z, t, target)
         fn = functions
         th, q, dk = z[:n], z[n : n + na], ca.reshape(z[n + na : n + na + n * na], n, na)
@@ -91,7 +103,11 @@ class PoseBlock:
         jac = g_q + ca.mtimes(g_th, dk)
         state = pose_state(problem, q, rot, eul)
         if dynamic and state is not None:
-            state = state._replace(wrench=target[12:18])
+            wrench = target[12:18]
+            if legs:
+                a_si, big = split_motion(target[18:30])
+                wrench = wrench + dynamics_model(problem).legs(plat, point, a_si, big)
+            state = state._replace(wrench=wrench)
         entries = objective_entries(jac, problem.objective, problem.load, state)
         if self.robust:  # its entries are the worst-case bounds; its rows go last (after clearance)
             robust_eq, robust_ineq, entries = self.robust.rows(th, q, p, z[n + na + n * na :])

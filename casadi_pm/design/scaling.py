@@ -281,7 +281,13 @@ class Scaling:
         poses = tuple(
             ActuatorPose(tuple(down(v, e) for v, e in zip(p.q, q_exps)))
             if isinstance(p, ActuatorPose)
-            else replace(p, point=tuple(_pose_coordinate(down(v)) for v in p.point), wrench=self._wrench(p.wrench))
+            else replace(
+                p,
+                point=tuple(_pose_coordinate(down(v)) for v in p.point),
+                wrench=self._wrench(p.wrench),
+                # a_P in m/s^2 stays; Omega is per length unit (precision/leg_masses.py)
+                motion=p.motion and p.motion[:3] + tuple(shifted(v, self.length_decades) for v in p.motion[3:]),
+            )
             for p in problem.poses
         )
         design = tuple(
@@ -358,6 +364,7 @@ class Scaling:
                 mass=shifted(pay.mass, -kf),
                 center_of_mass=tuple(self.down(v) for v in pay.center_of_mass),
                 inertia=tuple(tuple(shifted(v, -kf - 2 * kl) for v in row) for row in pay.inertia),
+                leg_mass=pay.leg_mass and tuple(shifted(v, -kf) for v in pay.leg_mass),
             )
         return {"stiffness": st, "payload": pay}
 

@@ -1,6 +1,7 @@
 """Inverse dynamics along a timed trajectory (``workspace.trajectory.duration``): the
 platform's velocity and acceleration at every sample, the Newton-Euler wrench the legs must
-supply to move the payload so, and the leg forces that supply it (massless legs).
+supply to move the payload so, and the leg forces that supply it (massless legs, or each leg
+a point mass at mid-length with ``payload.leg_mass``: :mod:`casadi_pm.precision.leg_masses`).
 
 Kinematics by finite differences in time of the sampled poses (:func:`time_derivatives`):
 second-order central differences inside, second-order one-sided ones at the two ends, for
@@ -40,6 +41,7 @@ from typing import Dict
 import casadi as ca
 import numpy as np
 
+from .leg_masses import leg_wrench_function, motion_terms, pose_motion
 from .stiffness import MAX_MODELS, LoadModel, euler_rate_map, load_model
 
 _FUNCTIONS: Dict[int, tuple] = {}  # id(LoadModel) -> (the LoadModel, kept so its id is not reused; its model)
@@ -100,8 +102,10 @@ class DynamicsModel:
         self.mass = float(pay.mass) if pay else 0.0
         self.inertia = np.asarray(pay.inertia, float) if pay else np.zeros((3, 3))  # kg (length unit)^2
         self.gravity = np.asarray(pay.gravity, float) if pay else np.zeros(3)  # m/s^2
+        self.leg_mass = tuple(pay.leg_mass) if pay is not None and pay.leg_mass is not None else None
         self.wrench = self._wrench()
         self.function = self._build()
+        self.legs = None if self.leg_mass is None else leg_wrench_function(self.leg_mass, self.gravity)
 
     def _wrench(self) -> ca.Function:
         """``pose_wrench(R, euler, euler_rate, euler_acc, a_P) -> (omega, alpha, W)``: the
@@ -127,45 +131,69 @@ class DynamicsModel:
         )
 
     def _build(self) -> ca.Function:
+        """``pose_dynamics(J, q, R, euler, W) -> (f, f_static)``: the leg forces that supply the
+        wrench W at P (the payload's, plus the legs' with leg masses), and the static ones."""
         lm = self.loads
         n = lm.n
         jac, q = ca.SX.sym("J", 6, n), ca.SX.sym("q", n)
-        rot, eul = ca.SX.sym("R", 3, 3), ca.SX.sym("euler", 3)
-        d_eul, dd_eul, acc = ca.SX.sym("euler_rate", 3), ca.SX.sym("euler_acc", 3), ca.SX.sym("a_P", 3)
+        rot, eul, wrench = ca.SX.sym("R", 3, 3), ca.SX.sym("euler", 3), ca.SX.sym("W", 6)
         static = lm.pose_loads(jac, q, rot, eul)
         f_static, jt = static[1], static[3]
-        omega, alpha, wrench = self.wrench(rot, eul, d_eul, dd_eul, acc)
         f = ca.mtimes(jt.T, wrench) - ca.mtimes(jac.T, ca.DM(lm.load))
         return ca.Function(
-            "pose_dynamics",
-            [jac, q, rot, eul, d_eul, dd_eul, acc],
-            [omega, alpha, wrench, f, f_static],
-            ["J", "q", "R", "euler", "euler_rate", "euler_acc", "a_P"],
-            ["omega", "alpha", "W", "f", "f_static"],
+            "pose_dynamics", [jac, q, rot, eul, wrench], [f, f_static], ["J", "q", "R", "euler", "W"], ["f", "f_static"]
         )
+
+    def leg_wrenches(self, plats, points, acc, omega, alpha) -> np.ndarray:
+        """(K, 6) the legs' share of the wrench at P (precision/leg_masses.py) of K samples:
+        ``plats`` (K, m, 3) platform joint centres, ``points`` (K, 3) P, a_P, omega, alpha (K, 3)."""
+        kk = len(points)
+        if self.legs is None:
+            return np.zeros((kk, 6))
+        a_si, big = motion_terms(acc, omega, alpha, self.loads.metres)
+        out = self.legs.map(kk)(
+            np.hstack([np.asarray(b, float) for b in plats]),
+            np.asarray(points, float).T,
+            a_si.T,
+            np.hstack(list(big)),
+        )
+        return np.asarray(out).T
 
     def _mapped(self, k: int) -> ca.Function:
         if k not in self._maps:
             self._maps[k] = self.function.map(k)
         return self._maps[k]
 
-    def batch(self, times, points, euls, jacs, qs, rots) -> SampleDynamics:
-        """Every number of the module docstring at K samples in one mapped call: ``times`` (K,)
+    def batch(self, times, points, euls, jacs, qs, rots, plats=None) -> SampleDynamics:
+        """Every number of the module docstring at K samples in mapped calls: ``times`` (K,)
         s, ``points`` (K, 3) P, ``euls`` (K, 3) rad, ``jacs`` (K, 6, m), ``qs`` (K, m), ``rots``
-        (K, 3, 3)."""
+        (K, 3, 3); ``plats`` (K, m, 3) the platform joint centres (needed with leg masses)."""
         points, euls = np.asarray(points, float), np.asarray(euls, float)
         jacs, qs, rots = np.asarray(jacs, float), np.asarray(qs, float), np.asarray(rots, float)
         vel, acc = time_derivatives(times, points)
         d_eul, dd_eul = time_derivatives(times, euls)
         kk = len(points)
-        out = self._mapped(kk)(np.hstack(list(jacs)), qs.T, np.hstack(list(rots)), euls.T, d_eul.T, dd_eul.T, acc.T)
-        omega, alpha, wrench, f, f_static = (np.asarray(v).T for v in out)
+        omega, alpha, wrench = (
+            np.asarray(v).T for v in self.wrench.map(kk)(np.hstack(list(rots)), euls.T, d_eul.T, dd_eul.T, acc.T)
+        )
+        if self.legs is not None:
+            if plats is None:
+                raise ValueError("leg masses need the platform joint centres of every sample (plats)")
+            wrench = wrench + self.leg_wrenches(plats, points, acc, omega, alpha)
+        out = self._mapped(kk)(np.hstack(list(jacs)), qs.T, np.hstack(list(rots)), euls.T, wrench.T)
+        f, f_static = (np.asarray(v).T for v in out)
         return SampleDynamics(np.asarray(times, float), vel, acc, omega, alpha, wrench, f, f_static)
 
     def sample_wrenches(self, times, points, euls) -> np.ndarray:
         """(K, 6) W of the commanded samples (P (K, 3), Euler angles (K, 3) rad, their rotation
         by the problem's convention): what the NLP's dynamic leg-force rows are fed, one per
         pose (:func:`with_sample_wrenches`)."""
+
+        return self.sample_motion(times, points, euls)[0]
+
+    def sample_motion(self, times, points, euls) -> tuple:
+        """(W (K, 6), motion (K, 12) or None): the payload's wrench of the commanded samples and,
+        with leg masses, each sample's ``PlatformPose.motion`` (precision/leg_masses.py)."""
         from ..model.rotations import rotation_from_euler
 
         points, euls = np.asarray(points, float), np.asarray(euls, float)
@@ -173,8 +201,11 @@ class DynamicsModel:
         d_eul, dd_eul = time_derivatives(times, euls)
         rots = [rotation_from_euler(e, self.loads.euler) for e in euls]
         mapped = self.wrench.map(len(points))
-        out = mapped(np.hstack(rots), euls.T, d_eul.T, dd_eul.T, acc.T)
-        return np.asarray(out[2]).T
+        omega, alpha, wrench = (np.asarray(v).T for v in mapped(np.hstack(rots), euls.T, d_eul.T, dd_eul.T, acc.T))
+        if self.legs is None:
+            return wrench, None
+        a_si, big = motion_terms(acc, omega, alpha, self.loads.metres)
+        return wrench, np.array([pose_motion(a, b) for a, b in zip(a_si, big)])
 
 
 def uses_dynamic_forces(problem) -> bool:
@@ -197,10 +228,16 @@ def with_sample_wrenches(problem):
     if not uses_dynamic_forces(problem):
         return problem
     poses = problem.poses
-    w = dynamics_model(problem).sample_wrenches(
+    w, motion = dynamics_model(problem).sample_motion(
         problem.trajectory_times, [p.point for p in poses], [p.euler for p in poses]
     )
-    return replace(problem, poses=tuple(replace(p, wrench=tuple(map(float, wk))) for p, wk in zip(poses, w)))
+    return replace(
+        problem,
+        poses=tuple(
+            replace(p, wrench=tuple(map(float, wk)), motion=None if motion is None else tuple(motion[k]))
+            for k, (p, wk) in enumerate(zip(poses, w))
+        ),
+    )
 
 
 def dynamic_leg_forces(jt, jac, wrench, load):

@@ -49,6 +49,7 @@ class Dynamics(T.Record):
     method: str  # how the derivatives were taken
     units: Dict[str, str]
     mass: float  # kg (0: no payload, the forces are the file's load only)
+    leg_mass: Optional[List[float]]  # kg per leg, a point mass at mid-length (precision/leg_masses.py); None: massless
     legs: List[LegDynamics]
     peaks: List[Peak]
     times: np.ndarray  # (K,) s
@@ -66,8 +67,12 @@ class Dynamics(T.Record):
 METHOD = (
     "second-order finite differences in time of the sampled poses (central inside, one-sided at the "
     "ends); omega = E(euler) euler', alpha = E euler'' + (dE/dt) euler'; Newton-Euler at the CoM moved "
-    "to P; leg forces by virtual work through J_t, massless legs"
+    "to P; leg forces by virtual work through J_t"
 )
+LEGS = {
+    None: ", massless legs",
+    "mass": ", each leg a point mass at the midpoint of its joint centres (precision/leg_masses.py)",
+}
 
 
 def _regular_modes(result, tag) -> Optional[list]:
@@ -96,6 +101,7 @@ def dynamics_of_modes(problem, modes) -> Dynamics:
         [m.jacobian for m in modes],
         [list(m.actuators.values()) for m in modes],
         [m.orientation for m in modes],
+        [m.joint_centres.platform for m in modes],
     )
     legs = []
     for i, name in enumerate(problem.actuators):
@@ -126,9 +132,12 @@ def dynamics_of_modes(problem, modes) -> Dynamics:
         k = int(np.argmax(norms))
         peaks.append(Peak(name, float(norms[k]), unit, k + 1, float(times[k])))
     return Dynamics(
-        method=METHOD,
+        method=METHOD + LEGS["mass" if problem.payload is not None and problem.payload.leg_mass else None],
         units={"time": "s", "length": u, "force": "N", "moment": f"N {u}", "angle": "rad"},
         mass=dynamics_model(problem).mass,
+        leg_mass=None
+        if problem.payload is None or problem.payload.leg_mass is None
+        else list(problem.payload.leg_mass),
         legs=legs,
         peaks=peaks,
         times=times,

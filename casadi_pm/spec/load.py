@@ -317,7 +317,7 @@ def problem_from_dict(data, source=None, default_name="problem") -> Problem:
         units=unit,
         workspace_box=box,
         stiffness=loads.stiffness(data.get("stiffness"), len(actuators), model, unit),
-        payload=loads.payload(data.get("payload"), unit),
+        payload=loads.payload(data.get("payload"), unit, len(actuators)),
         trajectory_times=times,
         description=description,
         source=source,

@@ -12,6 +12,8 @@ its legs are (precision under load, :mod:`casadi_pm.precision.stiffness`).
       inertia: [40, 40, 60, 0, 0, 0]     # kg m^2 about the CoM, platform frame: [Ixx, Iyy, Izz,
                                          #   Ixy, Ixz, Iyz] or a 3 x 3 matrix
       gravity: [0, 0, -9.81]             # m/s^2 in the base frame (the default)
+      leg_mass: 12                       # optional, kg per leg (or a list): a point mass at the
+                                         #   midpoint of its joint centres, in the dynamics only
 
 Units: forces are newtons and masses kilograms whatever the file's length unit; every
 quantity written per metre is SI as written (k in N/m, E in Pa, area in m^2, inertia in
@@ -152,11 +154,12 @@ def _inertia(value, path, metres) -> tuple:
     return tuple(tuple(v / metres**2 for v in r) for r in rows)
 
 
-def payload(node, unit: Units) -> Optional[Payload]:
-    """``payload: {mass, center_of_mass, inertia, gravity}`` (mass required), or None."""
+def payload(node, unit: Units, n_act: int = 0) -> Optional[Payload]:
+    """``payload: {mass, center_of_mass, inertia, gravity, leg_mass}`` (mass required), or None."""
     if node is None:
         return None
-    mapping(node, "payload", ("mass",), ("center_of_mass", "inertia", "gravity"))
+    mapping(node, "payload", ("mass",), ("center_of_mass", "inertia", "gravity", "leg_mass"))
+    legs = _per_leg(node["leg_mass"], "payload.leg_mass", n_act) if node.get("leg_mass") is not None else None
     mass = _bounded(number(node["mass"], "payload.mass", positive=True), "payload.mass")
     com = magnitudes.lengths(
         vector(node.get("center_of_mass", [0, 0, 0]), "payload.center_of_mass", 3), "payload.center_of_mass"
@@ -165,7 +168,7 @@ def payload(node, unit: Units) -> Optional[Payload]:
     gravity = vector(node.get("gravity", list(STANDARD_GRAVITY)), "payload.gravity", 3)
     for i, g in enumerate(gravity):
         _bounded(g, f"payload.gravity[{i}]")
-    return Payload(mass, com, inertia or Payload.inertia, gravity)
+    return Payload(mass, com, inertia or Payload.inertia, gravity, legs)
 
 
 def check(problem) -> None:
@@ -208,4 +211,12 @@ def check(problem) -> None:
             raise ProblemError(
                 path,
                 f"the frequency rows need six actuators (a square twist Jacobian), found {len(problem.actuators)}",
+            )
+    if problem.payload is not None and problem.payload.leg_mass is not None:
+        path = "payload.leg_mass"
+        if problem.model != "hexapod":
+            raise ProblemError(path, "a leg mass sits between a leg's joint centres: a hexapod's (model: hexapod)")
+        if problem.trajectory_times is None:
+            raise ProblemError(
+                path, "leg masses enter the dynamics along a timed trajectory only: give workspace.trajectory.duration"
             )

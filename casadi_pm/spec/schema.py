@@ -151,6 +151,9 @@ class PlatformPose:
     # move the payload through it, set at load when the NLP bounds the dynamic leg forces
     # (precision/dynamics.py: with_sample_wrenches); None elsewhere
     wrench: Optional[Tuple[float, ...]] = None
+    # with payload.leg_mass as well: the sample's a_P (m/s^2) and Omega (3 x 3, column-major) of
+    # precision/leg_masses.py, for the legs' share of the wrench (it depends on the design)
+    motion: Optional[Tuple[float, ...]] = None
 
     def actuator_bounds(self, stroke):
         """q is free in the NLP, within the strokes."""
@@ -362,12 +365,15 @@ class Stiffness:
 
 @dataclass(frozen=True)
 class Payload:
-    """A rigid payload fixed to the platform; the legs are massless."""
+    """A rigid payload fixed to the platform; the legs are massless unless ``leg_mass``."""
 
     mass: float  # kg
     center_of_mass: Tuple[float, float, float] = (0.0, 0.0, 0.0)  # platform frame, file length unit
     inertia: Tuple[Tuple[float, ...], ...] = ((0.0,) * 3,) * 3  # kg (length unit)^2 about the CoM, platform frame
     gravity: Tuple[float, float, float] = STANDARD_GRAVITY  # m/s^2, base frame
+    # kg per leg, lumped at the midpoint of its joint centres (precision/leg_masses.py); the
+    # dynamics only (None: massless legs)
+    leg_mass: Optional[Tuple[float, ...]] = None
 
     @property
     def weight(self) -> Tuple[float, float, float]:

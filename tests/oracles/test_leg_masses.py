@@ -1,0 +1,117 @@
+"""``payload.leg_mass`` (casadi_pm/precision/leg_masses.py): each leg a point mass at the
+midpoint of its joint centres, against NumPy: the midpoints' accelerations by finite differences
+in time of the analysed joint centres, their d'Alembert forces by virtual work (dx = dB / 2)."""
+
+import numpy as np
+import pytest
+
+import casadi_pm
+from casadi_pm.errors import ProblemError
+from tests.oracles.test_dynamic_forces import _design, _numpy_forces
+from tests.oracles.test_dynamics import G, _manoeuvre, _modes, _problem
+from tests.support import solve
+
+LEG_MASS = [9.0, 10.0, 11.0, 12.0, 13.0, 14.0]
+
+
+def _arms(data, mode):
+    """SI: a (6 x 6, rows (u_i, r_i x u_i)), the joint centres A, B and P."""
+    s = {"m": 1.0, "mm": 1e-3}[data["units"]["length"]]
+    base, plat = mode.joint_centres.base * s, mode.joint_centres.platform * s
+    point = np.asarray(mode.platform_point) * s
+    u = (plat - base) / np.linalg.norm(plat - base, axis=1)[:, None]
+    return np.hstack([u, np.cross(plat - point, u)]), base, plat, point
+
+
+def _numpy_leg_forces(data, result, tag="initial"):
+    """(K-2, m) the legs' share of the actuator forces at the interior samples: x_i = (A_i + B_i) / 2,
+    a_x by central differences of x_i in time, tau = a^-T sum_i (F_i, r_i x F_i), F_i = m_i (a_x - g) / 2."""
+    times = result.dynamics[tag].times
+    h = times[1] - times[0]
+    ms = _modes(result, tag)
+    frames = [_arms(data, m) for m in ms]
+    mids = np.array([(base + plat) / 2 for _, base, plat, _ in frames])
+    acc = (mids[2:] - 2 * mids[1:-1] + mids[:-2]) / h**2
+    out = []
+    for k in range(1, len(ms) - 1):
+        a, _, plat, point = frames[k]
+        f = np.array(LEG_MASS)[:, None] * (acc[k - 1] - G) / 2
+        r = plat - point
+        out.append(np.linalg.solve(a.T, np.concatenate([f.sum(axis=0), np.cross(r, f).sum(axis=0)])))
+    return np.array(out)
+
+
+def test_leg_masses_against_finite_differences():
+    """Along a 41-sample manoeuvre the dynamic forces grow by the legs' share, which agrees with the
+    NumPy midpoint model (accelerations by differences of the joint centres, an independent path)
+    to the differences' O(h^2): 0.098 % of its largest value (167 N) measured."""
+    t, points, euler = _manoeuvre(41)
+    data = _problem(points, euler, float(t[-1]))
+    massless = casadi_pm.analyze(casadi_pm.load_problem(data)).dynamics["initial"]
+    data["payload"] = {**data["payload"], "leg_mass": LEG_MASS}
+    result = casadi_pm.analyze(casadi_pm.load_problem(data))
+    rec = result.dynamics["initial"]
+    ours = (rec.leg_forces - massless.leg_forces)[1:-1]
+    ref = _numpy_leg_forces(data, result)
+    assert np.abs(ref).max() > 50.0  # N: the legs' share is not negligible here
+    assert np.abs(ours - ref).max() < 3e-3 * np.abs(ref).max()
+    assert rec.leg_mass == LEG_MASS and "point mass" in rec.method
+    assert np.allclose(rec.static_leg_forces, massless.static_leg_forces, rtol=1e-12)  # static: payload only
+
+
+def test_still_trajectory_adds_the_legs_weight():
+    """At rest a leg's share is its weight, half of it at its platform joint: exactly."""
+    point, e = [0.03, -0.02, 1.12], [0.05, -0.04, 0.03]
+    data = _problem([point] * 6, [e] * 6, 2.0)
+    data["payload"] = {**data["payload"], "leg_mass": LEG_MASS}
+    result = casadi_pm.analyze(casadi_pm.load_problem(data))
+    rec = result.dynamics["initial"]
+    a, _, plat, p = _arms(data, _modes(result)[0])
+    f = -np.array(LEG_MASS)[:, None] * G / 2
+    extra = np.linalg.solve(a.T, np.concatenate([f.sum(axis=0), np.cross(plat - p, f).sum(axis=0)]))
+    assert rec.leg_forces[0] == pytest.approx(rec.static_leg_forces[0] + extra, rel=1e-10)
+
+
+def test_dynamic_limit_with_leg_masses_binds_in_mm():
+    """In millimetres (the legs' Omega scaled by L in the dimensionless NLP): with leg masses and
+    max_leg_force 4 % below the free optimum's worst dynamic force, the optimum's reported dynamic
+    forces reach the limit within 1e-6 and stay within it; the NumPy payload + midpoint model agrees
+    with them to the differences' O(h^2) at the interior samples."""
+    data = _design("mm")
+    data["payload"] = {**data["payload"], "leg_mass": LEG_MASS}
+    free, _ = solve(casadi_pm.load_problem(data))
+    assert free.solver.success
+    limit = 0.96 * float(np.abs(free.dynamics["final"].leg_forces).max())
+    data["constraints"] = {"max_leg_force": limit}
+    result, _ = solve(casadi_pm.load_problem(data))
+    assert result.solver.success
+    rec = result.dynamics["final"]
+    assert limit * (1 - 1e-6) <= np.abs(rec.leg_forces).max() <= limit * (1 + 1e-6)
+    assert not [v for v in result.diagnostics.final_violations if v.kind == "max_leg_force"]
+    ref = _numpy_forces(data, result, "final")[1:-1] + _numpy_leg_forces(data, result, "final")
+    assert np.abs(rec.leg_forces[1:-1] - ref).max() < 1e-2 * limit
+
+
+@pytest.mark.parametrize(
+    "patch, path",
+    [
+        ({"leg_mass": -1.0}, "payload.leg_mass"),
+        ({"leg_mass": [1.0, 2.0]}, "payload.leg_mass"),
+    ],
+)
+def test_bad_leg_mass_names_the_key(patch, path):
+    t, points, euler = _manoeuvre(8)
+    data = _problem(points, euler, float(t[-1]))
+    data["payload"] = {**data["payload"], **patch}
+    with pytest.raises(ProblemError) as err:
+        casadi_pm.load_problem(data)
+    assert err.value.path.startswith(path)
+
+
+def test_leg_mass_needs_a_timed_trajectory():
+    data = _problem(*_manoeuvre(8)[1:], 1.0)
+    data["workspace"]["trajectory"].pop("duration")
+    data["payload"] = {**data["payload"], "leg_mass": 5.0}
+    with pytest.raises(ProblemError) as err:
+        casadi_pm.load_problem(data)
+    assert err.value.path == "payload.leg_mass"
