@@ -12,13 +12,16 @@
 # gravity on the payload, over every pose, minimised by the epigraph like the precision
 # objective.  The static leg forces under the payload are bounded (max_leg_force: just above
 # the start's worst, 875.6 N, so that it binds the optimum), the deflection per axis as well
-# (max_deflection: a guard, the start's worst is 0.034 mm).
+# (max_deflection: a guard, the start's worst is 0.034 mm).  The first natural frequency of the
+# payload on the legs is kept at 25 Hz or more at every pose (min_frequency;
+# casadi_pm/precision/frequency.py): the start's lowest is 26.9 Hz, and the compliance optimum
+# without it drops to 22.9 Hz (stiffer vertically, softer sideways), so it binds.
 name: hexapod_payload
 model: hexapod
 description: >-
   Semi-regular 6-6 motion-platform hexapod (base radius 800 mm) carrying a 300 kg payload;
-  leg stiffness E A / L; min-max deflection over a 135-pose workspace with strokes and a
-  leg-force limit.
+  leg stiffness E A / L; min-max deflection over a 135-pose workspace with strokes, a
+  leg-force limit and a first natural frequency of at least 25 Hz.
 
 units: {length: mm, angle: deg}
 
@@ -64,6 +67,7 @@ constraints:
   stroke: [[950, 1650], [950, 1650], [950, 1650], [950, 1650], [950, 1650], [950, 1650]]   # mm
   max_leg_force: 878                   # N, every leg at every pose (static, under the payload)
   max_deflection: 0.05                 # mm per axis of P at every pose
+  min_frequency: 25                    # Hz, the first natural frequency at every pose
 
 solver:
   max_iter: 200

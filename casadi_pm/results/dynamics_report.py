@@ -56,8 +56,14 @@ def report_lines(result) -> list:
         times = first.times
         lines += [
             f"{len(times)} samples over {times[-1]:.4g} s (step {times[1] - times[0]:.4g} s), payload "
-            f"{first.mass:g} kg. Velocities and accelerations by {first.method}. Leg forces > 0 push; the "
-            "static ones are those of the same pose at rest (Precision under load).",
+            f"{first.mass:g} kg"
+            + (
+                ""
+                if first.leg_mass is None
+                else f", legs {', '.join(f'{v:g}' for v in first.leg_mass)} kg (each at the midpoint of its joints)"
+            )
+            + f". Velocities and accelerations by {first.method}. Leg forces > 0 push; the "
+            "static ones are those of the same pose at rest (Precision under load: the payload alone).",
             "",
         ]
     for tag, rec in result.dynamics.items():
