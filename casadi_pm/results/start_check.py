@@ -1,15 +1,17 @@
 """The start design's violations, before the solve: the same checks report.md makes of the
 initial design (:func:`~.build.design_violations`: strokes, joint limits, the paper's
-interference rule, joint cones, leg clearance; the deflection and leg-force limits of
-results/loads.py), said in a few lines while there is still
+interference rule, joint cones, leg clearance; the deflection, leg-force and frequency limits
+of results/loads.py, the dynamic leg forces of results/dynamics.py), said in a few lines while there is still
 time to stop a run that starts outside its constraints."""
 
 from __future__ import annotations
 
 from collections import Counter
 
+from ..precision.dynamics import uses_dynamic_forces
 from . import build
 from . import types as T
+from .dynamics import dynamic_violations, dynamics_of_modes
 from .loads import load_violations, loads_of_modes
 
 SHOWN = 6
@@ -27,6 +29,9 @@ def start_violations(problem, analyzer, poses, p) -> list:
     if any(v is not None for v in (c.max_deflection, c.max_leg_force, c.min_frequency)):
         modes = [(k + 1, rec.selected) for k, rec in enumerate(records) if isinstance(rec, T.PoseDesign)]
         found += load_violations(loads_of_modes(problem, modes))
+    timed = uses_dynamic_forces(problem) and len(records) == len(problem.trajectory_times)
+    if timed and all(isinstance(rec, T.PoseDesign) for rec in records):  # the differences need every sample
+        found += dynamic_violations(dynamics_of_modes(problem, [rec.selected for rec in records]))
     return found
 
 

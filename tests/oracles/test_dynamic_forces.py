@@ -100,3 +100,23 @@ def test_exchange_margin_is_the_larger_of_static_and_dynamic():
     static = np.abs(result.dynamics["initial"].static_leg_forces).max(axis=1)
     dynamic = np.abs(_numpy_forces(data, result, "initial")).max(axis=1)
     assert margins["max_leg_force"] == pytest.approx(1 - np.maximum(static, dynamic) / 2000.0, rel=1e-9)
+
+
+def test_start_notice_counts_the_dynamic_violations():
+    """The before-the-solve notice checks the dynamic forces too: a limit between the start's worst
+    static and worst dynamic force is violated at the samples where NumPy Newton-Euler exceeds it."""
+    from casadi_pm.numeric.analysis import Analyzer
+    from casadi_pm.results.start_check import start_violations
+
+    data = _design()
+    probe = casadi_pm.analyze(casadi_pm.load_problem(data))
+    static = np.abs(probe.dynamics["initial"].static_leg_forces).max()
+    dynamic = _numpy_forces(data, probe, "initial")
+    limit = float((static + np.abs(dynamic).max()) / 2)
+    data["constraints"] = {"max_leg_force": limit}
+    problem = casadi_pm.load_problem(data)
+    analyzer = Analyzer(problem)
+    p = np.asarray(problem.design_initial, float)
+    found = start_violations(problem, analyzer, analyzer.analyze_design(p), p)
+    poses = sorted({v.pose for v in found if v.kind == "max_leg_force"})
+    assert poses and poses == [k + 1 for k in np.nonzero(np.abs(dynamic).max(axis=1) > limit)[0]]
