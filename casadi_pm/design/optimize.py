@@ -15,6 +15,7 @@ from typing import List, Optional
 import numpy as np
 
 from ..errors import KinematicsError, ProblemError
+from ..precision.dynamics import with_sample_wrenches
 from .epigraph import Epigraph
 from .exchange import ExchangeRound, pose_maxima, solve_by_exchange, use_exchange
 from .nlp import DesignNLP, NLPSolution
@@ -51,6 +52,9 @@ def optimize_design(problem, analyzer, initial_poses, quiet=False, max_iter=None
             "under design, or analyse this fixed geometry with --analyze-only",
         )
     t0 = time.perf_counter()
+    # a timed trajectory's dynamic leg-force rows: each pose carries its sample's wrench (and
+    # motion) into the pose subsets and the dimensionless problem (precision/dynamics.py)
+    problem = with_sample_wrenches(problem)
     kin = analyzer.kin
     p0 = np.asarray(problem.design_initial, float)
     confs = [pa.configuration for pa in initial_poses]

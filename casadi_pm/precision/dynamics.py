@@ -222,10 +222,12 @@ def uses_dynamic_forces(problem) -> bool:
 def with_sample_wrenches(problem):
     """``problem`` with each trajectory sample's W (module docstring) on its pose
     (``PlatformPose.wrench``) when the NLP needs them (:func:`uses_dynamic_forces`): a pose then
-    carries the wrench of its own sample into any subset of the poses (the exchange solve)."""
+    carries the wrench of its own sample into any subset of the poses (the exchange solve).
+    Applied by :func:`casadi_pm.design.optimize.optimize_design` on the whole problem, before
+    anything takes a subset of its poses (the spec layer does not import this one)."""
     from dataclasses import replace
 
-    if not uses_dynamic_forces(problem):
+    if not uses_dynamic_forces(problem) or problem.poses[0].wrench is not None:  # none needed, or there
         return problem
     poses = problem.poses
     w, motion = dynamics_model(problem).sample_motion(
@@ -238,11 +240,3 @@ def with_sample_wrenches(problem):
             for k, (p, wk) in enumerate(zip(poses, w))
         ),
     )
-
-
-def dynamic_leg_forces(jt, jac, wrench, load):
-    """f = J_t^T W - J^T load (module docstring): NumPy (K, 6, m), (K, 6, m), (K, 6), (6,) ->
-    (K, m), or CasADi of one pose."""
-    if isinstance(jt, (ca.SX, ca.MX)):
-        return ca.mtimes(jt.T, wrench) - ca.mtimes(jac.T, ca.DM(load))
-    return np.einsum("kij,ki->kj", jt, wrench) - np.einsum("kij,i->kj", jac, load)

@@ -242,8 +242,6 @@ class LoadModel:
         freqs = self._frequencies(comp, rots) if self.payload is not None and full_rank else None
         dyn = None
         if wrenches is not None:
-            from .dynamics import dynamic_leg_forces
-
             jts = jt.reshape(6, kk, n).transpose(1, 0, 2)
             dyn = dynamic_leg_forces(jts, jacs, np.asarray(wrenches, float), self.load)
         return PoseLoads(dx.T, f.T, comp, 0.5 * (stiff + stiff.transpose(0, 2, 1)), k.T, w.T, freqs, dyn)
@@ -308,7 +306,7 @@ def load_rows(problem, pose: LoadedPose, jac):
         lb += [-c.max_leg_force] * len(problem.actuators)
         ub += [c.max_leg_force] * len(problem.actuators)
     if c.max_leg_force is not None and pose.wrench is not None:  # the dynamic ones (precision/dynamics.py)
-        parts.append(ca.mtimes(out[3].T, pose.wrench) - ca.mtimes(jac.T, ca.DM(pose.loads.load)))
+        parts.append(dynamic_leg_forces(out[3], jac, pose.wrench, pose.loads.load))
         lb += [-c.max_leg_force] * len(problem.actuators)
         ub += [c.max_leg_force] * len(problem.actuators)
     return parts, lb, ub
@@ -334,3 +332,11 @@ def uses_loads(problem) -> bool:
     c = problem.constraints
     limits = (c.max_deflection, c.max_leg_force, c.min_frequency)
     return problem.objective.kind == "compliance" or any(v is not None for v in limits)
+
+
+def dynamic_leg_forces(jt, jac, wrench, load):
+    """f = J_t^T W - J^T load (precision/dynamics.py): NumPy (K, 6, m), (K, 6, m), (K, 6), (6,) ->
+    (K, m), or CasADi of one pose."""
+    if isinstance(jt, (ca.SX, ca.MX)):
+        return ca.mtimes(jt.T, wrench) - ca.mtimes(jac.T, ca.DM(load))
+    return np.einsum("kij,ki->kj", jt, wrench) - np.einsum("kij,i->kj", jac, load)

@@ -325,9 +325,7 @@ def problem_from_dict(data, source=None, default_name="problem") -> Problem:
     loads.check(problem)
     workspace.check_box_objective(problem)
     magnitudes.check(problem)  # 1e300 in a length or an angle: refused here, before any numerics
-    from ..precision.dynamics import with_sample_wrenches  # the dynamic leg-force rows' input
-
-    return with_sample_wrenches(problem)
+    return problem
 
 
 def _platform(node, front_end_keys) -> Platform:

@@ -148,8 +148,8 @@ class PlatformPose:
     point: Vector3
     euler: Vector3 = (0.0, 0.0, 0.0)
     # a timed trajectory's sample: the wrench (N, N length unit, base frame, at P) the legs supply to
-    # move the payload through it, set at load when the NLP bounds the dynamic leg forces
-    # (precision/dynamics.py: with_sample_wrenches); None elsewhere
+    # move the payload through it, set by design/optimize.py when the NLP bounds the dynamic leg
+    # forces (precision/dynamics.py: with_sample_wrenches); None elsewhere
     wrench: Optional[Tuple[float, ...]] = None
     # with payload.leg_mass as well: the sample's a_P (m/s^2) and Omega (3 x 3, column-major) of
     # precision/leg_masses.py, for the legs' share of the wrench (it depends on the design)

@@ -36,16 +36,18 @@ def _numpy_forces(data, result, tag):
 
 
 def test_sample_wrenches_are_the_reported_ones():
-    """The wrench each pose carries into the NLP (computed at load from the commanded samples) is
+    """The wrench each pose carries into the NLP (computed from the commanded samples) is
     the report's Newton-Euler wrench of the analysed poses, and J_t^T W - J^T load at the start is
     the NumPy Newton-Euler force of every sample (a limit far away: the poses carry wrenches
     only when the NLP bounds the dynamic forces)."""
     data = _design()
     data["constraints"] = {"max_leg_force": 1e5}
+    from casadi_pm.precision.dynamics import with_sample_wrenches
+
     problem = casadi_pm.load_problem(data)
     result = casadi_pm.analyze(problem)
     rec = result.dynamics["initial"]
-    carried = np.array([p.wrench for p in problem.poses])
+    carried = np.array([p.wrench for p in with_sample_wrenches(problem).poses])
     assert np.allclose(carried, rec.wrench, rtol=1e-9, atol=1e-9 * np.abs(rec.wrench).max())
     from casadi_pm.precision.stiffness import load_model
 
@@ -89,10 +91,11 @@ def test_exchange_margin_is_the_larger_of_static_and_dynamic():
     limit per sample (NumPy)."""
     from casadi_pm.design.exchange import constraint_margins
     from casadi_pm.numeric.analysis import Analyzer
+    from casadi_pm.precision.dynamics import with_sample_wrenches
 
     data = _design()
     data["constraints"] = {"max_leg_force": 2000.0}
-    problem = casadi_pm.load_problem(data)
+    problem = with_sample_wrenches(casadi_pm.load_problem(data))  # as optimize_design gives it the exchange
     analyzer = Analyzer(problem)
     p = np.asarray(problem.design_initial, float)
     margins = constraint_margins(problem, analyzer, analyzer.analyze_design(p), p)
