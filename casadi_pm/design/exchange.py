@@ -140,7 +140,22 @@ def constraint_margins(problem, analyzer, poses, design) -> dict:
     if uses_loads(problem):  # max_deflection, max_leg_force (precision/stiffness.py)
         jacs = [kin.jacobian(c.theta, c.q, design) for c in confs]
         eul = np.array([np.asarray(f[2], float).ravel() for f in frames])
-        loads = load_model(problem).batch(jacs, [c.q for c in confs], rot, eul)
+        carried = [getattr(pose, "wrench", None) for pose in problem.poses]
+        wrenches: Optional[list] = carried
+        if len(carried) != len(confs) or any(w is None for w in carried):
+            wrenches = None  # not a timed trajectory's samples (or not one per pose)
+        elif getattr(problem.poses[0], "motion", None) is not None:  # leg masses (precision/leg_masses.py)
+            from ..precision.dynamics import dynamics_model
+            from ..precision.leg_masses import split_motion
+
+            legs = dynamics_model(problem).legs
+            assert legs is not None and wrenches is not None  # leg masses on a timed trajectory
+            points = [np.asarray(f[0], float).ravel() for f in frames]
+            wrenches = [
+                np.asarray(w, dtype=float) + np.asarray(legs(b, pt, *split_motion(pose.motion)), dtype=float).ravel()
+                for w, b, pt, pose in zip(wrenches, plat, points, problem.poses)
+            ]
+        loads = load_model(problem).batch(jacs, [c.q for c in confs], rot, eul, wrenches)
         out.update(load_margins(problem, loads))
     return {**frame_margins(problem, q, rot, base, plat), **out}
 

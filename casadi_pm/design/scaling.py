@@ -288,7 +288,13 @@ class Scaling:
         poses = tuple(
             ActuatorPose(tuple(down(v, e) for v, e in zip(p.q, q_exps)))
             if isinstance(p, ActuatorPose)
-            else replace(p, point=tuple(_pose_coordinate(down(v)) for v in p.point))
+            else replace(
+                p,
+                point=tuple(_pose_coordinate(down(v)) for v in p.point),
+                wrench=self._wrench(p.wrench),
+                # a_P in m/s^2 stays; Omega is per length unit (precision/leg_masses.py)
+                motion=p.motion and p.motion[:3] + tuple(shifted(v, self.length_decades) for v in p.motion[3:]),
+            )
             for p in problem.poses
         )
         design = tuple(
@@ -310,6 +316,8 @@ class Scaling:
             max_deflection=c.max_deflection
             and shifted(c.max_deflection, self.deflection_decades - self.length_decades),
             max_leg_force=c.max_leg_force and shifted(c.max_leg_force, -self.force_decades),
+            # omega^2 of the dimensionless load case is L / 10**kd times its own (precision/frequency.py)
+            min_frequency=c.min_frequency and c.min_frequency * math.sqrt(self.length / 10.0**self.deflection_decades),
         )
         accuracy = problem.accuracy or Accuracy()  # the default resolution is in the file's units
         tol = problem.tolerances
@@ -355,6 +363,7 @@ class Scaling:
                 st,
                 k=st.k and tuple(shifted(v, kl - kf - kd) for v in st.k),
                 ea=st.ea and tuple(shifted(v, -kf - kd) for v in st.ea),
+                joint_k=st.joint_k and tuple(shifted(v, kl - kf - kd) for v in st.joint_k),
             )
         if pay is not None:
             pay = replace(
@@ -362,8 +371,17 @@ class Scaling:
                 mass=shifted(pay.mass, -kf),
                 center_of_mass=tuple(self.down(v) for v in pay.center_of_mass),
                 inertia=tuple(tuple(shifted(v, -kf - 2 * kl) for v in row) for row in pay.inertia),
+                leg_mass=pay.leg_mass and tuple(shifted(v, -kf) for v in pay.leg_mass),
             )
         return {"stiffness": st, "payload": pay}
+
+    def _wrench(self, w):
+        """A trajectory sample's wrench (precision/dynamics.py) as the load: forces / 10**kf,
+        moments / (10**kf L)."""
+        if w is None:
+            return None
+        kf, kl = self.force_decades, self.length_decades
+        return tuple(shifted(v, -kf) for v in w[:3]) + tuple(shifted(v, -kf - kl) for v in w[3:])
 
     def _clearance(self, lc):
         def down(v):

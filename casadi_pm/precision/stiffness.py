@@ -8,6 +8,7 @@ platform (base frame, R' = exp([w]x) R) by ``E(euler)``, w = E d(euler):
 
     J_t = [J_xyz; E J_euler]                         twist Jacobian (6 x m): (dP, w) = J_t dq
     K_q = diag(k_i), k_i given or E A_i / L_i        axial leg stiffness, L_i = sign_i (q_i + offset_i)
+    1 / k_i <- 1 / k_i + 1 / k_joint,i               with ``stiffness.joints``: the joints in series
     C = J_t K_q^-1 J_t^T,  K = C^-1 = J_t^-T K_q J_t^-1  compliance and Cartesian stiffness at P
     w_p = (m g, R (c - P) x m g)                     the payload's wrench at P (base frame)
     f = -J_t^T w_p - J^T (load.force, load.moment)   static leg forces (model/statics.py's sign:
@@ -24,6 +25,16 @@ rigid platform's mass matrix at P (massless legs; c = R (CoM - P) in the base fr
 computed as the eigenvalues mu of L^T M L with C = L L^T (mu = 1 / omega^2; a point mass,
 M of rank 3, gives three finite frequencies and three infinite ones).  Units: N, the
 file's length unit, rad; omega^2 = lambda / (metres per length unit) in s^-2.
+
+Joint compliance (``stiffness.joints.k``) is the simplest sound model: the two joints of a leg
+as one axial spring in series with the leg, so the leg force passes through both and their
+axial deflections add (1 / k_eff = 1 / k_leg + 1 / k_joint, Hooke's springs in series).  A
+massless UPS or SPS leg is a two-force member: its joints pass the axial leg force only, so of
+their compliance only the part along the leg axis is loaded, and it is in series with the leg
+(the transverse and rotational compliance of a joint carries no load here; in a mechanism whose
+joints carry moments it would need the virtual joint method's 6 x 6 stiffness per joint:
+Pashkevich, Chablat and Wenger, "Stiffness analysis of overconstrained parallel manipulators",
+Mechanism and Machine Theory 44(5), 2009).
 
 One CasADi Function (``pose_loads``) holds the closed forms: called with SX it gives the
 NLP's objective entries and constraint rows (:mod:`casadi_pm.design.objectives`,
@@ -72,6 +83,7 @@ class LoadedPose(NamedTuple):
     q: object
     rotation: object
     euler: object
+    wrench: object = None  # a timed trajectory's sample: W of precision/dynamics.py (the pose's target)
 
 
 @dataclass
@@ -86,6 +98,8 @@ class PoseLoads:
     wrench: np.ndarray  # (K, 6) the payload's wrench at P (N, N length unit)
     # (K, 6) Hz, ascending (inf where M is singular); None without payload or with fewer than six legs
     frequencies: np.ndarray | None
+    # (K, m) N: J_t^T W - J^T load of a timed trajectory's samples (batch's ``wrenches``), else None
+    dynamic_leg_forces: np.ndarray | None = None
 
 
 def load_model(problem) -> LoadModel:
@@ -137,14 +151,20 @@ class LoadModel:
         self.weight = np.asarray(pay.weight, float) if pay else np.zeros(3)
 
     def leg_stiffness(self, q):
-        """k_i (N per length unit): given, or E A_i / L_i with L_i = sign_i (q_i + offset_i)."""
+        """k_i (N per length unit): given, or E A_i / L_i with L_i = sign_i (q_i + offset_i); in
+        series with the joints' axial stiffness where given (module docstring)."""
         s = self.stiffness
         if s is None:  # leg forces alone (no stiffness given): the deflections are then per unit stiffness
             return ca.DM.ones(self.n)
         if not s.per_length:
-            return ca.DM(s.k)
-        length = (q + ca.DM(self.offsets)) * ca.DM(self.signs)
-        return ca.DM(s.ea) / length
+            k = ca.DM(s.k)
+        else:
+            length = (q + ca.DM(self.offsets)) * ca.DM(self.signs)
+            k = ca.DM(s.ea) / length
+        if s.joint_k is None:
+            return k
+        joint = ca.DM(s.joint_k)
+        return k * joint / (k + joint)
 
     @cached_property
     def pose_loads(self) -> ca.Function:
@@ -170,6 +190,13 @@ class LoadModel:
         )
 
     @cached_property
+    def frequency(self) -> ca.Function:
+        """``pose_frequency`` of :mod:`casadi_pm.precision.frequency` (constraints.min_frequency)."""
+        from .frequency import frequency_function
+
+        return frequency_function(self)
+
+    @cached_property
     def _numeric(self) -> NumericFunction:
         return NumericFunction(self.pose_loads)  # bound NumPy buffers: ~10x faster than a DM call
 
@@ -192,9 +219,10 @@ class LoadModel:
             cache[k] = self.pose_loads.map(k)
         return cache[k]
 
-    def batch(self, jacs, qs, rots, euls) -> PoseLoads:
+    def batch(self, jacs, qs, rots, euls, wrenches=None) -> PoseLoads:
         """Every number of the module docstring at K poses in one mapped call: ``jacs`` (K, 6, m),
-        ``qs`` (K, m), ``rots`` (K, 3, 3), ``euls`` (K, 3)."""
+        ``qs`` (K, m), ``rots`` (K, 3, 3), ``euls`` (K, 3); with ``wrenches`` (K, 6: the samples'
+        W of precision/dynamics.py) the dynamic leg forces too."""
         jacs, qs = np.asarray(jacs, float), np.asarray(qs, float)
         rots, euls = np.asarray(rots, float), np.asarray(euls, float)
         kk, n = qs.shape
@@ -204,7 +232,7 @@ class LoadModel:
             np.hstack(list(rots)) if kk else np.zeros((3, 0)),
             euls.T,
         )
-        dx, f, comp, _, k, w = (np.asarray(v) for v in out)
+        dx, f, comp, jt, k, w = (np.asarray(v) for v in out)
         comp = comp.reshape(6, kk, 6).transpose(1, 0, 2)
         comp = 0.5 * (comp + comp.transpose(0, 2, 1))
         full_rank = self.n >= 6 and bool(np.all(np.linalg.matrix_rank(comp) == 6))
@@ -212,7 +240,11 @@ class LoadModel:
         # the directions the legs hold, and the platform has free motions: no frequencies
         stiff = np.linalg.inv(comp) if full_rank else np.linalg.pinv(comp, hermitian=True)
         freqs = self._frequencies(comp, rots) if self.payload is not None and full_rank else None
-        return PoseLoads(dx.T, f.T, comp, 0.5 * (stiff + stiff.transpose(0, 2, 1)), k.T, w.T, freqs)
+        dyn = None
+        if wrenches is not None:
+            jts = jt.reshape(6, kk, n).transpose(1, 0, 2)
+            dyn = dynamic_leg_forces(jts, jacs, np.asarray(wrenches, float), self.load)
+        return PoseLoads(dx.T, f.T, comp, 0.5 * (stiff + stiff.transpose(0, 2, 1)), k.T, w.T, freqs, dyn)
 
     def mass_matrix(self, rots) -> np.ndarray:
         """(K, 6, 6) the rigid platform's mass matrix at P in the base frame (module docstring)."""
@@ -253,12 +285,17 @@ def compliance_entries(pose: LoadedPose, jac, rows, characteristic_length):
 
 
 def load_rows(problem, pose: LoadedPose, jac):
-    """The NLP's rows of ``constraints.max_deflection`` (dX, dY, dZ) and ``max_leg_force`` (f),
-    with their bounds: (rows (SX), lower, upper); empty when the problem has neither."""
+    """The NLP's rows of ``constraints.max_deflection`` (dX, dY, dZ), ``max_leg_force`` (f) and
+    ``min_frequency`` (precision/frequency.py), with their bounds: (rows (SX), lower, upper);
+    empty when the problem has none of them."""
     c = problem.constraints
     parts: list = []
     lb: list = []
     ub: list = []
+    if c.min_frequency is not None:
+        from .frequency import frequency_rows
+
+        parts, lb, ub = frequency_rows(problem, pose, jac)
     if c.max_deflection is None and c.max_leg_force is None:
         return parts, lb, ub
     out = pose.loads._call(jac, pose.q, pose.rotation, pose.euler)
@@ -270,6 +307,10 @@ def load_rows(problem, pose: LoadedPose, jac):
         parts.append(out[1])
         lb += [-c.max_leg_force] * len(problem.actuators)
         ub += [c.max_leg_force] * len(problem.actuators)
+    if c.max_leg_force is not None and pose.wrench is not None:  # the dynamic ones (precision/dynamics.py)
+        parts.append(dynamic_leg_forces(out[3], jac, pose.wrench, pose.loads.load))
+        lb += [-c.max_leg_force] * len(problem.actuators)
+        ub += [c.max_leg_force] * len(problem.actuators)
     return parts, lb, ub
 
 
@@ -279,11 +320,25 @@ def load_margins(problem, loads: PoseLoads) -> dict:
     if c.max_deflection is not None:
         out["max_deflection"] = 1.0 - np.max(np.abs(loads.deflection[:, :3]), axis=1) / c.max_deflection
     if c.max_leg_force is not None:
-        out["max_leg_force"] = 1.0 - np.max(np.abs(loads.leg_forces), axis=1) / c.max_leg_force
+        forces = np.abs(loads.leg_forces)
+        if loads.dynamic_leg_forces is not None:
+            forces = np.maximum(forces, np.abs(loads.dynamic_leg_forces))
+        out["max_leg_force"] = 1.0 - np.max(forces, axis=1) / c.max_leg_force
+    if c.min_frequency is not None and loads.frequencies is not None:
+        out["min_frequency"] = 1.0 - c.min_frequency / loads.frequencies[:, 0]
     return out
 
 
 def uses_loads(problem) -> bool:
     """Whether the NLP sees the load case (the compliance objective or a constraint under load)."""
     c = problem.constraints
-    return problem.objective.kind == "compliance" or c.max_deflection is not None or c.max_leg_force is not None
+    limits = (c.max_deflection, c.max_leg_force, c.min_frequency)
+    return problem.objective.kind == "compliance" or any(v is not None for v in limits)
+
+
+def dynamic_leg_forces(jt, jac, wrench, load):
+    """f = J_t^T W - J^T load (precision/dynamics.py): NumPy (K, 6, m), (K, 6, m), (K, 6), (6,) ->
+    (K, m), or CasADi of one pose."""
+    if isinstance(jt, (ca.SX, ca.MX)):
+        return ca.mtimes(jt.T, wrench) - ca.mtimes(jac.T, ca.DM(load))
+    return np.einsum("kij,ki->kj", jt, wrench) - np.einsum("kij,i->kj", jac, load)

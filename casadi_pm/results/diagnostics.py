@@ -15,6 +15,7 @@ import numpy as np
 
 from . import types as T
 from .constraints import CONE_TOL_DEG, GAP_TOL, clearance_set, cone_set, interference_checks, interference_settings
+from .dynamics import dynamic_violations
 from .loads import load_violations
 from .precision import MC_FAILED_WARN, mc_lost_most
 
@@ -247,12 +248,14 @@ def result_diagnostics(problem, result) -> T.Diagnostics:
         ),
         singular_poses=[k + 1 for k, r in enumerate(result.poses) if isinstance(r.initial, T.SingularPose)],
     )
-    loads = result.loads or {}
-    diag.initial_violations += load_violations(loads.get("initial"))
+    loads, dyn = result.loads or {}, result.dynamics or {}
+    diag.initial_violations += load_violations(loads.get("initial")) + dynamic_violations(dyn.get("initial"))
     if any(isinstance(r.final, T.PoseDesign) for r in result.poses):
-        diag.final_violations = design_violations(
-            problem, [r.final for r in result.poses], inter.final, *_constraint_sets(result, "final")
-        ) + load_violations(loads.get("final"))
+        diag.final_violations = (
+            design_violations(problem, [r.final for r in result.poses], inter.final, *_constraint_sets(result, "final"))
+            + load_violations(loads.get("final"))
+            + dynamic_violations(dyn.get("final"))
+        )
     at_limits = {"initial": design_at_limits(problem, [r.initial for r in result.poses])}
     if any(isinstance(r.final, T.PoseDesign) for r in result.poses):
         at_limits["final"] = design_at_limits(problem, [r.final for r in result.poses])

@@ -49,6 +49,7 @@ class Dynamics(T.Record):
     method: str  # how the derivatives were taken
     units: Dict[str, str]
     mass: float  # kg (0: no payload, the forces are the file's load only)
+    leg_mass: Optional[List[float]]  # kg per leg, a point mass at mid-length (precision/leg_masses.py); None: massless
     legs: List[LegDynamics]
     peaks: List[Peak]
     times: np.ndarray  # (K,) s
@@ -59,14 +60,19 @@ class Dynamics(T.Record):
     wrench: np.ndarray  # (K, 6) what the legs supply at P: F (N), M_P (N length unit)
     leg_forces: np.ndarray  # (K, m) dynamic, N
     static_leg_forces: np.ndarray  # (K, m) N
-    max_leg_force: Optional[float] = T._omit_none()  # constraints.max_leg_force as given (static only)
+    # constraints.max_leg_force as given: it bounds the static and the dynamic forces of every sample
+    max_leg_force: Optional[float] = T._omit_none()
 
 
 METHOD = (
     "second-order finite differences in time of the sampled poses (central inside, one-sided at the "
     "ends); omega = E(euler) euler', alpha = E euler'' + (dE/dt) euler'; Newton-Euler at the CoM moved "
-    "to P; leg forces by virtual work through J_t, massless legs"
+    "to P; leg forces by virtual work through J_t"
 )
+LEGS = {
+    None: ", massless legs",
+    "mass": ", each leg a point mass at the midpoint of its joint centres (precision/leg_masses.py)",
+}
 
 
 def _regular_modes(result, tag) -> Optional[list]:
@@ -95,6 +101,7 @@ def dynamics_of_modes(problem, modes) -> Dynamics:
         [m.jacobian for m in modes],
         [list(m.actuators.values()) for m in modes],
         [m.orientation for m in modes],
+        [m.joint_centres.platform for m in modes],
     )
     legs = []
     for i, name in enumerate(problem.actuators):
@@ -125,9 +132,12 @@ def dynamics_of_modes(problem, modes) -> Dynamics:
         k = int(np.argmax(norms))
         peaks.append(Peak(name, float(norms[k]), unit, k + 1, float(times[k])))
     return Dynamics(
-        method=METHOD,
+        method=METHOD + LEGS["mass" if problem.payload is not None and problem.payload.leg_mass else None],
         units={"time": "s", "length": u, "force": "N", "moment": f"N {u}", "angle": "rad"},
         mass=dynamics_model(problem).mass,
+        leg_mass=None
+        if problem.payload is None or problem.payload.leg_mass is None
+        else list(problem.payload.leg_mass),
         legs=legs,
         peaks=peaks,
         times=times,
@@ -158,3 +168,28 @@ def dynamics_section(problem, result) -> Optional[Dict[str, object]]:
         else:
             out[tag] = dynamics_of_modes(problem, modes)
     return out or None
+
+
+LIMIT_RTOL = 1e-9  # as results/loads.py: beyond the limit by more than this (relative) is a violation
+
+
+def dynamic_violations(dynamics) -> list:
+    """``max_leg_force`` re-checked on the dynamic leg forces of one design's samples (the static
+    ones are results/loads.py's); [] without a record or a limit."""
+    if dynamics is None or isinstance(dynamics, str) or dynamics.max_leg_force is None:
+        return []
+    limit, out = dynamics.max_leg_force, []
+    for k, j in zip(*np.nonzero(np.abs(dynamics.leg_forces) > limit * (1 + LIMIT_RTOL))):
+        v, leg = float(dynamics.leg_forces[k, j]), dynamics.legs[j].actuator
+        out.append(
+            T.Violation(
+                "max_leg_force",
+                int(k) + 1,
+                leg,
+                v,
+                limit,
+                f"pose {k + 1} (t = {dynamics.times[k]:.4g} s): dynamic leg force {leg} = {v:.6g} N, beyond "
+                f"+-{limit:.6g} (constraints.max_leg_force)",
+            )
+        )
+    return out

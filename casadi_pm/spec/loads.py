@@ -4,12 +4,16 @@ its legs are (precision under load, :mod:`casadi_pm.precision.stiffness`).
     stiffness:
       leg: {k: 2.0e7}                    # N/m, one value for every leg or a list of one per leg
       # leg: {E: 210e9, area: 1.2e-4}    # Pa and m^2 (each a number or a list): k_i = E A / L_i
+      joints: {k: 5.0e8}                 # optional, N/m: a leg's two joints together along its axis,
+                                         #   in series with it: 1 / k_eff = 1 / k_leg + 1 / k_joints
     payload:
       mass: 300                          # kg
       center_of_mass: [0, 0, 150]        # platform frame, the file's length unit
       inertia: [40, 40, 60, 0, 0, 0]     # kg m^2 about the CoM, platform frame: [Ixx, Iyy, Izz,
                                          #   Ixy, Ixz, Iyz] or a 3 x 3 matrix
       gravity: [0, 0, -9.81]             # m/s^2 in the base frame (the default)
+      leg_mass: 12                       # optional, kg per leg (or a list): a point mass at the
+                                         #   midpoint of its joint centres, in the dynamics only
 
 Units: forces are newtons and masses kilograms whatever the file's length unit; every
 quantity written per metre is SI as written (k in N/m, E in Pa, area in m^2, inertia in
@@ -79,20 +83,27 @@ def _plausible(values, path: str, bounds: tuple, unit: str, slip: str) -> None:
 
 
 def stiffness(node, n_act: int, model: str, unit: Units) -> Optional[Stiffness]:
-    """``stiffness: {leg: {k} | {E, area}}``, or None when absent."""
+    """``stiffness: {leg: {k} | {E, area}, joints: {k}}``, or None when absent."""
     if node is None:
         return None
-    mapping(node, "stiffness", ("leg",))
+    mapping(node, "stiffness", ("leg",), ("joints",))
+    metres = LENGTH_UNITS[unit.length]
+    joint_k = None
+    if node.get("joints") is not None:
+        path = "stiffness.joints"
+        mapping(node["joints"], path, ("k",))
+        joint_k = _per_leg(node["joints"]["k"], f"{path}.k", n_act)
+        _plausible(joint_k, f"{path}.k", K_PLAUSIBLE, "N/m", "a joint of N/mm written as N/m is 1000 times too soft")
+        joint_k = tuple(v * metres for v in joint_k)
     leg = node["leg"]
     path = "stiffness.leg"
     mapping(leg, path, (), ("k", "E", "area"))
     if ("k" in leg) == ("E" in leg or "area" in leg):
         raise ProblemError(path, "give either k (N/m) or E (Pa) and area (m^2), found " + show(sorted(leg)))
-    metres = LENGTH_UNITS[unit.length]
     if "k" in leg:  # N/m -> N per length unit
         k = _per_leg(leg["k"], f"{path}.k", n_act)
         _plausible(k, f"{path}.k", K_PLAUSIBLE, "N/m", "a leg of N/mm written as N/m is 1000 times too soft")
-        return Stiffness(k=tuple(v * metres for v in k))
+        return Stiffness(k=tuple(v * metres for v in k), joint_k=joint_k)
     for key in ("E", "area"):
         if key not in leg:
             raise ProblemError(f"{path}.{key}", "required key is missing (E and area go together)")
@@ -106,7 +117,7 @@ def stiffness(node, n_act: int, model: str, unit: Units) -> Optional[Stiffness]:
     e_mod, area = _per_leg(leg["E"], f"{path}.E", n_act), _per_leg(leg["area"], f"{path}.area", n_act)
     _plausible(e_mod, f"{path}.E", E_PLAUSIBLE, "Pa", "E in MPa or GPa written as Pa")
     _plausible(area, f"{path}.area", AREA_PLAUSIBLE, "m^2", "an area in mm^2 written as m^2 is 1e6 times too large")
-    return Stiffness(ea=tuple(e * a for e, a in zip(e_mod, area)), given="E, area")
+    return Stiffness(ea=tuple(e * a for e, a in zip(e_mod, area)), given="E, area", joint_k=joint_k)
 
 
 def _inertia(value, path, metres) -> tuple:
@@ -143,11 +154,12 @@ def _inertia(value, path, metres) -> tuple:
     return tuple(tuple(v / metres**2 for v in r) for r in rows)
 
 
-def payload(node, unit: Units) -> Optional[Payload]:
-    """``payload: {mass, center_of_mass, inertia, gravity}`` (mass required), or None."""
+def payload(node, unit: Units, n_act: int = 0) -> Optional[Payload]:
+    """``payload: {mass, center_of_mass, inertia, gravity, leg_mass}`` (mass required), or None."""
     if node is None:
         return None
-    mapping(node, "payload", ("mass",), ("center_of_mass", "inertia", "gravity"))
+    mapping(node, "payload", ("mass",), ("center_of_mass", "inertia", "gravity", "leg_mass"))
+    legs = _per_leg(node["leg_mass"], "payload.leg_mass", n_act) if node.get("leg_mass") is not None else None
     mass = _bounded(number(node["mass"], "payload.mass", positive=True), "payload.mass")
     com = magnitudes.lengths(
         vector(node.get("center_of_mass", [0, 0, 0]), "payload.center_of_mass", 3), "payload.center_of_mass"
@@ -156,7 +168,7 @@ def payload(node, unit: Units) -> Optional[Payload]:
     gravity = vector(node.get("gravity", list(STANDARD_GRAVITY)), "payload.gravity", 3)
     for i, g in enumerate(gravity):
         _bounded(g, f"payload.gravity[{i}]")
-    return Payload(mass, com, inertia or Payload.inertia, gravity)
+    return Payload(mass, com, inertia or Payload.inertia, gravity, legs)
 
 
 def check(problem) -> None:
@@ -164,7 +176,7 @@ def check(problem) -> None:
     stiffness cannot be axial (a revolute DH actuator)."""
     c, o = problem.constraints, problem.objective
     if problem.workspace_box is not None:
-        for key in ("max_deflection", "max_leg_force"):
+        for key in ("max_deflection", "max_leg_force", "min_frequency"):
             if getattr(c, key) is not None:
                 raise ProblemError(
                     f"constraints.{key}",
@@ -189,3 +201,22 @@ def check(problem) -> None:
     for path, used in needs_w:
         if used and not wrench:
             raise ProblemError(path, "there is nothing to carry: add payload: {mass, ...} or a non-zero load")
+    if c.min_frequency is not None:
+        path = "constraints.min_frequency"
+        if problem.stiffness is None:
+            raise ProblemError(path, "a natural frequency needs the legs' stiffness: add stiffness: {leg: {k: N/m}}")
+        if problem.payload is None:
+            raise ProblemError(path, "a natural frequency needs the moving mass: add payload: {mass, inertia, ...}")
+        if len(problem.actuators) != 6:
+            raise ProblemError(
+                path,
+                f"the frequency rows need six actuators (a square twist Jacobian), found {len(problem.actuators)}",
+            )
+    if problem.payload is not None and problem.payload.leg_mass is not None:
+        path = "payload.leg_mass"
+        if problem.model != "hexapod":
+            raise ProblemError(path, "a leg mass sits between a leg's joint centres: a hexapod's (model: hexapod)")
+        if problem.trajectory_times is None:
+            raise ProblemError(
+                path, "leg masses enter the dynamics along a timed trajectory only: give workspace.trajectory.duration"
+            )

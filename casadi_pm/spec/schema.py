@@ -157,6 +157,13 @@ class PlatformPose:
 
     point: Vector3
     euler: Vector3 = (0.0, 0.0, 0.0)
+    # a timed trajectory's sample: the wrench (N, N length unit, base frame, at P) the legs supply to
+    # move the payload through it, set by design/optimize.py when the NLP bounds the dynamic leg
+    # forces (precision/dynamics.py: with_sample_wrenches); None elsewhere
+    wrench: Optional[Tuple[float, ...]] = None
+    # with payload.leg_mass as well: the sample's a_P (m/s^2) and Omega (3 x 3, column-major) of
+    # precision/leg_masses.py, for the legs' share of the wrench (it depends on the design)
+    motion: Optional[Tuple[float, ...]] = None
 
     def actuator_bounds(self, stroke):
         """q is free in the NLP, within the strokes."""
@@ -292,6 +299,8 @@ class Constraints:
     # per axis at every pose (file length unit), |static leg force| at every pose (N)
     max_deflection: Optional[float] = None
     max_leg_force: Optional[float] = None
+    # the first natural frequency of the payload on the legs at every pose (Hz; precision/frequency.py)
+    min_frequency: Optional[float] = None
 
 
 @dataclass(frozen=True)
@@ -359,6 +368,9 @@ class Stiffness:
     k: Optional[Tuple[float, ...]] = None
     ea: Optional[Tuple[float, ...]] = None
     given: str = "k"  # "k" or "E, area": what the file wrote (for the report)
+    # the axial stiffness of a leg's two joints together (N per length unit), in series with the
+    # leg: 1 / k_eff = 1 / k_leg + 1 / k_joint (precision/stiffness.py); None: rigid joints
+    joint_k: Optional[Tuple[float, ...]] = None
 
     @property
     def per_length(self) -> bool:
@@ -367,12 +379,15 @@ class Stiffness:
 
 @dataclass(frozen=True)
 class Payload:
-    """A rigid payload fixed to the platform; the legs are massless."""
+    """A rigid payload fixed to the platform; the legs are massless unless ``leg_mass``."""
 
     mass: float  # kg
     center_of_mass: Tuple[float, float, float] = (0.0, 0.0, 0.0)  # platform frame, file length unit
     inertia: Tuple[Tuple[float, ...], ...] = ((0.0,) * 3,) * 3  # kg (length unit)^2 about the CoM, platform frame
     gravity: Tuple[float, float, float] = STANDARD_GRAVITY  # m/s^2, base frame
+    # kg per leg, lumped at the midpoint of its joint centres (precision/leg_masses.py); the
+    # dynamics only (None: massless legs)
+    leg_mass: Optional[Tuple[float, ...]] = None
 
     @property
     def weight(self) -> Tuple[float, float, float]:
