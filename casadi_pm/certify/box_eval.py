@@ -189,13 +189,21 @@ class BoxEvaluator:
         self.n_cones = g.numel()
         # common subexpressions merged (casadi.cse: no operation changes, so neither does an
         # enclosure): measured on the H-811-class hexapod 588 instructions instead of 736, 2442
-        # instead of 3577 for the slopes
-        values = ca.Function("certify_values", [p, x], ca.cse([q, a, g]), ["p", "x"], ["q", "A", "g"])
-        da, dg = ca.jacobian(ca.vec(a), x), ca.jacobian(g, x)
-        slopes = ca.Function("certify_slopes", [p, x], ca.cse([da, dg]), ["p", "x"], ["dA", "dg"])
+        # instead of 3577 for the slopes. The cone rows have graphs of their own: most boxes
+        # of a certificate need the objective only (measured on the H-811-class box: 26,516
+        # of 28,647 boxes), which then costs neither g nor its derivatives (527 and 2046
+        # instructions for q, A and dA alone)
+        values = ca.Function("certify_values", [p, x], ca.cse([q, a]), ["p", "x"], ["q", "A"])
+        slopes = ca.Function("certify_slopes", [p, x], [ca.cse(ca.jacobian(ca.vec(a), x))], ["p", "x"], ["dA"])
         design = np.asarray(design, float)
         self.values = IntervalGraph(values, design)
         self.slopes = IntervalGraph(slopes, design)
+        self.cone_values = self.cone_slopes = None
+        if self.n_cones:
+            cone_values = ca.Function("certify_cone_values", [p, x], [ca.cse(g)], ["p", "x"], ["g"])
+            cone_slopes = ca.Function("certify_cone_slopes", [p, x], [ca.cse(ca.jacobian(g, x))], ["p", "x"], ["dg"])
+            self.cone_values = IntervalGraph(cone_values, design)
+            self.cone_slopes = IntervalGraph(cone_slopes, design)
         self.curvature = Curvature(q, g, p, x, design, self.n_cones)
         stroke = problem.constraints.stroke
         self.stroke = None if not stroke else np.asarray(stroke, float)
@@ -227,11 +235,20 @@ class BoxEvaluator:
         n = lo.shape[0]
         mid = np.clip(0.5 * lo + 0.5 * hi, lo, hi)
         rad = il.round_up(np.maximum(mid - lo, hi - mid), 1)  # |x - m| <= rad on the box
-        (q_lo, q_hi), (a_lo, a_hi), (g_lo, g_hi) = self.values.enclose(np.vstack([lo, mid]), np.vstack([hi, mid]))
-        (da_lo, da_hi), (dg_lo, dg_hi) = self.slopes.enclose(np.vstack([lo, mid]), np.vstack([hi, mid]))
+        cones = bool(cones and self.n_cones)
+        both_lo, both_hi = np.vstack([lo, mid]), np.vstack([hi, mid])
+        strokes = bool(strokes and self.stroke is not None)
+        # q and A over the boxes serve the strokes only: without them, at the midpoints only
+        # (rows n.. of each output, as with them)
+        (q_lo, q_hi), (a_lo, a_hi) = (
+            self.values.enclose(both_lo, both_hi)
+            if strokes
+            else [tuple(np.concatenate([u, u]) for u in v) for v in self.values.enclose(mid, mid)]
+        )
+        ((da_lo, da_hi),) = self.slopes.enclose(both_lo, both_hi)
         da_lo = da_lo.reshape(2 * n, 6, 6, 6).transpose(0, 3, 2, 1)  # (box, x_k, row, col) from vec(A) column-major
         da_hi = da_hi.reshape(2 * n, 6, 6, 6).transpose(0, 3, 2, 1)
-        (ha_m, ha_r), hg_mag = self.curvature.enclose(lo, hi, rad)
+        (ha_m, ha_r), hg_mag = self.curvature.enclose(lo, hi, rad, cones=cones)
         # dA/dx_k over the box: natural ∩ (its value at the midpoint ± the curvature's part)
         ha_mag = il.mag(ha_m, ha_r).transpose(0, 1, 3, 4, 2)  # (box, x_k, row, col, x_l)
         da_c = taylor.centred_slope(da_lo[n:], da_hi[n:], ha_mag, rad[:, None, None, None, :])
@@ -239,10 +256,6 @@ class BoxEvaluator:
         da_mag = il.mag(da_m, da_r)
         da_mid = il.from_bounds(da_lo[n:], da_hi[n:])
 
-        # A over the box: natural ∩ centred
-        a_c = _centred(a_lo[n:], a_hi[n:], da_mag.transpose(0, 2, 3, 1), rad[:, None, None, :])
-        a_box = _intersect((a_lo[:n], a_hi[:n]), a_c)
-        a_m, a_r = il.from_bounds(*a_box)
         pm_m, pm_r = il.from_bounds(a_lo[n:], a_hi[n:])
         regular_mid, _, c_mid, jm_m, jm_r = il.inverse(pm_m, pm_r, self.weights)
         # sign det A(m) = sign det C when ||I - C A(m)|| < 1; taken only where the
@@ -269,9 +282,12 @@ class BoxEvaluator:
             cones_fail=np.zeros(n, bool),
             cones_fail_pose=mid,
         )
-        a_mag = il.mag(a_m, a_r)
         rows = np.arange(n)
-        if self.stroke is not None and strokes:
+        if strokes and self.stroke is not None:
+            # A over the box: natural ∩ centred
+            a_c = _centred(a_lo[n:], a_hi[n:], da_mag.transpose(0, 2, 3, 1), rad[:, None, None, :])
+            a_box = _intersect((a_lo[:n], a_hi[:n]), a_c)
+            a_mag = il.mag(*il.from_bounds(*a_box))
             s_lo, s_hi = self.stroke[:, 0] - self.stroke_tol, self.stroke[:, 1] + self.stroke_tol
             q_box = _intersect((q_lo[:n], q_hi[:n]), _centred(q_lo[n:], q_hi[n:], a_mag, rad[:, None, :]))
             # second order: q(m) ± |A(m)| r ± 1/2 sum_kl |d2q/dx_k dx_l| r_k r_l, d2q_i/dx_k dx_l = dA_il/dx_k
@@ -294,12 +310,16 @@ class BoxEvaluator:
             up = (slack_hi < slack_lo)[rows, leg]
             rising = pm_m[rows, leg] > 0
             corner = np.where(rising == up[:, None], hi, lo)
-            (qc_lo, qc_hi), _, _ = self.values.enclose(corner, corner)
+            (qc_lo, qc_hi), _ = self.values.enclose(corner, corner)
             fail_mid = np.any((q_lo[n:] > s_hi) | (q_hi[n:] < s_lo), axis=1)
             fail_corner = np.any((qc_lo > s_hi) | (qc_hi < s_lo), axis=1)
             enc.strokes_fail = fail_mid | fail_corner
             enc.strokes_fail_pose = np.where(fail_mid[:, None], mid, corner)
-        if self.n_cones and cones:
+        if cones:
+            cone_values, cone_slopes = self.cone_values, self.cone_slopes
+            assert cone_values is not None and cone_slopes is not None  # built where n_cones > 0
+            ((g_lo, g_hi),) = cone_values.enclose(both_lo, both_hi)
+            ((dg_lo, dg_hi),) = cone_slopes.enclose(both_lo, both_hi)
             # dg/dx over the box: natural ∩ (at the midpoint ± the curvature's part)
             dg_c = taylor.centred_slope(dg_lo[n:], dg_hi[n:], hg_mag, rad[:, None, None, :])
             dgm_m, dgm_r = il.from_bounds(dg_lo[n:], dg_hi[n:])
@@ -325,7 +345,7 @@ class BoxEvaluator:
             # the corner that lowers the tightest cone row (by the signs of its slope's midpoint)
             row = enc.cones.worst()
             corner = np.where(dg_m[rows, row] > 0, lo, hi)
-            _, _, (gc_lo, gc_hi) = self.values.enclose(corner, corner)
+            ((gc_lo, gc_hi),) = cone_values.enclose(corner, corner)
             gc_hi = il.round_out(gc_lo + self.cone_tol, gc_hi + self.cone_tol)[1]
             fail_mid = np.any(g_hi[n:] < 0, axis=1)
             fail_corner = np.any(gc_hi < 0, axis=1)
@@ -458,7 +478,7 @@ class BoxEvaluator:
     def point_entries(self, x):
         """Enclosures ``(e_m, e_r)`` (n, entries) of the entries at poses ``x`` (n, 6), and
         where A is proved regular there."""
-        (_, (a_lo, a_hi), _) = self.values.enclose(x, x)
+        (_, (a_lo, a_hi)) = self.values.enclose(x, x)
         a_m, a_r = il.from_bounds(a_lo, a_hi)
         regular, _, _, jm, jr = il.inverse(a_m, a_r, self.weights)
         e_m, e_r = il.point_matmul(self.w, jm, jr)

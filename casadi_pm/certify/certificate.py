@@ -54,7 +54,7 @@ import numpy as np
 from ..design.pose_map import PoseMap
 from .box_eval import BoxEvaluator
 from .clearance_eval import ClearanceEvaluator
-from .runners import DaskRunner, LocalRunner
+from .runners import DaskRunner, LocalRunner, local_threads
 from .verdicts import Certificate, cone_violation, locate_sign_change, stroke_violation
 
 OBJECTIVE, REGULARITY, STROKES, CONES, CLEARANCE, INTERFERENCE = 1, 2, 4, 8, 16, 32
@@ -128,13 +128,15 @@ def certify_box(
     region_rtol: float = 0.05,
     region_seconds: float = 10.0,
     region_seeds=None,
+    threads: Optional[int] = None,
 ) -> Certificate:
     """Certify ``design`` over the pose box ``[lo, hi]`` (see the module doc); never raises
     for an unproved property: what is not proved is reported as disproved or undecided.
 
     ``progress``: called about once a second with a dict (boxes, open, bound, reached,
     seconds). ``client``: a Dask ``distributed.Client`` whose workers enclose the batches
-    (certify/runners.py); without it, this process does."""
+    (certify/runners.py); without it, this process does, on ``threads`` threads (default: one
+    per core, at most 2; certify/runners.py)."""
     lo, hi = np.asarray(lo, float).ravel(), np.asarray(hi, float).ravel()
     if lo.shape != (6,) or hi.shape != (6,) or not np.all(lo <= hi) or not np.all(np.isfinite(lo + hi)):
         raise ValueError(f"certify: the box needs finite lo <= hi with 6 coordinates each, got lo={lo}, hi={hi}")
@@ -164,7 +166,11 @@ def certify_box(
         properties |= BITS[kind]
     search = _Search(lo, hi, target, rtol, np.array([1.0, 1.0, 1.0, leg, leg, leg]))
     search.push(np.inf, lo, hi, properties)
-    runner = LocalRunner(evaluator) if client is None else DaskRunner(client, problem, design, leg)
+    runner = (
+        LocalRunner(evaluator, threads if threads is not None else local_threads())
+        if client is None
+        else DaskRunner(client, problem, design, leg)
+    )
     exhausted = False
     last_report = start
     in_flight: deque = deque()
@@ -309,7 +315,7 @@ def _split(search: _Search, batch, v, clear=None) -> None:
 
 
 def _progress(search: _Search, seconds: float) -> dict:
-    open_bound = max((-k for k, *_ in search.heap), default=-np.inf)
+    open_bound = -search.heap[0][0] if search.heap else -np.inf  # a heap: worst bound first
     return {
         "boxes": search.boxes,
         "open": len(search.heap),

@@ -68,10 +68,13 @@ def matmul(am, ar, bm, br):
     """``<Am, Ar> @ <Bm, Br>`` over the last two axes (broadcast over the others)."""
     n = am.shape[-1]
     cm = _mm(am, bm)
-    abs_am, abs_bm = np.abs(am), np.abs(bm)
+    abs_bm = np.abs(bm)
+    # |Am| Br + gamma_n |Am| |Bm| as one product |Am| (Br + gamma_n |Bm|): three products
+    # instead of four; the two extra roundings of each (Br + gamma_n |Bm|) are covered by
+    # round_up with n + 2 terms
     with np.errstate(invalid="ignore"):  # 0 * inf radii: NaN, never proved (see il.inverse)
-        r = _mm(abs_am, br) + _mm(ar, abs_bm + br) + gamma(n) * _mm(abs_am, abs_bm)
-    return cm, round_up(np.where(np.isnan(r), np.inf, r), n)
+        r = _mm(np.abs(am), br + gamma(n) * abs_bm) + _mm(ar, abs_bm + br)
+    return cm, round_up(np.where(np.isnan(r), np.inf, r), n + 2)
 
 
 def _mm(a, b):
@@ -91,10 +94,9 @@ def _mm(a, b):
 def point_matmul(a, bm, br):
     """A point matrix ``a`` times ``<Bm, Br>``."""
     n = a.shape[-1]
-    abs_a = np.abs(a)
-    with np.errstate(invalid="ignore"):
-        r = abs_a @ br + gamma(n) * (abs_a @ np.abs(bm))
-    return a @ bm, round_up(np.where(np.isnan(r), np.inf, r), n)
+    with np.errstate(invalid="ignore"):  # |a| Br + gamma_n |a| |Bm| as one product (see matmul)
+        r = np.abs(a) @ (br + gamma(n) * np.abs(bm))
+    return a @ bm, round_up(np.where(np.isnan(r), np.inf, r), n + 2)
 
 
 def add(am, ar, bm, br):

@@ -20,34 +20,47 @@ to spare.
 
 from __future__ import annotations
 
+import os
 import uuid
 from collections import OrderedDict
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
 from ..design.pose_map import PoseMap
 from .box_eval import BoxEvaluator
 
+MAX_THREADS = 2
 _WORKER_EVALUATORS: OrderedDict = OrderedDict()  # token -> BoxEvaluator, on each Dask worker
 _KEPT = 4
 
 
+def local_threads() -> int:
+    """Threads of an in-process certificate: one per core, at most :data:`MAX_THREADS`."""
+    return max(1, min(MAX_THREADS, os.cpu_count() or 1))
+
+
 class LocalRunner:
-    """Each batch enclosed at once, here."""
+    """Each batch enclosed here; with ``threads`` > 1, that many batches at once on a thread
+    pool of this process (the NumPy work of a batch of 256 boxes is mostly in arrays large
+    enough for NumPy to release the GIL; the evaluator holds no mutable state)."""
 
-    depth = 1
-
-    def __init__(self, evaluator: BoxEvaluator):
+    def __init__(self, evaluator: BoxEvaluator, threads: int = 1):
         self.evaluator = evaluator
+        self.depth = max(1, int(threads))
+        self._pool = ThreadPoolExecutor(self.depth, thread_name_prefix="certify") if self.depth > 1 else None
 
     def submit(self, lo, hi, threshold=-np.inf, need=None):
-        return self.evaluator.evaluate(lo, hi, threshold, need)
+        if self._pool is None:
+            return self.evaluator.evaluate(lo, hi, threshold, need)
+        return self._pool.submit(self.evaluator.evaluate, lo, hi, threshold, need)
 
     def result(self, handle):
-        return handle
+        return handle if self._pool is None else handle.result()
 
     def close(self) -> None:
-        pass
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
 
 
 class DaskRunner:

@@ -53,27 +53,26 @@ class Curvature:
         dg = ca.jacobian(g, x)
         hg = ca.jacobian(ca.vec(dg), x)  # rows k * n_cones + c, columns l
         rows_g = [hg[k * n_cones + c, l] for c in range(n_cones) for k, l in pairs]
-        f = ca.Function(
-            "certify_curvature",
-            [p, x],
-            [ca.cse(ca.vertcat(*rows_a, *rows_g))],
-            ["p", "x"],
-            ["d3q_d2g"],
-        )
+        # two graphs: most boxes need the objective only, thus d3q only (certify/box_eval.py)
+        f = ca.Function("certify_curvature", [p, x], [ca.cse(ca.vertcat(*rows_a))], ["p", "x"], ["d3q"])
         self.graph = IntervalGraph(f, design)
+        self.cone_graph = None
+        if n_cones:
+            f = ca.Function("certify_cone_curvature", [p, x], [ca.cse(ca.vertcat(*rows_g))], ["p", "x"], ["d2g"])
+            self.cone_graph = IntervalGraph(f, design)
         self.n_cones = n_cones
         # gathers: h[k, l, i, j] = d3q_i / (sorted j, k, l); hg[c, k, l] = d2g_c / (sorted k, l)
         self._index_a = np.empty((n_x, n_x, m, n_x), int)
         for k, l, i, j in np.ndindex(n_x, n_x, m, n_x):
             self._index_a[k, l, i, j] = i * len(triples) + triples[tuple(sorted((j, k, l)))]
-        base = m * len(triples)
         self._index_g = np.empty((n_cones, n_x, n_x), int)
         for c, k, l in np.ndindex(n_cones, n_x, n_x):
-            self._index_g[c, k, l] = base + c * len(pairs) + pairs.index((min(k, l), max(k, l)))
+            self._index_g[c, k, l] = c * len(pairs) + pairs.index((min(k, l), max(k, l)))
 
-    def enclose(self, lo, hi, rad):
+    def enclose(self, lo, hi, rad, cones: bool = True):
         """``(h_m, h_r)`` (n, k, l, 6, 6) enclosing d2A/dx_k dx_l and ``hg`` (n, cones, k, l)
-        bounding |d2g/dx_k dx_l| over the boxes; zero for boxes of no width (unused there)."""
+        bounding |d2g/dx_k dx_l| over the boxes; zero for boxes of no width (unused there),
+        and ``hg`` zero (not computed) without ``cones``."""
         n, c = lo.shape[0], self.n_cones
         h_m, h_r = np.zeros((n, 6, 6, 6, 6)), np.zeros((n, 6, 6, 6, 6))
         hg = np.zeros((n, c, 6, 6))
@@ -82,8 +81,9 @@ class Curvature:
             ((v_lo, v_hi),) = self.graph.enclose(lo[wide], hi[wide])
             v_m, v_r = il.from_bounds(v_lo, v_hi)
             h_m[wide], h_r[wide] = v_m[:, self._index_a], v_r[:, self._index_a]
-            if c:
-                hg[wide] = il.mag(v_m, v_r)[:, self._index_g]
+            if c and cones and self.cone_graph is not None:
+                ((g_lo, g_hi),) = self.cone_graph.enclose(lo[wide], hi[wide])
+                hg[wide] = il.mag(*il.from_bounds(g_lo, g_hi))[:, self._index_g]
         return (h_m, h_r), hg
 
 

@@ -39,3 +39,34 @@ def test_a_box_containing_a_singular_matrix_is_not_proved_regular():
     regular, beta, _, _, jr = il.inverse(singular[None] + 0.01, np.full((1, 6, 6), 0.02))
     assert not regular[0] and beta[0] >= 1 and np.all(np.isinf(jr))
     assert not il.inverse(singular[None], np.zeros((1, 6, 6)))[0][0]
+
+
+def test_product_radii_cover_the_exact_rounding_and_radius_terms():
+    """In exact rational arithmetic: the computed radius of <Am, Ar> <Bm, Br> is at least Rump's
+    radius |Am| Br + Ar (|Bm| + Br) plus the midpoint's own error |Am Bm - cm| (the fused
+    products of il.matmul and il.point_matmul round their radius terms upward)."""
+    from fractions import Fraction
+
+    rng = np.random.default_rng(5)
+    am, bm = rng.normal(size=(2, 6, 6)) * 1e3, rng.normal(size=(2, 6, 6))
+    ar, br = 1e-20 * rng.uniform(size=(2, 6, 6)), 1e-18 * rng.uniform(size=(2, 6, 6))
+    # the stacked path of il._mm: (box, k, rows, cols) by (box, 1, cols, cols)
+    cm, cr = il.matmul(am[:, None], ar[:, None], bm[:, None], br[:, None])
+    pm, pr = il.point_matmul(am[0], bm, br)
+
+    def exact(a_m, a_r, b_m, b_r, i, j):
+        mid = sum(Fraction(a_m[i, k]) * Fraction(b_m[k, j]) for k in range(6))
+        rad = sum(
+            abs(Fraction(a_m[i, k])) * Fraction(b_r[k, j])
+            + Fraction(a_r[i, k]) * (abs(Fraction(b_m[k, j])) + Fraction(b_r[k, j]))
+            for k in range(6)
+        )
+        return mid, rad
+
+    for b in range(2):
+        for i in range(6):
+            for j in range(6):
+                mid, rad = exact(am[b], ar[b], bm[b], br[b], i, j)
+                assert abs(mid - Fraction(cm[b, 0, i, j])) + rad <= Fraction(cr[b, 0, i, j])
+                mid, rad = exact(am[0], np.zeros((6, 6)), bm[b], br[b], i, j)
+                assert abs(mid - Fraction(pm[b, i, j])) + rad <= Fraction(pr[b, i, j])
