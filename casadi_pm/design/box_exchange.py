@@ -41,6 +41,7 @@ from ..spec.schema import PlatformPose
 from ..spec.workspace import check_box_objective
 from .exchange import VIOLATION_RTOL, frame_margins
 from .pose_map import PoseMap, pose_vector
+from .sobol import Sobol
 
 if TYPE_CHECKING:
     from ..numeric.analysis import Analyzer
@@ -102,9 +103,8 @@ class BoxSearch:
         self._entries = self.maps.entries.map(self.n)
         self._joints = self.maps.joints.map(self.n)
         self._q = self.maps.actuators.map(self.n)
-        from scipy.stats import qmc
-
-        self._sobol = qmc.Sobol(len(self.free), scramble=True, seed=0) if self.free.size else None
+        # design/sobol.py: scipy.stats.qmc's construction without importing scipy.stats (1.45 s)
+        self._sobol = Sobol(len(self.free), scramble=True, seed=0) if self.free.size else None
         self._dask = None
         if engine is not None:
             from .box_workers import DaskRefiner
@@ -123,11 +123,7 @@ class BoxSearch:
         """The next ``samples`` points of one scrambled Sobol sequence (a new set each round)."""
         if self._sobol is None:
             return ((self.lo + self.hi) / 2)[None, :]
-        import warnings
-
-        with warnings.catch_warnings():  # a count that is not a power of 2 is still a fine sample
-            warnings.simplefilter("ignore")
-            return self._x(self._sobol.random(self.n))
+        return self._x(self._sobol.random(self.n))
 
     def evaluate(self, design, xs) -> tuple:
         """(largest |entry| per pose (K,), constraint slacks {kind: (K,)}) at poses ``xs``."""
