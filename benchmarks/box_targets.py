@@ -8,8 +8,11 @@ strokes, interference rule, joint cones 50 deg, leg clearance):
    proves "within 1 %";
 2. the same without the accuracy map (``map_seconds: 0``): what the map costs;
 3. the box exchange without the certificate (``certify_seconds: 0``): the design alone;
-4. the certificate of a given design (``--analyze-only`` at row 1's final design), target <= 10 s;
-5. the same design problem as a 5^6 grid (5 x 5 x 5 points x 125 orientations of
+4. the certificate of a given design (``--analyze-only`` at row 1's final design), target <= 10 s
+   for the certificate itself (its own wall, the "certificate wall" column; the run's wall
+   also holds the set-up, the box search at the design and the accuracy map's 10 s budget);
+5. the same without the accuracy map (``map_seconds: 0``): the analysis without the map;
+6. the same design problem as a 5^6 grid (5 x 5 x 5 points x 125 orientations of
    {-10, -5, 0, 5, 10} deg, 15,625 poses): the exchange's answer within 0.1 % of it, and the
    ratio of its wall to row 3's (target >= 20x).
 
@@ -88,10 +91,12 @@ def main() -> None:
             run_cli(ROOT, warm, folder / "warm", cache)
         full = run_cli(ROOT, BOX, folder / "full", cache)
         final = (full.data or {}).get("design", {}).get("final") or {}
-        given = _variant(
+        given_design = "design:\n" + "".join(f"  {k}: {{initial: {v!r}}}\n" for k, v in final.items())
+        given = _variant(folder, "h811_box_given_design", given_design)
+        given_no_map = _variant(
             folder,
-            "h811_box_given_design",
-            "design:\n" + "".join(f"  {k}: {{initial: {v!r}}}\n" for k, v in final.items()),
+            "h811_box_given_design_no_map",
+            given_design + "workspace:\n" + BOX_LINE + "  box_search: {map_seconds: 0}\n",
         )
         rows = [
             (
@@ -111,13 +116,18 @@ def main() -> None:
                 run_cli(ROOT, given, folder / "given", cache, extra=("--no-plots", "--analyze-only")),
             ),
             (
+                "certificate of a given design, no map",
+                "--analyze-only at row 1's final design, map_seconds: 0",
+                run_cli(ROOT, given_no_map, folder / "given_no_map", cache, extra=("--no-plots", "--analyze-only")),
+            ),
+            (
                 "the same problem as a 5^6 grid",
                 "15,625 poses, no certificate",
                 run_cli(ROOT, grid, folder / "grid", cache, timeout=1200),
             ),
         ]
         load1 = os.getloadavg()[0]
-    box_alone, grid_run = rows[2][2], rows[4][2]
+    box_alone, grid_run = rows[2][2], rows[5][2]
     ratio = grid_run.wall / box_alone.wall if box_alone.wall > 0 else float("nan")
     g = (grid_run.data or {}).get("objective", {}).get("final")
     b = (box_alone.data or {}).get("objective", {}).get("final")

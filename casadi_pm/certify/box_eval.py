@@ -245,16 +245,18 @@ class BoxEvaluator:
             if strokes
             else [tuple(np.concatenate([u, u]) for u in v) for v in self.values.enclose(mid, mid)]
         )
-        ((da_lo, da_hi),) = self.slopes.enclose(both_lo, both_hi)
-        da_lo = da_lo.reshape(2 * n, 6, 6, 6).transpose(0, 3, 2, 1)  # (box, x_k, row, col) from vec(A) column-major
-        da_hi = da_hi.reshape(2 * n, 6, 6, 6).transpose(0, 3, 2, 1)
+        # dA/dx at the midpoints only: over the box it is its value there ± the curvature's
+        # part (mean-value theorem). The natural extension over the box, intersected with it
+        # before, decided nearly nothing: measured on the H-811-class box 28,647 boxes with it,
+        # 28,651 without, for 2046 instructions over every box saved
+        ((dm_lo, dm_hi),) = self.slopes.enclose(mid, mid)
+        dm_lo = dm_lo.reshape(n, 6, 6, 6).transpose(0, 3, 2, 1)  # (box, x_k, row, col) from vec(A) column-major
+        dm_hi = dm_hi.reshape(n, 6, 6, 6).transpose(0, 3, 2, 1)
         (ha_m, ha_r), hg_mag = self.curvature.enclose(lo, hi, rad, cones=cones)
-        # dA/dx_k over the box: natural ∩ (its value at the midpoint ± the curvature's part)
         ha_mag = il.mag(ha_m, ha_r).transpose(0, 1, 3, 4, 2)  # (box, x_k, row, col, x_l)
-        da_c = taylor.centred_slope(da_lo[n:], da_hi[n:], ha_mag, rad[:, None, None, None, :])
-        da_m, da_r = il.from_bounds(*_intersect((da_lo[:n], da_hi[:n]), da_c))
+        da_m, da_r = il.from_bounds(*taylor.centred_slope(dm_lo, dm_hi, ha_mag, rad[:, None, None, None, :]))
         da_mag = il.mag(da_m, da_r)
-        da_mid = il.from_bounds(da_lo[n:], da_hi[n:])
+        da_mid = il.from_bounds(dm_lo, dm_hi)
 
         pm_m, pm_r = il.from_bounds(a_lo[n:], a_hi[n:])
         regular_mid, _, c_mid, jm_m, jm_r = il.inverse(pm_m, pm_r, self.weights)
@@ -384,8 +386,11 @@ class BoxEvaluator:
         regular_smear = np.where(np.isfinite(regular_smear), regular_smear, 0.0)
         l_m, l_r = il.matmul(jb[0], jb[1], *da_mid)  # J(m) D_k(m)
         lin = il.round_up((il.mag(l_m, l_r) * rad[:, :, None, None]).sum(axis=1), 6)
-        j5 = (j_mid[0][:, None, None], j_mid[1][:, None, None])
-        jh_m, jh_r = il.matmul(*j5, *ha)  # J(m) H_kl
+        # J(m) H_kl and J(m) H_kl J(m) for k <= l only (H_kl = H_lk, gathered from the same
+        # third derivatives: certify/taylor.py), then spread to every (k, l)
+        ku, lu, pair = taylor.PAIRS
+        jh_u = il.matmul(jb[0], jb[1], ha[0][:, ku, lu], ha[1][:, ku, lu])  # (n, 21, 6, 6)
+        jh_m, jh_r = jh_u[0][:, pair], jh_u[1][:, pair]  # J(m) H_kl, (n, k, l, 6, 6)
         rem = taylor.remainder(il.mag(jh_m, jh_r), rad)  # |J(m) E| <= rem
         m_abs = np.minimum(m_abs, il.round_up(lin + rem, 2))
         v, mu = taylor.perron(m_abs, d)  # rho(|M|) <= mu
@@ -396,7 +401,7 @@ class BoxEvaluator:
         # |J(m) E J(m)| <= this: rem |J(m)|, or (measured 10 % less on the H-811-class box's
         # open boxes) the remainder of J(m) H_kl J(m), whose product keeps its cancellations
         rem_j = il.round_up(rem @ il.mag(*j_mid), 6)
-        jhj = il.mag(*il.matmul(jh_m, jh_r, *j5))  # |J(m) H_kl J(m)|, (n, k, l, 6, 6)
+        jhj = il.mag(*il.matmul(jh_u[0], jh_u[1], jb[0], jb[1]))[:, pair]  # |J(m) H_kl J(m)|, (n, k, l, 6, 6)
         rem_j = np.minimum(rem_j, taylor.remainder(jhj, rad))
         f_abs = np.minimum(f_abs, il.round_up((il.mag(fl_m, fl_r) * rad[:, :, None, None]).sum(axis=1) + rem_j, 7))
         denom = np.where(regular, 1 - mu, 1.0) * (1 - 4 * il.U)

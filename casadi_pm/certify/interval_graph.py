@@ -361,9 +361,12 @@ class IntervalGraph:
         for (rows, cols), slots, dense in zip(self._shapes, self._outputs, self._dense):
             out_lo = np.zeros((n, rows * cols))
             out_hi = np.zeros((n, rows * cols))
-            bad = np.isnan(wl[slots]) | np.isnan(wh[slots])
-            out_lo[:, dense] = np.where(bad, -_INF, wl[slots]).T
-            out_hi[:, dense] = np.where(bad, _INF, wh[slots]).T
+            v_lo, v_hi = wl[slots], wh[slots]  # copies
+            bad = np.isnan(v_lo) | np.isnan(v_hi)
+            if bad.any():
+                v_lo[bad], v_hi[bad] = -_INF, _INF
+            out_lo[:, dense] = v_lo.T
+            out_hi[:, dense] = v_hi.T
             shape = (n, rows) if cols == 1 else (n, cols, rows)
             out_lo, out_hi = out_lo.reshape(shape), out_hi.reshape(shape)
             if cols != 1:  # CasADi stores column-major

@@ -73,8 +73,20 @@ def matmul(am, ar, bm, br):
     # instead of four; the two extra roundings of each (Br + gamma_n |Bm|) are covered by
     # round_up with n + 2 terms
     with np.errstate(invalid="ignore"):  # 0 * inf radii: NaN, never proved (see il.inverse)
-        r = _mm(np.abs(am), br + gamma(n) * abs_bm) + _mm(ar, abs_bm + br)
-    return cm, round_up(np.where(np.isnan(r), np.inf, r), n + 2)
+        t = gamma(n) * abs_bm
+        t += br
+        r = _mm(np.abs(am), t)
+        abs_bm += br
+        r += _mm(ar, abs_bm)
+    return cm, _round_up_finite(r, n + 2)
+
+
+def _round_up_finite(r, n):
+    """``round_up(r, n)`` in place, NaN (of 0 * inf) as +inf."""
+    r *= 1 + 4 * (n + 4) * U
+    r += TINY
+    r[np.isnan(r)] = np.inf
+    return r
 
 
 def _mm(a, b):

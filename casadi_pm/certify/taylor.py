@@ -28,6 +28,12 @@ from . import interval_linalg as il
 from .interval_graph import IntervalGraph
 
 PERRON_STEPS = 4
+# the pairs k <= l of pose coordinates (rows ku, lu) and, per (k, l), the index of its pair:
+# a product with the symmetric H_kl is done for the 21 pairs and spread to all 36
+_KU, _LU = np.triu_indices(6)
+_PAIR = np.empty((6, 6), int)
+_PAIR[_KU, _LU] = _PAIR[_LU, _KU] = np.arange(_KU.size)
+PAIRS = (_KU, _LU, _PAIR)
 
 
 class Curvature:
@@ -139,8 +145,10 @@ def entry_hessian(wj, j_box, da, ha):
     jd = il.matmul(j_box[0][:, None], j_box[1][:, None], *da)  # J D_l
     t_m, t_r = il.matmul(wjd[0][:, :, None], wjd[1][:, :, None], jd[0][:, None], jd[1][:, None])
     t_m, t_r = il.matmul(t_m, t_r, *j5)  # W J D_k J D_l J, (n, k, l, rows, 6)
-    s_m, s_r = il.matmul(wj[0][:, None, None], wj[1][:, None, None], *ha)
-    s_m, s_r = il.matmul(s_m, s_r, *j5)  # W J H_kl J
+    ku, lu, pair = PAIRS  # H_kl = H_lk: for k <= l, then spread
+    s_m, s_r = il.matmul(wj[0][:, None], wj[1][:, None], ha[0][:, ku, lu], ha[1][:, ku, lu])
+    s_m, s_r = il.matmul(s_m, s_r, j_box[0][:, None], j_box[1][:, None])  # W J H_kl J, (n, 21, rows, 6)
+    s_m, s_r = s_m[:, pair], s_r[:, pair]
     h_m = t_m + t_m.transpose(0, 2, 1, 3, 4) - s_m
     h_r = il.round_up(t_r + t_r.transpose(0, 2, 1, 3, 4) + s_r + 3 * il.U * (np.abs(t_m) * 2 + np.abs(s_m)), 6)
     mag = il.round_up(np.abs(h_m) + h_r, 1)
