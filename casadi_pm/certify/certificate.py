@@ -276,42 +276,49 @@ def _learn(search: _Search, maps, design, batch, v, clearance=None, clear=None) 
 
 
 def _split(search: _Search, batch, v, clear=None) -> None:
+    """Drop what each box of the batch decided; bisect the others (one batch at once in NumPy,
+    the heap pushes in Python)."""
     threshold = search.threshold()
-    for i, (_, lo, hi, pending) in enumerate(batch):
-        pending = search.live(pending)
-        bound = float(v.bound[i])
-        if v.regular[i]:
-            pending &= ~REGULARITY
-        if pending & STROKES and v.strokes_hold[i]:
-            pending &= ~STROKES
-        if pending & CONES and v.cones_hold[i]:
-            pending &= ~CONES
-        for name, hold in clear.hold.items() if clear is not None else ():
-            if pending & BITS[name] and hold[i]:
-                pending &= ~BITS[name]
-        if pending & OBJECTIVE and bound <= threshold:
-            search.decided_bound = max(search.decided_bound, bound)
-            pending &= ~OBJECTIVE
-        if not pending:
+    n = len(batch)
+    pending = np.array([search.live(b[3]) for b in batch], int)
+    lo, hi = np.array([b[1] for b in batch]), np.array([b[2] for b in batch])
+    bound = np.asarray(v.bound, float)
+    pending[v.regular] &= ~REGULARITY
+    pending[(pending & STROKES > 0) & v.strokes_hold] &= ~STROKES
+    pending[(pending & CONES > 0) & v.cones_hold] &= ~CONES
+    for name, hold in clear.hold.items() if clear is not None else ():
+        pending[(pending & BITS[name] > 0) & hold] &= ~BITS[name]
+    decided = (pending & OBJECTIVE > 0) & (bound <= threshold)
+    if decided.any():
+        search.decided_bound = max(search.decided_bound, float(bound[decided].max()))
+        pending[decided] &= ~OBJECTIVE
+    scaled = (hi - lo) * search.scale
+    small = scaled.max(axis=1) <= MIN_SCALED_WIDTH * search.scale[3]
+    # the smear of the property that decides the bisection, in this order of precedence
+    smear = np.zeros((n, 6))
+    rest = pending.copy()
+    order = [(OBJECTIVE | REGULARITY, v.smear), (STROKES, v.stroke_smear), (CONES, v.cone_smear)]
+    for bit, kind in ((CLEARANCE, "leg_clearance"), (INTERFERENCE, "interference")):
+        if clear is not None and kind in clear.smear:
+            order.append((bit, clear.smear[kind]))
+    for bits, values in order:
+        take = rest & bits > 0
+        smear[take] = values[take]
+        rest[take] = 0
+    smear = np.where(hi > lo, smear, 0.0)
+    dim = np.where(smear.max(axis=1) > 0, np.argmax(smear, axis=1), np.argmax(scaled, axis=1))
+    key = np.where(np.isfinite(bound), bound, np.inf)
+    rows = np.arange(n)
+    cut = 0.5 * (lo[rows, dim] + hi[rows, dim])
+    left_hi, right_lo = hi.copy(), lo.copy()
+    left_hi[rows, dim] = cut
+    right_lo[rows, dim] = cut
+    for i in np.flatnonzero(pending):
+        if small[i]:
+            search.undecided.append((float(bound[i]), lo[i], hi[i], int(pending[i])))
             continue
-        scaled = (hi - lo) * search.scale
-        if scaled.max() <= MIN_SCALED_WIDTH * search.scale[3]:
-            search.undecided.append((bound, lo, hi, pending))
-            continue
-        if pending & (OBJECTIVE | REGULARITY):
-            smear = v.smear[i]
-        elif pending & (STROKES | CONES):
-            smear = v.stroke_smear[i] if pending & STROKES else v.cone_smear[i]
-        else:
-            smear = clear.smear["leg_clearance" if pending & CLEARANCE else "interference"][i]
-        smear = np.where(hi > lo, smear, 0.0)
-        dim = int(np.argmax(smear)) if smear.max() > 0 else int(np.argmax(scaled))
-        cut = 0.5 * (lo[dim] + hi[dim])
-        left_hi, right_lo = hi.copy(), lo.copy()
-        left_hi[dim] = right_lo[dim] = cut
-        key = bound if np.isfinite(bound) else np.inf
-        search.push(key, lo, left_hi, pending)
-        search.push(key, right_lo, hi, pending)
+        search.push(float(key[i]), lo[i], left_hi[i], int(pending[i]))
+        search.push(float(key[i]), right_lo[i], hi[i], int(pending[i]))
 
 
 def _progress(search: _Search, seconds: float) -> dict:
