@@ -37,7 +37,10 @@ in 687 boxes, 1.1 CPU s, bound 1.19223 for 1.19111 reached (13571 boxes, 5-12 s 
 H-811-class 6-D box (x, y +-17 mm, z 78.5..91.5, +-10 deg, its optimised design, rtol 1e-2):
 every property proved in 26,451 boxes, 14-21 CPU s (~0.7 ms a box; the curvature graph is
 symmetric and merged, certify/taylor.py), bound 2.78332 for 2.75580 reached, with or without
-a target.
+a target. At rtol 1e-3 (the box search's default) 28,651 boxes, bound 2.75854: 25.6 CPU s
+before, 15.4 CPU s after the objective-only graphs, the 21 symmetric pairs of the curvature
+products and dA over a box from its midpoint value (certify/box_eval.py), measured side by
+side at load 24 (one thread each).
 """
 
 from __future__ import annotations

@@ -16,6 +16,12 @@ large temporary array is mapped and unmapped: the same evaluation in one process
 variable took 132 ms of CPU instead of 44. Start workers without it (``dask.config.set(
 {"distributed.nanny.pre-spawn-environ": {}})`` before the cluster) on a machine with cores
 to spare.
+
+In this process, a pool of threads (:class:`LocalRunner` with ``threads``, one per core, at
+most 2): the batches of 256 boxes are arrays large enough that NumPy releases the GIL for
+most of their work. Measured on the H-811-class box (given design, 28,651 boxes, the machine
+shared at load 17-24): 8 batches in 4.2-4.7 s on one thread, 3.0-3.4 s on two; the whole
+certificate 66 s wall (15.4 CPU s) on one, 58 s (13.2 CPU s) on two.
 """
 
 from __future__ import annotations
