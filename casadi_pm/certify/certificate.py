@@ -37,7 +37,10 @@ in 687 boxes, 1.1 CPU s, bound 1.19223 for 1.19111 reached (13571 boxes, 5-12 s 
 H-811-class 6-D box (x, y +-17 mm, z 78.5..91.5, +-10 deg, its optimised design, rtol 1e-2):
 every property proved in 26,451 boxes, 14-21 CPU s (~0.7 ms a box; the curvature graph is
 symmetric and merged, certify/taylor.py), bound 2.78332 for 2.75580 reached, with or without
-a target.
+a target. At rtol 1e-3 (the box search's default) 28,651 boxes, bound 2.75854: 25.6 CPU s
+before, 15.4 CPU s after the objective-only graphs, the 21 symmetric pairs of the curvature
+products and dA over a box from its midpoint value (certify/box_eval.py), measured side by
+side at load 24 (one thread each).
 """
 
 from __future__ import annotations
@@ -54,7 +57,7 @@ import numpy as np
 from ..design.pose_map import PoseMap
 from .box_eval import BoxEvaluator
 from .clearance_eval import ClearanceEvaluator
-from .runners import DaskRunner, LocalRunner
+from .runners import DaskRunner, LocalRunner, local_threads
 from .verdicts import Certificate, cone_violation, locate_sign_change, stroke_violation
 
 OBJECTIVE, REGULARITY, STROKES, CONES, CLEARANCE, INTERFERENCE = 1, 2, 4, 8, 16, 32
@@ -128,13 +131,15 @@ def certify_box(
     region_rtol: float = 0.05,
     region_seconds: float = 10.0,
     region_seeds=None,
+    threads: Optional[int] = None,
 ) -> Certificate:
     """Certify ``design`` over the pose box ``[lo, hi]`` (see the module doc); never raises
     for an unproved property: what is not proved is reported as disproved or undecided.
 
     ``progress``: called about once a second with a dict (boxes, open, bound, reached,
     seconds). ``client``: a Dask ``distributed.Client`` whose workers enclose the batches
-    (certify/runners.py); without it, this process does."""
+    (certify/runners.py); without it, this process does, on ``threads`` threads (default: one
+    per core, at most 2; certify/runners.py)."""
     lo, hi = np.asarray(lo, float).ravel(), np.asarray(hi, float).ravel()
     if lo.shape != (6,) or hi.shape != (6,) or not np.all(lo <= hi) or not np.all(np.isfinite(lo + hi)):
         raise ValueError(f"certify: the box needs finite lo <= hi with 6 coordinates each, got lo={lo}, hi={hi}")
@@ -164,7 +169,11 @@ def certify_box(
         properties |= BITS[kind]
     search = _Search(lo, hi, target, rtol, np.array([1.0, 1.0, 1.0, leg, leg, leg]))
     search.push(np.inf, lo, hi, properties)
-    runner = LocalRunner(evaluator) if client is None else DaskRunner(client, problem, design, leg)
+    runner = (
+        LocalRunner(evaluator, threads if threads is not None else local_threads())
+        if client is None
+        else DaskRunner(client, problem, design, leg)
+    )
     exhausted = False
     last_report = start
     in_flight: deque = deque()
@@ -270,46 +279,53 @@ def _learn(search: _Search, maps, design, batch, v, clearance=None, clear=None) 
 
 
 def _split(search: _Search, batch, v, clear=None) -> None:
+    """Drop what each box of the batch decided; bisect the others (one batch at once in NumPy,
+    the heap pushes in Python)."""
     threshold = search.threshold()
-    for i, (_, lo, hi, pending) in enumerate(batch):
-        pending = search.live(pending)
-        bound = float(v.bound[i])
-        if v.regular[i]:
-            pending &= ~REGULARITY
-        if pending & STROKES and v.strokes_hold[i]:
-            pending &= ~STROKES
-        if pending & CONES and v.cones_hold[i]:
-            pending &= ~CONES
-        for name, hold in clear.hold.items() if clear is not None else ():
-            if pending & BITS[name] and hold[i]:
-                pending &= ~BITS[name]
-        if pending & OBJECTIVE and bound <= threshold:
-            search.decided_bound = max(search.decided_bound, bound)
-            pending &= ~OBJECTIVE
-        if not pending:
+    n = len(batch)
+    pending = np.array([search.live(b[3]) for b in batch], int)
+    lo, hi = np.array([b[1] for b in batch]), np.array([b[2] for b in batch])
+    bound = np.asarray(v.bound, float)
+    pending[v.regular] &= ~REGULARITY
+    pending[(pending & STROKES > 0) & v.strokes_hold] &= ~STROKES
+    pending[(pending & CONES > 0) & v.cones_hold] &= ~CONES
+    for name, hold in clear.hold.items() if clear is not None else ():
+        pending[(pending & BITS[name] > 0) & hold] &= ~BITS[name]
+    decided = (pending & OBJECTIVE > 0) & (bound <= threshold)
+    if decided.any():
+        search.decided_bound = max(search.decided_bound, float(bound[decided].max()))
+        pending[decided] &= ~OBJECTIVE
+    scaled = (hi - lo) * search.scale
+    small = scaled.max(axis=1) <= MIN_SCALED_WIDTH * search.scale[3]
+    # the smear of the property that decides the bisection, in this order of precedence
+    smear = np.zeros((n, 6))
+    rest = pending.copy()
+    order = [(OBJECTIVE | REGULARITY, v.smear), (STROKES, v.stroke_smear), (CONES, v.cone_smear)]
+    for bit, kind in ((CLEARANCE, "leg_clearance"), (INTERFERENCE, "interference")):
+        if clear is not None and kind in clear.smear:
+            order.append((bit, clear.smear[kind]))
+    for bits, values in order:
+        take = rest & bits > 0
+        smear[take] = values[take]
+        rest[take] = 0
+    smear = np.where(hi > lo, smear, 0.0)
+    dim = np.where(smear.max(axis=1) > 0, np.argmax(smear, axis=1), np.argmax(scaled, axis=1))
+    key = np.where(np.isfinite(bound), bound, np.inf)
+    rows = np.arange(n)
+    cut = 0.5 * (lo[rows, dim] + hi[rows, dim])
+    left_hi, right_lo = hi.copy(), lo.copy()
+    left_hi[rows, dim] = cut
+    right_lo[rows, dim] = cut
+    for i in np.flatnonzero(pending):
+        if small[i]:
+            search.undecided.append((float(bound[i]), lo[i], hi[i], int(pending[i])))
             continue
-        scaled = (hi - lo) * search.scale
-        if scaled.max() <= MIN_SCALED_WIDTH * search.scale[3]:
-            search.undecided.append((bound, lo, hi, pending))
-            continue
-        if pending & (OBJECTIVE | REGULARITY):
-            smear = v.smear[i]
-        elif pending & (STROKES | CONES):
-            smear = v.stroke_smear[i] if pending & STROKES else v.cone_smear[i]
-        else:
-            smear = clear.smear["leg_clearance" if pending & CLEARANCE else "interference"][i]
-        smear = np.where(hi > lo, smear, 0.0)
-        dim = int(np.argmax(smear)) if smear.max() > 0 else int(np.argmax(scaled))
-        cut = 0.5 * (lo[dim] + hi[dim])
-        left_hi, right_lo = hi.copy(), lo.copy()
-        left_hi[dim] = right_lo[dim] = cut
-        key = bound if np.isfinite(bound) else np.inf
-        search.push(key, lo, left_hi, pending)
-        search.push(key, right_lo, hi, pending)
+        search.push(float(key[i]), lo[i], left_hi[i], int(pending[i]))
+        search.push(float(key[i]), right_lo[i], hi[i], int(pending[i]))
 
 
 def _progress(search: _Search, seconds: float) -> dict:
-    open_bound = max((-k for k, *_ in search.heap), default=-np.inf)
+    open_bound = -search.heap[0][0] if search.heap else -np.inf  # a heap: worst bound first
     return {
         "boxes": search.boxes,
         "open": len(search.heap),

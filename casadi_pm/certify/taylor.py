@@ -28,6 +28,12 @@ from . import interval_linalg as il
 from .interval_graph import IntervalGraph
 
 PERRON_STEPS = 4
+# the pairs k <= l of pose coordinates (rows ku, lu) and, per (k, l), the index of its pair:
+# a product with the symmetric H_kl is done for the 21 pairs and spread to all 36
+_KU, _LU = np.triu_indices(6)
+_PAIR = np.empty((6, 6), int)
+_PAIR[_KU, _LU] = _PAIR[_LU, _KU] = np.arange(_KU.size)
+PAIRS = (_KU, _LU, _PAIR)
 
 
 class Curvature:
@@ -53,27 +59,26 @@ class Curvature:
         dg = ca.jacobian(g, x)
         hg = ca.jacobian(ca.vec(dg), x)  # rows k * n_cones + c, columns l
         rows_g = [hg[k * n_cones + c, l] for c in range(n_cones) for k, l in pairs]
-        f = ca.Function(
-            "certify_curvature",
-            [p, x],
-            [ca.cse(ca.vertcat(*rows_a, *rows_g))],
-            ["p", "x"],
-            ["d3q_d2g"],
-        )
+        # two graphs: most boxes need the objective only, thus d3q only (certify/box_eval.py)
+        f = ca.Function("certify_curvature", [p, x], [ca.cse(ca.vertcat(*rows_a))], ["p", "x"], ["d3q"])
         self.graph = IntervalGraph(f, design)
+        self.cone_graph = None
+        if n_cones:
+            f = ca.Function("certify_cone_curvature", [p, x], [ca.cse(ca.vertcat(*rows_g))], ["p", "x"], ["d2g"])
+            self.cone_graph = IntervalGraph(f, design)
         self.n_cones = n_cones
         # gathers: h[k, l, i, j] = d3q_i / (sorted j, k, l); hg[c, k, l] = d2g_c / (sorted k, l)
         self._index_a = np.empty((n_x, n_x, m, n_x), int)
         for k, l, i, j in np.ndindex(n_x, n_x, m, n_x):
             self._index_a[k, l, i, j] = i * len(triples) + triples[tuple(sorted((j, k, l)))]
-        base = m * len(triples)
         self._index_g = np.empty((n_cones, n_x, n_x), int)
         for c, k, l in np.ndindex(n_cones, n_x, n_x):
-            self._index_g[c, k, l] = base + c * len(pairs) + pairs.index((min(k, l), max(k, l)))
+            self._index_g[c, k, l] = c * len(pairs) + pairs.index((min(k, l), max(k, l)))
 
-    def enclose(self, lo, hi, rad):
+    def enclose(self, lo, hi, rad, cones: bool = True):
         """``(h_m, h_r)`` (n, k, l, 6, 6) enclosing d2A/dx_k dx_l and ``hg`` (n, cones, k, l)
-        bounding |d2g/dx_k dx_l| over the boxes; zero for boxes of no width (unused there)."""
+        bounding |d2g/dx_k dx_l| over the boxes; zero for boxes of no width (unused there),
+        and ``hg`` zero (not computed) without ``cones``."""
         n, c = lo.shape[0], self.n_cones
         h_m, h_r = np.zeros((n, 6, 6, 6, 6)), np.zeros((n, 6, 6, 6, 6))
         hg = np.zeros((n, c, 6, 6))
@@ -82,8 +87,9 @@ class Curvature:
             ((v_lo, v_hi),) = self.graph.enclose(lo[wide], hi[wide])
             v_m, v_r = il.from_bounds(v_lo, v_hi)
             h_m[wide], h_r[wide] = v_m[:, self._index_a], v_r[:, self._index_a]
-            if c:
-                hg[wide] = il.mag(v_m, v_r)[:, self._index_g]
+            if c and cones and self.cone_graph is not None:
+                ((g_lo, g_hi),) = self.cone_graph.enclose(lo[wide], hi[wide])
+                hg[wide] = il.mag(*il.from_bounds(g_lo, g_hi))[:, self._index_g]
         return (h_m, h_r), hg
 
 
@@ -139,8 +145,10 @@ def entry_hessian(wj, j_box, da, ha):
     jd = il.matmul(j_box[0][:, None], j_box[1][:, None], *da)  # J D_l
     t_m, t_r = il.matmul(wjd[0][:, :, None], wjd[1][:, :, None], jd[0][:, None], jd[1][:, None])
     t_m, t_r = il.matmul(t_m, t_r, *j5)  # W J D_k J D_l J, (n, k, l, rows, 6)
-    s_m, s_r = il.matmul(wj[0][:, None, None], wj[1][:, None, None], *ha)
-    s_m, s_r = il.matmul(s_m, s_r, *j5)  # W J H_kl J
+    ku, lu, pair = PAIRS  # H_kl = H_lk: for k <= l, then spread
+    s_m, s_r = il.matmul(wj[0][:, None], wj[1][:, None], ha[0][:, ku, lu], ha[1][:, ku, lu])
+    s_m, s_r = il.matmul(s_m, s_r, j_box[0][:, None], j_box[1][:, None])  # W J H_kl J, (n, 21, rows, 6)
+    s_m, s_r = s_m[:, pair], s_r[:, pair]
     h_m = t_m + t_m.transpose(0, 2, 1, 3, 4) - s_m
     h_r = il.round_up(t_r + t_r.transpose(0, 2, 1, 3, 4) + s_r + 3 * il.U * (np.abs(t_m) * 2 + np.abs(s_m)), 6)
     mag = il.round_up(np.abs(h_m) + h_r, 1)
