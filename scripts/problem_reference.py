@@ -50,6 +50,8 @@ VARIANTS = (
             "leg_clearance": {"cylinder": {"length": 0.5, "radius": 0.03}, "rod": {"radius": 0.02}, "clearance": 0.01},
         },
     ),
+    # the joints' axial compliance in series with the legs (stiffness.joints)
+    _variant("problems/hexapod_payload.yaml", stiffness={"leg": {"k": 2.0e7}, "joints": {"k": 5.0e7}}),
     # a search section (no shipped file has one: the command line's --starts is the usual way)
     _variant("problems/paper_example.yaml", search={"starts": 4, "seed": 1, "modes_per_start": 2, "workers": 1}),
 )

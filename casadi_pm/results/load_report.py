@@ -75,12 +75,20 @@ def _design(tag, rec) -> list:
             f"(pose {rec.first_frequency_pose}) .. {_g(float(firsts[hi]), 6)} Hz (pose {rec.poses[hi]})"
         )
         if rec.min_frequency is not None:
-            low = [rec.poses[k] for k, f in enumerate(firsts) if f < rec.min_frequency * (1 + 1e-6)]
-            verdict = "within" if rec.first_frequency_hz >= rec.min_frequency * (1 - 1e-9) else "BELOW"
+            f_min = rec.min_frequency
+
+            def listed(poses):
+                return f"{len(poses)} pose(s){': ' + ', '.join(map(str, poses[:8])) if poses else ''}"
+
+            # below the limit is a violation; within 1e-6 above it, binding (not the same thing)
+            below = [rec.poses[k] for k, f in enumerate(firsts) if f < f_min * (1 - 1e-9)]
+            binding = [rec.poses[k] for k, f in enumerate(firsts) if f_min * (1 - 1e-9) <= f < f_min * (1 + 1e-6)]
+            verdict = "BELOW, violated at " + listed(below) if below else "within"
             line += (
-                f"; constraints.min_frequency {rec.min_frequency:g} Hz: {verdict} "
-                f"(worst margin {100 * (rec.first_frequency_hz / rec.min_frequency - 1):+.3g} %, binding within "
-                f"1e-6 at {len(low)} pose(s){': ' + ', '.join(map(str, low[:8])) if low else ''})"
+                f"; constraints.min_frequency {f_min:g} Hz: {verdict} "
+                f"(worst margin {100 * (rec.first_frequency_hz / f_min - 1):+.3g} %"
+                + (f", binding within 1e-6 at {listed(binding)}" if binding else "")
+                + ")"
             )
         lines.append(line)
     limits = []

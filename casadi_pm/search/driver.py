@@ -241,7 +241,7 @@ def write_search_files(result, problem, outdir: Path, plots=True) -> list:
     names = ["search.md"]
     if plots:
         title = f"{problem.name}: global search"
-        write_atomic(outdir / "search.png", lambda f: aggregate.plot_search(f, result.search, problem, title))
+        aggregate.plot_search(outdir / "search.png", result.search, problem, title)  # atomic (results/plots.save_png)
         names.append("search.png")
     return names
 

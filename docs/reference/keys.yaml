@@ -33,7 +33,7 @@ intro: |
 sections:
   "":
     _: The sections of a problem file.  `model` chooses the front end and with it the required sections.
-    model: "`dh_loops` (default: the paper's Denavit-Hartenberg loops) or `hexapod` (joint centres)."
+    model: "`dh_loops` (default: the paper's Denavit-Hartenberg loops), `hexapod` (joint centres), or a template over DH loops: `planar_3rpr`, `delta`."
     name: "The problem's name, an identifier (default `problem`); the default output folder is `pm_results/<name>/`."
     description: A free text, copied into the report.
     design: "The design variables: `name: {initial, lower, upper}`.  Optional: a problem without it is a fixed geometry that can be analysed, not optimised."
@@ -41,10 +41,12 @@ sections:
     joints: "DH loops: the passive joint variables (the closure's unknowns), a list of names."
     actuators: "DH loops: the actuated joint variables q1..qn, in order."
     matrices: "DH loops: the DH matrices, `name: {theta, s, a, alpha}`."
-    loops: "DH loops: a list of loops, each a list of matrix names whose product is the identity."
+    loops: "DH loops: a list of loops, each a list of matrix names whose product is the identity, or `{matrices, equations}` for a lower-mobility loop (redundant equations of a bare list are cut to the independent rows by a rank-revealing QR)."
     legs: "DH loops: one per actuator, the base and platform joint centres of its leg as loop prefixes (for the interference rule, cones, clearance and the figures)."
     platform: "The platform: its frame (DH loops), the point P where precision is measured, the Euler convention."
     hexapod: "Hexapod: the joint centres, explicitly or by a layout, and the leg type."
+    planar_3rpr: "`model: planar_3rpr`: the template's base and platform points."
+    delta: "`model: delta`: the template's lengths and arm angles."
     poses: "The poses, a list of `{q: [...]}` (actuator values, direct kinematics) or, for a hexapod, `{point, euler}` (platform poses, inverse kinematics); may be empty when `workspace` gives the poses."
     workspace: "Hexapod: a grid, trajectory or continuous box of platform poses (added to `poses`)."
     assembly: The assembly-mode rule and its multi-start search.
@@ -73,6 +75,7 @@ sections:
     point: "P in the platform frame, `[x, y, z]` (default the frame's origin): the point whose derivatives are minimised."
     euler: "`zyx` (default: `R = Rz(phi) Ry(theta) Rx(psi)`) or `zxz` (the paper's): the convention of every orientation in the file and the report."
     frame: "DH loops: the loop prefix whose product is the platform frame M."
+    dof: "The task space of a lower-mobility mechanism, a list of row names out of X, Y, Z, phi, psi, theta (as many as actuators; the objective's rows default to its translations)."
   platform.frame:
     _: "A loop prefix: the frame reached after the first `after` matrices of loop `loop`."
     loop: The loop's index (0-based).
@@ -161,7 +164,8 @@ sections:
     joint_cones: The cones of motion of the passive joints.
     leg_clearance: The clearance between the leg bodies, as capsules.
     max_deflection: "Under the payload: the largest deflection of P per axis (length)."
-    max_leg_force: "Under the payload: the largest static leg force (N)."
+    max_leg_force: "Under the payload: the largest static leg force (N); on a timed trajectory the dynamic leg forces too."
+    min_frequency: "The first natural frequency of the payload on the legs at every pose (Hz; needs `stiffness` and `payload`, six actuators, not on a box workspace)."
   constraints.interference:
     d_min: "The least distance between two actuator axes where their common normal falls between the joint centres (length)."
     pairs: "The pairs of legs checked, `[[i, j], ...]` (default consecutive legs)."
@@ -219,6 +223,9 @@ sections:
     angle: "`rad` (default) or `deg` (hexapods only: DH fields are radians)."
   stiffness:
     leg: The legs' axial stiffness.
+    joints: "The joints' axial compliance in series with each leg: 1/k_eff = 1/k_leg + 1/k_joints."
+  stiffness.joints:
+    k: "Axial stiffness of a leg's joints together in N/m: one value or one per leg."
   stiffness.leg:
     k: "Axial stiffness in N/m: one value or one per leg."
     E: "Young's modulus in Pa (with `area`: k = E A / L at each pose; hexapods only)."
@@ -228,3 +235,22 @@ sections:
     center_of_mass: "In the platform frame, the file's length unit (default 0)."
     inertia: "About the centre of mass in kg m^2, platform frame: `[Ixx, Iyy, Izz, Ixy, Ixz, Iyz]` or 3 x 3."
     gravity: "In m/s^2, base frame (default `[0, 0, -9.81]`)."
+    leg_mass: "kg, one value or one per leg: each leg a point mass at the midpoint of its joint centres, in the dynamics of a timed trajectory (hexapods)."
+  planar_3rpr:
+    _: "`model: planar_3rpr`: a planar 3-RPR, written by the template as two planar DH loops; `platform.dof` is `[X, Y, phi]`."
+    base: "The three base points A_k `[x, y]` in the base frame (numbers or design expressions)."
+    platform: "The three platform points B_k `[x, y]` in the platform frame."
+    actuators: "The three leg lengths' names (default `rho_1, rho_2, rho_3`)."
+  delta:
+    _: "`model: delta`: a rotary Delta, R-R-Pa-R arms written as DH loops, each parallelogram a planar four-bar loop; `platform.dof` is `[X, Y, Z]`."
+    base_radius: "Distance from the base centre to each crank axis (length)."
+    platform_radius: "Distance from the platform centre to each platform hinge (length)."
+    crank: "Crank length (length)."
+    rod: "Length of the parallelogram's rods (length)."
+    rod_spacing: "Distance between the two rods of a parallelogram (length)."
+    arm_angles: "The three arms' angles about the vertical (rad; default 0, 2pi/3, 4pi/3)."
+    actuators: "The three crank angles' names (default `q_1, q_2, q_3`)."
+  loops[i]:
+    _: "A loop written as a mapping, for a lower-mobility closure."
+    matrices: "The loop's matrix names, as in a bare-list loop."
+    equations: "`all` (default), `planar` (t_x, t_y, g_z), `spherical` (g_x, g_y, g_z) or a list of row names out of t_x, t_y, t_z, g_x, g_y, g_z: the closure rows kept."

@@ -108,6 +108,13 @@ def test_margins_and_violations_of_min_frequency():
     result = casadi_pm.analyze(problem)
     low = [v.pose for v in result.diagnostics.initial_violations if v.kind == "min_frequency"]
     assert low == [k + 1 for k in np.nonzero(firsts < f_min * (1 - 1e-9))[0]]
+    # report.md says the limit is violated at those poses (it said "binding" of poses far below it)
+    from casadi_pm.results.report import render
+
+    report = render(result)
+    assert f"BELOW, violated at {len(low)} pose(s): " + ", ".join(map(str, low)) in report
+    median_pose = int(np.argmin(np.abs(firsts - f_min))) + 1  # f_min is its frequency: it binds
+    assert f"binding within 1e-6 at 1 pose(s): {median_pose})" in report
 
 
 @pytest.mark.parametrize(
