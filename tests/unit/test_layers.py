@@ -35,6 +35,7 @@ RANK = {
     "result_set": 8,  # the files of a run's result as a set: the API's own writer
     "__init__": 9,
     "cli": 9,
+    "cli_report": 9,  # the lines pm-optimize prints of a result
     "calibrate_cli": 9,
     "entry": 10,  # the console scripts: signal handling, then the CLI
 }
