@@ -97,18 +97,17 @@ def use_exchange(problem) -> bool:
 
 def pose_maxima(problem, analyzer, nlp_block, design, poses) -> np.ndarray:
     """(K, n_entries) |objective entries| at every analysed pose (the robust objective: its bounds)."""
-    from .objectives import objective_entries, pose_state
+    from .objectives import objective_entries, pose_states
 
     kin = analyzer.kin
     rows = []
-    for pa in poses:
-        conf = pa.configuration
+    confs = [pa.configuration for pa in poses]
+    states = [None] * len(confs) if nlp_block.robust else pose_states(problem, kin, confs, design)
+    for conf, state in zip(confs, states):
         if nlp_block.robust:
             rows.append(nlp_block.robust.bounds(design, conf))
         else:
             jac = kin.jacobian(conf.theta, conf.q, design)
-            _, rot, eul, _, _ = kin.pose(conf.theta, conf.q, design)
-            state = pose_state(problem, np.asarray(conf.q, float), rot, eul)
             rows.append(objective_entries(jac, problem.objective, problem.load, state))
     return np.abs(np.array(rows, float))
 

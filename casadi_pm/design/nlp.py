@@ -119,7 +119,7 @@ class DesignNLP:
         else:
             self.g = ca.cse(ca.vec(block.constraints.map(K)(P, Z, T, targets)))
             self.backend = "CasADi virtual machine (one expanded SX NLP, exact Hessian by nlpsol)"
-        E = block.entries.map(K)(P, Z)
+        E = block.entries.map(K)(P, Z, targets)
         self.epigraph = Epigraph(ca.vec(E), tuple(pose_entry_labels(problem.objective, self.na, K)))
         rows = block.interference_rows
         G = ca.reshape(self.g, ng, K)
@@ -224,15 +224,16 @@ class DesignNLP:
         D by the IFT, t the true max."""
         parts = [np.asarray(design, float)]
         ents = []
-        for conf, (jac, dth) in zip(configurations, sensitivities):
+        poses = self.problem.poses if len(self.problem.poses) == len(configurations) else [None] * len(configurations)
+        for conf, (jac, dth), pose in zip(configurations, sensitivities, poses):
             parts += [np.asarray(conf.theta, float), np.asarray(conf.q, float), dth.ravel(order="F")]
             if self.block.robust:  # the adjoint and the slacks at the exact bound (design/robust.py)
                 extra, bound = self.block.robust.start(design, conf)
                 parts.append(extra)
                 ents.append(bound)
                 continue
-            _, rot, eul, _, _ = (np.asarray(v) for v in self.functions.platform_pose(conf.theta, conf.q, design))
-            state = pose_state(self.problem, np.asarray(conf.q, float), rot, eul.ravel())
+            point, rot, eul, _, plat = (np.asarray(v) for v in self.functions.platform_pose(conf.theta, conf.q, design))
+            state = pose_state(self.problem, np.asarray(conf.q, float), rot, eul.ravel(), pose, plat, point)
             ents.append(objective_entries(jac, self.problem.objective, self.problem.load, state))
         parts.append(np.array([np.max(np.abs(np.concatenate(ents)))], float))
         return np.concatenate(parts)

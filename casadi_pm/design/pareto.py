@@ -26,7 +26,7 @@ import numpy as np
 
 from ..errors import ProblemError
 from ..spec.schema import ObjectiveBound
-from .objectives import ENTRY_KINDS, objective_entries, pose_state
+from .objectives import ENTRY_KINDS, STATE_KINDS, objective_entries, pose_states
 
 MAX_POINTS = 200  # points of a front: more is a mistake (each is a solve)
 DOMINANCE_RTOL = 1e-6  # a point is dominated when another is better in both by more than this (relative)
@@ -104,11 +104,9 @@ def pose_values(problem, kin, confs, design, objective) -> np.ndarray:
     """max_j |e_j| of ``objective`` at each configuration (NumPy, from the platform Jacobian)."""
     p = np.asarray(design, float)
     out = []
-    for c in confs:
-        state = None
-        if objective.kind == "compliance":  # the deflection needs the pose's legs and rotation
-            _, rot, eul, _, _ = (np.asarray(v, float) for v in kin.pose(c.theta, c.q, p))
-            state = pose_state(problem, np.asarray(c.q, float), rot, eul.ravel())
+    # the deflection needs the pose's legs and rotation, a dynamic force its sample's wrench too
+    states = pose_states(problem, kin, confs, p) if objective.kind in STATE_KINDS else [None] * len(confs)
+    for c, state in zip(confs, states):
         entries = objective_entries(kin.jacobian(c.theta, c.q, p), objective, problem.load, state)
         out.append(float(np.max(np.abs(entries))))
     return np.array(out)

@@ -187,8 +187,10 @@ class PoseBlock:
 
     @cached_property
     def entries(self) -> ca.Function:
-        p, z, _, _ = self._sym
-        return ca.Function("pose_entries", [p, z], [self._entries], ["p", "z"], ["e"])
+        """``(p, z, target) -> e``: the objective entries (a dynamic force reads the sample's
+        wrench in the target)."""
+        p, z, _, target = self._sym
+        return ca.Function("pose_entries", [p, z, target], [self._entries], ["p", "z", "target"], ["e"])
 
     @cached_property
     def jacobian(self) -> ca.Function:

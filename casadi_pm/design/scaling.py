@@ -469,7 +469,8 @@ def reduction(problem, kin, first_configuration, length=None) -> Optional[Scalin
     def factor(of_kind):  # dX/dq and F_i = -w . dX/dq: see the module docstring; deflections: x 10**kd / L
         if of_kind == "compliance":  # (Scaling._loads; forces are scaled for a load case too)
             return L / 10.0**k_deflection
-        return L ** (LENGTH - e_q) * (10.0**k_force if of_kind == "force" else 1.0)
+        # a dynamic leg force J_t^T W - J^T load: scaled as a driving force (W as the load, _wrench)
+        return L ** (LENGTH - e_q) * (10.0**k_force if of_kind in ("force", "dynamic_force") else 1.0)
 
     scaling = Scaling(k_length, k_force, exponents, factor(kind), factor(bound_kind), k_deflection)
     if kind == "robust":  # t = bound / (largest weight): the weight's unit may not be L's

@@ -211,11 +211,11 @@ class DynamicsModel:
 def uses_dynamic_forces(problem) -> bool:
     """Whether the design NLP bounds (or minimises) the dynamic leg forces: a timed trajectory
     with a payload and ``constraints.max_leg_force`` (which then bounds the static and the
-    dynamic forces at every sample)."""
+    dynamic forces at every sample) or ``objective: {kind: dynamic_force}``."""
     return (
         problem.trajectory_times is not None
         and problem.payload is not None
-        and problem.constraints.max_leg_force is not None
+        and (problem.constraints.max_leg_force is not None or problem.objective.kind == "dynamic_force")
     )
 
 

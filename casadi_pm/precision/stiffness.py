@@ -330,10 +330,11 @@ def load_margins(problem, loads: PoseLoads) -> dict:
 
 
 def uses_loads(problem) -> bool:
-    """Whether the NLP sees the load case (the compliance objective or a constraint under load)."""
+    """Whether the NLP sees the load case (the compliance or dynamic-force objective or a
+    constraint under load)."""
     c = problem.constraints
     limits = (c.max_deflection, c.max_leg_force, c.min_frequency)
-    return problem.objective.kind == "compliance" or any(v is not None for v in limits)
+    return problem.objective.kind in ("compliance", "dynamic_force") or any(v is not None for v in limits)
 
 
 def dynamic_leg_forces(jt, jac, wrench, load):

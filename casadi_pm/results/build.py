@@ -14,6 +14,7 @@ import casadi as ca
 import numpy as np
 
 from ..design.objectives import objective_entries, pose_state
+from ..precision.dynamics import with_sample_wrenches
 from . import types as T
 from .accuracy import accuracy_section
 from .constraints import constraint_records
@@ -32,14 +33,19 @@ __all__ = [
     "mode_record",
     "optimization_result",
     "pose_design",
+    "pose_designs",
+    "sample_poses",
     "singular_record",
 ]
 
 
-def mode_record(problem, kin, conf, p) -> T.Mode:
+def mode_record(problem, kin, conf, p, pose=None) -> T.Mode:
+    """The typed record of one assembly mode at design ``p``; ``pose``: the problem's pose of it
+    (a timed sample's wrench for the dynamic-force objective, :func:`sample_poses`)."""
     point, rot, eul, base, plat = kin.pose(conf.theta, conf.q, p)
     jac = kin.jacobian(conf.theta, conf.q, p)
-    entries = objective_entries(jac, problem.objective, problem.load, pose_state(problem, conf.q, rot, eul))
+    state = pose_state(problem, conf.q, rot, eul, pose, plat, point)
+    entries = objective_entries(jac, problem.objective, problem.load, state)
     m = kin.model
     return T.Mode(
         joints={n: float(v) for n, v in zip(m.unknown_names, conf.theta)},
@@ -84,12 +90,27 @@ def assembly_class(base, plat, point) -> tuple:
     return int(np.sign(np.linalg.det(rows))), float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
 
 
-def pose_design(problem, kin, pa, p):
+def pose_design(problem, kin, pa, p, pose=None):
     """The typed record of one pose: a :class:`~.types.PoseDesign`, or a
-    :class:`~.types.SingularPose` for a pose the analysis recorded as singular."""
+    :class:`~.types.SingularPose` for a pose the analysis recorded as singular; ``pose`` as
+    :func:`mode_record`'s."""
     if getattr(pa, "singular", None) is not None:
         return singular_record(problem, kin, pa, p)
-    return T.PoseDesign(pa.selected, pa.enumeration, [mode_record(problem, kin, c, p) for c in pa.modes])
+    return T.PoseDesign(pa.selected, pa.enumeration, [mode_record(problem, kin, c, p, pose) for c in pa.modes])
+
+
+def sample_poses(problem, n) -> list:
+    """The problem's poses, each with its timed sample's wrench (precision/dynamics.py), for the
+    dynamic-force objective's entries at ``n`` analysed poses (the problem's, in order); n Nones
+    for any other objective."""
+    if problem.objective.kind != "dynamic_force" or len(problem.poses) != n:
+        return [None] * n
+    return list(with_sample_wrenches(problem).poses)
+
+
+def pose_designs(problem, kin, poses, p) -> list:
+    """:func:`pose_design` of every analysed pose of ``problem`` at design ``p``."""
+    return [pose_design(problem, kin, pa, p, pose) for pa, pose in zip(poses, sample_poses(problem, len(poses)))]
 
 
 def singular_record(problem, kin, pa, p) -> T.SingularPose:
@@ -162,7 +183,7 @@ def analysis_result(problem, analyzer, poses, design=None) -> T.Result:
 def _analysis(problem, analyzer, poses, design) -> T.Result:
     kin = analyzer.kin
     p = np.asarray(problem.design_initial if design is None else design, float)
-    records = [pose_design(problem, kin, pa, p) for pa in poses]
+    records = pose_designs(problem, kin, poses, p)
     o = problem.objective
     objective = T.Objective(
         kind=o.kind,
@@ -202,8 +223,8 @@ def optimization_result(problem, analyzer, initial_poses, outcome, total_wall_s)
         for rec in result.poses:
             rec.final = T.PoseFailure(outcome.final_error)
     else:
-        for rec, pa in zip(result.poses, outcome.final_poses):
-            rec.final = pose_design(problem, kin, pa, design)
+        for rec, final in zip(result.poses, pose_designs(problem, kin, outcome.final_poses, design)):
+            rec.final = final
 
     per_design = [("initial", initial_poses, p0)]
     if outcome.final_poses is not None:

@@ -22,7 +22,7 @@ SHOWN = 6
 def start_violations(problem, analyzer, poses, p) -> list:
     """Violations (typed records) of design ``p`` at its analysed ``poses``."""
     kin = analyzer.kin
-    records = [build.pose_design(problem, kin, pa, p) for pa in poses]
+    records = build.pose_designs(problem, kin, poses, p)
     constraints = constraint_records(problem, kin, [("initial", poses, p)])
     cones = constraints.joint_cones.initial if constraints.joint_cones is not None else None
     clearance = constraints.leg_clearance.initial if constraints.leg_clearance is not None else None

@@ -279,6 +279,8 @@ def objective_label(problem) -> str:
         return "objective: max driving force |F_i| (the load's units)"
     if o.kind == "robust":
         return "objective: worst-case error bound"
+    if o.kind == "dynamic_force":
+        return "objective: max dynamic leg force |f_i| [N]"
     if o.kind == "compliance":
         return f"objective: max deflection under load [{u.length}]"
     try:

@@ -155,7 +155,7 @@ def design_violations(problem, kin, poses, design) -> list:
 
     p = np.asarray(design, float)
     cons = constraint_records(problem, kin, [("initial", poses, p)])
-    records = [build.pose_design(problem, kin, pa, p) for pa in poses]
+    records = build.pose_designs(problem, kin, poses, p)
     cones = cons.joint_cones.initial if cons.joint_cones is not None else None
     clear = cons.leg_clearance.initial if cons.leg_clearance is not None else None
     return _diagnostics.design_violations(problem, records, cons.interference.initial, cones, clear)

@@ -201,6 +201,15 @@ def check(problem) -> None:
     for path, used in needs_w:
         if used and not wrench:
             raise ProblemError(path, "there is nothing to carry: add payload: {mass, ...} or a non-zero load")
+    if o.kind == "dynamic_force":  # precision/dynamics.py: the samples' Newton-Euler wrenches
+        if problem.trajectory_times is None:
+            raise ProblemError(
+                "objective.kind",
+                "dynamic_force minimises the leg forces along a timed trajectory: give workspace.trajectory "
+                "with duration",
+            )
+        if problem.payload is None:
+            raise ProblemError("objective.kind", "dynamic_force needs the moving mass: add payload: {mass, ...}")
     if c.min_frequency is not None:
         path = "constraints.min_frequency"
         if problem.stiffness is None:

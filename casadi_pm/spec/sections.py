@@ -123,7 +123,9 @@ def objective(node) -> Objective:
     mapping(node, "objective", (), ("kind", "rows", "characteristic_length"))
     kind = node.get("kind", "precision")
     if kind not in OBJECTIVE_KINDS:  # robust: casadi_pm/design/robust.py; compliance: precision/stiffness.py
-        raise ProblemError("objective.kind", f"expected precision, force, robust or compliance, found {show(kind)}")
+        raise ProblemError(
+            "objective.kind", f"expected precision, force, robust, compliance or dynamic_force, found {show(kind)}"
+        )
     allowed = DEFLECTION_ROWS if kind == "compliance" else OUTPUT_ROWS
     default = list(Objective.rows)
     if kind == "compliance" and "characteristic_length" in node:  # rotations count, as lengths
@@ -148,7 +150,7 @@ def objective(node) -> Objective:
     return Objective(kind, tuple(rows), length)
 
 
-OBJECTIVE_KINDS = ("precision", "force", "robust", "compliance")
+OBJECTIVE_KINDS = ("precision", "force", "robust", "compliance", "dynamic_force")
 
 
 def _interference(sub, n_act) -> Interference:

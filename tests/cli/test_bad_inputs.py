@@ -49,6 +49,8 @@ CASES = {
     "payload_inertia_asymmetric": "payload.inertia[1][0]: the inertia matrix must be symmetric: 0.2 != 0.1",
     "compliance_without_stiffness": "objective.kind: a deflection needs the legs' stiffness: add stiffness: "
     "{leg: {k: N/m}}",
+    "dynamic_force_untimed": "objective.kind: dynamic_force minimises the leg forces along a timed trajectory: "
+    "give workspace.trajectory with duration",
     "rank_deficient": "joints: the closure is rank-deficient: generic rank 5 for 6 unknowns; "
     "joints t7, t5, t3 cannot be determined independently",
 }
