@@ -151,7 +151,7 @@ sections:
     force: "`[Fx, Fy, Fz]` at P in newtons (default 0)."
     moment: "`[M_phi, M_psi, M_theta]`, the moment conjugate to the Euler angles (default 0)."
   objective:
-    kind: "`precision` (default: the platform Jacobian's entries), `force` (driving forces for `load`), `robust` (worst-case geometric error bound, needs `tolerances`) or `compliance` (deflection under the payload, needs `stiffness`)."
+    kind: "`precision` (default: the platform Jacobian's entries), `force` (driving forces for `load`), `robust` (worst-case geometric error bound, needs `tolerances`) `compliance` (deflection under the payload, needs `stiffness`) or `dynamic_force` (the leg forces of the inverse dynamics along a timed trajectory, needs `workspace.trajectory.duration` and `payload`)."
     rows: "The rows whose entries are minimised: out of X, Y, Z, phi, psi, theta (default X, Y, Z); for `compliance` out of X, Y, Z, rx, ry, rz."
     characteristic_length: "Turns orientation rows into lengths (default 1)."
   constraints:

@@ -56,3 +56,21 @@ def test_needs_a_timed_trajectory_and_a_payload(drop):
         del data["payload"]
     with pytest.raises(ProblemError, match=r"objective\.kind: dynamic_force"):
         casadi_pm.load_problem(data)
+
+
+def test_leg_masses_in_mm():
+    """With leg masses (their share rides on each pose as its motion, scaled in the dimensionless
+    NLP): the objective at both designs is the report's worst dynamic force (the dynamics section's
+    own path from the analysed accelerations), the optimum lowers it, and the NumPy payload +
+    midpoint model agrees with the final forces to the differences' O(h^2) at the interior samples."""
+    from tests.oracles.test_leg_masses import LEG_MASS, _numpy_leg_forces
+
+    data = _dynamic("mm")
+    data["payload"] = {**data["payload"], "leg_mass": LEG_MASS}
+    result, _ = solve(casadi_pm.load_problem(data))
+    assert result.solver.success
+    for tag, value in (("initial", result.objective.initial), ("final", result.objective.final)):
+        assert value == pytest.approx(np.abs(result.dynamics[tag].leg_forces).max(), rel=1e-9)
+    assert result.objective.final < 0.97 * result.objective.initial
+    ref = _numpy_forces(data, result, "final")[1:-1] + _numpy_leg_forces(data, result, "final")
+    assert np.abs(result.dynamics["final"].leg_forces[1:-1] - ref).max() < 1e-2 * result.objective.final
