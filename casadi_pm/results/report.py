@@ -502,10 +502,12 @@ def render(result: Result, plots=()) -> str:
             "the largest worst-case error bound (geometric + actuator) over the poses; the NLP's epigraph "
             "variable t is that bound divided by the largest tolerance or resolution (design/robust.py)"
             if o.kind == "robust"
+            else "the largest |dynamic leg force| (N) over the samples"
+            if o.kind == "dynamic_force"
             else "max |entry|"
         )
         lines += [
-            f"Objective ({o.kind}, rows {', '.join(o.rows)}): {what}: "
+            f"Objective ({_kind_rows(o)}): {what}: "
             f"{_num(o.initial)} -> {_num(o.final)} (epigraph slack t = {_num(o.final_epigraph_t)}).",
             "",
             "Active entries at the optimum: " + (", ".join(o.active_entries or []) or "-"),
@@ -513,7 +515,7 @@ def render(result: Result, plots=()) -> str:
         ]
     else:
         lines += [
-            f"Objective ({o.kind}, rows {', '.join(o.rows)}) of the initial design: max |entry| {_num(o.initial)}.",
+            f"Objective ({_kind_rows(o)}) of the initial design: max |entry| {_num(o.initial)}.",
             "",
         ]
     lines += _active_lines(result)
@@ -551,3 +553,10 @@ def render(result: Result, plots=()) -> str:
         else:
             lines.append(f"![{p}]({p})")
     return "\n".join(lines) + "\n"
+
+
+def _kind_rows(o) -> str:
+    """``precision, rows X, Y, Z``; the dynamic-force kind's entries are leg forces: no rows."""
+    if o.kind == "dynamic_force":
+        return o.kind
+    return f"{o.kind}, rows {', '.join(o.rows)}"
