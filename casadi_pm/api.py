@@ -581,3 +581,32 @@ def export_mjcf(
     if result is None:
         result = analyze(problem)
     return write_mjcf(path, problem, ModelFunctions(build_model(problem)), result, pose=pose)
+
+
+def export_urdf(
+    problem: ProblemLike, path: PathLike, result: Optional[Result] = None, pose: int = 0, force: bool = False
+) -> Path:
+    """A URDF of a hexapod design at an analysed pose (index ``pose``), written atomically to
+    ``path``: the tree base -> legs with the platform on leg 1, the other legs' loop closures
+    as named frame pairs (layout: :mod:`casadi_pm.results.urdf`).  The design is chosen as
+    :func:`export_mjcf` chooses it.  A DH-loop problem is refused (ProblemError), and so is a
+    ``result`` that is not a Result of ``problem``.  An existing ``path`` that casadi_pm did
+    not write is refused unless ``force``, one that is not a regular file always (OutputError)."""
+    from .model import ModelFunctions, build_model
+    from .results.urdf import check_model, is_ours, write_urdf
+
+    problem = _problem(problem)
+    pose = _int_option(pose, "pose") or 0
+    if result is not None and not isinstance(result, Result):
+        raise ProblemError(
+            "result",
+            f"expected a casadi_pm Result (from analyze or optimize) or None, found {type(result).__name__} "
+            f"{result!r:.60}",
+        )
+    if result is not None and result.problem != problem.name:
+        raise ProblemError("result", f"is the result of problem {result.problem!r}, not of {problem.name!r}")
+    check_model(problem)  # before the analysis
+    path = check_output_file(path, ours=is_ours, force=force, option="--export-urdf")
+    if result is None:
+        result = analyze(problem)
+    return write_urdf(path, problem, ModelFunctions(build_model(problem)), result, pose=pose)

@@ -161,7 +161,7 @@ def _parser():
         help="replace files casadi_pm did not write: those of the same name in the output folder "
         "(e.g. your own report.md, refused otherwise with exit 4), let --export-c write into a non-empty "
         "folder (files of the same name, e.g. Makefile, are replaced; nothing else is touched), and "
-        "--export-mjcf replace a regular file casadi_pm did not write (never a device, fifo or link)",
+        "--export-mjcf / --export-urdf replace a regular file casadi_pm did not write (never a device, fifo or link)",
     )
     ap.add_argument(
         "--export-c",
@@ -176,6 +176,14 @@ def _parser():
         default=None,
         help="write a MuJoCo model (MJCF: bodies, slide actuators with their strokes, loop closure by "
         "equality constraints, keyframe at pose 1) of the final design (the initial one with --analyze-only)",
+    )
+    ap.add_argument(
+        "--export-urdf",
+        metavar="FILE.urdf",
+        default=None,
+        help="write a URDF of a hexapod (the tree base -> legs with the platform on leg 1, the other legs' loop "
+        "closures as named frame pairs; strokes as limits) of the final design at pose 1 (the initial one with "
+        "--analyze-only)",
     )
     ap.add_argument(
         "--starts",
@@ -350,18 +358,25 @@ def run(args, out=None) -> int:
         )
     )
     mjcf = getattr(args, "export_mjcf", None)
+    urdf = getattr(args, "export_urdf", None)
     if getattr(args, "pareto", None) is not None or getattr(args, "points", None) is not None:
         return run_pareto(args, problem, outdir, out)
     if mjcf is not None:  # before any work: exit 2 / 4 now, not after the solve
         from .results.mjcf import is_ours
 
         api.check_output_file(mjcf, ours=is_ours, force=args.force, option="--export-mjcf")
+    if urdf is not None:
+        from .results.urdf import check_model
+        from .results.urdf import is_ours as is_our_urdf
+
+        check_model(problem)
+        api.check_output_file(urdf, ours=is_our_urdf, force=args.force, option="--export-urdf")
     if searching:
         from .search.aggregate import summary_lines
         from .search.engine import progress_printer
 
-        if args.export_c or mjcf is not None:
-            flag = "--export-c" if args.export_c else "--export-mjcf"
+        if args.export_c or mjcf is not None or urdf is not None:
+            flag = "--export-c" if args.export_c else "--export-mjcf" if mjcf is not None else "--export-urdf"
             raise ProblemError(
                 flag,
                 f"not available with a global search; export the final design with {flag} on a problem file "
@@ -449,6 +464,10 @@ def run(args, out=None) -> int:
         which = "final" if isinstance(result.poses[0].final, PoseDesign) else "initial"
         api.export_mjcf(problem, mjcf, result=result, force=args.force)
         print(f"wrote MuJoCo model {mjcf} ({which} design, keyframe 'analysed' at pose 1)", file=out)
+    if urdf:
+        which = "final" if isinstance(result.poses[0].final, PoseDesign) else "initial"
+        api.export_urdf(problem, urdf, result=result, force=args.force)
+        print(f"wrote URDF {urdf} ({which} design at pose 1; loop closures named in it)", file=out)
     out.flush()
     if args.analyze_only or result.converged:
         return EXIT_SOLVED
@@ -469,6 +488,7 @@ PARETO_EXCLUDES = {
     "no_mlsl": "--no-mlsl",
     "export_c": "--export-c",
     "export_mjcf": "--export-mjcf",
+    "export_urdf": "--export-urdf",
 }
 
 

@@ -115,16 +115,17 @@ def analysed_mode(result: T.Result, pose: int = 0) -> Tuple[T.Mode, dict, str]:
     return rec.initial.selected, result.design.initial, "initial"
 
 
-def leg_model(problem, functions, mode: T.Mode, p) -> Pose:
+def leg_model(problem, functions, mode: T.Mode, p, target: str = "MuJoCo") -> Pose:
     """The legs of ``mode`` (a configuration of ``problem`` at design ``p``), checked to be
-    base-point-to-platform-point lines whose length is its own actuator up to sign and offset."""
+    base-point-to-platform-point lines whose length is its own actuator up to sign and offset
+    (``target``: the export named in the refusals)."""
     m = functions.model
     n = m.n_actuators
     theta = np.array([mode.joints[k] for k in m.unknown_names], float)
     q = np.array([mode.actuators[k] for k in m.actuator_names], float)
     p = np.asarray(p, float)
     if m.base_centres.shape != (n, 3) or m.platform_centres.shape != (n, 3):
-        raise ProblemError("legs", f"cannot export to MuJoCo: {n} actuators but {m.base_centres.shape[0]} legs")
+        raise ProblemError("legs", f"cannot export to {target}: {n} actuators but {m.base_centres.shape[0]} legs")
     base, plat = m.base_centres, m.platform_centres
     local = ca.mtimes(plat - ca.repmat(m.platform_point.T, n, 1), m.platform_rotation)  # rows R^T (c_k - P)
     length = ca.sqrt(ca.sum2((plat - base) ** 2))
@@ -145,7 +146,7 @@ def leg_model(problem, functions, mode: T.Mode, p) -> Pose:
             part = "base" if moving[0, k] > CHECK_TOL * scale else "platform"
             raise ProblemError(
                 "legs",
-                f"cannot export to MuJoCo: the {part} joint centre of leg {k + 1} ({name}) is not fixed on the "
+                f"cannot export to {target}: the {part} joint centre of leg {k + 1} ({name}) is not fixed on the "
                 f"{part} (it moves with the actuators by {moving[:, k].max():.3g} per unit of q); only legs that "
                 f"are lines from a base point to a platform point can be exported",
             )
@@ -156,7 +157,7 @@ def leg_model(problem, functions, mode: T.Mode, p) -> Pose:
         if abs(abs(dl[k, k]) - 1) > CHECK_TOL or np.max(np.abs(off[k])) > CHECK_TOL:
             raise ProblemError(
                 "legs",
-                f"cannot export to MuJoCo: the length of leg {k + 1} (between its joint centres) is not its "
+                f"cannot export to {target}: the length of leg {k + 1} (between its joint centres) is not its "
                 f"actuator {name} up to a sign and an offset (d length/dq = "
                 f"{np.array2string(dl[k], precision=4)}); only legs driven along their own axis can be exported",
             )

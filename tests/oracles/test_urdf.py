@@ -1,0 +1,159 @@
+"""The URDF export (``--export-urdf``, :mod:`casadi_pm.results.urdf`) loaded back by yourdfpy.
+
+yourdfpy is the oracle of the file: it parses the URDF, builds the tree and computes its
+forward kinematics.  The joint values put into it come from casadi_pm's analysis of a second
+pose (its actuator values and joint centres, result.poses[1]) and from this file's own
+angle formulas (scipy's intrinsic x-y-z Euler angles), never from the export module: with
+them, leg 1's ``platform`` link must sit at the analysed platform pose and every loop-closure
+pair (``leg<k>_closure``, ``platform_closure<k>``) must coincide, to 1e-9 m and 1e-9 rad.
+Two hexapods: the workspace example (metres, strokes and joint cones) and the positioning
+hexapod (millimetres: the URDF is in metres).
+
+``yourdfpy`` is in the test extra; tests here are skipped with the reason where it is
+missing (tests/extras.py) and fail under ``--require-extras``.
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from scipy.spatial.transform import Rotation
+
+import casadi_pm
+from extras import optional_module
+
+yourdfpy = optional_module("yourdfpy")
+
+ROOT = Path(__file__).resolve().parents[2]
+TOL = 1e-9
+
+
+@pytest.fixture(autouse=True)
+def _no_compiles(monkeypatch):
+    monkeypatch.setenv("CASADI_PM_CODEGEN", "0")  # C is not under test here
+
+
+def two_poses(name, poses, payload=None):
+    data = yaml.safe_load((ROOT / "problems" / f"{name}.yaml").read_text())
+    data.pop("workspace", None)
+    data["poses"] = poses
+    if payload is not None:
+        data["payload"] = payload
+    return casadi_pm.load_problem(data, name=f"{name}_two")
+
+
+CASES = {
+    "workspace_m": lambda: two_poses(
+        "hexapod_workspace",
+        [
+            {"point": [0.05, -0.03, 1.1], "euler": [0.05, 0.02, -0.03]},
+            {"point": [-0.1, 0.08, 1.2], "euler": [-0.1, 0.05, 0.04]},
+        ],
+    ),
+    "positioning_mm": lambda: two_poses(
+        "positioning_hexapod",
+        [
+            {"point": [5, -3, 150], "euler": [2, 1, -3]},
+            {"point": [-12, 9, 158], "euler": [-5, 4, 6]},
+        ],
+        payload={"mass": 2.5, "center_of_mass": [0, 0, 20], "inertia": [[900, 0, 0], [0, 900, 0], [0, 0, 1500]]},
+    ),
+}
+SCALE = {"workspace_m": 1.0, "positioning_mm": 1e-3}
+
+
+def rot(axis, a):
+    return Rotation.from_rotvec(a * np.eye(3)["xyz".index(axis)]).as_matrix()
+
+
+def configuration(robot, n, mode, s):
+    """yourdfpy's joint values holding the platform at ``mode`` (a casadi_pm analysed
+    configuration): prismatic = q in metres, the base angles pointing each leg at its platform
+    joint centre, the platform S angles turning the leg's end frame onto its closure frame."""
+    point, R = np.asarray(mode.platform_point) * s, np.asarray(mode.orientation)
+    c = np.asarray(mode.joint_centres.platform) * s
+    cfg = {}
+    fix = robot.joint_map["platform_on_leg1"].origin[:3, :3]  # platform frame in leg 1's end frame
+    for k in range(1, n + 1):
+        o = robot.joint_map[f"leg{k}_base_x"].origin
+        F, b = o[:3, :3], o[:3, 3]
+        d = F.T @ (c[k - 1] - b) / np.linalg.norm(c[k - 1] - b)  # leg direction, leg frame of pose 1
+        a2 = np.arcsin(d[0])  # Rx(a1) Ry(a2) e_z = (sin a2, -sin a1 cos a2, cos a1 cos a2)
+        a1 = np.arctan2(-d[1], d[2])
+        cfg[f"leg{k}_base_x"], cfg[f"leg{k}_base_y"] = a1, a2
+        if f"leg{k}_base_z" in robot.joint_map:
+            cfg[f"leg{k}_base_z"] = 0.0
+        leg = F @ rot("x", a1) @ rot("y", a2)
+        target = R @ fix.T if k == 1 else R @ robot.joint_map[f"platform_closure{k}"].origin[:3, :3]
+        e = Rotation.from_matrix(leg.T @ target).as_euler("XYZ")
+        for ax, v in zip("xyz", e):
+            cfg[f"leg{k}_platform_{ax}"] = v
+    for name, qk in mode.actuators.items():
+        cfg[name] = qk * s
+    return cfg, point, R
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_urdf_loads_back_and_closes_its_loops_at_another_pose(tmp_path, case):
+    problem = CASES[case]()
+    s = SCALE[case]
+    result = casadi_pm.analyze(problem)
+    path = casadi_pm.export_urdf(problem, tmp_path / "design.urdf", result=result)
+    robot = yourdfpy.URDF.load(str(path), load_meshes=False, build_collision_scene_graph=False)
+    n = len(problem.actuators)
+
+    # the tree: base is the root; the platform hangs from leg 1's end; every closure frame is a leaf
+    assert robot.base_link == "base"
+    joints = {j.name: j for j in robot.robot.joints}
+    assert joints["platform_on_leg1"].parent == "leg1_end" and joints["platform_on_leg1"].type == "fixed"
+    types = [j.type for j in robot.robot.joints]
+    assert types.count("prismatic") == n == 6
+    assert types.count("revolute") == 6 * (2 + 3)  # UPS legs: U = two revolutes, S = three
+    assert types.count("fixed") == 1 + 2 * (n - 1)
+    assert [j.name for j in robot.robot.joints if j.type == "prismatic"] == list(problem.actuators)
+    for k in range(2, n + 1):
+        assert joints[f"leg{k}_closure"].parent == f"leg{k}_end"
+        assert joints[f"platform_closure{k}"].parent == "platform"
+    text = path.read_text()
+    for k in range(2, n + 1):
+        assert f'frame1="leg{k}_closure" frame2="platform_closure{k}"' in text
+
+    # limits: the strokes in metres; the cones' boxes hold pose 2's angles; twists unlimited
+    for k, (lo, hi) in enumerate(problem.constraints.stroke):
+        lim = joints[problem.actuators[k]].limit
+        assert abs(lim.lower - lo * s) < 1e-15 and abs(lim.upper - hi * s) < 1e-15
+    for k in range(1, n + 1):
+        assert joints[f"leg{k}_platform_z"].limit.upper == pytest.approx(np.pi, abs=1e-15)
+        assert 0 < joints[f"leg{k}_base_x"].limit.upper < np.pi / 2  # a cone in both problems
+
+    # inertia: the payload in SI on the platform when given
+    plat = robot.link_map["platform"].inertial
+    if problem.payload is not None:
+        assert plat.mass == problem.payload.mass
+        assert np.abs(plat.inertia - np.asarray(problem.payload.inertia) * s * s).max() < 1e-15
+        assert np.abs(plat.origin[:3, 3] - np.asarray(problem.payload.center_of_mass) * s).max() < 1e-15
+
+    # at the analysed pose 1 every joint but the prismatic ones is zero
+    for pose in (0, 1):
+        mode = result.poses[pose].initial.selected
+        cfg, point, R = configuration(robot, n, mode, s)
+        if pose == 0:
+            assert max(abs(v) for k, v in cfg.items() if joints[k].type == "revolute") < 1e-12
+        for k, v in cfg.items():
+            lim = joints[k].limit
+            assert lim.lower <= v <= lim.upper, (k, v)
+        robot.update_cfg(cfg)
+        T = robot.get_transform("platform", "base")
+        assert np.abs(T[:3, 3] - point).max() < TOL
+        assert np.abs(T[:3, :3] - R).max() < TOL
+        for k in range(2, n + 1):
+            a = robot.get_transform(f"leg{k}_closure", "base")
+            b = robot.get_transform(f"platform_closure{k}", "base")
+            assert np.abs(a - b).max() < TOL, (pose, k, np.abs(a - b).max())
+        # the figure: how far the loops are from closed, against a wrong q (one leg 1 mm longer)
+        wrong = dict(cfg)
+        wrong[problem.actuators[3]] += 1e-3
+        robot.update_cfg(wrong)
+        a, b = robot.get_transform("leg4_closure", "base"), robot.get_transform("platform_closure4", "base")
+        assert np.abs(a[:3, 3] - b[:3, 3]).max() > 1e-4  # the check can fail
