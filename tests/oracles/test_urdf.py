@@ -9,8 +9,7 @@ pair (``leg<k>_closure``, ``platform_closure<k>``) must coincide, to 1e-9 m and 
 Two hexapods: the workspace example (metres, strokes and joint cones) and the positioning
 hexapod (millimetres: the URDF is in metres).
 
-``yourdfpy`` is in the test extra; tests here are skipped with the reason where it is
-missing (tests/extras.py) and fail under ``--require-extras``.
+``yourdfpy`` is in the test extra (pyproject.toml), as scipy and sympy are.
 """
 
 from pathlib import Path
@@ -18,12 +17,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+import yourdfpy
 from scipy.spatial.transform import Rotation
 
 import casadi_pm
-from extras import optional_module
-
-yourdfpy = optional_module("yourdfpy")
 
 ROOT = Path(__file__).resolve().parents[2]
 TOL = 1e-9
@@ -157,3 +154,31 @@ def test_urdf_loads_back_and_closes_its_loops_at_another_pose(tmp_path, case):
         robot.update_cfg(wrong)
         a, b = robot.get_transform("leg4_closure", "base"), robot.get_transform("platform_closure4", "base")
         assert np.abs(a[:3, 3] - b[:3, 3]).max() > 1e-4  # the check can fail
+
+
+def test_the_cone_boxes_hold_every_direction_of_the_cones(tmp_path):
+    """Two revolutes cannot hold a cone: the export gives its x and y revolutes a box that
+    must contain it.  Directions on each base cone's boundary (72 around it), turned into the
+    U angles by this file's formula, lie inside the box."""
+    problem = CASES["workspace_m"]()
+    path = casadi_pm.export_urdf(problem, tmp_path / "design.urdf")
+    robot = yourdfpy.URDF.load(str(path), load_meshes=False, build_collision_scene_graph=False)
+    cones = [c for c in problem.constraints.joint_cones if c.side == "base"]
+    assert len(cones) == 6
+    widest = 0.0
+    for cone in cones:
+        j = robot.joint_map[f"leg{cone.leg + 1}_base_x"]
+        F = j.origin[:3, :3]
+        box = j.limit.upper
+        assert robot.joint_map[f"leg{cone.leg + 1}_base_y"].limit.upper == box
+        axis = np.asarray(cone.axis, float)
+        side = np.cross(axis, [1.0, 0, 0]) if abs(axis[0]) < 0.9 else np.cross(axis, [0, 1.0, 0])
+        side /= np.linalg.norm(side)
+        for phi in np.linspace(0, 2 * np.pi, 72, endpoint=False):
+            turn = Rotation.from_rotvec(phi * axis).as_matrix()
+            u = turn @ (np.cos(cone.max_angle) * axis + np.sin(cone.max_angle) * side)
+            d = F.T @ u
+            a1, a2 = np.arctan2(-d[1], d[2]), np.arcsin(d[0])
+            assert max(abs(a1), abs(a2)) <= box + 1e-12
+            widest = max(widest, abs(a1), abs(a2))
+    assert widest > 0.5  # the cones reach far from the analysed legs: the check is not vacuous

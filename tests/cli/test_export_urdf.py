@@ -1,0 +1,81 @@
+"""``pm-optimize --export-urdf FILE.urdf``: the file written, the design it holds, the refusals."""
+
+import json
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from casadi_pm.cli import main
+
+ROOT = Path(__file__).resolve().parents[2]
+HEXAPOD = ROOT / "problems" / "hexapod_workspace.yaml"
+PAPER = ROOT / "problems" / "paper_example.yaml"
+
+
+@pytest.fixture(autouse=True)
+def _no_compiles(monkeypatch):
+    monkeypatch.setenv("CASADI_PM_CODEGEN", "0")
+
+
+def one_pose(tmp_path) -> Path:
+    path = tmp_path / "hexapod_one.yaml"
+    path.write_text(
+        f"extends: {HEXAPOD}\nworkspace: null\nposes:\n  - {{point: [0.05, -0.03, 1.1], euler: [0.05, 0, 0]}}\n"
+    )
+    return path
+
+
+def test_analyze_only_writes_the_initial_design(tmp_path, capsys):
+    urdf = tmp_path / "models" / "design.urdf"
+    args = [str(one_pose(tmp_path)), "--analyze-only", "-o", str(tmp_path / "out"), "--no-plots"]
+    assert main([*args, "--export-urdf", str(urdf)]) == 0
+    assert f"wrote URDF {urdf} (initial design" in capsys.readouterr().out
+    r = json.loads((tmp_path / "out" / "result.json").read_text())
+    mode = r["poses"][0]["initial"]["modes"][r["poses"][0]["initial"]["selected_mode"]]
+    robot = ET.parse(urdf).getroot()
+    assert robot.tag == "robot" and robot.get("name") == "hexapod_workspace"
+    joints = {j.get("name"): j for j in robot.iter("joint")}
+    # the prismatic joint k starts at offset_k on leg k's axis: offset + q = the analysed leg length
+    for k, (name, q) in enumerate(mode["actuators"].items(), start=1):
+        j = joints[name]
+        assert j.get("type") == "prismatic" and j.find("parent").get("link") == f"leg{k}_cylinder"
+        offset = float(j.find("origin").get("xyz").split()[2])
+        b = np.array(mode["joint_centres"]["base"][k - 1])
+        c = np.array(mode["joint_centres"]["platform"][k - 1])
+        assert abs(offset + q - np.linalg.norm(c - b)) < 1e-12
+    assert "initial design, pose 1" in urdf.read_text()
+
+
+def test_dh_loop_problems_are_refused_before_any_work(tmp_path, capsys):
+    urdf = tmp_path / "paper.urdf"
+    code = main([str(PAPER), "--analyze-only", "-o", str(tmp_path / "out"), "--export-urdf", str(urdf)])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "--export-urdf: cannot export a dh_loops mechanism to URDF" in err and "Traceback" not in err
+    assert not urdf.exists() and not (tmp_path / "out" / "result.json").exists()
+
+
+def test_a_file_casadi_pm_did_not_write_is_kept_unless_force(tmp_path, capsys):
+    urdf = tmp_path / "mine.urdf"
+    urdf.write_text("<robot name='mine'/>\n")
+    args = [str(one_pose(tmp_path)), "--analyze-only", "-o", str(tmp_path / "out"), "--no-plots"]
+    args += ["--export-urdf", str(urdf)]
+    assert main(args) == 4
+    err = capsys.readouterr().err
+    assert "exists and was not written by casadi_pm" in err and "--force" in err
+    assert urdf.read_text() == "<robot name='mine'/>\n"
+    assert main([*args, "--force"]) == 0
+    first = urdf.read_text()
+    assert main(args) == 0  # ours now: replaced without --force
+    assert urdf.read_text() == first
+
+
+def test_not_with_a_search_or_a_pareto_front(tmp_path, capsys):
+    base = [str(one_pose(tmp_path)), "-o", str(tmp_path / "out"), "--export-urdf", str(tmp_path / "x.urdf")]
+    assert main([*base, "--starts", "2"]) == 2
+    assert "--export-urdf: not available with a global search" in capsys.readouterr().err
+    assert main([*base, "--pareto", "precision,workspace"]) == 2
+    assert "--export-urdf" in capsys.readouterr().err
+    assert not (tmp_path / "x.urdf").exists()
