@@ -586,10 +586,11 @@ def export_mjcf(
 def export_urdf(
     problem: ProblemLike, path: PathLike, result: Optional[Result] = None, pose: int = 0, force: bool = False
 ) -> Path:
-    """A URDF of a hexapod design at an analysed pose (index ``pose``), written atomically to
+    """A URDF of a design at an analysed pose (index ``pose``), written atomically to
     ``path``: the tree base -> legs with the platform on leg 1, the other legs' loop closures
     as named frame pairs (layout: :mod:`casadi_pm.results.urdf`).  The design is chosen as
-    :func:`export_mjcf` chooses it.  A DH-loop problem is refused (ProblemError), and so is a
+    :func:`export_mjcf` chooses it.  A lower-mobility problem (``platform.dof``) or legs that
+    are not base-to-platform lines driven along their axis are refused (ProblemError), and so is a
     ``result`` that is not a Result of ``problem``.  An existing ``path`` that casadi_pm did
     not write is refused unless ``force``, one that is not a regular file always (OutputError)."""
     from .model import ModelFunctions, build_model

@@ -181,7 +181,7 @@ def _parser():
         "--export-urdf",
         metavar="FILE.urdf",
         default=None,
-        help="write a URDF of a hexapod (the tree base -> legs with the platform on leg 1, the other legs' loop "
+        help="write a URDF (the tree base -> legs with the platform on leg 1, the other legs' loop "
         "closures as named frame pairs; strokes as limits) of the final design at pose 1 (the initial one with "
         "--analyze-only)",
     )

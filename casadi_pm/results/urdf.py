@@ -1,4 +1,4 @@
-"""A hexapod design as URDF: ``pm-optimize --export-urdf FILE.urdf``.
+"""A design as URDF: ``pm-optimize --export-urdf FILE.urdf``.
 
 URDF describes trees of links; a parallel manipulator's closed chains do not fit one.  The
 form the ROS and Pinocchio communities use, and the one written here: the mechanism cut open
@@ -52,10 +52,14 @@ by default), as:
   :data:`DEFAULT_MASS` kg with :data:`DEFAULT_INERTIA` kg m^2 on the diagonal, so that tools
   that reject massless links load the file; the kinematics do not depend on them.
 
-Which mechanisms: the hexapod front end (legs UPS, SPS, SPU, UPU), checked as
-:func:`.mjcf.leg_model` checks the MuJoCo export.  The DH-loop front end (the paper's example,
-the planar 3-RPR and Delta templates) is refused with a :class:`~casadi_pm.errors.ProblemError`:
-its joints are DH chains whose axes the export would have to recover from the loops.
+Which mechanisms: 6-dof ones whose legs are lines from a base joint centre to a platform joint
+centre driven along their axis, checked as :func:`.mjcf.leg_model` checks the MuJoCo export:
+the hexapod front end (legs UPS, SPS, SPU, UPU) and DH loops such as the paper's example,
+whose legs are written S-P-S (the loops do not name the joints; the position kinematics is
+the distance of the joint centres, as in the MuJoCo export's ball joints).  A lower-mobility
+mechanism (``platform.dof``: the planar 3-RPR and Delta templates) is refused with a
+:class:`~casadi_pm.errors.ProblemError`: its joints are revolute chains the tree would have
+to recover from the DH loops.
 """
 
 from __future__ import annotations
@@ -163,7 +167,7 @@ def urdf_tree(problem, pose: Pose, source: str) -> ET.Element:
     """The ``<robot>`` element (layout in the module docstring)."""
     s = LENGTH_UNITS[problem.units.length]
     legs = pose.legs
-    types = [leg.type for leg in problem.mechanism.legs]
+    types = leg_types(problem)
     cons = problem.constraints
     stroke = cons.stroke
     force = getattr(cons, "max_leg_force", None) or 0.0
@@ -173,8 +177,8 @@ def urdf_tree(problem, pose: Pose, source: str) -> ET.Element:
     robot.append(ET.Comment(f"{MARK[4:]}{source}; every joint is zero at that pose but the prismatic ones (q) "))
     robot.append(
         ET.Comment(
-            " closed loops: the tree base -> legs, the platform on leg 1; legs 2..6 close on the platform by "
-            "the frame pairs of the casadi_pm:loop_closure elements (a 6D rigid constraint each, e.g. "
+            f" closed loops: the tree base -> legs, the platform on leg 1; legs 2..{len(legs)} close on the "
+            "platform by the frame pairs of the casadi_pm:loop_closure elements (a 6D rigid constraint each, e.g. "
             "pinocchio.RigidConstraintModel CONTACT_6D); layout: casadi_pm/results/urdf.py "
         )
     )
@@ -293,14 +297,24 @@ def urdf_text(root: ET.Element) -> str:
 
 
 def check_model(problem) -> None:
-    """Refuse (ProblemError) a mechanism the URDF export does not take: every front end but the hexapod."""
-    if problem.model != "hexapod":
+    """Refuse (ProblemError) a mechanism the URDF export does not take: a lower-mobility one
+    (``platform.dof``: the planar 3-RPR, the Delta), whose legs' joints are not S or U joints."""
+    dof = problem.platform.dof
+    if dof is not None:
         raise ProblemError(
             "--export-urdf",
-            f"cannot export a {problem.model} mechanism to URDF: only the hexapod front end (hexapod:) is "
-            "exported so far; the DH-loop mechanisms (paper_example, planar_3rpr, delta) are not (their joint "
-            "axes would have to be recovered from the DH loops); --export-mjcf writes the paper's example",
+            f"cannot export a lower-mobility mechanism (platform.dof: {', '.join(dof)}) to URDF: only 6-dof "
+            "mechanisms whose legs are U/S - prismatic - S chains are exported (the hexapod front end, the "
+            "paper's DH loops); the planar 3-RPR and Delta templates are not yet",
         )
+
+
+def leg_types(problem) -> Tuple[str, ...]:
+    """Each leg's type: the hexapod's; "SPS" for a DH-loop leg (the loops do not name its
+    joints; the position kinematics, the distance of its joint centres, is an S-P-S leg's)."""
+    if problem.model == "hexapod":
+        return tuple(leg.type for leg in problem.mechanism.legs)
+    return ("SPS",) * len(problem.actuators)
 
 
 def write_urdf(path, problem, functions, result: T.Result, pose: int = 0) -> Path:

@@ -11,7 +11,6 @@ from casadi_pm.cli import main
 
 ROOT = Path(__file__).resolve().parents[2]
 HEXAPOD = ROOT / "problems" / "hexapod_workspace.yaml"
-PAPER = ROOT / "problems" / "paper_example.yaml"
 
 
 @pytest.fixture(autouse=True)
@@ -48,12 +47,14 @@ def test_analyze_only_writes_the_initial_design(tmp_path, capsys):
     assert "initial design, pose 1" in urdf.read_text()
 
 
-def test_dh_loop_problems_are_refused_before_any_work(tmp_path, capsys):
+@pytest.mark.parametrize("name", ["planar_3rpr", "delta"])
+def test_lower_mobility_problems_are_refused_before_any_work(tmp_path, capsys, name):
     urdf = tmp_path / "paper.urdf"
-    code = main([str(PAPER), "--analyze-only", "-o", str(tmp_path / "out"), "--export-urdf", str(urdf)])
+    problem = ROOT / "problems" / f"{name}.yaml"
+    code = main([str(problem), "--analyze-only", "-o", str(tmp_path / "out"), "--export-urdf", str(urdf)])
     assert code == 2
     err = capsys.readouterr().err
-    assert "--export-urdf: cannot export a dh_loops mechanism to URDF" in err and "Traceback" not in err
+    assert "--export-urdf: cannot export a lower-mobility mechanism (platform.dof:" in err and "Traceback" not in err
     assert not urdf.exists() and not (tmp_path / "out" / "result.json").exists()
 
 

@@ -6,8 +6,8 @@ pose (its actuator values and joint centres, result.poses[1]) and from this file
 angle formulas (scipy's intrinsic x-y-z Euler angles), never from the export module: with
 them, leg 1's ``platform`` link must sit at the analysed platform pose and every loop-closure
 pair (``leg<k>_closure``, ``platform_closure<k>``) must coincide, to 1e-9 m and 1e-9 rad.
-Two hexapods: the workspace example (metres, strokes and joint cones) and the positioning
-hexapod (millimetres: the URDF is in metres).
+Two hexapods, the workspace example (metres, strokes and joint cones) and the positioning
+hexapod (millimetres: the URDF is in metres; with a payload), and the paper's DH loops.
 
 ``yourdfpy`` is in the test extra (pyproject.toml), as scipy and sympy are.
 """
@@ -57,7 +57,19 @@ CASES = {
         payload={"mass": 2.5, "center_of_mass": [0, 0, 20], "inertia": [[900, 0, 0], [0, 900, 0], [0, 0, 1500]]},
     ),
 }
-SCALE = {"workspace_m": 1.0, "positioning_mm": 1e-3}
+SCALE = {"workspace_m": 1.0, "positioning_mm": 1e-3, "paper_dh": 1.0}
+
+
+def paper():
+    """The paper's DH loops (no strokes, no cones; legs written S-P-S) at a second pose of q."""
+    data = yaml.safe_load((ROOT / "problems" / "paper_example.yaml").read_text())
+    data["assembly"]["starts"] = 60
+    data["poses"].append({"q": [2.25, -2.3, -2.35, -2.5, -2.6, -2.65]})
+    return casadi_pm.load_problem(data, name="paper_two")
+
+
+CASES["paper_dh"] = paper
+REVOLUTES = {"workspace_m": 2 + 3, "positioning_mm": 2 + 3, "paper_dh": 3 + 3}  # per leg: U or S, then S
 
 
 def rot(axis, a):
@@ -106,7 +118,7 @@ def test_urdf_loads_back_and_closes_its_loops_at_another_pose(tmp_path, case):
     assert joints["platform_on_leg1"].parent == "leg1_end" and joints["platform_on_leg1"].type == "fixed"
     types = [j.type for j in robot.robot.joints]
     assert types.count("prismatic") == n == 6
-    assert types.count("revolute") == 6 * (2 + 3)  # UPS legs: U = two revolutes, S = three
+    assert types.count("revolute") == 6 * REVOLUTES[case]  # U = two revolutes, S = three
     assert types.count("fixed") == 1 + 2 * (n - 1)
     assert [j.name for j in robot.robot.joints if j.type == "prismatic"] == list(problem.actuators)
     for k in range(2, n + 1):
@@ -117,12 +129,15 @@ def test_urdf_loads_back_and_closes_its_loops_at_another_pose(tmp_path, case):
         assert f'frame1="leg{k}_closure" frame2="platform_closure{k}"' in text
 
     # limits: the strokes in metres; the cones' boxes hold pose 2's angles; twists unlimited
-    for k, (lo, hi) in enumerate(problem.constraints.stroke):
+    strokes = problem.constraints.stroke or [(-1e3 / s, 1e3 / s)] * n  # none: +-1000 m
+    for k, (lo, hi) in enumerate(strokes):
         lim = joints[problem.actuators[k]].limit
         assert abs(lim.lower - lo * s) < 1e-15 and abs(lim.upper - hi * s) < 1e-15
+    cones = {(c.side, c.leg) for c in problem.constraints.joint_cones}
     for k in range(1, n + 1):
         assert joints[f"leg{k}_platform_z"].limit.upper == pytest.approx(np.pi, abs=1e-15)
-        assert 0 < joints[f"leg{k}_base_x"].limit.upper < np.pi / 2  # a cone in both problems
+        box = joints[f"leg{k}_base_x"].limit.upper
+        assert 0 < box < np.pi / 2 if ("base", k - 1) in cones else box == pytest.approx(np.pi, abs=1e-15)
 
     # inertia: the payload in SI on the platform when given
     plat = robot.link_map["platform"].inertial
