@@ -197,3 +197,31 @@ def test_the_cone_boxes_hold_every_direction_of_the_cones(tmp_path):
             assert max(abs(a1), abs(a2)) <= box + 1e-12
             widest = max(widest, abs(a1), abs(a2))
     assert widest > 0.5  # the cones reach far from the analysed legs: the check is not vacuous
+
+
+def test_the_platform_cone_boxes_hold_every_direction_of_the_cones(tmp_path):
+    """The same for the platform cones: the leg axis v in the leg's closure frame (fixed on the
+    platform) is ``Rz(-e) Ry(-d) Rx(-c) e_z`` for the S angles (c, d, e); with e = 0 it is
+    (-sin d cos c, sin c, cos c cos d), and the box on c and d holds every v of the cone."""
+    problem = CASES["workspace_m"]()
+    path = casadi_pm.export_urdf(problem, tmp_path / "design.urdf")
+    robot = yourdfpy.URDF.load(str(path), load_meshes=False, build_collision_scene_graph=False)
+    cones = [c for c in problem.constraints.joint_cones if c.side == "platform"]
+    assert len(cones) == 6
+    widest = 0.0
+    for cone in cones:
+        k = cone.leg + 1
+        box = robot.joint_map[f"leg{k}_platform_x"].limit.upper
+        assert robot.joint_map[f"leg{k}_platform_y"].limit.upper == box < np.pi / 2
+        fix = robot.joint_map["platform_on_leg1"].origin[:3, :3]
+        C = fix.T if k == 1 else robot.joint_map[f"platform_closure{k}"].origin[:3, :3]  # in the platform frame
+        axis = np.asarray(cone.axis, float)
+        side = np.cross(axis, [1.0, 0, 0]) if abs(axis[0]) < 0.9 else np.cross(axis, [0, 1.0, 0])
+        side /= np.linalg.norm(side)
+        for phi in np.linspace(0, 2 * np.pi, 72, endpoint=False):
+            turn = Rotation.from_rotvec(phi * axis).as_matrix()
+            v = C.T @ turn @ (np.cos(cone.max_angle) * axis + np.sin(cone.max_angle) * side)
+            c, d = np.arcsin(v[1]), np.arctan2(-v[0], v[2])
+            assert max(abs(c), abs(d)) <= box + 1e-12
+            widest = max(widest, abs(c), abs(d))
+    assert widest > 0.5
