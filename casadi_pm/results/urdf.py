@@ -29,10 +29,14 @@ by default), as:
   platform frame (origin the platform point P, axes those of the platform).
 - loop closure of legs 2..6: a link ``leg<k>_closure`` fixed at the origin of ``leg<k>_end``
   and a link ``platform_closure<k>`` fixed on the platform at the same place and orientation
-  at the analysed pose.  With the prismatic joints at the actuator values of a pose and the
-  revolutes at the angles that point each leg at its platform joint centre, the platform sits
-  at that pose and every pair coincides (position and orientation: a 6D constraint, which the
-  three S revolutes of each leg make exactly the spherical joint).  The pairs are named in
+  at the analysed pose (fixed joints ``leg<k>_closure_joint``, ``platform_closure<k>_joint``:
+  every name is used once, so a Pinocchio frame is found by its name alone).  With the
+  prismatic joints at the actuator values of a pose and the revolutes at the angles that
+  point each leg at its platform joint centre, the platform sits at that pose and every pair
+  coincides (position and orientation: a 6D constraint, which the three S revolutes of each
+  leg make exactly the spherical joint).  In Pinocchio, the 5 constraints of a UPS hexapod
+  have rank 30 over its 36 joint velocities (6 dof) and 36 with the actuators locked
+  (measured at a second pose; an S-P-S leg adds its idle spin about the leg axis).  The pairs are named in
   ``<casadi_pm:loop_closure name="loop<k>" frame1="leg<k>_closure"
   frame2="platform_closure<k>" type="6D"/>`` elements (namespace ``casadi_pm``; URDF readers
   ignore them) and in a comment.
@@ -252,16 +256,24 @@ def urdf_tree(problem, pose: Pose, source: str) -> ET.Element:
     for k, leg in enumerate(legs[1:], start=2):
         fk = frame_along(leg.tip - leg.base)
         _link(robot, f"leg{k}_closure", mass=None)
-        _joint(robot, f"leg{k}_closure", "fixed", f"leg{k}_end", f"leg{k}_closure")
+        _joint(robot, f"leg{k}_closure_joint", "fixed", f"leg{k}_end", f"leg{k}_closure")
         _link(robot, f"platform_closure{k}", mass=None)
         _joint(
             robot,
-            f"platform_closure{k}",
+            f"platform_closure{k}_joint",
             "fixed",
             "platform",
             f"platform_closure{k}",
             xyz=leg.platform_local * s,
             rot=pose.rotation.T @ fk,
+        )
+    names = [e.get("name", "") for e in robot if e.tag in ("link", "joint")]
+    clash = sorted({n for n in names if names.count(n) > 1})
+    if clash:  # one name for two elements: Pinocchio and ROS cannot tell them apart
+        raise ProblemError(
+            "actuators",
+            f"cannot export to URDF: the name {clash[0]!r} of an actuator is also a link or joint name of the "
+            "export; rename the actuator",
         )
     pairs = ", ".join(f"leg{k}_closure = platform_closure{k}" for k in range(2, len(legs) + 1))
     robot.append(ET.Comment(f" loop closures: {pairs} "))

@@ -80,3 +80,16 @@ def test_not_with_a_search_or_a_pareto_front(tmp_path, capsys):
     assert main([*base, "--pareto", "precision,workspace"]) == 2
     assert "--export-urdf" in capsys.readouterr().err
     assert not (tmp_path / "x.urdf").exists()
+
+
+def test_an_actuator_named_like_a_link_of_the_export_exits_2(tmp_path, capsys):
+    """Pinocchio finds a frame by its name: every name in the file is used once."""
+    path = tmp_path / "clash.yaml"
+    text = (ROOT / "problems" / "paper_example.yaml").read_text().replace("s_14", "leg1_rod")
+    path.write_text(text.replace("starts: 300", "starts: 60"))
+    urdf = tmp_path / "clash.urdf"
+    args = [str(path), "--analyze-only", "-o", str(tmp_path / "out"), "--no-plots", "--export-urdf", str(urdf)]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert "actuators: cannot export to URDF: the name 'leg1_rod' of an actuator is also a link" in err
+    assert "Traceback" not in err and not urdf.exists()

@@ -94,7 +94,7 @@ def configuration(robot, n, mode, s):
         if f"leg{k}_base_z" in robot.joint_map:
             cfg[f"leg{k}_base_z"] = 0.0
         leg = F @ rot("x", a1) @ rot("y", a2)
-        target = R @ fix.T if k == 1 else R @ robot.joint_map[f"platform_closure{k}"].origin[:3, :3]
+        target = R @ fix.T if k == 1 else R @ robot.joint_map[f"platform_closure{k}_joint"].origin[:3, :3]
         e = Rotation.from_matrix(leg.T @ target).as_euler("XYZ")
         for ax, v in zip("xyz", e):
             cfg[f"leg{k}_platform_{ax}"] = v
@@ -122,8 +122,8 @@ def test_urdf_loads_back_and_closes_its_loops_at_another_pose(tmp_path, case):
     assert types.count("fixed") == 1 + 2 * (n - 1)
     assert [j.name for j in robot.robot.joints if j.type == "prismatic"] == list(problem.actuators)
     for k in range(2, n + 1):
-        assert joints[f"leg{k}_closure"].parent == f"leg{k}_end"
-        assert joints[f"platform_closure{k}"].parent == "platform"
+        assert joints[f"leg{k}_closure_joint"].parent == f"leg{k}_end"
+        assert joints[f"platform_closure{k}_joint"].parent == "platform"
     text = path.read_text()
     for k in range(2, n + 1):
         assert f'frame1="leg{k}_closure" frame2="platform_closure{k}"' in text
@@ -214,7 +214,7 @@ def test_the_platform_cone_boxes_hold_every_direction_of_the_cones(tmp_path):
         box = robot.joint_map[f"leg{k}_platform_x"].limit.upper
         assert robot.joint_map[f"leg{k}_platform_y"].limit.upper == box < np.pi / 2
         fix = robot.joint_map["platform_on_leg1"].origin[:3, :3]
-        C = fix.T if k == 1 else robot.joint_map[f"platform_closure{k}"].origin[:3, :3]  # in the platform frame
+        C = fix.T if k == 1 else robot.joint_map[f"platform_closure{k}_joint"].origin[:3, :3]  # in the platform frame
         axis = np.asarray(cone.axis, float)
         side = np.cross(axis, [1.0, 0, 0]) if abs(axis[0]) < 0.9 else np.cross(axis, [0, 1.0, 0])
         side /= np.linalg.norm(side)
