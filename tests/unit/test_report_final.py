@@ -10,7 +10,7 @@ import re
 import numpy as np
 import pytest
 
-from casadi_pm.cli import print_analysis, print_optimization, print_warnings
+from casadi_pm.cli_report import print_analysis, print_optimization, print_warnings
 from casadi_pm.numeric.analysis import Analyzer
 from casadi_pm.results import build, report
 from casadi_pm.spec import problem_from_dict
