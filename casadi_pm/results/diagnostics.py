@@ -18,6 +18,7 @@ from .constraints import CONE_TOL_DEG, GAP_TOL, clearance_set, cone_set, interfe
 from .dynamics import dynamic_violations
 from .loads import load_violations
 from .precision import MC_FAILED_WARN, mc_lost_most
+from .units import with_unit
 
 BOUND_RTOL = 1e-6  # "on a bound": within 1e-6 of it, relative to max(|bound|, upper - lower), at least 1e-6
 LIMIT_TOL = 1e-9  # stroke and joint limits of analysed configurations
@@ -205,7 +206,8 @@ def last_iterate_violations(problem, kin, sol) -> list:
                         "platform point",
                         off,
                         0.0,
-                        f"pose {pose}: the platform point is {off:.3g} off its target",
+                        f"pose {pose}: the platform point is {with_unit(f'{off:.3g}', problem.units.length)} "
+                        "off its target (largest coordinate)",
                     )
                 )
         out += _limit_violations("stroke", pose, dict(zip(m.actuator_names, q)), stroke, LAST_ITERATE_TOL, STROKE)

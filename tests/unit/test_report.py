@@ -191,7 +191,8 @@ def test_failed_solve_names_what_the_last_iterate_violates():
     ]
     assert at_top and [(v.pose, v.what) for v in r.diagnostics.last_iterate_at_limits] == at_top
     text = report.render(r)
-    assert "**IPOPT did not converge** (status " in text and f"{off[1]:.3g} off its target" in text
+    assert "**IPOPT did not converge** (status " in text
+    assert f"{off[1]:.3g} {problem.units.length} off its target" in text  # with the file's length unit
     assert f"pose {at_top[0][0]}: actuator {at_top[0][1]} = 1.5 on its upper stroke limit 1.5" in text
 
 
