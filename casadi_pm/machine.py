@@ -143,7 +143,11 @@ class Machine:
         elif isinstance(pose, dict):
             from .spec import workspace
 
-            pose = workspace.poses([pose], len(self.problem.actuators), self.problem.model, self.problem.units)[0]
+            try:
+                pose = workspace.poses([pose], len(self.problem.actuators), self.problem.model, self.problem.units)[0]
+            except ProblemError as exc:  # the argument, not the file's poses[0], is what was malformed
+                path = "pose" + exc.path[len("poses[0]") :] if exc.path.startswith("poses[0]") else exc.path
+                raise ProblemError(path, exc.message) from None
             if not isinstance(pose, PlatformPose):
                 raise ProblemError(
                     "pose", "expected a platform pose {point: [...], euler: [...]}, found actuator values"

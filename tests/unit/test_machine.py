@@ -145,7 +145,7 @@ def test_jacobian_at_geometric_matches_the_machine():
         (lambda m: casadi_pm.fk(m, np.ones((2, 3))), r"q: expected 6 .* shape \(2, 3\)"),
         (lambda m: casadi_pm.fk(m, [1, 1, 1, 1, 1, float("nan")]), "q: .*non-finite"),
         (lambda m: casadi_pm.fk(m, "abc"), "q: expected 6 actuator values"),
-        (lambda m: casadi_pm.ik(m, {"point": [0, 0]}), r"point"),
+        (lambda m: casadi_pm.ik(m, {"point": [0, 0]}), r"^pose\.point: "),  # the argument, not poses[0]
         (lambda m: casadi_pm.ik(m, [0, 0, 1]), "pose: expected a platform pose"),
         (lambda m: casadi_pm.ik(m, 1), "pose: expected a pose index 0..0, found 1"),
         (lambda m: m.jacobian(m.ik_state({"point": [0, 0, 1]}), kind="spatial"), "kind: expected one of euler"),
