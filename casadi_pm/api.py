@@ -569,6 +569,15 @@ def export_mjcf(
 
     problem = _problem(problem)
     pose = _int_option(pose, "pose") or 0
+    _check_export_result(problem, result)
+    path = check_output_file(path, ours=is_ours, force=force, option="--export-mjcf")
+    if result is None:
+        result = analyze(problem)
+    return write_mjcf(path, problem, ModelFunctions(build_model(problem)), result, pose=pose)
+
+
+def _check_export_result(problem: Problem, result: Optional[Result]) -> None:
+    """An export's ``result``: None or a Result of ``problem`` (ProblemError otherwise)."""
     if result is not None and not isinstance(result, Result):
         raise ProblemError(
             "result",
@@ -577,10 +586,6 @@ def export_mjcf(
         )
     if result is not None and result.problem != problem.name:
         raise ProblemError("result", f"is the result of problem {result.problem!r}, not of {problem.name!r}")
-    path = check_output_file(path, ours=is_ours, force=force, option="--export-mjcf")
-    if result is None:
-        result = analyze(problem)
-    return write_mjcf(path, problem, ModelFunctions(build_model(problem)), result, pose=pose)
 
 
 def export_urdf(
@@ -598,14 +603,7 @@ def export_urdf(
 
     problem = _problem(problem)
     pose = _int_option(pose, "pose") or 0
-    if result is not None and not isinstance(result, Result):
-        raise ProblemError(
-            "result",
-            f"expected a casadi_pm Result (from analyze or optimize) or None, found {type(result).__name__} "
-            f"{result!r:.60}",
-        )
-    if result is not None and result.problem != problem.name:
-        raise ProblemError("result", f"is the result of problem {result.problem!r}, not of {problem.name!r}")
+    _check_export_result(problem, result)
     check_model(problem)  # before the analysis
     path = check_output_file(path, ours=is_ours, force=force, option="--export-urdf")
     if result is None:
