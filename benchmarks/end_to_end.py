@@ -1,6 +1,6 @@
 """End-to-end benchmarks: ``pm-optimize`` as a user runs it, process start to files written.
 
-Each row runs the CLI in a fresh process (``python -m casadi_pm.cli``) on a problem file
+Each row runs the CLI in a fresh process (``python -m casadi_pm.cli.optimize``) on a problem file
 and says what the problem includes: the shipped problems are run AS SHIPPED (every
 constraint they have); a variant derived from one (``extends:`` the shipped file, only the
 named keys changed, written in a temporary folder) says what it changes, and the stripped
@@ -114,7 +114,7 @@ def run_cli(code_root: Path, problem: Path, outdir: Path, cache: Path, extra=(),
     the processes it waited for: figure workers, the compiler), both measured by the
     launcher.  A run still going after ``timeout`` s is killed (``timed_out``)."""
     env = dict(os.environ, PYTHONPATH=str(code_root), CASADI_PM_CACHE=str(cache))
-    cmd = [sys.executable, "-m", "casadi_pm.cli", str(problem), "-o", str(outdir), "--quiet", *extra]
+    cmd = [sys.executable, "-m", "casadi_pm.cli.optimize", str(problem), "-o", str(outdir), "--quiet", *extra]
     shutil.rmtree(outdir, ignore_errors=True)
     timed_out = threading.Event()
     with tempfile.TemporaryFile() as err, tempfile.TemporaryDirectory() as scratch:

@@ -39,14 +39,13 @@ if TYPE_CHECKING:
         analyze,
         default_outdir,
         export,
-        export_mjcf,
-        export_urdf,
         load_problem,
         optimize,
         pareto,
         search,
     )
     from .calibration_api import calibrate, select_calibration_poses
+    from .export_api import export_mjcf, export_urdf
     from .machine import Machine, PlatformState, fk, ik, jacobian_at
     from .results.types import Result
     from .spec.schema import Problem
@@ -58,8 +57,8 @@ _LAZY = {
     "calibrate": "calibration_api",
     "default_outdir": "api",
     "export": "api",
-    "export_mjcf": "api",
-    "export_urdf": "api",
+    "export_mjcf": "export_api",
+    "export_urdf": "export_api",
     "jacobian_at": "machine",
     "load_problem": "api",
     "optimize": "api",

@@ -18,8 +18,8 @@ import numpy as np
 from .api import DEFAULT_OUTPUT_ROOT, _int_option, _problem
 from .errors import ProblemError
 from .machine import PathLike, ProblemLike
+from .output.outputs import check_ownership
 from .result_set import check_writable
-from .results.outputs import check_ownership
 from .spec.schema import Problem
 
 
@@ -80,8 +80,8 @@ def calibrate(
         A ``CalibrationResult`` whose ``calibrated`` is the calibrated problem mapping (when
         the problem's file or mapping is known).
     """
+    from .output.calibration_outputs import CALIBRATION_FILES, raw_mapping, write_calibration
     from .precision import calibration as cal
-    from .results.calibration_outputs import CALIBRATION_FILES, raw_mapping, write_calibration
     from .spec.measurements import Measurements, read_measurements
 
     loaded = _problem(problem)  # validated first: a bad file is reported as pm-optimize would
@@ -128,8 +128,8 @@ def select_calibration_poses(
         outdir: write calibration_poses.csv (a measurement file to fill in) and calibration_poses.md there.
         parameters: glob patterns of the deviations to identify (as :func:`calibrate`).
     """
+    from .output.calibration_outputs import SELECTION_FILES, write_selection
     from .precision import calibration as cal
-    from .results.calibration_outputs import SELECTION_FILES, write_selection
 
     problem = _problem(problem)
     count = _int_option(n, "n")

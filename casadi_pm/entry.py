@@ -8,13 +8,13 @@ from .startup import install
 
 def pm_optimize() -> int:
     install("pm-optimize")
-    from .cli import main
+    from .cli.optimize import main
 
     return main()
 
 
 def pm_calibrate() -> int:
     install("pm-calibrate")
-    from .calibrate_cli import main
+    from .cli.calibrate import main
 
     return main()

@@ -2,7 +2,7 @@
 
 Every error a user can cause or meet is one of these, so a Python caller can catch one
 family and the CLI can turn it into a one-paragraph message and an exit code (mapped
-only in :mod:`casadi_pm.cli`).  Each subclasses the builtin a Python caller would expect
+only in :mod:`casadi_pm.cli.optimize`).  Each subclasses the builtin a Python caller would expect
 (ValueError for bad input, RuntimeError for a numerical failure, OSError for the
 machine), in the spirit of python-control's ``control/exception.py``.
 """

@@ -2,7 +2,7 @@
 work, :func:`check_outdir`), and writing them together (:func:`write_outputs`): result.json,
 report.md, the figures (drawn by a figure pool while this process writes the rest), view.html
 and the plotly.min.js it loads, and a search's or a Pareto front's own files; staged and moved in at once
-(:mod:`casadi_pm.results.outputs`). Used by :mod:`casadi_pm.api` (its public names are
+(:mod:`casadi_pm.output.outputs`). Used by :mod:`casadi_pm.api` (its public names are
 re-exported there)."""
 
 from __future__ import annotations
@@ -14,10 +14,10 @@ from pathlib import Path
 
 from .atomic import write_atomic
 from .errors import OutputError, ProblemError
-from .results.io import write_json
-from .results.outputs import check_ownership, output_set
+from .output.io import write_json
+from .output.outputs import check_ownership, output_set
+from .output.view3d import PLOTLY_JS
 from .results.types import Result
-from .results.view3d import PLOTLY_JS
 from .spec.schema import Problem
 
 FORCE_OPTION = "--force (force=True)"
@@ -67,7 +67,7 @@ def _figure_pool(outdir, plots):
     run will draw figures; a no-op context otherwise (:mod:`.results.figure_pool`)."""
     if outdir is None or not plots:
         return contextlib.nullcontext(None)
-    from .results.figure_pool import FigurePool
+    from .output.figure_pool import FigurePool
 
     return FigurePool()
 
@@ -86,7 +86,7 @@ def write_outputs(
     accuracy maps (a workspace) of ``result``, an analysis or an optimisation; a search's
     result also search.md and (with ``plots``) search.png.  Returns the names of the figures written.
 
-    The files are one output set (:mod:`casadi_pm.results.outputs`): staged, then moved
+    The files are one output set (:mod:`casadi_pm.output.outputs`): staged, then moved
     in together, so ``outdir`` never holds a mix of two runs; other files there are kept,
     and one of the same name casadi_pm did not write is refused (OutputError) unless
     ``force``.  The PNGs are drawn in the worker processes of ``pool`` (a
@@ -94,7 +94,7 @@ def write_outputs(
     if not plots:
         with output_set(outdir, force=force, option=FORCE_OPTION) as staging:
             return _write_output_files(result, problem, staging, None, view)
-    from .results.figure_pool import FigurePool
+    from .output.figure_pool import FigurePool
 
     with contextlib.ExitStack() as stack:
         if pool is None:
@@ -106,14 +106,14 @@ def write_outputs(
 def _write_output_files(result: Result, problem: Problem, outdir: Path, pool, view: bool = True) -> list:
     """Every file of the set into ``outdir``; figures (``pool`` not None) drawn by the pool
     while this process writes view.html (with ``view``), result.json and report.md."""
-    from .results import report
+    from .output import report
 
     names: list = []
     done = False
     try:  # the workers are waited for even when this process fails: they write into the staging folder
         if pool is not None:
-            from .results import plots as figures
-            from .results.view3d import write_view
+            from .output import plots as figures
+            from .output.view3d import write_view
 
             pool.draw(figures.plot_result_designs, outdir / "designs.png", result)
             names += ["designs.png"] + (["view.html"] if view else [])
@@ -126,13 +126,13 @@ def _write_output_files(result: Result, problem: Problem, outdir: Path, pool, vi
                     path = outdir / f"accuracy_{tag}.png"
                     pool.draw(figures.plot_accuracy, path, result, tag, f"{problem.name}, {tag} design")
                     names.append(f"accuracy_{tag}.png")
-            from .results.region_figure import plot_region, region_map_of
+            from .output.region_figure import plot_region, region_map_of
 
             if region_map_of(result) is not None:  # a box's accuracy map from its certificate
                 pool.draw(plot_region, outdir / "region.png", result, problem.name)
                 names.append("region.png")
             if result.precision:  # the error budget of tolerances: (results/precision.py)
-                from .results.precision import plot_precision
+                from .output.precision_report import plot_precision
 
                 pool.draw(plot_precision, outdir / "precision.png", result, problem.name)
                 names.append("precision.png")

@@ -5,7 +5,7 @@ A Ctrl-C while NumPy, CasADi and SciPy are imported (the first seconds of a run)
 the run's outcome is known (the interpreter's shutdown) has nothing to clean up: it ends
 the process with exit 130 and one line, never a traceback.  This module imports only the
 standard library, so its handler is in place before those imports (``import casadi_pm``
-loads the API lazily).  During the run (:func:`casadi_pm.cli.run_guarded`, through
+loads the API lazily).  During the run (:func:`casadi_pm.cli.optimize.run_guarded`, through
 :func:`run_phase`) a Ctrl-C is a KeyboardInterrupt again, and so is SIGTERM: the run's
 cleanup (the figure workers, the Dask cluster, the staging folder) happens as for Ctrl-C.
 """

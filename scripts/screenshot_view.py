@@ -5,7 +5,7 @@
 Needs the ``browser`` extra (``pip install '.[browser]'``) and Debian's ``chromium`` and
 ``chromium-driver``; the view's plotly.min.js must be beside it (scripts/regenerate_results.py
 writes it).  ``--pose N`` moves the pose slider to pose N first (views of several poses).
-The PNG is written with 256 colours, as the run's own figures (results/plots.py).  The
+The PNG is written with 256 colours, as the run's own figures (output/plots.py).  The
 browser's flags are those of tests/browser/test_view_in_browser.py: headless, no network
 features, a fresh profile in a temporary folder.
 """

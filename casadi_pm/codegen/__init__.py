@@ -1,2 +1,2 @@
 """Generated C: the content-addressed compile cache that runs the hot Functions as C
-(``cache``) and the self-contained C export of a design (``export``)."""
+(``cache``).  The self-contained C export of a design is :mod:`casadi_pm.exports.c`."""

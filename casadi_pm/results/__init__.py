@@ -1,6 +1,7 @@
-"""Results: the typed result (``types``), the one place it is assembled (``build``), the
-accuracy metrics it carries (``accuracy``), its writer (``io``), report.md (``report``)
-and the figures (``plots``)."""
+"""Results: the typed result (``types``) and how it is computed: the one place it is
+assembled (``build``), the constraint re-checks (``constraints``), the diagnostics
+(``diagnostics``), accuracy, precision, loads and dynamics sections, the start check and
+the units of the numbers.  Files and pictures of it are :mod:`casadi_pm.output`'s."""
 
 from .types import Result
 

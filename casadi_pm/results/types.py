@@ -523,7 +523,7 @@ class Result(Record):
     dynamics: Optional[Dict[str, object]] = _omit_none()
     diagnostics: Optional[Diagnostics] = _omit_none()
     search: Optional[Record] = _omit_none()  # casadi_pm.search.aggregate.SearchSummary of a global search
-    pareto: Optional[Record] = _omit_none()  # casadi_pm.results.pareto_report.ParetoFront of a Pareto front
+    pareto: Optional[Record] = _omit_none()  # casadi_pm.output.pareto_report.ParetoFront of a Pareto front
     # a continuous workspace (workspace.box): the rounds of the semi-infinite exchange and the
     # largest entry the box search found (design/box_exchange.py BoxSolve.summary)
     workspace_box: Optional[dict] = _omit_none()

@@ -321,7 +321,7 @@ def plot_search(path, summary: SearchSummary, problem, title: str = "") -> None:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    from ..results.plots import save_png
+    from ..output.plots import save_png
 
     fig = Figure(figsize=(11, 4.5))
     FigureCanvasAgg(fig)

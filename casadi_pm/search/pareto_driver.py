@@ -17,8 +17,8 @@ import numpy as np
 
 from ..design import pareto as front
 from ..errors import ProblemError
+from ..output.pareto_report import ParetoFront, mark, plot_pareto, render_markdown
 from ..results import build
-from ..results.pareto_report import ParetoFront, mark, plot_pareto, render_markdown
 from .pareto_run import ANCHOR_1, ANCHOR_2, INTERIOR, Job, point_problem, run_front, solve_point
 from .tasks import analyzer_for
 
@@ -92,7 +92,7 @@ def run_pareto(problem, kinds, points, workers=None, scheduler=None, max_iter=No
 
 def _beyond_line(points, kinds, k) -> bool:
     """Point ``k`` above the anchors' line in the normalised objectives (anchors at (0, 1), (1, 0))."""
-    from ..results.pareto_report import values_of
+    from ..output.pareto_report import values_of
 
     v = values_of(points, kinds)
     z = front.normalised(v, v[0], v[-1])

@@ -21,7 +21,8 @@ import numpy as np
 import pytest
 
 from casadi_pm.numeric.analysis import Analyzer
-from casadi_pm.results import build, view3d
+from casadi_pm.output import view3d
+from casadi_pm.results import build
 from casadi_pm.spec import problem_from_dict
 from extras import chromedriver_binary, chromium_binary, optional_module
 from support import semi_regular_hexapod

@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pytest
 
-from casadi_pm.cli import main
+from casadi_pm.cli.optimize import main
 
 BAD = Path(__file__).resolve().parents[1] / "bad_inputs"
 ALLOWED_TOP = (

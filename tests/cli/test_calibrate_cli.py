@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import casadi_pm
-from casadi_pm.calibrate_cli import main
+from casadi_pm.cli.calibrate import main
 from casadi_pm.errors import ProblemError
 from casadi_pm.spec import measurements as measurements_module
 from casadi_pm.spec.measurements import read_measurements

@@ -9,7 +9,7 @@ from pathlib import Path
 import paper_pins
 import pytest
 
-from casadi_pm.cli import main
+from casadi_pm.cli.optimize import main
 
 ROOT = Path(__file__).resolve().parents[2]
 PAPER = ROOT / "problems" / "paper_example.yaml"
@@ -81,7 +81,7 @@ def test_fixed_geometry_analyses_and_refuses_optimisation(tmp_path, capsys):
 
 def test_module_entry_point_runs(tmp_path):
     run = subprocess.run(
-        [sys.executable, "-m", "casadi_pm.cli", str(PAPER), "--analyze-only", "-o", str(tmp_path)],
+        [sys.executable, "-m", "casadi_pm.cli.optimize", str(PAPER), "--analyze-only", "-o", str(tmp_path)],
         capture_output=True,
         text=True,
         timeout=120,
@@ -91,7 +91,7 @@ def test_module_entry_point_runs(tmp_path):
 
 
 def test_blas_threads_default_to_one_and_a_user_setting_is_kept(monkeypatch):
-    from casadi_pm import cli
+    from casadi_pm.cli import optimize as cli
 
     monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
     cli.single_threaded_blas()

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from casadi_pm.cli import main
+from casadi_pm.cli.optimize import main
 from extras import optional_module
 
 mujoco = optional_module("mujoco")  # loading the written model: tests marked needs_mujoco
@@ -155,7 +155,7 @@ def test_the_api_refuses_a_path_that_became_special_during_the_analysis(tmp_path
     """The CLI checks before the analysis; the write checks again (the path may change meanwhile)."""
     import casadi_pm
     from casadi_pm.errors import OutputError
-    from casadi_pm.results import mjcf
+    from casadi_pm.exports import mjcf
 
     problem = casadi_pm.load_problem(PAPER)
     result = casadi_pm.analyze(problem)

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from casadi_pm.cli import main
+from casadi_pm.cli.optimize import main
 
 ROOT = Path(__file__).resolve().parents[2]
 HEXAPOD = ROOT / "problems" / "hexapod_workspace.yaml"

@@ -24,7 +24,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.configuration import set_hypothesis_home_dir
 
-from casadi_pm.cli import main
+from casadi_pm.cli.optimize import main
 
 # hypothesis keeps caches in ./.hypothesis even without an example database: tests write
 # only to temporary folders

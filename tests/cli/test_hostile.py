@@ -19,9 +19,9 @@ import yaml
 
 import casadi_pm
 from casadi_pm import api, result_set
-from casadi_pm.cli import main
+from casadi_pm.cli.optimize import main
 from casadi_pm.errors import OutputError, PMError, ProblemError
-from casadi_pm.results.outputs import MANIFEST
+from casadi_pm.output.outputs import MANIFEST
 
 ROOT = Path(__file__).resolve().parents[2]
 TINY = ROOT / "tests" / "tiny_valid.yaml"
@@ -250,7 +250,7 @@ def test_a_kill_while_writing_leaves_the_previous_set_untouched(tmp_path, capsys
     def killed(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr("casadi_pm.results.report.render", killed)
+    monkeypatch.setattr("casadi_pm.output.report.render", killed)
     assert run_into(tmp_path, out) == 130
     assert one_error_line(capsys.readouterr().err) == "pm-optimize: interrupted"
     assert snapshot(out) == before and not leftovers(tmp_path)
@@ -416,7 +416,7 @@ def test_a_symlinked_output_folder_stays_a_symlink(tmp_path):
 
 def test_swap_without_an_atomic_exchange(tmp_path, monkeypatch):
     """Where renameat2 is missing (old kernels, some file systems) two renames swap the set."""
-    from casadi_pm.results import outputs
+    from casadi_pm.output import outputs
 
     monkeypatch.setattr(outputs, "_renameat2_exchange", lambda a, b: False)
     out = tmp_path / "out"

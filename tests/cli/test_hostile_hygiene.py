@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 import casadi_pm
-from casadi_pm.cli import main
+from casadi_pm.cli.optimize import main
 from casadi_pm.errors import KinematicsError, ProblemError
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -2,7 +2,7 @@
 compiler runs and while IPOPT iterates gives exit 130 and one line, and nothing is
 written; standard output on a full device gives exit 4 and a correct message.
 
-Each test starts ``python -m casadi_pm.cli`` and sends the signal only once the process
+Each test starts ``python -m casadi_pm.cli.optimize`` and sends the signal only once the process
 has shown it reached the stage (it opened the FIFO it reads, the stand-in compiler
 started, IPOPT printed its iteration header).
 """
@@ -22,7 +22,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 TINY = ROOT / "tests" / "tiny_valid.yaml"
 HEXAPOD = ROOT / "problems" / "hexapod_workspace.yaml"
-CLI = [sys.executable, "-m", "casadi_pm.cli"]
+CLI = [sys.executable, "-m", "casadi_pm.cli.optimize"]
 
 
 def env(tmp_path, **extra):

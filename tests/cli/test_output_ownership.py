@@ -15,9 +15,9 @@ import pytest
 
 import casadi_pm
 from casadi_pm import api
-from casadi_pm.cli import main
+from casadi_pm.cli.optimize import main
 from casadi_pm.errors import OutputError
-from casadi_pm.results.outputs import MANIFEST
+from casadi_pm.output.outputs import MANIFEST
 
 TINY = Path(__file__).resolve().parents[1] / "tiny_valid.yaml"
 USERS = {"report.md": "my own report\n", "result.json": '{"mine": true}\n', "notes.txt": "keep\n"}

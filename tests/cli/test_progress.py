@@ -17,7 +17,16 @@ def _run(tmp_path, *args, interval=None):
         env["CASADI_PM_PROGRESS_INTERVAL"] = str(interval)
     out = tmp_path / "out"
     run = subprocess.run(
-        [sys.executable, "-m", "casadi_pm.cli", "problems/paper_example.yaml", "-o", str(out), "--no-plots", *args],
+        [
+            sys.executable,
+            "-m",
+            "casadi_pm.cli.optimize",
+            "problems/paper_example.yaml",
+            "-o",
+            str(out),
+            "--no-plots",
+            *args,
+        ],
         capture_output=True,
         text=True,
         timeout=600,

@@ -59,7 +59,7 @@ def test_analysis_and_monte_carlo_lines_count_poses_and_samples(tmp_path):
         "  monte_carlo: {samples: 12000, seed: 0, poses: worst}\n"
     )
     out = tmp_path / "out"
-    err = _run(tmp_path, "casadi_pm.cli", problem, "--analyze-only", "--no-plots", "--quiet", "-o", out)
+    err = _run(tmp_path, "casadi_pm.cli.optimize", problem, "--analyze-only", "--no-plots", "--quiet", "-o", out)
     result = json.loads((out / "result.json").read_text())
     n_poses = len(result["poses"])
     assert _counts(err, "analysis (inverse kinematics)") == [(k, n_poses) for k in range(1, n_poses + 1)]
@@ -73,7 +73,7 @@ def test_analysis_and_monte_carlo_lines_count_poses_and_samples(tmp_path):
 
 def test_calibration_lines_count_iterations_and_pose_choices(tmp_path):
     out = tmp_path / "cal"
-    err = _run(tmp_path, "casadi_pm.calibrate_cli", CALIBRATION, MEASUREMENTS, "--select-poses", "50", "-o", out)
+    err = _run(tmp_path, "casadi_pm.cli.calibrate", CALIBRATION, MEASUREMENTS, "--select-poses", "50", "-o", out)
     cal = json.loads((out / "calibration.json").read_text())
     iterations = _counts(err, "calibration (Gauss-Newton)")
     assert iterations == [(k, 30) for k in range(1, cal["iterations"] + 1)]  # 30: the default limit, a bound
@@ -90,7 +90,7 @@ def test_calibration_lines_count_iterations_and_pose_choices(tmp_path):
 
 def test_short_work_prints_no_progress_at_the_default_interval(tmp_path):
     out = tmp_path / "out"
-    err = _run(tmp_path, "casadi_pm.cli", TOLERANCES, "--analyze-only", "--no-plots", "-o", out, interval=None)
+    err = _run(tmp_path, "casadi_pm.cli.optimize", TOLERANCES, "--analyze-only", "--no-plots", "-o", out, interval=None)
     assert "casadi_pm: analysis" not in err and "Monte Carlo" not in err
 
 
@@ -99,7 +99,7 @@ def _on_a_terminal(tmp_path, *args):
     master, slave = pty.openpty()
     fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))
     proc = subprocess.Popen(
-        [sys.executable, "-m", "casadi_pm.calibrate_cli", *map(str, args)],
+        [sys.executable, "-m", "casadi_pm.cli.calibrate", *map(str, args)],
         stdin=subprocess.DEVNULL,
         stdout=subprocess.DEVNULL,
         stderr=slave,

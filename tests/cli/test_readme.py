@@ -65,7 +65,7 @@ def test_readme_is_a_newcomers_page():
 
 def test_readme_exit_code_table_is_the_clis():
     """The exit-code table (README.md, included by docs/reference/cli.md) gives the codes cli.py returns."""
-    from casadi_pm import cli
+    from casadi_pm.cli import optimize as cli
 
     text = (ROOT / "README.md").read_text()
     table = text[text.index("[start:exit-codes]") : text.index("[end:exit-codes]")]

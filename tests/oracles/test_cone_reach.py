@@ -97,7 +97,7 @@ def test_the_warning_is_kept_in_the_result_and_the_report():
     """What the check said on stderr before the solve stays with the result (the trial's
     infeasible run had it only on stderr) and the report marks the cones beyond their limit."""
     import casadi_pm
-    from casadi_pm.results import report
+    from casadi_pm.output import report
 
     problem = _oriented()
     expected = check_cones_reachable(problem)

@@ -11,7 +11,7 @@ import pytest
 import yaml
 
 import casadi_pm
-from casadi_pm import cli
+from casadi_pm.cli import optimize as cli
 from casadi_pm.errors import ProblemError
 from casadi_pm.precision.dynamics import time_derivatives
 from support import loaded_hexapod
@@ -232,7 +232,7 @@ def test_max_leg_force_bounds_the_dynamic_forces_too():
     """A limit between the worst static and the worst dynamic force: with a timed trajectory it
     bounds the dynamic forces too, so the start violates it at exactly the samples and legs whose
     NumPy Newton-Euler force is beyond it, and the report says so."""
-    from casadi_pm.results.dynamics_report import report_lines
+    from casadi_pm.output.dynamics_report import report_lines
 
     t, points, euler = _manoeuvre(21)
     data = _problem(points, euler, float(t[-1]))

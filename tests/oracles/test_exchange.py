@@ -225,7 +225,7 @@ def test_a_stopped_round_reports_closure_errors_only_where_the_nlp_had_them():
 
 
 def test_a_box_solve_says_its_exchange_paragraph_is_the_last_rounds():
-    from casadi_pm.results.report import _exchange_paragraph
+    from casadi_pm.output.report import _exchange_paragraph
 
     rounds = [{"round": 1, "poses": 24, "iterations": 30, "objective_start": 1.0, "objective": 1.2, "added": []}]
     assert "last of the 3 box rounds" in _exchange_paragraph(rounds, 3)[0]

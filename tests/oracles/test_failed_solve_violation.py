@@ -14,7 +14,7 @@ import pytest
 import yaml
 
 from casadi_pm.numeric.analysis import Analyzer
-from casadi_pm.results import report
+from casadi_pm.output import report
 from casadi_pm.spec import problem_from_dict
 from support import solve, zyx_rotation
 

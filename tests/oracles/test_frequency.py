@@ -109,7 +109,7 @@ def test_margins_and_violations_of_min_frequency():
     low = [v.pose for v in result.diagnostics.initial_violations if v.kind == "min_frequency"]
     assert low == [k + 1 for k in np.nonzero(firsts < f_min * (1 - 1e-9))[0]]
     # report.md says the limit is violated at those poses (it said "binding" of poses far below it)
-    from casadi_pm.results.report import render
+    from casadi_pm.output.report import render
 
     report = render(result)
     assert f"BELOW, violated at {len(low)} pose(s): " + ", ".join(map(str, low)) in report

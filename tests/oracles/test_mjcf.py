@@ -1,4 +1,4 @@
-"""The MuJoCo export (``--export-mjcf``, :mod:`casadi_pm.results.mjcf`) against our kinematics.
+"""The MuJoCo export (``--export-mjcf``, :mod:`casadi_pm.exports.mjcf`) against our kinematics.
 
 MuJoCo is the oracle: its model of the design is loaded, its own constraint rows and site
 positions at the keyframe are read, and with the actuator lengths of a second pose set on
@@ -245,7 +245,7 @@ def test_every_servo_mode_is_critically_damped_at_the_chosen_frequency(exported,
     slides (not our estimate of it), every mode of kp, the damping and that inertia is
     damped at 1 to 1.05 of critical and has a natural frequency of OMEGA_N to 1.05 OMEGA_N,
     at every size."""
-    from casadi_pm.results.mjcf_dynamics import ARMATURE_RATIO, OMEGA_N
+    from casadi_pm.exports.mjcf_dynamics import ARMATURE_RATIO, OMEGA_N
 
     _, _, model, _ = exported(case)
     inertia = constrained_slide_inertia(model, mujoco.MjData(model))
@@ -269,7 +269,7 @@ def test_every_servo_mode_is_critically_damped_at_the_chosen_frequency(exported,
 def test_bodies_are_the_declared_leg_bodies_with_masses(tmp_path, exported):
     """Issue 20: the legs are the capsules of constraints.leg_clearance (radius, or cylinder
     and rod), not 2 % of the leg length; every moving body has the mass of its solid shape."""
-    from casadi_pm.results.mjcf_dynamics import DENSITY
+    from casadi_pm.exports.mjcf_dynamics import DENSITY
 
     problem, _, model, _ = exported("h811_class")
     for name in problem.mechanism.actuators:

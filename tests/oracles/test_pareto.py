@@ -118,7 +118,7 @@ def test_two_dask_workers_give_the_same_front(problem):
 
 
 def test_cli_writes_the_front(tmp_path):
-    from casadi_pm import cli
+    from casadi_pm.cli import optimize as cli
 
     out = tmp_path / "front"
     code = cli.main([str(SMALL), "--pareto", "force,precision", "--points", "3", "-o", str(out), "--quiet"])
@@ -146,7 +146,7 @@ def test_cli_writes_the_front(tmp_path):
     ],
 )
 def test_cli_refuses_bad_options_before_any_solve(tmp_path, capsys, argv, says):
-    from casadi_pm import cli
+    from casadi_pm.cli import optimize as cli
 
     out = tmp_path / "never"
     assert cli.main([str(SMALL), "-o", str(out), *argv]) == 2
@@ -156,7 +156,7 @@ def test_cli_refuses_bad_options_before_any_solve(tmp_path, capsys, argv, says):
 
 
 def test_force_without_a_load_is_refused(tmp_path, capsys):
-    from casadi_pm import cli
+    from casadi_pm.cli import optimize as cli
 
     tiny = Path(__file__).resolve().parents[1] / "tiny_valid.yaml"
     assert cli.main([str(tiny), "-o", str(tmp_path / "x"), "--pareto", "precision,force"]) == 2

@@ -248,6 +248,6 @@ def test_diagnostics_say_where_the_first_order_budget_fails(monkeypatch, tol, wa
     assert bool(lines) == warned and (worst > 0.05 or mc.failed > 0) == warned
     if warned:
         assert "first-order budget is off by" in " ".join(lines) or "did not assemble" in " ".join(lines)
-        from casadi_pm.results import report
+        from casadi_pm.output import report
 
         assert "**Error budget:**" in report.render(result, [])

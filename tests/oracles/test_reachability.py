@@ -85,7 +85,7 @@ def test_cli_refuses_an_unreachable_workspace_before_compiling(tmp_path):
     path = tmp_path / "high.yaml"
     path.write_text(yaml.safe_dump(_shipped(z=[1.9, 2.2, 4])))
     run = subprocess.run(
-        [sys.executable, "-m", "casadi_pm.cli", str(path), "-o", str(tmp_path / "out"), "--quiet"],
+        [sys.executable, "-m", "casadi_pm.cli.optimize", str(path), "-o", str(tmp_path / "out"), "--quiet"],
         capture_output=True,
         text=True,
         timeout=300,

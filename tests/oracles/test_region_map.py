@@ -15,7 +15,7 @@ from casadi_pm import api
 from casadi_pm.certify import certify_box
 from casadi_pm.design.pose_map import PoseMap
 from casadi_pm.errors import ProblemError
-from casadi_pm.results.region_figure import region_figure
+from casadi_pm.output.region_figure import region_figure
 from support import numpy_max_entry
 
 ROOT = Path(__file__).resolve().parents[2]

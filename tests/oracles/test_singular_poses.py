@@ -16,10 +16,11 @@ import pytest
 import yaml
 
 import casadi_pm
-from casadi_pm.cli import main
+from casadi_pm.cli.optimize import main
 from casadi_pm.errors import SingularPoseError
 from casadi_pm.numeric.analysis import Analyzer
-from casadi_pm.results import build, view3d
+from casadi_pm.output import view3d
+from casadi_pm.results import build
 from casadi_pm.results.types import PoseDesign, SingularPose
 from casadi_pm.spec import problem_from_dict
 from support import semi_regular_hexapod

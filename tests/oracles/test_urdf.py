@@ -1,4 +1,4 @@
-"""The URDF export (``--export-urdf``, :mod:`casadi_pm.results.urdf`) loaded back by yourdfpy.
+"""The URDF export (``--export-urdf``, :mod:`casadi_pm.exports.urdf`) loaded back by yourdfpy.
 
 yourdfpy is the oracle of the file: it parses the URDF, builds the tree and computes its
 forward kinematics.  The joint values put into it come from casadi_pm's analysis of a second

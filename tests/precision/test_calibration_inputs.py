@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import casadi_pm
-from casadi_pm.calibrate_cli import main
+from casadi_pm.cli.calibrate import main
 from casadi_pm.errors import ProblemError
 from casadi_pm.precision.calibration_inputs import check_magnitudes
 from casadi_pm.spec.measurements import read_measurements

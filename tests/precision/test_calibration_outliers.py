@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import casadi_pm
-from casadi_pm.calibrate_cli import main
+from casadi_pm.cli.calibrate import main
 from casadi_pm.spec.measurements import read_measurements
 from support import edited_csv
 

@@ -9,7 +9,7 @@ import pytest
 from dask_cluster import start_cluster, stop_cluster
 
 import casadi_pm
-from casadi_pm import cli
+from casadi_pm.cli import optimize as cli
 from casadi_pm.search import run_search
 
 

@@ -20,7 +20,7 @@ import yaml
 import casadi_pm
 from casadi_pm.search import engine, run_search
 
-CLI = [sys.executable, "-m", "casadi_pm.cli"]
+CLI = [sys.executable, "-m", "casadi_pm.cli.optimize"]
 
 
 @pytest.fixture

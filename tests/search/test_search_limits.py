@@ -8,7 +8,7 @@ import pytest
 import yaml
 
 import casadi_pm
-from casadi_pm import cli
+from casadi_pm.cli import optimize as cli
 from casadi_pm.errors import ProblemError
 from casadi_pm.spec.sections import MAX_SEARCH_STARTS
 

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 import casadi_pm
-from casadi_pm import cli
+from casadi_pm.cli import optimize as cli
 from casadi_pm.search import run_search
 from casadi_pm.search.tasks import run_task
 

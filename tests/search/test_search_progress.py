@@ -9,7 +9,7 @@ import sys
 
 import yaml
 
-from casadi_pm import cli
+from casadi_pm.cli import optimize as cli
 from casadi_pm.search.progress import Progress
 from casadi_pm.search.tasks import TaskRecord
 
@@ -61,7 +61,17 @@ def test_quiet_lines_on_stderr_at_the_interval(tiny_mapping, tmp_path):
     out = tmp_path / "out"
     env = dict(os.environ, CASADI_PM_PROGRESS_INTERVAL="0.001", CASADI_PM_CACHE=str(tmp_path / "cache"))
     proc = subprocess.run(
-        [sys.executable, "-m", "casadi_pm.cli", str(path), "--quiet", "--workers", "1", "--no-plots", "--no-mlsl"]
+        [
+            sys.executable,
+            "-m",
+            "casadi_pm.cli.optimize",
+            str(path),
+            "--quiet",
+            "--workers",
+            "1",
+            "--no-plots",
+            "--no-mlsl",
+        ]
         + ["-o", str(out)],
         env=env,
         capture_output=True,

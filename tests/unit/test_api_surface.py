@@ -8,7 +8,8 @@ from pathlib import Path
 import pytest
 
 import casadi_pm
-from casadi_pm import calibrate_cli, cli
+from casadi_pm.cli import calibrate as calibrate_cli
+from casadi_pm.cli import optimize as cli
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -1,4 +1,4 @@
-"""The figure workers (casadi_pm/results/figure_pool.py): a PNG drawn in a worker process
+"""The figure workers (casadi_pm/output/figure_pool.py): a PNG drawn in a worker process
 is byte for byte the one drawn in this process, and a worker's failure reaches the caller
 as an OutputError (never lost, never a traceback of the worker)."""
 
@@ -7,8 +7,8 @@ from pathlib import Path
 import pytest
 
 from casadi_pm.errors import OutputError
-from casadi_pm.results import plots
-from casadi_pm.results.figure_pool import FigurePool
+from casadi_pm.output import plots
+from casadi_pm.output.figure_pool import FigurePool
 
 HISTORY = {"obj": [3.0, 2.0, 1.5, 1.2], "inf_pr": [1e-1, 1e-3, 1e-8, 1e-14], "inf_du": [1.0, 0.1, 1e-4, 1e-9]}
 

@@ -27,16 +27,17 @@ RANK = {
     "precision": 4.5,  # tolerances: after the kinematics it evaluates, before robust design and the results
     "design": 5,
     "certify": 5.5,  # interval certificates over a pose box: of the closed-form maps of design/pose_map.py
-    "results": 6,
+    "results": 6,  # the typed record and how it is computed
+    "output": 6.5,  # the record into files and pictures: result.json, report.md, figures, the 3D view
+    "exports": 6.5,  # a design for other tools: C, MJCF, URDF
     "search": 7,
     "api": 8,
     "machine": 8,  # fk, ik and both Jacobians of one design (casadi_pm.fk, ...): the API's, over numeric
+    "export_api": 8,  # casadi_pm.export_mjcf and export_urdf: the API's, over exports
     "calibration_api": 8,  # casadi_pm.calibrate and select_calibration_poses: the API's, for pm-calibrate
     "result_set": 8,  # the files of a run's result as a set: the API's own writer
     "__init__": 9,
-    "cli": 9,
-    "cli_report": 9,  # the lines pm-optimize prints of a result
-    "calibrate_cli": 9,
+    "cli": 9,  # pm-optimize, the lines it prints of a result, pm-calibrate
     "entry": 10,  # the console scripts: signal handling, then the CLI
 }
 
@@ -55,6 +56,7 @@ INNER = {
         "select",  # pose selection
     ],
     "casadi_pm.numeric.homotopy": ["study", "tracker", "start_system", "solve"],
+    "casadi_pm.cli": ["report", "optimize", "calibrate", "__main__"],
 }
 # The same order for some modules of a package that holds others too (those not listed are free).
 INNER_PARTIAL = {

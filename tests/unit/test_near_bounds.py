@@ -7,7 +7,7 @@ from pathlib import Path
 import yaml
 
 import casadi_pm
-from casadi_pm.results import report
+from casadi_pm.output import report
 
 TINY = Path(__file__).resolve().parents[1] / "tiny_valid.yaml"
 

@@ -3,7 +3,7 @@
 A child process (forked: no re-import) writes a new set over an old one and kills itself
 with SIGKILL just before its k-th file-system change (rename, replace, unlink, mkdir,
 rmdir), for every k until it gets through.  After each kill the next run's first step,
-:func:`casadi_pm.results.outputs.recover`, must leave the whole old set or the whole new
+:func:`casadi_pm.output.outputs.recover`, must leave the whole old set or the whole new
 one (bytes and manifest), the user's file untouched, no journal; and a further run must
 work.  The old protocol (files moved one by one under a ``complete: false`` manifest)
 left old and new files mixed.
@@ -16,8 +16,8 @@ from pathlib import Path
 
 import pytest
 
-from casadi_pm.results import outputs
-from casadi_pm.results.outputs import JOURNAL, MANIFEST, output_set
+from casadi_pm.output import outputs
+from casadi_pm.output.outputs import JOURNAL, MANIFEST, output_set
 
 OLD = {"result.json": b"old json", "report.md": b"old report", "designs.png": b"old png"}
 NEW = {"result.json": b"new json", "report.md": b"new report", "search.md": b"new search"}

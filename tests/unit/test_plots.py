@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from casadi_pm.numeric.analysis import Analyzer
-from casadi_pm.results import build, plots
+from casadi_pm.output import plots
+from casadi_pm.results import build
 from casadi_pm.spec import problem_from_dict
 from support import semi_regular_hexapod
 

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from casadi_pm.numeric.analysis import Analyzer
-from casadi_pm.results import build, report
+from casadi_pm.output import report
+from casadi_pm.results import build
 from casadi_pm.spec import problem_from_dict
 from support import solve
 

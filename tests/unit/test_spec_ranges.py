@@ -13,7 +13,7 @@ import pytest
 import yaml
 
 import casadi_pm
-from casadi_pm.cli import main
+from casadi_pm.cli.optimize import main
 from casadi_pm.errors import ProblemError
 from support import semi_regular_hexapod
 

@@ -12,7 +12,8 @@ import yaml
 
 from casadi_pm.errors import ProblemError
 from casadi_pm.numeric.analysis import Analyzer
-from casadi_pm.results import build, report
+from casadi_pm.output import report
+from casadi_pm.results import build
 from casadi_pm.spec import problem_from_dict
 from support import semi_regular_hexapod
 
@@ -126,7 +127,7 @@ def test_cli_refuses_degrees_before_any_numerics(tmp_path):
     path = tmp_path / "deg.yaml"
     path.write_text(yaml.safe_dump(_workspace(DEG_ORIENTATIONS)))
     run = subprocess.run(
-        [sys.executable, "-m", "casadi_pm.cli", str(path), "-o", str(tmp_path / "out"), "--quiet"],
+        [sys.executable, "-m", "casadi_pm.cli.optimize", str(path), "-o", str(tmp_path / "out"), "--quiet"],
         capture_output=True,
         text=True,
         timeout=120,

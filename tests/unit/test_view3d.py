@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from casadi_pm.numeric.analysis import Analyzer
-from casadi_pm.results import build, view3d
+from casadi_pm.output import view3d
+from casadi_pm.results import build
 from casadi_pm.spec import problem_from_dict
 from support import semi_regular_hexapod
 
@@ -106,8 +107,8 @@ def test_the_view_is_a_file_pair_of_the_output_set_or_none(workspace_result, tmp
     (a user's own plotly.min.js is refused like a user's report.md); with view=False the PNGs
     are written, the pair is not, and report.md does not link a view."""
     from casadi_pm.errors import OutputError
+    from casadi_pm.output.outputs import read_manifest
     from casadi_pm.result_set import check_outdir, write_outputs
-    from casadi_pm.results.outputs import read_manifest
     from casadi_pm.spec import problem_from_dict
 
     problem = problem_from_dict(

@@ -74,7 +74,7 @@ residuals and Jacobian), :mod:`.null_space` (naming the unidentifiable combinati
 :mod:`.identify` (Gauss-Newton, :func:`calibrate`), :mod:`.plausibility` (the fit's
 warnings), :mod:`.calibrated` (the calibrated problem mapping), :mod:`.select` (pose
 selection).  The report and the files are written by
-:mod:`casadi_pm.results.calibration_report` and :mod:`casadi_pm.results.calibration_outputs`.
+:mod:`casadi_pm.output.calibration_report` and :mod:`casadi_pm.output.calibration_outputs`.
 """
 
 from __future__ import annotations

@@ -19,13 +19,13 @@ from typing import Any
 
 import numpy as np
 
+from ..results.types import EulerAngles, PoseDesign, PoseFailure, Result, SingularPose
+from ..results.units import with_unit
 from .active_report import active_summary, actuator_unit
 from .box_report import box_paragraph
 from .dynamics_report import report_lines as dynamics_lines
 from .load_report import report_lines as load_lines
-from .precision import report_lines as precision_lines
-from .types import EulerAngles, PoseDesign, PoseFailure, Result, SingularPose
-from .units import with_unit
+from .precision_report import report_lines as precision_lines
 
 SHOWN_POSES = 10
 SHOWN_VIOLATIONS = 12
@@ -158,7 +158,7 @@ def warnings(result: Result) -> list:
             "not the file's design; search.md lists every start and the optima they reached."
         )
     elif getattr(result, "pareto", None) is not None:  # the main point of a Pareto front
-        pf: Any = result.pareto  # a ParetoFront (results/pareto_report.py)
+        pf: Any = result.pareto  # a ParetoFront (output/pareto_report.py)
         out.append(
             f"- This is one point of a Pareto front {pf.kinds[0]} / {pf.kinds[1]}: {pf.main}; its objective is "
             f"{pf.kinds[0]} under the bound on {pf.kinds[1]} (pareto.md lists every point)."
@@ -521,7 +521,7 @@ def render(result: Result, plots=()) -> str:
     lines += _active_lines(result)
     lines += _worst_lines(result)
     lines += _accuracy_lines(result)
-    lines += precision_lines(result)  # the error budget of tolerances: (results/precision.py)
+    lines += precision_lines(result)  # the error budget of tolerances: (output/precision_report.py)
     lines += load_lines(result)  # stiffness and payload (results/loads.py)
     lines += dynamics_lines(result)  # a timed trajectory (results/dynamics.py)
     if result.constraints is not None:

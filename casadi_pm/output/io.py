@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 from ..atomic import write_atomic
-from .types import to_plain
+from ..results.types import to_plain
 
 # Indented JSON goes through the json module's pure-Python encoder (8 s for a 1000-pose
 # result, measured) and is twice the size (hexapod_payload's 135 poses: 1.05 MB compact,

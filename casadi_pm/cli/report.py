@@ -1,6 +1,6 @@
 """The lines ``pm-optimize`` prints of a result: the analysis (modes, Jacobians, the objective),
 the optimisation (IPOPT's status, the design's moves), the report's warnings as plain lines,
-and why a solve stopped.  The command line (:mod:`casadi_pm.cli`) decides what to print when;
+and why a solve stopped.  The command line (:mod:`casadi_pm.cli.optimize`) decides what to print when;
 this module only says it."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ import sys
 
 import numpy as np
 
-from .results.types import PoseDesign, Result, SingularPose
+from ..results.types import PoseDesign, Result, SingularPose
 
 # What stopped IPOPT, in a sentence, for the line on stderr of a run that did not converge
 STOP_REASONS = {
@@ -66,7 +66,7 @@ def describe_enumeration(en: dict, n_modes: int) -> str:
 
 
 def print_analysis(result: Result, out=None) -> None:
-    from .results.report import actuator_unit, design_value
+    from ..output.report import actuator_unit, design_value
 
     out = out or sys.stdout
 
@@ -109,15 +109,15 @@ def print_analysis(result: Result, out=None) -> None:
 
 def print_warnings(result: Result, out=None) -> None:
     """The report's warnings (bounds, violated constraints, singular poses, ...) as plain lines."""
-    from .results.report import warnings
+    from ..output.report import warnings
 
     for line in warnings(result):
         print(("warning: " + line[2:] if line.startswith("- ") else line).replace("**", ""), file=out or sys.stdout)
 
 
 def print_optimization(result: Result, out=None) -> None:
-    from .results.report import design_unit
-    from .results.units import with_unit
+    from ..output.report import design_unit
+    from ..results.units import with_unit
 
     out = out or sys.stdout
     s, o = result.solver, result.objective

@@ -3,8 +3,8 @@ and whether it is active (or violated) at a design."""
 
 from __future__ import annotations
 
-from .types import Result
-from .units import with_unit
+from ..results.types import Result
+from ..results.units import with_unit
 
 ACTIVE_RTOL = 1e-6  # an interference distance within this of d_min (relative, at least absolute) is active
 

@@ -12,7 +12,7 @@ from typing import List, Optional
 import numpy as np
 
 from ..design import pareto as front
-from .types import Record
+from ..results.types import Record
 
 NBI_NOTE = (
     "normal boundary intersection was not done: the points are epsilon-constraint solves only, "

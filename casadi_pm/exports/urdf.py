@@ -77,8 +77,8 @@ import numpy as np
 
 from ..atomic import special_kind, write_atomic
 from ..errors import OutputError, ProblemError
+from ..results import types as T
 from ..spec.units import LENGTH_UNITS
-from . import types as T
 from .mjcf import Pose, analysed_mode, frame_along, leg_model
 
 NS = "https://github.com/casadi_pm/urdf"  # the namespace of the loop-closure and cone elements
@@ -183,7 +183,7 @@ def urdf_tree(problem, pose: Pose, source: str) -> ET.Element:
         ET.Comment(
             f" closed loops: the tree base -> legs, the platform on leg 1; legs 2..{len(legs)} close on the "
             "platform by the frame pairs of the casadi_pm:loop_closure elements (a 6D rigid constraint each, e.g. "
-            "pinocchio.RigidConstraintModel CONTACT_6D); layout: casadi_pm/results/urdf.py "
+            "pinocchio.RigidConstraintModel CONTACT_6D); layout: casadi_pm/exports/urdf.py "
         )
     )
     _link(robot, "base", mass=None)

@@ -18,7 +18,7 @@ reported as such, after the result files were written.
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # python -m casadi_pm.cli: a Ctrl-C during the imports below ends quietly
+if __name__ == "__main__":  # python -m casadi_pm.cli.optimize: a Ctrl-C during the imports below ends quietly
     from casadi_pm.startup import install
 
     install("pm-optimize")
@@ -29,10 +29,10 @@ import sys
 import traceback
 from pathlib import Path
 
-from . import api
-from .cli_report import print_analysis, print_optimization, stop_reason
-from .errors import KinematicsError, PMError, ProblemError, SetupError, printable
-from .results.types import PoseDesign
+from .. import api, export_api
+from ..errors import KinematicsError, PMError, ProblemError, SetupError, printable
+from ..results.types import PoseDesign
+from .report import print_analysis, print_optimization, stop_reason
 
 EXIT_SOLVED, EXIT_NOT_CONVERGED, EXIT_BAD_INPUT, EXIT_KINEMATICS, EXIT_ENVIRONMENT = 0, 1, 2, 3, 4
 EXIT_INTERRUPTED, EXIT_INTERNAL = 130, 70
@@ -46,7 +46,7 @@ def version_text(prog: str) -> str:
     try:
         ours = version("casadi_pm")
     except PackageNotFoundError:
-        from . import __version__ as ours
+        from .. import __version__ as ours
     try:
         casadi = version("casadi")
     except PackageNotFoundError:
@@ -230,18 +230,18 @@ def run(args, out=None) -> int:
     if getattr(args, "pareto", None) is not None or getattr(args, "points", None) is not None:
         return run_pareto(args, problem, outdir, out)
     if mjcf is not None:  # before any work: exit 2 / 4 now, not after the solve
-        from .results.mjcf import is_ours
+        from ..exports.mjcf import is_ours
 
-        api.check_output_file(mjcf, ours=is_ours, force=args.force, option="--export-mjcf")
+        export_api.check_output_file(mjcf, ours=is_ours, force=args.force, option="--export-mjcf")
     if urdf is not None:
-        from .results.urdf import check_model
-        from .results.urdf import is_ours as is_our_urdf
+        from ..exports.urdf import check_model
+        from ..exports.urdf import is_ours as is_our_urdf
 
         check_model(problem)
-        api.check_output_file(urdf, ours=is_our_urdf, force=args.force, option="--export-urdf")
+        export_api.check_output_file(urdf, ours=is_our_urdf, force=args.force, option="--export-urdf")
     if searching:
-        from .search.aggregate import summary_lines
-        from .search.engine import progress_printer
+        from ..search.aggregate import summary_lines
+        from ..search.engine import progress_printer
 
         if args.export_c or mjcf is not None or urdf is not None:
             flag = "--export-c" if args.export_c else "--export-mjcf" if mjcf is not None else "--export-urdf"
@@ -322,7 +322,7 @@ def run(args, out=None) -> int:
             force=args.force,
         )
         print_optimization(result, out)
-    from .results.outputs import read_manifest
+    from ..output.outputs import read_manifest
 
     written = [f for f in read_manifest(outdir).get("results", []) if f not in ("result.json", "report.md")]
     print(f"wrote {outdir / 'result.json'}, {outdir / 'report.md'}" + "".join(f", {f}" for f in written), file=out)
@@ -330,11 +330,11 @@ def run(args, out=None) -> int:
         print(f"wrote C export to {args.export_c} (make; ./pm_example q1 ... q{na})", file=out)
     if mjcf:
         which = "final" if isinstance(result.poses[0].final, PoseDesign) else "initial"
-        api.export_mjcf(problem, mjcf, result=result, force=args.force)
+        export_api.export_mjcf(problem, mjcf, result=result, force=args.force)
         print(f"wrote MuJoCo model {mjcf} ({which} design, keyframe 'analysed' at pose 1)", file=out)
     if urdf:
         which = "final" if isinstance(result.poses[0].final, PoseDesign) else "initial"
-        api.export_urdf(problem, urdf, result=result, force=args.force)
+        export_api.export_urdf(problem, urdf, result=result, force=args.force)
         print(f"wrote URDF {urdf} ({which} design at pose 1; loop closures named in it)", file=out)
     out.flush()
     if args.analyze_only or result.converged:
@@ -362,9 +362,9 @@ PARETO_EXCLUDES = {
 
 def run_pareto(args, problem, outdir, out) -> int:
     """``--pareto KIND1,KIND2 [--points N]``: options refused before any solve (exit 2)."""
-    from .results.pareto_report import ParetoFront
-    from .search.engine import progress_printer
-    from .search.pareto_driver import summary_lines
+    from ..output.pareto_report import ParetoFront
+    from ..search.engine import progress_printer
+    from ..search.pareto_driver import summary_lines
 
     if args.pareto is None:
         raise ProblemError("--points", "only with --pareto KIND1,KIND2 (the number of points of a Pareto front)")
@@ -388,7 +388,7 @@ def run_pareto(args, problem, outdir, out) -> int:
     assert isinstance(pf, ParetoFront), "a Pareto result"
     for line in summary_lines(pf):
         print(line, file=out)
-    from .results.outputs import read_manifest
+    from ..output.outputs import read_manifest
 
     written = [f for f in read_manifest(outdir).get("results", []) if f not in ("result.json", "report.md")]
     print(f"wrote {outdir / 'result.json'}, {outdir / 'report.md'}" + "".join(f", {f}" for f in written), file=out)
@@ -443,8 +443,8 @@ OPTION_KEYS = frozenset({"workers", "scheduler", "pareto", "points", "starts", "
 def run_guarded(prog, run_fn, args, input_kind, report_with) -> int:
     """``run_fn(args)`` with every failure turned into one line on stderr and its exit code
     (the table in README.md); shared by ``pm-optimize`` and ``pm-calibrate``."""
-    from .progress import quiet as progress_quiet
-    from .startup import run_phase
+    from ..progress import quiet as progress_quiet
+    from ..startup import run_phase
 
     single_threaded_blas()
     with run_phase(), progress_quiet(getattr(args, "quiet", False)):  # --quiet: progress as lines, no bar

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..results.types import Result
 from .plots import FONT, _figure, _save
-from .types import Result
 
 
 def region_map_of(result: Result):

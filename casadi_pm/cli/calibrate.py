@@ -4,7 +4,7 @@
     pm-calibrate problem.yaml measurements.csv [-o OUTDIR] [--parameters 'base_joint_*,...']
     pm-calibrate problem.yaml --select-poses N [--kind pose|point] [-o OUTDIR]
 
-Exit codes as ``pm-optimize`` (:mod:`casadi_pm.cli`): 0 done, 1 Gauss-Newton did not
+Exit codes as ``pm-optimize`` (:mod:`casadi_pm.cli.optimize`): 0 done, 1 Gauss-Newton did not
 converge (results written), 2 bad input (the problem or the measurement file, an option),
 3 kinematics, 4 environment, 130 interrupted, 70 internal error.  Failures are one line
 on stderr, never a traceback (``CASADI_PM_DEBUG=1`` adds it for internal errors).  What
@@ -13,7 +13,7 @@ the measurements cannot identify is said on stderr as warnings, whatever the out
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # python -m casadi_pm.calibrate_cli: a Ctrl-C during the imports below ends quietly
+if __name__ == "__main__":  # python -m casadi_pm.cli.calibrate: a Ctrl-C during the imports below ends quietly
     from casadi_pm.startup import install
 
     install("pm-calibrate")
@@ -22,8 +22,10 @@ import argparse
 import sys
 from pathlib import Path
 
-from . import api, calibration_api
-from .cli import (
+from .. import api, calibration_api
+from ..errors import ProblemError
+from ..output.calibration_outputs import write_selection
+from .optimize import (
     EXIT_NOT_CONVERGED,
     EXIT_SOLVED,
     _GuardedStdout,
@@ -31,8 +33,6 @@ from .cli import (
     run_guarded,
     version_text,
 )
-from .errors import ProblemError
-from .results.calibration_outputs import write_selection
 
 PROG = "pm-calibrate"
 

@@ -24,9 +24,9 @@ from pathlib import Path
 import numpy as np
 
 from ..atomic import write_atomic
+from ..results.types import PoseDesign, Result, SingularPose, to_plain
 from .plots import BASE_COLOUR, LEG_COLOUR, PLATFORM_COLOUR, POINT_COLOUR, polygon_order
 from .report import euler_text, vector_text
-from .types import PoseDesign, Result, SingularPose, to_plain
 
 VIEW_ID = "casadi-pm-view"
 PLOTLY_JS = "plotly.min.js"  # beside view.html, in the same output set

@@ -24,7 +24,7 @@ import io
 import numpy as np
 
 from ..atomic import write_atomic
-from .types import PoseDesign, Result, SingularPose
+from ..results.types import PoseDesign, Result, SingularPose
 
 DPI = 160
 BASE_COLOUR, PLATFORM_COLOUR, LEG_COLOUR, POINT_COLOUR = "#1f77b4", "#ff7f0e", "#4d4d4d", "#d62728"

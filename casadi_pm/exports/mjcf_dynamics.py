@@ -154,7 +154,7 @@ class Servo:
 
 def servo(pose, body: LegBody, platform: Disc) -> Servo:
     """Gains of the slides (module docstring) at the analysed ``pose`` (a
-    :class:`~casadi_pm.results.mjcf.Pose`: platform point and rotation, legs with their
+    :class:`~casadi_pm.exports.mjcf.Pose`: platform point and rotation, legs with their
     joint centres and signs), for legs of ``body`` and the ``platform`` disc (platform frame)."""
     point, rot = np.asarray(pose.point, float), np.asarray(pose.rotation, float)
 

@@ -15,7 +15,7 @@ input or an iterate is not finite, and ``pm_example`` reads each q with a full-c
 ``strtod`` (``abc``, ``2.2xyz``, ``nan``, ``inf``, ``1e999`` are refused with exit 2) and
 exits 1 with a message when the kinematics do not converge or give non-finite values.
 
-The folder is written as one output set (:mod:`casadi_pm.results.outputs`, by the API):
+The folder is written as one output set (:mod:`casadi_pm.output.outputs`, by the API):
 a non-empty folder casadi_pm did not write is refused unless forced; ``BUILD_PRODUCTS``
 (what the Makefile makes) count as ours.
 """

@@ -61,8 +61,8 @@ import numpy as np
 
 from ..atomic import special_kind, write_atomic
 from ..errors import KinematicsError, OutputError, ProblemError
+from ..results import types as T
 from . import mjcf_dynamics as D
-from . import types as T
 
 KEYFRAME = "analysed"
 CHECK_TOL = 1e-8  # the derivative checks of the leg model (exact in exact arithmetic)
@@ -250,7 +250,7 @@ def mjcf_tree(name: str, pose: Pose, stroke=None, body: Optional[D.LegBody] = No
     root.append(
         ET.Comment(
             f" leg bodies: {body.source}; masses: solid bodies of density {D.DENSITY:g} per cubic length unit "
-            "(the problem has no inertia data); servo gains scaled to them (casadi_pm/results/mjcf_dynamics.py); "
+            "(the problem has no inertia data); servo gains scaled to them (casadi_pm/exports/mjcf_dynamics.py); "
             "gravity is off "
         )
     )
