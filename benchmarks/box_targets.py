@@ -17,8 +17,11 @@ strokes, interference rule, joint cones 50 deg, leg clearance):
    ratio of its wall to row 3's (target >= 20x).
 
 Each row is ``pm-optimize FILE --quiet --no-plots`` in a fresh process (warm compile cache:
-one unmeasured run of rows 1 and 5 first), wall from spawn to exit and peak RSS
-(benchmarks/end_to_end.py's launcher).
+one unmeasured run of the box and of the grid first), wall from spawn to exit and peak RSS
+(benchmarks/end_to_end.py's launcher).  The short rows (the exchange alone, the given design's
+certificate) are the median of ``--repeat`` runs (default 5; every wall is listed): one run of
+a 2-6 s process swings by 2x on this shared 2-core machine, and the grid's ratio is taken to
+that median.  The long rows are one run each.
 
     .venv/bin/python benchmarks/box_targets.py      (prints the markdown table)
 """
@@ -75,7 +78,23 @@ def _row(label: str, what: str, run, extra: str = "") -> str:
     )
 
 
+def _median_run(n: int, launch):
+    """(the run of median wall among ``n`` runs of ``launch()``, every wall in run order)."""
+    runs = [launch() for _ in range(n)]
+    walls = [r.wall for r in runs]
+    return sorted(runs, key=lambda r: r.wall)[len(runs) // 2], walls
+
+
+def _walls(walls) -> str:
+    return f"median of {len(walls)}: " + ", ".join(fmt(w) for w in walls) if len(walls) > 1 else ""
+
+
 def main() -> None:
+    import argparse
+
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--repeat", type=int, default=5, help="runs of each short row (median reported)")
+    repeat = max(1, parser.parse_args().repeat)
     compile_bytecode(ROOT)
     cache = Path(tempfile.mkdtemp(prefix="casadi_pm_box_cache_"))
     with tempfile.TemporaryDirectory(prefix="casadi_pm_box_bench_") as tmp:
@@ -98,36 +117,39 @@ def main() -> None:
             "h811_box_given_design_no_map",
             given_design + "workspace:\n" + BOX_LINE + "  box_search: {map_seconds: 0}\n",
         )
+        no_map_run = run_cli(ROOT, no_map, folder / "nomap", cache)
+        exchange, exchange_walls = _median_run(repeat, lambda: run_cli(ROOT, no_cert, folder / "nocert", cache))
+        given_run = run_cli(ROOT, given, folder / "given", cache, extra=("--no-plots", "--analyze-only"))
+        given_no_map_run, given_walls = _median_run(
+            repeat,
+            lambda: run_cli(ROOT, given_no_map, folder / "given_no_map", cache, extra=("--no-plots", "--analyze-only")),
+        )
+        grid_run = run_cli(ROOT, grid, folder / "grid", cache, timeout=1200)
         rows = [
             (
                 "box end to end, as shipped",
                 "exchange, certificate, accuracy map (target <= 60 s, bound <= 1.01 x reached)",
                 full,
+                "",
             ),
-            ("box without the accuracy map", "map_seconds: 0", run_cli(ROOT, no_map, folder / "nomap", cache)),
-            (
-                "box exchange alone",
-                "certify_seconds: 0 (no certificate, no map)",
-                run_cli(ROOT, no_cert, folder / "nocert", cache),
-            ),
+            ("box without the accuracy map", "map_seconds: 0", no_map_run, ""),
+            ("box exchange alone", "certify_seconds: 0 (no certificate, no map)", exchange, _walls(exchange_walls)),
             (
                 "certificate of a given design",
                 "--analyze-only at row 1's final design (target <= 10 s)",
-                run_cli(ROOT, given, folder / "given", cache, extra=("--no-plots", "--analyze-only")),
+                given_run,
+                "",
             ),
             (
                 "certificate of a given design, no map",
-                "--analyze-only at row 1's final design, map_seconds: 0",
-                run_cli(ROOT, given_no_map, folder / "given_no_map", cache, extra=("--no-plots", "--analyze-only")),
+                "--analyze-only at row 1's final design, map_seconds: 0 (target <= 10 s)",
+                given_no_map_run,
+                _walls(given_walls),
             ),
-            (
-                "the same problem as a 5^6 grid",
-                "15,625 poses, no certificate",
-                run_cli(ROOT, grid, folder / "grid", cache, timeout=1200),
-            ),
+            ("the same problem as a 5^6 grid", "15,625 poses, no certificate", grid_run, ""),
         ]
         load1 = os.getloadavg()[0]
-    box_alone, grid_run = rows[2][2], rows[5][2]
+    box_alone = exchange
     ratio = grid_run.wall / box_alone.wall if box_alone.wall > 0 else float("nan")
     g = (grid_run.data or {}).get("objective", {}).get("final")
     b = (box_alone.data or {}).get("objective", {}).get("final")
@@ -138,10 +160,10 @@ def main() -> None:
         "| certificate wall | |"
     )
     print("|---|---|---|---|---|---|---|---|---|")
-    for label, what, run in rows:
-        print(_row(label, what, run))
+    for label, what, run, extra in rows:
+        print(_row(label, what, run, extra))
     print(
-        f"\nGrid wall / box exchange wall: {ratio:.1f}x (target >= 20x); the exchange's objective against the "
+        f"\nGrid wall / box exchange wall (median): {ratio:.1f}x (target >= 20x); the exchange's objective against the "
         f"grid's: {agree} relative (target <= 1e-3)."
     )
 
