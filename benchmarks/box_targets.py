@@ -89,6 +89,9 @@ def _walls(walls) -> str:
     return f"median of {len(walls)}: " + ", ".join(fmt(w) for w in walls) if len(walls) > 1 else ""
 
 
+NO_PLOTS = ("--no-plots",)  # every row as the docstring says: the method's cost, not the figures'
+
+
 def main() -> None:
     import argparse
 
@@ -107,8 +110,8 @@ def main() -> None:
         start = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
         load0 = os.getloadavg()[0]
         for warm in (BOX, grid):  # compile what the cache lacks, unmeasured
-            run_cli(ROOT, warm, folder / "warm", cache)
-        full = run_cli(ROOT, BOX, folder / "full", cache)
+            run_cli(ROOT, warm, folder / "warm", cache, extra=NO_PLOTS)
+        full = run_cli(ROOT, BOX, folder / "full", cache, extra=NO_PLOTS)
         final = (full.data or {}).get("design", {}).get("final") or {}
         given_design = "design:\n" + "".join(f"  {k}: {{initial: {v!r}}}\n" for k, v in final.items())
         given = _variant(folder, "h811_box_given_design", given_design)
@@ -117,19 +120,28 @@ def main() -> None:
             "h811_box_given_design_no_map",
             given_design + "workspace:\n" + BOX_LINE + "  box_search: {map_seconds: 0}\n",
         )
-        no_map_run = run_cli(ROOT, no_map, folder / "nomap", cache)
-        exchange, exchange_walls = _median_run(repeat, lambda: run_cli(ROOT, no_cert, folder / "nocert", cache))
+        no_map_run = run_cli(ROOT, no_map, folder / "nomap", cache, extra=NO_PLOTS)
+        exchange, exchange_walls = _median_run(
+            repeat, lambda: run_cli(ROOT, no_cert, folder / "nocert", cache, extra=NO_PLOTS)
+        )
         given_run = run_cli(ROOT, given, folder / "given", cache, extra=("--no-plots", "--analyze-only"))
         given_no_map_run, given_walls = _median_run(
             repeat,
             lambda: run_cli(ROOT, given_no_map, folder / "given_no_map", cache, extra=("--no-plots", "--analyze-only")),
         )
-        grid_run = run_cli(ROOT, grid, folder / "grid", cache, timeout=1200)
+        with_figures = run_cli(ROOT, BOX, folder / "figures", cache)
+        grid_run = run_cli(ROOT, grid, folder / "grid", cache, extra=NO_PLOTS, timeout=1200)
         rows = [
             (
                 "box end to end, as shipped",
                 "exchange, certificate, accuracy map (target <= 60 s, bound <= 1.01 x reached)",
                 full,
+                "",
+            ),
+            (
+                "box end to end, as shipped, with its figures",
+                "as row 1 without --no-plots: the PNGs, region map and 3D view too",
+                with_figures,
                 "",
             ),
             ("box without the accuracy map", "map_seconds: 0", no_map_run, ""),
@@ -162,6 +174,10 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|---|")
     for label, what, run, extra in rows:
         print(_row(label, what, run, extra))
+    print(
+        "\nEvery row but the one 'with its figures' ran with --no-plots (until this run the rows without "
+        "--analyze-only drew the figures although this docstring said --no-plots)."
+    )
     print(
         f"\nGrid wall / box exchange wall (median): {ratio:.1f}x (target >= 20x); the exchange's objective against the "
         f"grid's: {agree} relative (target <= 1e-3)."
