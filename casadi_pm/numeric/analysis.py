@@ -25,11 +25,12 @@ Enumerating the assembly modes at an actuator pose (:meth:`Analyzer.enumerate_mo
 
 * a hexapod, and a DH-loop model whose legs are distance constraints between a base
   point and a platform point (detected numerically per design, :mod:`.distance_legs`;
-  the paper's example is one): the 40-path homotopy of :mod:`.homotopy` gives every
-  solution; each real one is mapped to the model's joints, polished by Newton on the
-  model's closure with q fixed, checked (residual, loop products, regularity, the pose
-  it reaches) and deduplicated.  The record says ``method: homotopy``, the path counts,
-  and ``certified`` (the homotopy's certificate, and every real solution mapped);
+  the paper's example is one, and the 6-RUS, whose base points its cranks move): the
+  40-path homotopy of :mod:`.homotopy` gives every solution; each real one is mapped to
+  the model's joints, polished by Newton on the model's closure with q fixed, checked
+  (residual, loop products, regularity, the pose it reaches) and deduplicated.  The
+  record says ``method: homotopy``, the path counts, and ``certified`` (the homotopy's
+  certificate, and every real solution mapped);
 * any other model: the seeded multi-start, in batches of ``assembly.starts`` starts,
   until no new mode appeared in the last ``max(200, 5 x modes found)`` starts
   (:func:`multistart_should_stop`) or ``MULTISTART_CAP`` = 5000 starts (or one batch, if
@@ -241,7 +242,7 @@ class Analyzer:
 
         lengths = legs.lengths(geo, q, p)
         extra = {"distance_legs": geo.description}
-        return self._homotopy_modes(q, p, seed, geo.base, geo.platform, lengths, dh_guesses, extra)
+        return self._homotopy_modes(q, p, seed, legs.bases(geo, q, p), geo.platform, lengths, dh_guesses, extra)
 
     @cached_property
     def distance_legs(self) -> Optional[DistanceLegs]:

@@ -21,7 +21,9 @@ I).  Evaluated at random joint values (not assemblies), an expression that gives
 point every time depends on no joint: the forward one for a centre next to the base, the
 backward one for a centre at the far end of a loop.  So, on random ``(theta, q)``:
 
-* base centre ``k``: one of its two expressions is constant;
+* base centre ``k``: one of its two expressions is constant, or (a crank, the 6-RUS of
+  spec/rus_hexapod.py) constant over random ``theta`` and random ``q_j`` (j != k) with
+  ``q_k`` held: a point ``b_k(q_k)`` that its own actuator moves, evaluated at each ``q``;
 * platform centre ``k``: one of the four ``R_P^T (c_k - o_P)`` (forward or backward
   platform frame ``(o_P, R_P)`` x forward or backward centre) is constant;
 * leg length: one of the four ``|c_k - b_k|`` is constant over random ``theta`` and
@@ -70,11 +72,14 @@ _SAMPLES = 3  # random joint sets per test: one would do generically, three leav
 class LegGeometry:
     """The distance form of a model at one design: what :func:`~.homotopy.solve_distance_fk` needs."""
 
-    base: np.ndarray  # (6, 3) base joint centres b_k, fixed frame
+    base: np.ndarray  # (6, 3) base joint centres b_k, fixed frame (at the detection's q where they move)
     platform: np.ndarray  # (6, 3) platform joint centres c_k in the platform frame (origin o_P)
     # no point P: P is where the error is measured, not part of the geometry (the modes do not depend on it)
     length_form: Tuple[int, ...]  # per leg: which |c - b| expression gives L_k(q)
     description: str
+    # per leg: which base expression gives b_k, and whether it moves with q_k (then read by bases())
+    base_form: Tuple[int, ...] = ()
+    moving_base: Tuple[bool, ...] = ()
 
 
 def _inverse(c):
@@ -166,14 +171,24 @@ class DistanceLegs:
         def actuators(k):
             return rng.uniform(0.5, 2.0, (na, k)) * rng.choice([-1.0, 1.0], (na, k))
 
+        def constant_base(c):
+            return [i for i in range(2) if np.all(_spread(c[:, 3 * i : 3 * i + 3]) < CONSTANT_TOL)]
+
         free = self._evaluate(thetas(_SAMPLES), actuators(_SAMPLES), p)  # everything random
         base, local, forms = np.zeros((N_LEGS, 3)), np.zeros((N_LEGS, 3)), []
+        base_form, moving = [], []
         for k in range(N_LEGS):
             c = free[:, :, k]
-            b_ok = [i for i in range(2) if np.all(_spread(c[:, 3 * i : 3 * i + 3]) < CONSTANT_TOL)]
+            b_ok = constant_base(c)
+            moving.append(not b_ok)
+            if not b_ok:  # a crank: constant with q_k held?
+                qs = actuators(_SAMPLES)
+                qs[k] = qs[k, 0]
+                b_ok = constant_base(self._evaluate(thetas(_SAMPLES), qs, p)[:, :, k])
             if not b_ok:
-                return None, f"the base joint centre of leg {k + 1} moves with the joints"
+                return None, f"the base joint centre of leg {k + 1} moves with joints other than its actuator"
             base[k] = c[0, 3 * b_ok[0] : 3 * b_ok[0] + 3]
+            base_form.append(b_ok[0])
             l_ok = [i for i in range(4) if np.all(_spread(c[:, 6 + 3 * i : 9 + 3 * i]) < CONSTANT_TOL)]
             if not l_ok:
                 return None, f"the platform joint centre of leg {k + 1} moves in the platform frame"
@@ -190,9 +205,22 @@ class DistanceLegs:
             base=base,
             platform=local,
             length_form=tuple(forms),
-            description="every leg joins a base point and a platform point at a distance set by its actuator",
+            description=(
+                "every leg joins a base point"
+                + (" (moved by its actuator's crank)" if any(moving) else "")
+                + " and a platform point at a distance set by its actuator"
+            ),
+            base_form=tuple(base_form),
+            moving_base=tuple(moving),
         )
         return geo, geo.description
+
+    def bases(self, geo: LegGeometry, q, p) -> np.ndarray:
+        """(6, 3) base joint centres b_k(q) at actuator values ``q`` (``geo.base`` where none moves)."""
+        if not any(geo.moving_base):
+            return geo.base
+        c = self._evaluate(np.zeros((self.model.n_unknowns, 1)), np.asarray(q, float)[:, None], p)[0]
+        return np.array([c[3 * geo.base_form[k] : 3 * geo.base_form[k] + 3, k] for k in range(N_LEGS)])
 
     def lengths(self, geo: LegGeometry, q, p) -> np.ndarray:
         """L_k(q) at actuator values ``q`` (joint values do not matter, that was checked)."""

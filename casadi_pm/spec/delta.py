@@ -27,7 +27,8 @@ DH conventions as in :mod:`.planar_3rpr`: ``A = Rot_z(theta) Trans_z(s) Trans_x(
 from __future__ import annotations
 
 from ..errors import ProblemError
-from .checks import identifier, mapping, show
+from .checks import mapping, show
+from .dh_template import actuator_names, dh_problem, platform_section
 
 REQUIRED = ("delta",)
 DOF = ["X", "Y", "Z"]
@@ -57,18 +58,9 @@ def expand(data: dict) -> dict:
     if not isinstance(angles, list) or len(angles) != 3:
         raise ProblemError("delta.arm_angles", f"expected 3 angles (rad), found {show(angles)}")
     g = [_value(a, f"delta.arm_angles[{i}]") for i, a in enumerate(angles)]
-    acts = node.get("actuators", DEFAULT_ACTUATORS)
-    if not isinstance(acts, list) or len(acts) != 3:
-        raise ProblemError("delta.actuators", f"expected 3 names (the crank angles), found {show(acts)}")
-    for i, a in enumerate(acts):
-        identifier(a, f"delta.actuators[{i}]")
-    if not isinstance(data.get("platform", {}) or {}, dict):
-        raise ProblemError("platform", f"expected a mapping, found {show(data['platform'])}")
-    platform = dict(data.get("platform") or {})
-    if "frame" in platform:
-        raise ProblemError("platform.frame", "the delta template places the platform frame itself")
+    acts = actuator_names(node, "delta", DEFAULT_ACTUATORS, "the crank angles")
+    platform = platform_section(data, "delta")
     platform.setdefault("dof", DOF)
-    platform["frame"] = {"loop": 1, "after": "D1_O"}
     half = f"{v['rod_spacing']}/2"
 
     matrices, joints, loops, legs = {}, [], [], []
@@ -125,14 +117,6 @@ def expand(data: dict) -> dict:
         n = 2 + k  # loop number of arm 1 + arm k
         legs.append({"base": {"loop": n, "after": f"E{k}_C"}, "platform": {"loop": n, "after": f"E{k}_O"}})
     platform["frame"] = {"loop": 4, "after": "D1_O"}
-    out = {k: val for k, val in data.items() if k not in ("model", "delta", "platform")}
-    out.update(
-        model="dh_loops",
-        joints=joints,
-        actuators=list(acts),
-        matrices=matrices,
-        loops=loops,
-        platform=platform,
-        legs=legs,
+    return dh_problem(
+        data, "delta", joints=joints, actuators=acts, matrices=matrices, loops=loops, platform=platform, legs=legs
     )
-    return out

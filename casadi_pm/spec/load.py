@@ -16,7 +16,19 @@ from pathlib import Path
 import yaml
 
 from ..errors import ProblemError
-from . import delta, dh_loops, hexapod, loads, magnitudes, planar_3rpr, sections, tolerances, units, workspace
+from . import (
+    delta,
+    dh_loops,
+    hexapod,
+    loads,
+    magnitudes,
+    planar_3rpr,
+    rus_hexapod,
+    sections,
+    tolerances,
+    units,
+    workspace,
+)
 from .checks import found, identifier, mapping, show, type_name, vector
 from .schema import EULER_CONVENTIONS, OUTPUT_ROWS, Hexapod, Mechanism, Platform, Problem
 
@@ -44,11 +56,13 @@ COMMON_OPTIONAL = (
 FRONT_ENDS = {
     "dh_loops": (dh_loops.REQUIRED + ("poses",), COMMON_OPTIONAL),
     "hexapod": (hexapod.REQUIRED + ("poses",), COMMON_OPTIONAL + ("platform",)),
-    # family templates: written out as DH loops (spec/planar_3rpr.py, spec/delta.py) before anything else is read
+    # family templates: written out as DH loops (spec/planar_3rpr.py, spec/delta.py,
+    # spec/rus_hexapod.py) before anything else is read
     "planar_3rpr": (planar_3rpr.REQUIRED + ("poses",), COMMON_OPTIONAL + ("platform",)),
     "delta": (delta.REQUIRED + ("poses",), COMMON_OPTIONAL + ("platform",)),
+    "rus_hexapod": (rus_hexapod.REQUIRED + ("poses",), COMMON_OPTIONAL + ("platform",)),
 }
-TEMPLATES = {"planar_3rpr": planar_3rpr.expand, "delta": delta.expand}
+TEMPLATES = {"planar_3rpr": planar_3rpr.expand, "delta": delta.expand, "rus_hexapod": rus_hexapod.expand}
 # every top-level key some problem file may hold (an extended file is checked against it)
 SECTIONS = frozenset(k for keys in FRONT_ENDS.values() for group in keys for k in group) | {"extends"}
 
@@ -246,6 +260,7 @@ def problem_from_dict(data, source=None, default_name="problem") -> Problem:
         families = ", ".join(TEMPLATES)
         raise ProblemError("model", f"expected dh_loops or hexapod (or a family: {families}), found {show(model)}")
     mapping(data, "", *FRONT_ENDS[model])
+    family = model
     if model in TEMPLATES:
         data, model = TEMPLATES[model](data), "dh_loops"
     name = identifier(data.get("name", default_name), "name")
@@ -273,7 +288,7 @@ def problem_from_dict(data, source=None, default_name="problem") -> Problem:
             owners[n] = section
     sections.check_parameter_names(params, set(owners), dnames)
 
-    unit = units.units(data.get("units"), model)
+    unit = units.units(data.get("units"), family)
     for d in data.get("design", {}) or {}:  # a degree file's angles are degrees: pi there is a slip
         spec = data["design"][d]
         for key in ("initial", "lower", "upper"):

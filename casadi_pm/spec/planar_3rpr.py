@@ -23,7 +23,8 @@ angle phi of the zyx convention: ``platform.dof`` is ``[X, Y, phi]``.
 from __future__ import annotations
 
 from ..errors import ProblemError
-from .checks import identifier, mapping, show
+from .checks import mapping, show
+from .dh_template import actuator_names, dh_problem, platform_section
 
 REQUIRED = ("planar_3rpr",)
 DOF = ["X", "Y", "phi"]
@@ -54,16 +55,8 @@ def expand(data: dict) -> dict:
     node = mapping(data["planar_3rpr"], "planar_3rpr", ("base", "platform"), ("actuators",))
     base = _points(node["base"], "planar_3rpr.base")
     plat = _points(node["platform"], "planar_3rpr.platform")
-    acts = node.get("actuators", DEFAULT_ACTUATORS)
-    if not isinstance(acts, list) or len(acts) != 3:
-        raise ProblemError("planar_3rpr.actuators", f"expected 3 names (the leg lengths), found {show(acts)}")
-    for i, a in enumerate(acts):
-        identifier(a, f"planar_3rpr.actuators[{i}]")
-    platform = dict(data.get("platform") or {})
-    if not isinstance(data.get("platform", {}) or {}, dict):
-        raise ProblemError("platform", f"expected a mapping, found {show(data['platform'])}")
-    if "frame" in platform:
-        raise ProblemError("platform.frame", "the planar_3rpr template places the platform frame itself")
+    acts = actuator_names(node, "planar_3rpr", DEFAULT_ACTUATORS, "the leg lengths")
+    platform = platform_section(data, "planar_3rpr")
     if platform.get("euler", "zyx") != "zyx":
         raise ProblemError(
             "platform.euler", "a planar platform turns about z only: its angle is phi of zyx (zxz is singular there)"
@@ -100,14 +93,6 @@ def expand(data: dict) -> dict:
         loops.append({"matrices": leg1 + list(own), "equations": "planar"})
         legs.append({"base": {"loop": k - 1, "after": f"M_{k}_L"}, "platform": {"loop": k - 1, "after": f"M_{k}_by"}})
         joints += [f"theta_B{k}", f"theta_A{k}"]
-    out = {k: v for k, v in data.items() if k not in ("model", "planar_3rpr", "platform")}
-    out.update(
-        model="dh_loops",
-        joints=joints,
-        actuators=list(acts),
-        matrices=matrices,
-        loops=loops,
-        platform=platform,
-        legs=legs,
+    return dh_problem(
+        data, "planar_3rpr", joints=joints, actuators=acts, matrices=matrices, loops=loops, platform=platform, legs=legs
     )
-    return out

@@ -10,7 +10,8 @@ when the file is read: angles written in degrees are turned into radians there, 
 model, the solvers and result.json hold radians (the report shows Euler angles in
 degrees, as it always has).  Where ``angle: deg`` applies is listed in
 :data:`DEGREE_FIELDS`; the DH loops' ``theta`` and ``alpha`` fields stay in radians
-(their expressions are written with ``pi``), so a DH problem refuses ``angle: deg``.
+(their expressions are written with ``pi``), so a DH problem refuses ``angle: deg`` (the
+``rus_hexapod`` template converts its own angles and crank angles, spec/rus_hexapod.py).
 
 In a radian file an Euler angle beyond 2 pi in magnitude is refused: it is almost surely
 a degree value (``[10, 0, 0]`` meant 10 deg), and a radian-valued workspace of several
@@ -37,7 +38,14 @@ DEGREE_FIELDS = (
     "workspace.trajectory.euler",
     "hexapod.layout.base_spacing",
     "hexapod.layout.platform_spacing",
+    "rus_hexapod.base_half_angle",
+    "rus_hexapod.platform_half_angle",
+    "rus_hexapod.crank_beta",
+    "poses[].q (rus_hexapod: the crank angles)",
+    "constraints.stroke (rus_hexapod: the crank angles)",
 )
+# the models a degree file may describe: the hexapod, and the templates that convert their own angles
+DEGREE_MODELS = ("hexapod", "rus_hexapod")
 MAX_RADIAN_EULER = 2 * math.pi
 
 
@@ -76,11 +84,11 @@ def units(node, model: str) -> Units:
     angle = node.get("angle", "rad")
     if not isinstance(angle, str) or angle not in ANGLE_UNITS:
         raise ProblemError("units.angle", f"expected rad or deg, found {show(angle)}")
-    if angle == "deg" and model != "hexapod":
+    if angle == "deg" and model not in DEGREE_MODELS:
         raise ProblemError(
             "units.angle",
-            "angle: deg applies to platform poses and the hexapod layout; the DH loops' theta and alpha "
-            "fields are in radians (write them with pi), so a dh_loops problem keeps angle: rad",
+            "angle: deg applies to platform poses, the hexapod layout and the rus_hexapod section; the DH "
+            f"loops' theta and alpha fields are in radians (write them with pi), so a {model} problem keeps angle: rad",
         )
     return Units(length, angle, given=tuple(k for k in ("length", "angle") if k in node))
 
