@@ -59,6 +59,7 @@ RUNS = {
         "--no-plots",
         *QUIET,
     ],
+    "rus_hexapod": ["pm-optimize", "problems/rus_hexapod.yaml", "--no-plots", *QUIET],
     "hexapod_calibration": [
         "pm-calibrate",
         "problems/hexapod_calibration.yaml",
