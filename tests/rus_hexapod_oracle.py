@@ -78,7 +78,7 @@ def ik(geo, t, R):
 
 
 def fk(geo, q, t0, R0=None, iterations=50):
-    """(t, R) from the guess (t0, R0) by Newton on the rod equations (central-difference
+    """(t, R) from the guess (t0, R0) by damped Newton on the rod equations (central-difference
     Jacobian in t and a rotation vector applied on the left)."""
     t, R = np.asarray(t0, float).copy(), np.eye(3) if R0 is None else np.asarray(R0, float).copy()
     h = 1e-7
@@ -93,6 +93,12 @@ def fk(geo, q, t0, R0=None, iterations=50):
             plus = residual(geo, q, t + e[:3], rotation(e[3:]) @ R)
             minus = residual(geo, q, t - e[:3], rotation(-e[3:]) @ R)
             J[:, j] = (plus - minus) / (2 * h)
-        step = np.linalg.solve(J, -f)
-        t, R = t + step[:3], rotation(step[3:]) @ R
+        step = np.linalg.lstsq(J, -f, rcond=None)[0]
+        lam = 1.0  # halved until |f| falls (the guess may be far)
+        while lam > 1e-6:
+            cand = t + lam * step[:3], rotation(lam * step[3:]) @ R
+            if np.linalg.norm(residual(geo, q, *cand)) < np.linalg.norm(f):
+                break
+            lam /= 2
+        t, R = cand
     return t, R
