@@ -51,6 +51,7 @@ CASES = {
     "{leg: {k: N/m}}",
     "dynamic_force_untimed": "objective.kind: dynamic_force minimises the leg forces along a timed trajectory: "
     "give workspace.trajectory with duration",
+    "rus_hexapod_missing_rod": "rus_hexapod.rod: required key is missing",
     "rank_deficient": "joints: the closure is rank-deficient: generic rank 5 for 6 unknowns; "
     "joints t7, t5, t3 cannot be determined independently",
 }
