@@ -33,7 +33,7 @@ intro: |
 sections:
   "":
     _: The sections of a problem file.  `model` chooses the front end and with it the required sections.
-    model: "`dh_loops` (default: the paper's Denavit-Hartenberg loops), `hexapod` (joint centres), or a template over DH loops: `planar_3rpr`, `delta`."
+    model: "`dh_loops` (default: the paper's Denavit-Hartenberg loops), `hexapod` (joint centres), or a template over DH loops: `planar_3rpr`, `delta`, `rus_hexapod`."
     name: "The problem's name, an identifier (default `problem`); the default output folder is `pm_results/<name>/`."
     description: A free text, copied into the report.
     design: "The design variables: `name: {initial, lower, upper}`.  Optional: a problem without it is a fixed geometry that can be analysed, not optimised."
@@ -47,6 +47,7 @@ sections:
     hexapod: "Hexapod: the joint centres, explicitly or by a layout, and the leg type."
     planar_3rpr: "`model: planar_3rpr`: the template's base and platform points."
     delta: "`model: delta`: the template's lengths and arm angles."
+    rus_hexapod: "`model: rus_hexapod`: the template's lengths, joint-pair half-angles and crank direction."
     poses: "The poses, a list of `{q: [...]}` (actuator values, direct kinematics) or, for a hexapod, `{point, euler}` (platform poses, inverse kinematics); may be empty when `workspace` gives the poses."
     workspace: "Hexapod: a grid, trajectory or continuous box of platform poses (added to `poses`)."
     assembly: The assembly-mode rule and its multi-start search.
@@ -220,7 +221,7 @@ sections:
     poses: "`worst` (default), `all` or a list of pose numbers."
   units:
     length: "`m` (default), `dm`, `cm`, `mm`, `um`, `in` or `ft`."
-    angle: "`rad` (default) or `deg` (hexapods only: DH fields are radians)."
+    angle: "`rad` (default) or `deg` (hexapods and `rus_hexapod`, whose template converts its angle keys and crank angles; DH fields are radians)."
   stiffness:
     leg: The legs' axial stiffness.
     joints: "The joints' axial compliance in series with each leg: 1/k_eff = 1/k_leg + 1/k_joints."
@@ -250,6 +251,16 @@ sections:
     rod_spacing: "Distance between the two rods of a parallelogram (length)."
     arm_angles: "The three arms' angles about the vertical (rad; default 0, 2pi/3, 4pi/3)."
     actuators: "The three crank angles' names (default `q_1, q_2, q_3`)."
+  rus_hexapod:
+    _: "`model: rus_hexapod`: a 6-RUS rotary hexapod (motor, crank, rod with a universal joint at the crank and a spherical one at the platform), written by the template as five DH loops, 30 passive joints; the actuators are the crank angles (in the file's angle unit, radians inside), the platform has six degrees of freedom."
+    base_radius: "Distance from the base centre to each motor (length)."
+    platform_radius: "Distance from the platform centre to each spherical joint (length)."
+    crank: "Crank length, motor axis to the universal joint (length)."
+    rod: "Rod length, universal joint to spherical joint (length)."
+    base_half_angle: "Each motor of a pair from its pair's centre (pairs about 0, 120, 240 deg), in the file's angle unit."
+    platform_half_angle: "Each spherical joint of a pair from its pair's centre (pairs about 60, 180, 300 deg), in the file's angle unit."
+    crank_beta: "The cranks' zero direction from the tangent of the base circle, turned outwards (default 0: along the tangent, the two of a pair pointing apart), in the file's angle unit."
+    actuators: "The six crank angles' names (default `q_1` .. `q_6`)."
   loops[i]:
     _: "A loop written as a mapping, for a lower-mobility closure."
     matrices: "The loop's matrix names, as in a bare-list loop."
