@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from casadi_pm.cli import main
+from casadi_pm.cli.optimize import main
 
 ROOT = Path(__file__).resolve().parents[2]
 
