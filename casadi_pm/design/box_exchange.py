@@ -10,8 +10,9 @@ semi-infinite programs), with the usual design NLP on a finite pose set S:
    exchange of design/exchange.py when S is large), warm from the previous design;
 3. at the new design, look for the worst poses of the whole box (:class:`BoxSearch`):
    ``samples`` scrambled Sobol poses evaluated in one batched call of the closed-form maps
-   (design/pose_map.py), then local maximisation (L-BFGS-B within the box, exact
-   gradients; finite differences for the leg clearance's segment distances) from the worst
+   (design/pose_map.py), then local maximisation (projected BFGS within the box,
+   design/box_minimize.py, exact gradients; finite differences for the leg clearance's
+   segment distances) from the worst
    samples, for the objective entries, the strokes, the joint cones and the leg clearance;
    the interference rule is checked on the samples and the maximisers (its rows switch on
    and off with where the common normal falls, no local search of its own);
@@ -39,6 +40,7 @@ from ..model.rotations import rotation_from_euler
 from ..notices import notice
 from ..spec.schema import PlatformPose
 from ..spec.workspace import check_box_objective
+from .box_minimize import minimize_unit_box
 from .exchange import VIOLATION_RTOL, frame_margins
 from .pose_map import PoseMap, pose_vector
 from .sobol import Sobol
@@ -149,26 +151,20 @@ class BoxSearch:
 
     # ------------------------------------------------------------------ local maximisation
 
-    def _refine(self, fun_grad, x0, exact: bool = True) -> np.ndarray:
-        """Minimise ``fun_grad(x) -> (f, df/dx)`` (``exact``; else ``fun_grad(x) -> f``, its
-        gradient by finite differences) over the box from ``x0`` (L-BFGS-B in unit
-        coordinates of the free axes, so mm and rad weigh alike)."""
-        from scipy.optimize import minimize
-
+    def _refine(self, fun_grad, x0) -> np.ndarray:
+        """Minimise ``fun_grad(x) -> (f, df/dx)`` over the box from ``x0`` (design/box_minimize.py's
+        projected BFGS in unit coordinates of the free axes, so mm and rad weigh alike)."""
         if not self.free.size:
             return x0
         width = (self.hi - self.lo)[self.free]
 
         def f(u):
             x = self._x(u[None, :])[0]
-            if not exact:
-                return float(fun_grad(x))
             val, grad = fun_grad(x)
             return float(val), np.asarray(grad, float).ravel()[self.free] * width
 
         u0 = (x0[self.free] - self.lo[self.free]) / width
-        res = minimize(f, np.clip(u0, 0, 1), jac=exact, method="L-BFGS-B", bounds=[(0, 1)] * self.free.size)
-        return self._x(np.clip(res.x, 0, 1)[None, :])[0]
+        return self._x(np.clip(minimize_unit_box(f, u0), 0, 1)[None, :])[0]
 
     REFINED_KINDS = ("entry", "stroke", "joint_cone", "leg_clearance")  # kinds with a local search
 

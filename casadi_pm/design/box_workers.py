@@ -3,7 +3,7 @@ the other in this process, or as one task each on the workers of a Dask engine
 (search/cluster.py: ``--workers W`` / ``--scheduler ADDRESS`` with ``--starts`` on a box
 workspace, or with ``--analyze-only``).
 
-Each maximisation is an L-BFGS-B run from one of the worst samples, independent of the
+Each maximisation is a projected BFGS run (design/box_minimize.py) from one of the worst samples, independent of the
 others, so they are mapped over the workers; each worker builds the problem's
 :class:`~.box_exchange.BoxSearch` (its CasADi Functions) once per problem (the problem is
 scattered once and keyed by a token) and keeps the last few. The local searches are

@@ -12,7 +12,6 @@ from typing import Callable, Optional
 
 import casadi as ca
 import numpy as np
-import scipy.linalg
 
 from ..errors import ProblemError
 from . import dh_loops, hexapod
@@ -151,6 +150,8 @@ def _independent_rows(j, droppable, n):
     basis = np.linalg.qr(j[fixed, :].T)[0] if fixed.size else np.zeros((j.shape[1], 0))
     free = np.flatnonzero(droppable)
     rest = j[free, :].T - basis @ (basis.T @ j[free, :].T)  # columns: the free rows off the kept span
+    import scipy.linalg  # here: numpy has no pivoted QR, and scipy.linalg costs ~0.4 s CPU to import
+
     _, r, piv = scipy.linalg.qr(rest, pivoting=True, mode="economic")
     need = n - fixed.size
     scale = max(float(np.abs(j).max()), 1.0)
