@@ -90,17 +90,40 @@ def _round_up_finite(r, n):
 
 
 def _mm(a, b):
-    """``a @ b`` for stacks (box, ..., rows, cols) where the right factor is one matrix per box
-    (its middle axes 1): one product per box of the stacked rows instead of one tiny product
-    per matrix (measured 1.35-1.6x faster for (256, 6, 6, 6, 6) by (256, 1, 1, 6, 6)). Any
+    """``a @ b`` for stacks (box, ..., rows, cols) with one product per box where the middle
+    axes allow: where the right factor is one matrix per box (its middle axes 1), the left's
+    stacked rows times it (measured 1.35-1.6x faster for (256, 6, 6, 6, 6) by (256, 1, 1, 6, 6)
+    than one tiny product per matrix); where each middle axis is 1 in one factor (an outer
+    product of two stacks, e.g. (256, 6, 1, 3, 6) by (256, 1, 6, 6, 6)), the left's stacked
+    rows times the right's stacked columns (measured 1.0 -> 0.34 ms for that pair). Any
     summation order is covered by the a-priori error bound gamma_n."""
-    if a.ndim < 4 or a.ndim != b.ndim or a.shape[0] != b.shape[0]:
+    if a.ndim < 4 or a.ndim != b.ndim or a.shape[0] != b.shape[0] or a.shape[-1] != b.shape[-2]:
         return a @ b
-    n, mid_b = a.shape[0], b.shape[1:-2]
-    if all(s == 1 for s in mid_b) and a.shape[-1] == b.shape[-2]:  # (n, ..., r, c) @ (n, 1.., c, d)
+    n, mid_a, mid_b = a.shape[0], a.shape[1:-2], b.shape[1:-2]
+    if all(s == 1 for s in mid_b):  # (n, ..., r, c) @ (n, 1.., c, d)
         out = a.reshape(n, -1, a.shape[-1]) @ b.reshape(n, b.shape[-2], b.shape[-1])
         return out.reshape(*a.shape[:-1], b.shape[-1])
+    if any(s != 1 for s in mid_a) and all(x == 1 or y == 1 for x, y in zip(mid_a, mid_b)):
+        return _outer_mm(a, b)
     return a @ b
+
+
+def _outer_mm(a, b):
+    """``a @ b`` where every middle axis is 1 in ``a`` or in ``b``: (n, Pa r, c) @ (n, c, Pb d)
+    per box, then the axes back in broadcast order."""
+    n, (r, c), d = a.shape[0], a.shape[-2:], b.shape[-1]
+    mid_a, mid_b = a.shape[1:-2], b.shape[1:-2]
+    axes_a = [i for i, s in enumerate(mid_a) if s != 1]
+    axes_b = [i for i, s in enumerate(mid_b) if s != 1]
+    sizes_b = [mid_b[i] for i in axes_b]
+    right = np.moveaxis(b.reshape(n, *sizes_b, c, d), -2, 1).reshape(n, c, -1)  # (n, c, Pb d)
+    out = (a.reshape(n, -1, c) @ right).reshape(n, *[mid_a[i] for i in axes_a], r, *sizes_b, d)
+    # out's axes: 0, a's middle axes, r, b's middle axes, d: permuted to the broadcast order
+    where = {ax: 1 + j for j, ax in enumerate(axes_a)}
+    where.update({ax: 2 + len(axes_a) + j for j, ax in enumerate(axes_b)})
+    perm = [0, *[where[i] for i in range(len(mid_a)) if i in where], 1 + len(axes_a), out.ndim - 1]
+    shape = (n, *[max(x, y) for x, y in zip(mid_a, mid_b)], r, d)
+    return out.transpose(perm).reshape(shape)
 
 
 def point_matmul(a, bm, br):

@@ -28,10 +28,10 @@ from ..output.calibration_outputs import write_selection
 from .optimize import (
     EXIT_NOT_CONVERGED,
     EXIT_SOLVED,
+    VersionAction,
     _GuardedStdout,
     _non_negative_int,
     run_guarded,
-    version_text,
 )
 
 PROG = "pm-calibrate"
@@ -57,7 +57,7 @@ def _parser():
         epilog="exit codes: 0 done, 1 not converged (results written), 2 bad input, 3 kinematics, "
         "4 environment (unwritable output), 130 interrupted",
     )
-    ap.add_argument("--version", action="version", version=version_text(PROG))
+    ap.add_argument("--version", action=VersionAction)
     ap.add_argument("problem", help="problem file (YAML) of the machine as drawn")
     ap.add_argument(
         "measurements",

@@ -54,6 +54,19 @@ def version_text(prog: str) -> str:
     return f"{prog} {ours} (casadi {casadi})"
 
 
+class VersionAction(argparse.Action):
+    """``--version``: :func:`version_text`, read from the package metadata only when asked
+    (argparse's own action takes the text when the parser is built: on every start, 0.02 s
+    CPU and up to 0.2 s wall measured on the shared machine)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, help=None):
+        super().__init__(option_strings, dest, nargs=0, default=default, help=help or "show the version and exit")
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(version_text(parser.prog))
+        parser.exit()
+
+
 def _non_negative_int(text):
     try:
         value = int(text)
@@ -105,7 +118,7 @@ def _parser():
         epilog="exit codes: 0 solved, 1 not converged (results written), 2 bad input, 3 kinematics "
         "(unassemblable, singular), 4 environment (compiler, unwritable output), 130 interrupted",
     )
-    ap.add_argument("--version", action="version", version=version_text("pm-optimize"))
+    ap.add_argument("--version", action=VersionAction)
     ap.add_argument("problem", help="problem file (YAML)")
     ap.add_argument("-o", "--outdir", help=f"output folder (default: {api.DEFAULT_OUTPUT_ROOT}/<problem name>/)")
     ap.add_argument("--analyze-only", action="store_true", help="analyse the initial design, do not optimise")

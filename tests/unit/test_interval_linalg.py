@@ -70,3 +70,25 @@ def test_product_radii_cover_the_exact_rounding_and_radius_terms():
                 assert abs(mid - Fraction(cm[b, 0, i, j])) + rad <= Fraction(cr[b, 0, i, j])
                 mid, rad = exact(am[0], np.zeros((6, 6)), bm[b], br[b], i, j)
                 assert abs(mid - Fraction(pm[b, i, j])) + rad <= Fraction(pr[b, i, j])
+
+
+def test_stacked_products_of_every_broadcast_layout_equal_numpy_matmul():
+    # il._mm's per-box products (the right factor one matrix per box; an outer product of
+    # two stacks) against NumPy's broadcast matmul, and the enclosure over random points
+    rng = np.random.default_rng(5)
+    layouts = [
+        ((6, 1, 3, 6), (1, 6, 6, 6)),  # entry_hessian's W J D_k times J D_l
+        ((2, 1, 3, 1, 4, 5), (1, 3, 1, 2, 5, 6)),
+        ((6, 6, 3, 6), (1, 1, 6, 6)),
+        ((1, 6, 6), (21, 6, 6)),
+        ((3, 6, 6), (3, 6, 6)),
+    ]
+    for sa, sb in layouts:
+        a, b = rng.normal(size=(4, *sa)), rng.normal(size=(4, *sb))
+        np.testing.assert_allclose(il._mm(a, b), a @ b, rtol=1e-13, atol=1e-13)
+        ar, br = 0.01 * np.abs(rng.normal(size=a.shape)), 0.01 * np.abs(rng.normal(size=b.shape))
+        cm, cr = il.matmul(a, ar, b, br)
+        for _ in range(20):
+            pa = a + ar * rng.uniform(-1, 1, a.shape)
+            pb = b + br * rng.uniform(-1, 1, b.shape)
+            assert np.all(np.abs(pa @ pb - cm) <= cr)
