@@ -107,12 +107,18 @@ class _Search:
 
     def live(self, pending: int) -> int:
         """The pending properties not already disproved (nothing more to learn about those)."""
+        return pending & self.live_mask()
+
+    def live_mask(self) -> int:
+        """The bits :meth:`live` keeps (taken once per batch: ``disproved`` changes only
+        between batches, in :func:`_learn`)."""
+        mask = ~0
         for bit, name in NAMES.items():
             if name in self.disproved:
-                pending &= ~bit
+                mask &= ~bit
         if "regularity" in self.disproved:
-            pending &= ~OBJECTIVE
-        return pending
+            mask &= ~OBJECTIVE
+        return mask
 
 
 def certify_box(
@@ -218,10 +224,11 @@ def certify_box(
 
 def _pop_batch(search: _Search, size: int) -> list:
     batch: list = []
+    mask, threshold = search.live_mask(), search.threshold()  # neither changes while popping
     while search.heap and len(batch) < size:
         neg_key, _, lo, hi, pending = heapq.heappop(search.heap)
-        pending = search.live(pending)
-        if pending & OBJECTIVE and -neg_key <= search.threshold():
+        pending &= mask
+        if pending & OBJECTIVE and -neg_key <= threshold:
             search.decided_bound = max(search.decided_bound, -neg_key)
             pending &= ~OBJECTIVE
         if pending:
@@ -283,7 +290,7 @@ def _split(search: _Search, batch, v, clear=None) -> None:
     the heap pushes in Python)."""
     threshold = search.threshold()
     n = len(batch)
-    pending = np.array([search.live(b[3]) for b in batch], int)
+    pending = np.array([b[3] for b in batch], int) & search.live_mask()
     lo, hi = np.array([b[1] for b in batch]), np.array([b[2] for b in batch])
     bound = np.asarray(v.bound, float)
     pending[v.regular] &= ~REGULARITY
