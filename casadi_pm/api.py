@@ -282,6 +282,12 @@ def _notice_start_violations(problem, analyzer, initial) -> None:
     lines = start_violation_lines(problem, analyzer, initial, np.asarray(problem.design_initial, float))
     if lines:
         notice(*lines)
+    if problem.constraints.min_frequency is not None and problem.workspace_box is None:
+        from .design.frequency_start import frequency_reach
+
+        reach = frequency_reach(problem, analyzer, initial)  # how far the start is, and whether it is in reach
+        if reach is not None and reach.lines():
+            notice(*reach.lines())
 
 
 @contextlib.contextmanager

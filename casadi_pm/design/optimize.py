@@ -18,6 +18,7 @@ from ..errors import KinematicsError, ProblemError
 from ..precision.dynamics import with_sample_wrenches
 from .epigraph import Epigraph
 from .exchange import ExchangeRound, pose_maxima, solve_by_exchange, use_exchange
+from .frequency_start import CONTINUE_BELOW, continuation_bounds, first_frequencies, with_min_frequency
 from .nlp import DesignNLP, NLPSolution
 from .objectives import pose_entry_labels
 from .scaling import ScaledDesign
@@ -37,6 +38,9 @@ class DesignOutcome:
     active_entries: List[str]
     wall_s: float  # NLP build + IPOPT + final analysis
     exchange: Optional[List[ExchangeRound]] = None  # the rounds of an exchange solve (design/exchange.py)
+    # the relaxed min_frequency solves before this one (design/frequency_start.py): bound (Hz),
+    # status, iterations, whether its design was carried on
+    continuation: Optional[List[dict]] = None
 
     @property
     def design(self) -> np.ndarray:
@@ -55,6 +59,66 @@ def optimize_design(problem, analyzer, initial_poses, quiet=False, max_iter=None
     # a timed trajectory's dynamic leg-force rows: each pose carries its sample's wrench (and
     # motion) into the pose subsets and the dimensionless problem (precision/dynamics.py)
     problem = with_sample_wrenches(problem)
+    outcome = _solve(problem, analyzer, initial_poses, quiet, max_iter, stop_when)
+    failed = not outcome.solution.success and outcome.solution.status != "User_Requested_Stop"
+    steps = _continuation(problem, analyzer, initial_poses) if failed else []
+    if steps:  # min_frequency from a start below it, not solved at once: the bound raised in steps
+        outcome = _continued(problem, analyzer, initial_poses, steps, outcome, quiet, max_iter, stop_when)
+    outcome.wall_s = time.perf_counter() - t0
+    return outcome
+
+
+def _continued(problem, analyzer, initial_poses, steps, direct, quiet, max_iter, stop_when) -> DesignOutcome:
+    """The continuation of design/frequency_start.py after the ``direct`` solve failed: the
+    relaxed bounds ``steps``, then the file's, each from the last converged design; the
+    direct solve's outcome is kept when the last solve does not converge either."""
+    done: List[dict] = []
+    start, poses = problem, initial_poses
+    for f in steps:
+        out = _solve(with_min_frequency(start, f), analyzer, poses, quiet, max_iter, stop_when)
+        carried = bool(out.solution.success and out.final_poses is not None)
+        done.append(
+            {
+                "min_frequency": f,
+                "status": out.solution.status,
+                "iterations": out.solution.iterations,
+                "carried_on": carried,
+            }
+        )
+        if carried:
+            start, poses = start.with_design(_clipped(problem, out.design)), out.final_poses
+    outcome = _solve(start, analyzer, poses, quiet, max_iter, stop_when)
+    if not outcome.solution.success:
+        direct.continuation = done + [
+            {
+                "min_frequency": problem.constraints.min_frequency,
+                "status": outcome.solution.status,
+                "iterations": outcome.solution.iterations,
+                "carried_on": False,
+            }
+        ]
+        return direct
+    outcome.continuation = done
+    return outcome
+
+
+def _clipped(problem, design) -> dict:
+    return {d.name: min(max(float(v), d.lower), d.upper) for d, v in zip(problem.design, design)}
+
+
+def _continuation(problem, analyzer, initial_poses) -> List[float]:
+    """The relaxed min_frequency bounds to solve first (design/frequency_start.py), or none."""
+    f_min = problem.constraints.min_frequency
+    if f_min is None or not problem.solver.frequency_continuation:
+        return []
+    firsts = first_frequencies(problem, analyzer, problem.design_initial, initial_poses)
+    f0 = float(np.min(firsts))
+    return continuation_bounds(f0, f_min) if f0 < f_min * CONTINUE_BELOW else []
+
+
+def _solve(problem, analyzer, initial_poses, quiet, max_iter, stop_when) -> DesignOutcome:
+    """One solve of ``problem`` from its initial design and the analysed ``initial_poses``."""
+    t0 = time.perf_counter()
     kin = analyzer.kin
     p0 = np.asarray(problem.design_initial, float)
     confs = [pa.configuration for pa in initial_poses]

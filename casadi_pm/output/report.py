@@ -469,6 +469,23 @@ def _exchange_paragraph(rounds, box_rounds: int = 0) -> list:
     ]
 
 
+def _continuation_paragraph(steps) -> list:
+    """One paragraph on min_frequency's continuation (design/frequency_start.py)."""
+    if not steps:
+        return []
+    parts = [
+        f"{r['min_frequency']:.6g} Hz: {r['status']}, {r['iterations']} iterations"
+        + ("" if r["carried_on"] else " (not carried on)")
+        for r in steps
+    ]
+    return [
+        f"The start is below constraints.min_frequency: solved first with the bound relaxed to the start's "
+        f"first frequency and raised in steps, each warm-started from the last converged one ({'; '.join(parts)}); "
+        "the solver line above is the last solve, at the file's bound.",
+        "",
+    ]
+
+
 def render(result: Result, plots=()) -> str:
     """report.md of ``result``; ``plots``: file names written beside it (PNGs are embedded,
     view.html linked)."""
@@ -495,6 +512,7 @@ def render(result: Result, plots=()) -> str:
             "",
         ]
         lines += _exchange_paragraph(s.exchange, len((result.workspace_box or {}).get("rounds", [])))
+        lines += _continuation_paragraph(s.continuation)
     lines += box_paragraph(result.workspace_box, result.units)
     lines += _design_table(result) + [""]
     if result.optimized:

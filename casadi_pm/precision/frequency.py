@@ -18,26 +18,31 @@ dimensionless with S = K_q^-1/2:
                                                                      eigenvalues 1 / omega_i^2)
 
 so A is well scaled (its eigenvalues lie in (-inf, 1], 1 for a direction the payload does not
-load, e.g. a point mass's rotations).  A > 0 is imposed through its LDL^T factorisation
-(Gaussian elimination without pivoting, :func:`ldl_pivots`): A is positive definite if and
-only if every pivot is positive (d_i = det A[:i, :i] / det A[:i-1, :i-1]; Sylvester's
-criterion), so the six rows are
+load, e.g. a point mass's rotations).  A > 0 is imposed through its leading principal minors
+(Sylvester's criterion: A is positive definite if and only if every det A[:i, :i] > 0), each
+computed as the running product of the pivots of its LDL^T factorisation (Gaussian
+elimination without pivoting, :func:`ldl_pivots`: d_i = det A[:i, :i] / det A[:i-1, :i-1]),
+so the six rows are
 
-    d_i(A) >= EPS,   i = 1 .. 6.
+    m_i = d_1 d_2 ... d_i = det A[:i, :i] >= EPS,   i = 1 .. 6.
 
-Pivots or leading principal minors (the same feasible set): a minor is a polynomial in A,
-smooth everywhere, a pivot a rational function with a pole where an earlier pivot vanishes.
-But the feasible set (every pivot >= EPS) keeps a margin from every pole, and the minors
-cost: as six SX Functions of a symmetric 6 x 6 matrix, 2386 instructions and a Hessian of
-20201 against 152 and 7328 for the pivots; in the hexapod pose block of
-problems/hexapod_payload.yaml the block Hessian grows from 33k instructions to 550k with the
-minors (beyond what is compiled: design/nlp.py) and to 186k with the pivots.  An iterate of
-IPOPT outside the feasible set could meet a pole only where an earlier pivot is exactly 0,
-i.e. a leading block of A singular; d_1 = 1 - lambda (S M_q S)_11 is far from 0 unless f_min
-is near the frequency of the platform held by one leg.  At a binding constraint the last
-pivot d_6 = det A / det A[:5, :5] is the one at EPS (the leading blocks of A have eigenvalues
-interlaced above its smallest one), so the first frequency there is f_min (1 - EPS det
-A[:5, :5] / prod_(i>1) nu_i)^(-1/2): above f_min by ~EPS / 2 relative.
+Minors, not pivots: the pivots are the cheaper graph, but a pivot is a rational function with
+a pole where an earlier pivot vanishes, and outside the feasible set (a start below f_min) an
+earlier pivot does come near 0: on problems/hexapod_payload.yaml's 24-pose variant at 27.2 Hz
+(start 26.88 Hz) the last pivot of one pose was -1.17 at the start where its det A is -0.002,
+and IPOPT ended at its iteration limit in the restoration phase (200 iterations, at 27.2, 27.5
+and 29 Hz); with the minors it converges in 18-26 iterations.  The minor m_i is a polynomial in
+A (no pole: the product cancels the earlier pivots' denominators), bounded where A is.  As the
+pivots' running product its graph stays small (152 instructions for the pivots, six products
+more); the minors expanded as polynomials cost 2386 instructions and a block Hessian of 550k on
+problems/hexapod_payload.yaml, beyond what is compiled (design/nlp.py).  At the exact
+cancellation point (an earlier pivot exactly 0) the product is 0 / 0 in floating point; an
+iterate does not land there.  At a binding constraint the last minor det A is the one at EPS
+(the leading blocks of A have eigenvalues interlaced above its smallest one), so the first
+frequency there is f_min (1 - EPS / prod_(i>1) nu_i)^(-1/2): above f_min by ~EPS / 2 relative.
+
+A start below f_min: design/frequency_start.py (the check said before the solve, and the
+continuation when the solve at f_min fails).
 
 In the dimensionless problem the NLP solves (design/scaling.py: k' = k L / 10**(kf + kd),
 mass' = mass / 10**kf, the same time) every omega^2 is L / 10**kd times its own: f_min is
@@ -54,7 +59,7 @@ import math
 import casadi as ca
 import numpy as np
 
-EPS = 1e-8  # the smallest pivot of A = L D L^T admitted (dimensionless)
+EPS = 1e-8  # the smallest leading principal minor of A admitted (dimensionless)
 
 
 def frequency_lambda(f_min: float, metres: float) -> float:
@@ -77,7 +82,7 @@ def mass_matrix(loads, rot):
 
 
 def frequency_function(loads) -> ca.Function:
-    """``pose_frequency(J, q, R, euler, lambda) -> pivots`` (6): the LDL^T pivots of
+    """``pose_frequency(J, q, R, euler, lambda) -> minors`` (6): the leading principal minors of
     A = I - lambda S J_t^T M J_t S (module docstring) at one pose.  Built once per LoadModel
     (:attr:`casadi_pm.precision.stiffness.LoadModel.frequency`)."""
     n = loads.n
@@ -89,8 +94,23 @@ def frequency_function(loads) -> ca.Function:
     a = ca.DM.eye(n) - lam * ca.mtimes([scaled.T, mass_matrix(loads, rot), scaled])
     a = 0.5 * (a + a.T)
     return ca.Function(
-        "pose_frequency", [jac, q, rot, eul, lam], [ldl_pivots(a)], ["J", "q", "R", "euler", "lambda"], ["pivots"]
+        "pose_frequency",
+        [jac, q, rot, eul, lam],
+        [leading_minors(ldl_pivots(a))],
+        ["J", "q", "R", "euler", "lambda"],
+        ["minors"],
     )
+
+
+def leading_minors(pivots):
+    """det A[:i, :i] = d_1 ... d_i (SX or NumPy): the running products of the pivots."""
+    if isinstance(pivots, (ca.SX, ca.MX)):
+        out, run = [], 1
+        for i in range(pivots.numel()):
+            run = run * pivots[i]
+            out.append(run)
+        return ca.vertcat(*out)
+    return np.cumprod(np.asarray(pivots, float))
 
 
 def ldl_pivots(a):
@@ -113,8 +133,8 @@ def frequency_rows(problem, pose, jac):
     f_min = problem.constraints.min_frequency
     loads = pose.loads
     lam = frequency_lambda(f_min, loads.metres)
-    pivots = loads.frequency(jac, pose.q, pose.rotation, pose.euler, lam)
-    return [pivots], [EPS] * loads.n, [np.inf] * loads.n
+    minors = loads.frequency(jac, pose.q, pose.rotation, pose.euler, lam)
+    return [minors], [EPS] * loads.n, [np.inf] * loads.n
 
 
 def frequency_margins(f_min: float, first: np.ndarray) -> np.ndarray:

@@ -244,6 +244,7 @@ def optimization_result(problem, analyzer, initial_poses, outcome, total_wall_s)
         last_iterate={"design": design, "epigraph_t": sol.t},
         history=sol.history,
         exchange=[r.to_dict() for r in outcome.exchange] if outcome.exchange else None,
+        continuation=outcome.continuation,
     )
     o.worst_pose = {"initial": _worst_pose([r.initial for r in result.poses])}
     if outcome.final_poses is not None:

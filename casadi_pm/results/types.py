@@ -319,6 +319,9 @@ class Solver(Record):
     history: Dict[str, List[float]]
     # the rounds of an exchange solve (design/exchange.py): poses, objective, iterations, status, added
     exchange: Optional[List[dict]] = _omit_none()
+    # min_frequency's continuation (design/frequency_start.py): the relaxed solves before this one
+    # (min_frequency Hz, status, iterations, carried_on)
+    continuation: Optional[List[dict]] = _omit_none()
 
 
 # ----------------------------------------------------------------------------- accuracy

@@ -311,6 +311,9 @@ class Solver:
     max_wall_time: float = 600.0  # seconds of IPOPT wall time (ipopt.max_wall_time)
     # the exchange (active-pose) solve of design/exchange.py: auto (above EXCHANGE_MIN_POSES poses), always, never
     exchange: str = "auto"
+    # min_frequency from a start below it: the bound raised from the start's frequency in
+    # warm-started steps (design/frequency_start.py); false solves the file's bound at once
+    frequency_continuation: bool = True
 
 
 @dataclass(frozen=True)

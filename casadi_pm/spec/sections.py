@@ -329,7 +329,9 @@ MAX_SOLVER_ITER = 2**31 - 1  # IPOPT's iteration counter is a C int
 
 
 def solver(node) -> Solver:
-    mapping(node, "solver", (), ("max_iter", "tol", "print_level", "max_wall_time", "exchange"))
+    mapping(
+        node, "solver", (), ("max_iter", "tol", "print_level", "max_wall_time", "exchange", "frequency_continuation")
+    )
     kw = {}
     if "max_iter" in node:
         kw["max_iter"] = number(node["max_iter"], "solver.max_iter", positive=True, integer=True)
@@ -349,6 +351,13 @@ def solver(node) -> Solver:
                 "solver.exchange", f"expected one of {', '.join(EXCHANGE_MODES)}, found {show(node['exchange'])}"
             )
         kw["exchange"] = node["exchange"]
+    if "frequency_continuation" in node:  # design/frequency_start.py
+        if not isinstance(node["frequency_continuation"], bool):
+            raise ProblemError(
+                "solver.frequency_continuation",
+                f"expected true or false, found {show(node['frequency_continuation'])}",
+            )
+        kw["frequency_continuation"] = node["frequency_continuation"]
     return Solver(**kw)
 
 

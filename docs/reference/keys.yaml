@@ -202,6 +202,7 @@ sections:
     print_level: "IPOPT's print level 0..12 (default 5)."
     max_wall_time: "Seconds of IPOPT wall time (default 600): the solve only, not the analyses."
     exchange: "`auto` (default: an exchange solve above 64 poses), `always` or `never`."
+    frequency_continuation: "`true` (default): a start below `constraints.min_frequency` is solved first with the bound relaxed to its frequency, then raised in 3 warm-started steps; `false` solves the file's bound at once."
   accuracy:
     actuator_resolution: "The smallest actuator step (length): per pose the worst-case error bound, conditioning and distance to a singularity; heat maps over a workspace."
   search:

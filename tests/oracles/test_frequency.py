@@ -20,7 +20,7 @@ def _scipy_frequencies(data, mode):
     return np.sqrt(scipy.linalg.eigh(stiff, mass, eigvals_only=True)) / (2 * np.pi)
 
 
-def _pivots(problem, mode, f_min):
+def _minors(problem, mode, f_min):
     lm = load_model(problem)
     e = [mode.euler.phi, mode.euler.psi, mode.euler.theta]
     lam = frequency_lambda(f_min, lm.metres)
@@ -30,9 +30,10 @@ def _pivots(problem, mode, f_min):
 
 @pytest.mark.parametrize("unit", ["m", "mm"])
 def test_pivots_against_scipy(unit):
-    """At random poses the six NLP rows are the LDL pivots of A = I - lambda S M_q S, so their
-    product is det A = prod (1 - (f_min / f_i)^2) with f_i from scipy.linalg.eigh(K, M); all
-    positive for f_min below the first frequency, one negative just above it (m and mm)."""
+    """At random poses the six NLP rows are the leading principal minors of A = I - lambda S M_q S:
+    the last is det A = prod (1 - (f_min / f_i)^2) with f_i from scipy.linalg.eigh(K, M), each the
+    NumPy determinant of A's leading block (A built here from scipy's K and M in actuator
+    coordinates); all positive for f_min below the first frequency, one negative just above it."""
     scale = {"m": 1.0, "mm": 1000.0}[unit]
     data = _hexapod(unit, scale, poses=_random_poses(np.random.default_rng(17), 4, scale))
     problem = casadi_pm.load_problem(data)
@@ -40,9 +41,26 @@ def test_pivots_against_scipy(unit):
     for mode in modes(result):
         hz = _scipy_frequencies(data, mode)
         for f_min in (0.3 * hz[0], 0.999 * hz[0], 1.001 * hz[0], 0.5 * (hz[1] + hz[2])):
-            d = _pivots(problem, mode, f_min)
-            assert np.prod(d) == pytest.approx(np.prod(1 - (f_min / hz) ** 2), rel=1e-7)
+            d = _minors(problem, mode, f_min)
+            assert d[-1] == pytest.approx(np.prod(1 - (f_min / hz) ** 2), rel=1e-7)
+            a = _a_matrix(data, mode, f_min)
+            assert d == pytest.approx([np.linalg.det(a[:i, :i]) for i in range(1, 7)], rel=1e-7, abs=1e-12)
             assert bool(np.all(d > 0)) == (f_min < hz[0])
+
+
+def _a_matrix(data, mode, f_min):
+    """A = I - lambda S J_t^T M J_t S in NumPy (SI) from the joint centres: J_t = a^-1 with a the
+    legs' Plucker rows of _virtual_work (dq = a (dP, w)), S = diag(k_i)^-1/2, k_i = E A / L_i."""
+    s = {"m": 1.0, "mm": 1e-3}[data["units"]["length"]]
+    base, plat = mode.joint_centres.base * s, mode.joint_centres.platform * s
+    legs = plat - base
+    length = np.linalg.norm(legs, axis=1)
+    u = legs / length[:, None]
+    a = np.hstack([u, np.cross(plat - np.asarray(mode.platform_point) * s, u)])
+    k = data["stiffness"]["leg"]["E"] * np.array(data["stiffness"]["leg"]["area"]) / length
+    jt, scale = np.linalg.inv(a), np.diag(1 / np.sqrt(k))
+    mass = _virtual_work(data, mode)[3]
+    return np.eye(6) - (2 * np.pi * f_min) ** 2 * scale @ jt.T @ mass @ jt @ scale
 
 
 def _design_problem():
