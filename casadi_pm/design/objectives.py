@@ -18,7 +18,7 @@ from ..spec.schema import OUTPUT_ROWS
 # The kinds :func:`objective_entries` computes from the platform Jacobian and the load alone
 # (robust design has variables and rows of its own, design/robust.py): the kinds a Pareto
 # front (design/pareto.py) can trade against each other.
-ENTRY_KINDS = ("precision", "force", "compliance")  # the kinds a Pareto front may pair
+ENTRY_KINDS = ("precision", "force", "compliance", "dynamic_force")  # the kinds a Pareto front may pair
 # the kinds whose entries need the pose's state (:func:`pose_state`), not only J and the load
 STATE_KINDS = ("compliance", "dynamic_force")
 

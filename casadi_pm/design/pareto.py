@@ -104,6 +104,10 @@ def pose_values(problem, kin, confs, design, objective) -> np.ndarray:
     """max_j |e_j| of ``objective`` at each configuration (NumPy, from the platform Jacobian)."""
     p = np.asarray(design, float)
     out = []
+    if objective.kind == "dynamic_force" and len(confs) == len(problem.poses):  # each sample's wrench on its pose
+        from ..precision.dynamics import with_sample_wrenches
+
+        problem = with_sample_wrenches(dataclasses.replace(problem, objective=objective))
     # the deflection needs the pose's legs and rotation, a dynamic force its sample's wrench too
     states = pose_states(problem, kin, confs, p) if objective.kind in STATE_KINDS else [None] * len(confs)
     for c, state in zip(confs, states):

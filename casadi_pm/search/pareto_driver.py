@@ -39,6 +39,16 @@ def check_pareto(problem, kinds, points) -> tuple:
         raise ProblemError("stiffness", "the compliance objective needs the legs' stiffness (stiffness: {leg: ...})")
     if "force" in kinds and not (np.any(problem.load.force) or np.any(problem.load.moment)):
         raise ProblemError("load", "the force objective needs a load (load: {force: [...], moment: [...]}), found none")
+    if "dynamic_force" in kinds:  # the samples' Newton-Euler wrenches (precision/dynamics.py)
+        pair = ",".join(kinds)
+        if problem.trajectory_times is None:
+            raise ProblemError(
+                "pareto",
+                f"{pair}: dynamic_force is the leg forces along a timed trajectory, and this workspace has none: "
+                "give workspace.trajectory with duration, or pair other kinds",
+            )
+        if problem.payload is None:
+            raise ProblemError("pareto", f"{pair}: dynamic_force needs the moving mass: add payload: {{mass, ...}}")
     return kinds, points
 
 
