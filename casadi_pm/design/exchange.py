@@ -154,7 +154,8 @@ def constraint_margins(problem, analyzer, poses, design) -> dict:
                 np.asarray(w, dtype=float) + np.asarray(legs(b, pt, *split_motion(pose.motion)), dtype=float).ravel()
                 for w, b, pt, pose in zip(wrenches, plat, points, problem.poses)
             ]
-        loads = load_model(problem).batch(jacs, [c.q for c in confs], rot, eul, wrenches)
+        centres = [np.asarray(f[0], float).ravel() for f in frames]
+        loads = load_model(problem).batch(jacs, [c.q for c in confs], rot, eul, wrenches, plats=plat, points=centres)
         out.update(load_margins(problem, loads))
     return {**frame_margins(problem, q, rot, base, plat), **out}
 

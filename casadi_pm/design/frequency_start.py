@@ -55,7 +55,10 @@ def first_frequencies(problem, analyzer, design, poses) -> np.ndarray:
     jacs = [kin.jacobian(c.theta, c.q, p) for c in confs]
     rots = [np.asarray(f[1], float) for f in frames]
     euls = [np.asarray(f[2], float).ravel() for f in frames]
-    loads = load_model(problem).batch(jacs, [np.asarray(c.q, float) for c in confs], rots, euls)
+    plats = [np.asarray(f[4], float) for f in frames]
+    points = [np.asarray(f[0], float).ravel() for f in frames]
+    qs = [np.asarray(c.q, float) for c in confs]
+    loads = load_model(problem).batch(jacs, qs, rots, euls, plats=plats, points=points)
     if loads.frequencies is None:
         raise ValueError("min_frequency needs a payload and six legs (spec/loads.py refuses the others)")
     return loads.frequencies[:, 0]

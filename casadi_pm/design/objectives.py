@@ -34,7 +34,7 @@ def pose_state(problem, q, rotation, euler, pose=None, plat=None, point=None):
     its symbolic wrench itself)."""
     if problem.stiffness is None and problem.payload is None:
         return None
-    state = LoadedPose(load_model(problem), q, rotation, euler)
+    state = LoadedPose(load_model(problem), q, rotation, euler, plat=plat, point=point)
     wrench = getattr(pose, "wrench", None)
     if wrench is None:
         return state
@@ -84,7 +84,7 @@ def objective_entries(jac, objective, load, pose=None):
             raise ValueError(
                 "the dynamic_force objective needs the sample's wrench (objectives.pose_state with its pose)"
             )
-        jt = pose.loads._call(jac, pose.q, pose.rotation, pose.euler)[3]
+        jt = pose.loads._call(jac, pose.q, pose.rotation, pose.euler, pose.plat, pose.point)[3]
         if symbolic:
             return dynamic_leg_forces(jt, jac, pose.wrench, pose.loads.load)
         return dynamic_leg_forces(

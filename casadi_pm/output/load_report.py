@@ -63,7 +63,8 @@ def _design(tag, rec) -> list:
     )
     if rec.first_frequency_hz is not None:
         lines.append(
-            f"- first natural frequency (rigid platform and payload on massless legs): {_g(rec.first_frequency_hz)} Hz "
+            f"- first natural frequency (rigid platform and payload on {_leg_masses(rec)}): "
+            f"{_g(rec.first_frequency_hz)} Hz "
             f"at pose {rec.first_frequency_pose}; the six there: "
             + ", ".join(_g(f) for f in rec.frequencies_hz)
             + " Hz"
@@ -135,3 +136,11 @@ def report_lines(result) -> list:
     for tag, rec in result.loads.items():
         lines += _design(tag, rec)
     return lines
+
+
+def _leg_masses(rec) -> str:
+    """How the legs enter the frequencies: massless, or their midpoint masses (precision/leg_masses.py)."""
+    legs = (rec.payload or {}).get("leg_mass")
+    if not legs:
+        return "massless legs"
+    return "legs of " + ", ".join(f"{v:g}" for v in legs) + " kg at mid-leg (m/4 at each platform joint; weights in f)"

@@ -141,7 +141,11 @@ class DynamicsModel:
         f_static, jt = static[1], static[3]
         f = ca.mtimes(jt.T, wrench) - ca.mtimes(jac.T, ca.DM(lm.load))
         return ca.Function(
-            "pose_dynamics", [jac, q, rot, eul, wrench], [f, f_static], ["J", "q", "R", "euler", "W"], ["f", "f_static"]
+            "pose_dynamics",
+            [jac, q, rot, eul, wrench],
+            [f, f_static, jt],
+            ["J", "q", "R", "euler", "W"],
+            ["f", "f_static", "J_t"],
         )
 
     def leg_wrenches(self, plats, points, acc, omega, alpha) -> np.ndarray:
@@ -181,7 +185,11 @@ class DynamicsModel:
                 raise ValueError("leg masses need the platform joint centres of every sample (plats)")
             wrench = wrench + self.leg_wrenches(plats, points, acc, omega, alpha)
         out = self._mapped(kk)(np.hstack(list(jacs)), qs.T, np.hstack(list(rots)), euls.T, wrench.T)
-        f, f_static = (np.asarray(v).T for v in out)
+        f, f_static = (np.asarray(v).T for v in out[:2])
+        if self.legs is not None:  # the static forces carry the legs' weight too (precision/leg_masses.py)
+            jts = np.asarray(out[2]).reshape(6, kk, -1).transpose(1, 0, 2)
+            w_legs = self.loads._leg_statics(plats, points)[0]
+            f_static = f_static - np.einsum("kij,ki->kj", jts, w_legs)
         return SampleDynamics(np.asarray(times, float), vel, acc, omega, alpha, wrench, f, f_static)
 
     def sample_wrenches(self, times, points, euls) -> np.ndarray:

@@ -15,9 +15,18 @@ Stewart-Gough manipulator by the principle of virtual work", ASME J. Mech. Desig
 2000, where each leg is two bodies (cylinder about A_i, piston moving with B_i) with their
 own inertia: the midpoint mass keeps a leg's weight and the translational inertia of its
 centre, not its rotational inertia about its own axis or the split between cylinder and
-piston.  The static model (``Precision under load``: deflections, static leg forces) stays
-the payload's alone; a leg's weight enters the dynamic forces (at rest they are the static
-ones plus the legs' weight, m_i g / 2 at each B_i).
+piston.
+
+The same model in the statics and the natural frequencies (:func:`leg_static_function`):
+
+* the legs' weight is a load at P, w_legs = sum_i (m_i g / 2, r_i x m_i g / 2) (the force
+  m_i g / 2 at B_i that does the same virtual work), added to the payload's wrench w_p of
+  :mod:`casadi_pm.precision.stiffness`: f = -J_t^T (w_p + w_legs) - J^T load, dx = C (w_p +
+  w_legs); at rest the dynamic forces are the static ones exactly;
+* the kinetic energy of leg i is m_i |v_B / 2|^2 / 2 = (m_i / 4) |v_B|^2 / 2: a point mass
+  m_i / 4 at B_i, so the mass matrix at P gains
+  M_legs = sum_i (m_i / 4) [[I, -[r_i]x], [[r_i]x, -[r_i]x^2]] (the inertia term of F_i above:
+  m_i a_B / 4), and the frequencies solve K v = omega^2 (M + M_legs) v.
 
 The sample's motion enters as a_SI = metres a_P (m/s^2) and Omega = metres ([alpha]x +
 [omega]x^2) (m s^-2 per length unit), so a_B (m/s^2) = a_SI + Omega r_i with r_i in the
@@ -47,6 +56,28 @@ def leg_wrench_function(masses, gravity) -> ca.Function:
         moment += ca.cross(r, f)
     return ca.Function(
         "leg_wrench", [plat, point, acc, omega], [ca.vertcat(force, moment)], ["B", "P", "a_SI", "Omega"], ["W"]
+    )
+
+
+def leg_static_function(masses, gravity) -> ca.Function:
+    """``leg_statics(B, P) -> (w, M)``: the legs' weight as a wrench at P (6, N and N length
+    unit) and their share of the mass matrix at P (6 x 6, kg and kg length unit^2), module
+    docstring; ``B`` the m x 3 platform joint centres (base frame, length unit)."""
+    n = len(masses)
+    plat, point = ca.SX.sym("B", n, 3), ca.SX.sym("P", 3)
+    g = ca.DM(np.asarray(gravity, float))
+    force, moment, mass = ca.SX.zeros(3), ca.SX.zeros(3), ca.SX.zeros(6, 6)
+    for i, m in enumerate(masses):
+        r = plat[i, :].T - point
+        f = float(m) * g / 2
+        force += f
+        moment += ca.cross(r, f)
+        rx = ca.skew(r)
+        top = ca.horzcat(ca.SX.eye(3), -rx)
+        bottom = ca.horzcat(rx, -ca.mtimes(rx, rx))
+        mass += float(m) / 4 * ca.vertcat(top, bottom)
+    return ca.Function(
+        "leg_statics", [plat, point], [ca.vertcat(force, moment), mass], ["B", "P"], ["w_legs", "M_legs"]
     )
 
 

@@ -84,6 +84,8 @@ class LoadedPose(NamedTuple):
     rotation: object
     euler: object
     wrench: object = None  # a timed trajectory's sample: W of precision/dynamics.py (the pose's target)
+    plat: object = None  # the m x 3 platform joint centres (base frame): the legs' share with leg masses
+    point: object = None  # P (3)
 
 
 @dataclass
@@ -149,6 +151,10 @@ class LoadModel:
         pay = self.payload
         self.arm = np.asarray(pay.center_of_mass, float) - point if pay else np.zeros(3)  # P -> CoM, platform frame
         self.weight = np.asarray(pay.weight, float) if pay else np.zeros(3)
+        # payload.leg_mass: each leg a point mass at mid-leg (precision/leg_masses.py), in the
+        # statics and the mass matrix as in the dynamics
+        self.leg_mass = tuple(pay.leg_mass) if pay is not None and pay.leg_mass is not None else None
+        self.gravity = np.asarray(pay.gravity, float) if pay else np.zeros(3)
 
     def leg_stiffness(self, q):
         """k_i (N per length unit): given, or E A_i / L_i with L_i = sign_i (q_i + offset_i); in
@@ -190,6 +196,15 @@ class LoadModel:
         )
 
     @cached_property
+    def legs_static(self) -> ca.Function | None:
+        """``leg_statics(B, P) -> (w_legs, M_legs)`` of precision/leg_masses.py, None without leg masses."""
+        if self.leg_mass is None:
+            return None
+        from .leg_masses import leg_static_function
+
+        return leg_static_function(self.leg_mass, self.gravity)
+
+    @cached_property
     def frequency(self) -> ca.Function:
         """``pose_frequency`` of :mod:`casadi_pm.precision.frequency` (constraints.min_frequency)."""
         from .frequency import frequency_function
@@ -200,18 +215,32 @@ class LoadModel:
     def _numeric(self) -> NumericFunction:
         return NumericFunction(self.pose_loads)  # bound NumPy buffers: ~10x faster than a DM call
 
-    def _call(self, jac, q, rot, eul):
-        if any(isinstance(v, (ca.SX, ca.MX)) for v in (jac, q, rot, eul)):
-            return self.pose_loads(jac, q, rot, eul)
-        return [v.ravel() if v.shape[1] == 1 else v for v in self._numeric(jac, q, rot, eul)]
+    def _call(self, jac, q, rot, eul, plat=None, point=None):
+        """(dx, f, C, J_t, k, w) of one pose; with leg masses the legs' weight w_legs added to w
+        (f -= J_t^T w_legs, dx += C w_legs: precision/leg_masses.py), which needs ``plat`` and ``point``."""
+        symbolic = any(isinstance(v, (ca.SX, ca.MX)) for v in (jac, q, rot, eul, plat, point))
+        if symbolic:
+            out = list(self.pose_loads(jac, q, rot, eul))
+        else:
+            out = [v.ravel() if v.shape[1] == 1 else v for v in self._numeric(jac, q, rot, eul)]
+        if self.legs_static is None:
+            return out
+        if plat is None or point is None:
+            raise ValueError("leg masses (payload.leg_mass) need the platform joint centres and P of the pose")
+        dx, f, comp, jt, k, w = out
+        if symbolic:
+            w_legs = self.legs_static(plat, ca.vec(point))[0]
+            return [dx + ca.mtimes(comp, w_legs), f - ca.mtimes(jt.T, w_legs), comp, jt, k, w + w_legs]
+        w_legs = np.asarray(self.legs_static(np.asarray(plat, float), np.asarray(point, float).ravel())[0]).ravel()
+        return [dx + comp @ w_legs, f - jt.T @ w_legs, comp, jt, k, w + w_legs]
 
-    def deflection(self, jac, q, rot, eul):
+    def deflection(self, jac, q, rot, eul, plat=None, point=None):
         """dx (6) of one pose: numbers in, a NumPy array out; CasADi symbols in, an expression out."""
-        return self._call(jac, q, rot, eul)[0]
+        return self._call(jac, q, rot, eul, plat, point)[0]
 
-    def leg_forces(self, jac, q, rot, eul):
+    def leg_forces(self, jac, q, rot, eul, plat=None, point=None):
         """f (m) of one pose, as :meth:`deflection`."""
-        return self._call(jac, q, rot, eul)[1]
+        return self._call(jac, q, rot, eul, plat, point)[1]
 
     def _mapped(self, k: int) -> ca.Function:
         cache = self.__dict__.setdefault("_maps", {})
@@ -219,10 +248,11 @@ class LoadModel:
             cache[k] = self.pose_loads.map(k)
         return cache[k]
 
-    def batch(self, jacs, qs, rots, euls, wrenches=None) -> PoseLoads:
+    def batch(self, jacs, qs, rots, euls, wrenches=None, plats=None, points=None) -> PoseLoads:
         """Every number of the module docstring at K poses in one mapped call: ``jacs`` (K, 6, m),
         ``qs`` (K, m), ``rots`` (K, 3, 3), ``euls`` (K, 3); with ``wrenches`` (K, 6: the samples'
-        W of precision/dynamics.py) the dynamic leg forces too."""
+        W of precision/dynamics.py) the dynamic leg forces too; with leg masses ``plats`` (K, m, 3)
+        and ``points`` (K, 3) are needed (the legs' weight and mass: precision/leg_masses.py)."""
         jacs, qs = np.asarray(jacs, float), np.asarray(qs, float)
         rots, euls = np.asarray(rots, float), np.asarray(euls, float)
         kk, n = qs.shape
@@ -235,16 +265,34 @@ class LoadModel:
         dx, f, comp, jt, k, w = (np.asarray(v) for v in out)
         comp = comp.reshape(6, kk, 6).transpose(1, 0, 2)
         comp = 0.5 * (comp + comp.transpose(0, 2, 1))
+        jts = jt.reshape(6, kk, n).transpose(1, 0, 2)
+        leg_mass = None
+        if self.legs_static is not None and kk:
+            if plats is None or points is None:
+                raise ValueError("leg masses (payload.leg_mass) need the platform joint centres and P of every pose")
+            w_legs, leg_mass = self._leg_statics(plats, points)
+            dx = dx + np.einsum("kij,kj->ik", comp, w_legs)
+            f = f - np.einsum("kij,ki->jk", jts, w_legs)
+            w = w + w_legs.T
         full_rank = self.n >= 6 and bool(np.all(np.linalg.matrix_rank(comp) == 6))
         # fewer than six legs (a DH mechanism of fewer actuators): C is singular, K = C^+ holds only
         # the directions the legs hold, and the platform has free motions: no frequencies
         stiff = np.linalg.inv(comp) if full_rank else np.linalg.pinv(comp, hermitian=True)
-        freqs = self._frequencies(comp, rots) if self.payload is not None and full_rank else None
+        freqs = self._frequencies(comp, rots, leg_mass) if self.payload is not None and full_rank else None
         dyn = None
         if wrenches is not None:
-            jts = jt.reshape(6, kk, n).transpose(1, 0, 2)
             dyn = dynamic_leg_forces(jts, jacs, np.asarray(wrenches, float), self.load)
         return PoseLoads(dx.T, f.T, comp, 0.5 * (stiff + stiff.transpose(0, 2, 1)), k.T, w.T, freqs, dyn)
+
+    def _leg_statics(self, plats, points) -> tuple:
+        """((K, 6) w_legs, (K, 6, 6) M_legs) of K poses (precision/leg_masses.py)."""
+        assert self.legs_static is not None
+        kk = len(points)
+        cache = self.__dict__.setdefault("_leg_maps", {})
+        if kk not in cache:
+            cache[kk] = self.legs_static.map(kk)
+        w, m = cache[kk](np.hstack([np.asarray(b, float) for b in plats]), np.asarray(points, float).reshape(kk, 3).T)
+        return np.asarray(w).T, np.asarray(m).reshape(6, kk, 6).transpose(1, 0, 2)
 
     def mass_matrix(self, rots) -> np.ndarray:
         """(K, 6, 6) the rigid platform's mass matrix at P in the base frame (module docstring)."""
@@ -260,11 +308,13 @@ class LoadModel:
         bottom = np.concatenate([m * cx, inertia - m * cx @ cx], axis=2)
         return np.concatenate([top, bottom], axis=1)
 
-    def _frequencies(self, comp, rots) -> np.ndarray:
+    def _frequencies(self, comp, rots, leg_mass=None) -> np.ndarray:
         """(K, 6) Hz ascending: omega^2 = 1 / mu (mu the eigenvalues of L^T M L, C = L L^T),
-        in s^-2 after dividing by the metres per length unit."""
+        in s^-2 after dividing by the metres per length unit; ``leg_mass`` (K, 6, 6) the legs'
+        share of M (precision/leg_masses.py)."""
         low = np.linalg.cholesky(comp)
-        mu = np.linalg.eigvalsh(low.transpose(0, 2, 1) @ self.mass_matrix(rots) @ low)
+        mass = self.mass_matrix(rots) if leg_mass is None else self.mass_matrix(rots) + leg_mass
+        mu = np.linalg.eigvalsh(low.transpose(0, 2, 1) @ mass @ low)
         tiny = 1e-12 * np.max(np.abs(mu), axis=1, keepdims=True)
         with np.errstate(divide="ignore"):
             omega2 = np.where(mu > tiny, 1.0 / np.where(mu > tiny, mu, 1.0), np.inf) / self.metres
@@ -276,7 +326,7 @@ def compliance_entries(pose: LoadedPose, jac, rows, characteristic_length):
     rotations times the characteristic length (so every entry is a length)."""
     from ..spec.schema import DEFLECTION_ROWS
 
-    dx = pose.loads.deflection(jac, pose.q, pose.rotation, pose.euler)
+    dx = pose.loads.deflection(jac, pose.q, pose.rotation, pose.euler, pose.plat, pose.point)
     idx = [DEFLECTION_ROWS.index(r) for r in rows]
     scale = [1.0 if i < 3 else characteristic_length for i in idx]
     if isinstance(dx, (ca.SX, ca.MX)):
@@ -298,7 +348,7 @@ def load_rows(problem, pose: LoadedPose, jac):
         parts, lb, ub = frequency_rows(problem, pose, jac)
     if c.max_deflection is None and c.max_leg_force is None:
         return parts, lb, ub
-    out = pose.loads._call(jac, pose.q, pose.rotation, pose.euler)
+    out = pose.loads._call(jac, pose.q, pose.rotation, pose.euler, pose.plat, pose.point)
     if c.max_deflection is not None:
         parts.append(out[0][:3])
         lb += [-c.max_deflection] * 3

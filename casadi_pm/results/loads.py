@@ -102,7 +102,9 @@ def loads_of_modes(problem, modes) -> Optional[Loads]:
     qs = np.array([list(m.actuators.values()) for _, m in modes], float)
     rots = [m.orientation for _, m in modes]
     euls = [[m.euler.phi, m.euler.psi, m.euler.theta] for _, m in modes]
-    out = load_model(problem).batch(jacs, qs, rots, euls)
+    plats = [m.joint_centres.platform for _, m in modes]
+    points = [m.platform_point for _, m in modes]
+    out = load_model(problem).batch(jacs, qs, rots, euls, plats=plats, points=points)
     lengths = np.array([np.linalg.norm(m.joint_centres.platform - m.joint_centres.base, axis=1) for _, m in modes])
     stroke = problem.constraints.stroke
     legs = []
@@ -147,7 +149,12 @@ def loads_of_modes(problem, modes) -> Optional[Loads]:
         joint_stiffness=list(problem.stiffness.joint_k) if given and problem.stiffness.joint_k else None,
         payload=None
         if pay is None
-        else {"mass": pay.mass, "center_of_mass": list(pay.center_of_mass), "gravity": list(pay.gravity)},
+        else {
+            "mass": pay.mass,
+            "center_of_mass": list(pay.center_of_mass),
+            "gravity": list(pay.gravity),
+            **({} if pay.leg_mass is None else {"leg_mass": list(pay.leg_mass)}),
+        },
         units={
             "force": "N",
             "length": u,

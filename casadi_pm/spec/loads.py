@@ -13,7 +13,9 @@ its legs are (precision under load, :mod:`casadi_pm.precision.stiffness`).
                                          #   Ixy, Ixz, Iyz] or a 3 x 3 matrix
       gravity: [0, 0, -9.81]             # m/s^2 in the base frame (the default)
       leg_mass: 12                       # optional, kg per leg (or a list): a point mass at the
-                                         #   midpoint of its joint centres, in the dynamics only
+                                         #   midpoint of its joint centres: its weight in the
+                                         #   static forces, its inertia in the dynamics and the
+                                         #   natural frequencies (precision/leg_masses.py)
 
 Units: forces are newtons and masses kilograms whatever the file's length unit; every
 quantity written per metre is SI as written (k in N/m, E in Pa, area in m^2, inertia in
@@ -225,7 +227,3 @@ def check(problem) -> None:
         path = "payload.leg_mass"
         if problem.model != "hexapod":
             raise ProblemError(path, "a leg mass sits between a leg's joint centres: a hexapod's (model: hexapod)")
-        if problem.trajectory_times is None:
-            raise ProblemError(
-                path, "leg masses enter the dynamics along a timed trajectory only: give workspace.trajectory.duration"
-            )

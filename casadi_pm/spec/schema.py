@@ -382,7 +382,8 @@ class Stiffness:
 
 @dataclass(frozen=True)
 class Payload:
-    """A rigid payload fixed to the platform; the legs are massless unless ``leg_mass``."""
+    """A rigid payload fixed to the platform; the legs are massless unless ``leg_mass`` (then in
+    the statics, the dynamics and the frequencies: precision/leg_masses.py)."""
 
     mass: float  # kg
     center_of_mass: Tuple[float, float, float] = (0.0, 0.0, 0.0)  # platform frame, file length unit

@@ -237,7 +237,7 @@ sections:
     center_of_mass: "In the platform frame, the file's length unit (default 0)."
     inertia: "About the centre of mass in kg m^2, platform frame: `[Ixx, Iyy, Izz, Ixy, Ixz, Iyz]` or 3 x 3."
     gravity: "In m/s^2, base frame (default `[0, 0, -9.81]`)."
-    leg_mass: "kg, one value or one per leg: each leg a point mass at the midpoint of its joint centres, in the dynamics of a timed trajectory (hexapods)."
+    leg_mass: "kg, one value or one per leg: each leg a point mass at the midpoint of its joint centres (hexapods): its weight in the static leg forces and deflections, its inertia in the dynamics of a timed trajectory and in the natural frequencies (m/4 at the platform joint)."
   planar_3rpr:
     _: "`model: planar_3rpr`: a planar 3-RPR, written by the template as two planar DH loops; `platform.dof` is `[X, Y, phi]`."
     base: "The three base points A_k `[x, y]` in the base frame (numbers or design expressions)."

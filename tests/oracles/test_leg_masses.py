@@ -1,9 +1,12 @@
 """``payload.leg_mass`` (casadi_pm/precision/leg_masses.py): each leg a point mass at the
 midpoint of its joint centres, against NumPy: the midpoints' accelerations by finite differences
-in time of the analysed joint centres, their d'Alembert forces by virtual work (dx = dB / 2)."""
+in time of the analysed joint centres, their d'Alembert forces by virtual work (dx = dB / 2); in
+the statics the legs' weights by the same virtual work, in the natural frequencies the midpoints'
+kinetic energy in scipy.linalg.eigh(K, M + M_legs)."""
 
 import numpy as np
 import pytest
+import scipy.linalg
 
 import casadi_pm
 from casadi_pm.errors import ProblemError
@@ -56,11 +59,22 @@ def test_leg_masses_against_finite_differences():
     assert np.abs(ref).max() > 50.0  # N: the legs' share is not negligible here
     assert np.abs(ours - ref).max() < 3e-3 * np.abs(ref).max()
     assert rec.leg_mass == LEG_MASS and "point mass" in rec.method
-    assert np.allclose(rec.static_leg_forces, massless.static_leg_forces, rtol=1e-12)  # static: payload only
+    # static: the payload's and the legs' weights (virtual work at each sample's joint centres)
+    weights = np.array([_numpy_weight_forces(data, m) for m in _modes(result)])
+    assert rec.static_leg_forces == pytest.approx(massless.static_leg_forces + weights, rel=1e-10, abs=1e-9)
+
+
+def _numpy_weight_forces(data, mode):
+    """(m,) N: the legs' weights by virtual work, m_i g at x_i = (A_i + B_i) / 2, dx_i = dB_i / 2:
+    the force m_i g / 2 at B_i; the actuators balance it, tau = -a^-T sum_i (F_i, r_i x F_i)."""
+    a, _, plat, p = _arms(data, mode)
+    f = np.array(LEG_MASS)[:, None] * G / 2
+    return -np.linalg.solve(a.T, np.concatenate([f.sum(axis=0), np.cross(plat - p, f).sum(axis=0)]))
 
 
 def test_still_trajectory_adds_the_legs_weight():
-    """At rest a leg's share is its weight, half of it at its platform joint: exactly."""
+    """At rest a leg's share is its weight, half of it at its platform joint: exactly, and the
+    static forces (which now carry the legs' weight) are the dynamic ones."""
     point, e = [0.03, -0.02, 1.12], [0.05, -0.04, 0.03]
     data = _problem([point] * 6, [e] * 6, 2.0)
     data["payload"] = {**data["payload"], "leg_mass": LEG_MASS}
@@ -69,7 +83,9 @@ def test_still_trajectory_adds_the_legs_weight():
     a, _, plat, p = _arms(data, _modes(result)[0])
     f = -np.array(LEG_MASS)[:, None] * G / 2
     extra = np.linalg.solve(a.T, np.concatenate([f.sum(axis=0), np.cross(plat - p, f).sum(axis=0)]))
-    assert rec.leg_forces[0] == pytest.approx(rec.static_leg_forces[0] + extra, rel=1e-10)
+    massless = casadi_pm.analyze(casadi_pm.load_problem(_problem([point] * 6, [e] * 6, 2.0)))
+    assert rec.leg_forces[0] == pytest.approx(massless.dynamics["initial"].static_leg_forces[0] + extra, rel=1e-10)
+    assert rec.static_leg_forces[0] == pytest.approx(rec.leg_forces[0], rel=1e-10)
 
 
 def test_dynamic_limit_with_leg_masses_binds_in_mm():
@@ -108,10 +124,52 @@ def test_bad_leg_mass_names_the_key(patch, path):
     assert err.value.path.startswith(path)
 
 
-def test_leg_mass_needs_a_timed_trajectory():
-    data = _problem(*_manoeuvre(8)[1:], 1.0)
-    data["workspace"]["trajectory"].pop("duration")
-    data["payload"] = {**data["payload"], "leg_mass": 5.0}
-    with pytest.raises(ProblemError) as err:
-        casadi_pm.load_problem(data)
-    assert err.value.path == "payload.leg_mass"
+def _numpy_statics(data, mode):
+    """SI NumPy, the legs' share alone: (leg forces (m,), deflection (6,) of P, K, M_legs) by virtual
+    work; M_legs from the midpoints' kinetic energy, sum_i m_i |v_B_i / 2|^2 / 2 = v^T M_legs v / 2
+    with v_B_i = T_i (dP, w), T_i = [I, -[r_i]x]."""
+    a, base, plat, p = _arms(data, mode)
+    k = data["stiffness"]["leg"]["E"] * data["stiffness"]["leg"]["area"] / np.linalg.norm(plat - base, axis=1)  # N/m
+    f = _numpy_weight_forces(data, mode)
+    dx = np.linalg.solve(a, -f / k)
+    stiff = a.T @ np.diag(k) @ a
+    m_legs = np.zeros((6, 6))
+    for m, r in zip(LEG_MASS, plat - p):
+        t = np.hstack([np.eye(3), -np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]])])
+        m_legs += m * (t / 2).T @ (t / 2)
+    return f, dx, stiff, m_legs
+
+
+@pytest.mark.parametrize("unit", ["m", "mm"])
+def test_leg_masses_in_the_statics_and_the_frequencies(unit):
+    """Without a trajectory (poses only) the legs' weights add to the static leg forces and to the
+    deflection exactly what NumPy's virtual work gives, and the natural frequencies are
+    scipy.linalg.eigh(K, M + M_legs) with M_legs from the midpoints' kinetic energy (m and mm)."""
+    from tests.oracles.test_stiffness import _virtual_work
+
+    s = {"m": 1.0, "mm": 1000.0}[unit]
+    rng = np.random.default_rng(5)
+    data = _problem(*_manoeuvre(8)[1:], 1.0, unit)
+    del data["workspace"]
+    data["stiffness"] = {"leg": {"E": 2.1e11, "area": 1.0e-4}}  # SI as written: E A in N
+    data["poses"] = [
+        {
+            "point": [float(v) * s for v in (rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05), 1.1)],
+            "euler": [0.1, -0.05, 0.08],
+        }
+        for _ in range(4)
+    ]
+    massless = casadi_pm.analyze(casadi_pm.load_problem(data)).loads["initial"]
+    data["payload"] = {**data["payload"], "leg_mass": LEG_MASS}
+    result = casadi_pm.analyze(casadi_pm.load_problem(data))
+    rec = result.loads["initial"]
+    scale = np.array([s, s, s, 1, 1, 1])  # deflection: length unit, rad
+    for k, mode in enumerate(_modes(result)):
+        f, dx, stiff, m_legs = _numpy_statics(data, mode)
+        assert np.abs(f).max() > 20.0  # N: the legs' weight is not negligible
+        assert rec.leg_forces[k] == pytest.approx(massless.leg_forces[k] + f, rel=1e-10, abs=1e-9)
+        assert rec.deflection[k] == pytest.approx(massless.deflection[k] + dx * scale, rel=1e-9, abs=1e-15)
+        mass = _virtual_work({**data, "load": {"force": [0, 0, 0]}}, mode)[3]
+        hz = np.sqrt(scipy.linalg.eigh(stiff, mass + m_legs, eigvals_only=True)) / (2 * np.pi)
+        assert rec.first_frequencies_hz[k] == pytest.approx(hz[0], rel=1e-9)
+        assert hz[0] < massless.first_frequencies_hz[k]  # heavier: lower
