@@ -4,8 +4,11 @@ analysis costs at most 1.5x the analysis without it.
 problems/hexapod_payload.yaml on a 10 x 10 x 10 grid (its range, its first orientation), as
 ``--analyze-only --no-plots`` in fresh processes, warm compile cache: rows WITH its
 ``stiffness:`` and ``payload:`` (the "Precision under load" tables, result.json ``loads``)
-and WITHOUT them (the file's precision objective, same poses), alternated over ``--rounds``
-rounds; the ratio is the median of the rounds' ratios.
+and all three of its load constraints, the load case with none of them, then with each one
+alone (max_deflection, max_leg_force, min_frequency: their re-checks in the diagnostics and
+report.md, and for min_frequency the check before the solve is not run, an analysis has no
+solve), and WITHOUT the load case (the file's precision objective, same poses), alternated over
+``--rounds`` rounds; each ratio is the median of the rounds' ratios to the row without.
 
     .venv/bin/python benchmarks/loads_overhead.py [--rounds 3]     (prints the table)
 """
@@ -46,35 +49,50 @@ def main() -> None:
             "objective: {kind: precision}\nconstraints:\n  stroke: "
             "[[950, 1650], [950, 1650], [950, 1650], [950, 1650], [950, 1650], [950, 1650]]\n"
         )
+        stroke = "  stroke: [[950, 1650], [950, 1650], [950, 1650], [950, 1650], [950, 1650], [950, 1650]]\n"
+        limits = {"max_deflection": "0.05", "max_leg_force": "878", "min_frequency": "25"}  # the file's
+        rows = {"with": with_loads}
+        for name, only in [("load case alone", None)] + [(k, k) for k in limits]:
+            path = folder / f"{name.replace(' ', '_')}.yaml"
+            kept = "" if only is None else f"  {only}: {limits[only]}\n"
+            path.write_text(
+                f"extends: {PAYLOAD}\nname: payload_1000_{only or 'none'}\n{GRID}constraints:\n{stroke}{kept}"
+            )
+            rows[name] = path
+        rows["without"] = without
         extra = ("--no-plots", "--analyze-only")
-        for path in (with_loads, without):  # compile what the cache lacks, unmeasured
+        for path in rows.values():  # compile what the cache lacks, unmeasured
             run_cli(ROOT, path, folder / "warm", cache, extra)
         start, load0 = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), os.getloadavg()[0]
-        walls: dict = {"with": [], "without": []}
+        walls: dict = {key: [] for key in rows}
         for _ in range(rounds):
-            for key, path in (("with", with_loads), ("without", without)):
-                run = run_cli(ROOT, path, folder / key, cache, extra)
+            for key, path in rows.items():
+                run = run_cli(ROOT, path, folder / key.replace(" ", "_"), cache, extra)
                 if run.code != 0:
                     raise SystemExit(f"{path.name}: exit {run.code}\n{run.err}")
                 walls[key].append(run.wall)
         load1 = os.getloadavg()[0]
-    ratios = [a / b for a, b in zip(walls["with"], walls["without"])]
     print(
-        f"Run of {start}: {rounds} rounds, each with then without back to back; load average (1 min) "
+        f"Run of {start}: {rounds} round(s), the rows back to back in each; load average (1 min) "
         f"{load0:.2f} at the start, {load1:.2f} at the end.\n"
     )
-    print("| row | what it includes | wall, median of rounds | walls of the rounds |")
-    print("|---|---|---|---|")
-    for key, what in (
-        ("with", "1000-pose analysis with stiffness (E A / L), payload: K, deflection, leg forces, frequencies"),
-        ("without", "the same 1000 poses without stiffness and payload (precision objective)"),
-    ):
-        w = walls[key]
-        print(f"| {key} the load case | {what} | {fmt(statistics.median(w))} | {', '.join(fmt(v) for v in w)} |")
-    print(
-        f"\nRatio with / without: {statistics.median(ratios):.2f}x (rounds {', '.join(f'{r:.2f}' for r in ratios)}; "
-        "target <= 1.5x)."
-    )
+    print("| row | what it includes | wall, median of rounds | walls of the rounds | / without (median) |")
+    print("|---|---|---|---|---|")
+    what = {
+        "with": "1000-pose analysis, stiffness (E A / L), payload and all three load constraints re-checked",
+        "load case alone": "the same, no load constraint: K, deflection, leg forces, frequencies",
+        "max_deflection": "the load case and max_deflection (0.05 mm) re-checked at every pose",
+        "max_leg_force": "the load case and max_leg_force (878 N) re-checked at every pose",
+        "min_frequency": "the load case and min_frequency (25 Hz) re-checked at every pose",
+        "without": "the same 1000 poses without stiffness and payload (precision objective)",
+    }
+    for key, w in walls.items():
+        ratios = [a / b for a, b in zip(w, walls["without"])]
+        print(
+            f"| {key} | {what[key]} | {fmt(statistics.median(w))} | {', '.join(fmt(v) for v in w)} | "
+            f"{statistics.median(ratios):.2f}x |"
+        )
+    print("\nTarget: each row with the load case <= 1.5x the row without.")
 
 
 if __name__ == "__main__":
