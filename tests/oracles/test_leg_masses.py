@@ -173,3 +173,31 @@ def test_leg_masses_in_the_statics_and_the_frequencies(unit):
         hz = np.sqrt(scipy.linalg.eigh(stiff, mass + m_legs, eigvals_only=True)) / (2 * np.pi)
         assert rec.first_frequencies_hz[k] == pytest.approx(hz[0], rel=1e-9)
         assert hz[0] < massless.first_frequencies_hz[k]  # heavier: lower
+
+
+def test_min_frequency_with_leg_masses_binds_on_the_heavier_mass_matrix():
+    """The NLP's frequency rows carry the legs' m_i / 4 at each platform joint: with min_frequency
+    just below the start's first frequency of the legged model (scipy.linalg.eigh(K, M + M_legs)),
+    the compliance optimum binds it there within 1e-5, while the massless model's frequency at the
+    same design stays above (the legs lower it)."""
+    from tests.oracles.test_frequency import _design_problem
+    from tests.oracles.test_stiffness import _virtual_work, modes
+
+    data = _design_problem()
+    data["payload"] = {**data["payload"], "leg_mass": LEG_MASS}
+
+    def legged(mode):
+        _, _, stiff, mass = _virtual_work(data, mode)
+        m_legs = _numpy_statics({**data, "stiffness": {"leg": {"E": 1.0, "area": 1.0}}}, mode)[3]
+        return np.sqrt(scipy.linalg.eigh(stiff, mass + m_legs, eigvals_only=True)[0]) / (2 * np.pi), np.sqrt(
+            scipy.linalg.eigh(stiff, mass, eigvals_only=True)[0]
+        ) / (2 * np.pi)
+
+    start = casadi_pm.analyze(casadi_pm.load_problem(data))
+    f_min = 0.99 * min(legged(m)[0] for m in modes(start))
+    case = {**data, "constraints": {"min_frequency": f_min}}
+    result, _ = solve(casadi_pm.load_problem(case))
+    assert result.solver.success
+    firsts = [legged(m) for m in modes(result, "final")]
+    assert f_min * (1 - 1e-8) <= min(f for f, _ in firsts) <= f_min * (1 + 1e-5)
+    assert min(f for _, f in firsts) > f_min * (1 + 1e-3)  # massless: above, the legs bind it
