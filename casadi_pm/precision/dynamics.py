@@ -141,7 +141,11 @@ class DynamicsModel:
         f_static, jt = static[1], static[3]
         f = ca.mtimes(jt.T, wrench) - ca.mtimes(jac.T, ca.DM(lm.load))
         return ca.Function(
-            "pose_dynamics", [jac, q, rot, eul, wrench], [f, f_static], ["J", "q", "R", "euler", "W"], ["f", "f_static"]
+            "pose_dynamics",
+            [jac, q, rot, eul, wrench],
+            [f, f_static, jt],
+            ["J", "q", "R", "euler", "W"],
+            ["f", "f_static", "J_t"],
         )
 
     def leg_wrenches(self, plats, points, acc, omega, alpha) -> np.ndarray:
@@ -181,7 +185,11 @@ class DynamicsModel:
                 raise ValueError("leg masses need the platform joint centres of every sample (plats)")
             wrench = wrench + self.leg_wrenches(plats, points, acc, omega, alpha)
         out = self._mapped(kk)(np.hstack(list(jacs)), qs.T, np.hstack(list(rots)), euls.T, wrench.T)
-        f, f_static = (np.asarray(v).T for v in out)
+        f, f_static = (np.asarray(v).T for v in out[:2])
+        if self.legs is not None:  # the static forces carry the legs' weight too (precision/leg_masses.py)
+            jts = np.asarray(out[2]).reshape(6, kk, -1).transpose(1, 0, 2)
+            w_legs = self.loads._leg_statics(plats, points)[0]
+            f_static = f_static - np.einsum("kij,ki->kj", jts, w_legs)
         return SampleDynamics(np.asarray(times, float), vel, acc, omega, alpha, wrench, f, f_static)
 
     def sample_wrenches(self, times, points, euls) -> np.ndarray:
@@ -212,10 +220,12 @@ def uses_dynamic_forces(problem) -> bool:
     """Whether the design NLP bounds (or minimises) the dynamic leg forces: a timed trajectory
     with a payload and ``constraints.max_leg_force`` (which then bounds the static and the
     dynamic forces at every sample) or ``objective: {kind: dynamic_force}``."""
+    bound = getattr(problem.constraints, "objective_bound", None)  # a Pareto point's epsilon (design/pareto.py)
+    bounded = bound is not None and bound.objective.kind == "dynamic_force"
     return (
         problem.trajectory_times is not None
         and problem.payload is not None
-        and (problem.constraints.max_leg_force is not None or problem.objective.kind == "dynamic_force")
+        and (problem.constraints.max_leg_force is not None or problem.objective.kind == "dynamic_force" or bounded)
     )
 
 

@@ -13,7 +13,9 @@ its legs are (precision under load, :mod:`casadi_pm.precision.stiffness`).
                                          #   Ixy, Ixz, Iyz] or a 3 x 3 matrix
       gravity: [0, 0, -9.81]             # m/s^2 in the base frame (the default)
       leg_mass: 12                       # optional, kg per leg (or a list): a point mass at the
-                                         #   midpoint of its joint centres, in the dynamics only
+                                         #   midpoint of its joint centres: its weight in the
+                                         #   static forces, its inertia in the dynamics and the
+                                         #   natural frequencies (precision/leg_masses.py)
 
 Units: forces are newtons and masses kilograms whatever the file's length unit; every
 quantity written per metre is SI as written (k in N/m, E in Pa, area in m^2, inertia in
@@ -178,10 +180,18 @@ def check(problem) -> None:
     if problem.workspace_box is not None:
         for key in ("max_deflection", "max_leg_force", "min_frequency"):
             if getattr(c, key) is not None:
+                box = problem.workspace_box
+                ranges = ", ".join(
+                    f"{axis}: [{lo:g}, {hi:g}, 5]" for axis, lo, hi in zip("xyz", box.lo[:3], box.hi[:3])
+                )
                 raise ProblemError(
                     f"constraints.{key}",
-                    "a box workspace's worst-pose search and certificate do not cover the load constraints; "
-                    "use a grid workspace for them",
+                    "a box workspace is designed by a worst-pose search over the box of the objective's closed-form "
+                    "map and certified by interval bounds of that map; neither evaluates stiffness, payload or "
+                    "frequencies, so the limit would hold only at the exchange's sampled poses with nothing known "
+                    f"between them. Use a grid over the box for it (workspace: {{grid: {{{ranges}}}}}, with "
+                    "orientations over its angle ranges), or drop the limit here and re-check the box's design "
+                    "with --analyze-only on such a grid",
                 )
     if problem.stiffness is not None and problem.model == "dh_loops":
         for name in problem.actuators:
@@ -225,7 +235,3 @@ def check(problem) -> None:
         path = "payload.leg_mass"
         if problem.model != "hexapod":
             raise ProblemError(path, "a leg mass sits between a leg's joint centres: a hexapod's (model: hexapod)")
-        if problem.trajectory_times is None:
-            raise ProblemError(
-                path, "leg masses enter the dynamics along a timed trajectory only: give workspace.trajectory.duration"
-            )
