@@ -23,6 +23,8 @@ from . import (
     loads,
     magnitudes,
     planar_3rpr,
+    planar_3rrr,
+    prs3,
     rus_hexapod,
     sections,
     tolerances,
@@ -57,12 +59,20 @@ FRONT_ENDS = {
     "dh_loops": (dh_loops.REQUIRED + ("poses",), COMMON_OPTIONAL),
     "hexapod": (hexapod.REQUIRED + ("poses",), COMMON_OPTIONAL + ("platform",)),
     # family templates: written out as DH loops (spec/planar_3rpr.py, spec/delta.py,
-    # spec/rus_hexapod.py) before anything else is read
+    # spec/rus_hexapod.py, spec/prs3.py, spec/planar_3rrr.py) before anything else is read
     "planar_3rpr": (planar_3rpr.REQUIRED + ("poses",), COMMON_OPTIONAL + ("platform",)),
     "delta": (delta.REQUIRED + ("poses",), COMMON_OPTIONAL + ("platform",)),
     "rus_hexapod": (rus_hexapod.REQUIRED + ("poses",), COMMON_OPTIONAL + ("platform",)),
+    "prs3": (prs3.REQUIRED + ("poses",), COMMON_OPTIONAL + ("platform",)),
+    "planar_3rrr": (planar_3rrr.REQUIRED + ("poses",), COMMON_OPTIONAL + ("platform",)),
 }
-TEMPLATES = {"planar_3rpr": planar_3rpr.expand, "delta": delta.expand, "rus_hexapod": rus_hexapod.expand}
+TEMPLATES = {
+    "planar_3rpr": planar_3rpr.expand,
+    "delta": delta.expand,
+    "rus_hexapod": rus_hexapod.expand,
+    "prs3": prs3.expand,
+    "planar_3rrr": planar_3rrr.expand,
+}
 # every top-level key some problem file may hold (an extended file is checked against it)
 SECTIONS = frozenset(k for keys in FRONT_ENDS.values() for group in keys for k in group) | {"extends"}
 

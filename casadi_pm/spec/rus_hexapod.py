@@ -50,11 +50,17 @@ from __future__ import annotations
 import math
 
 from ..errors import ProblemError
-from . import expr as _expr
-from .checks import mapping, show
-from .dh_template import actuator_names, dh_problem, platform_section
+from .checks import mapping
+from .dh_template import (
+    actuator_names,
+    angle_in_radians,
+    degree_file,
+    dh_problem,
+    platform_section,
+    poses_in_radians,
+    value,
+)
 from .hexapod import SEMI_REGULAR
-from .units import Units, refuse_pi_in_degrees
 
 REQUIRED = ("rus_hexapod",)
 DEFAULT_ACTUATORS = [f"q_{k}" for k in range(1, 7)]
@@ -63,64 +69,14 @@ ANGLES = ("base_half_angle", "platform_half_angle")
 OPTIONAL = ("crank_beta", "actuators")
 
 
-def _value(v, path):
-    if isinstance(v, bool) or not isinstance(v, (int, float, str)):
-        raise ProblemError(path, f"expected a number or an expression, found {show(v)}")
-    return f"({v})"
-
-
-def _degrees(data) -> bool:
-    units = data.get("units")
-    return isinstance(units, dict) and units.get("angle") == "deg"
-
-
-def _angle(v, path, degrees, named):
-    """An angle key as DH expression text in radians; in a degree file a number or an
-    expression of no design variable or parameter (``named``)."""
-    text = _value(v, path)
-    if not degrees:
-        return text
-    if isinstance(v, str):
-        used = sorted(_expr.parse(v, path).names & named)
-        if used:
-            raise ProblemError(
-                path,
-                f"{show(v)} uses {', '.join(used)}: in a degree file (units.angle: deg) an angle of the "
-                "rus_hexapod section is a number; to optimise it, write the file in radians",
-            )
-        refuse_pi_in_degrees(v, path, Units(angle="deg"))
-    return f"({text}*pi/180)"
-
-
-def _crank_angles_in_radians(data: dict) -> dict:
-    """``poses[].q`` and ``constraints.stroke`` of a degree file in radians (shapes and types
-    are left to their readers, which name the key)."""
-    out = dict(data)
-
-    def rad(x):
-        return math.radians(x) if isinstance(x, (int, float)) and not isinstance(x, bool) else x
-
-    poses = data.get("poses")
-    if isinstance(poses, list):
-        out["poses"] = [
-            {**p, "q": [rad(v) for v in p["q"]]} if isinstance(p, dict) and isinstance(p.get("q"), list) else p
-            for p in poses
-        ]
-    cons = data.get("constraints")
-    if isinstance(cons, dict) and isinstance(cons.get("stroke"), list):
-        stroke = [[rad(v) for v in s] if isinstance(s, list) else s for s in cons["stroke"]]
-        out["constraints"] = {**cons, "stroke": stroke}
-    return out
-
-
 def expand(data: dict) -> dict:
     """The DH-loop problem of a ``model: rus_hexapod`` mapping (the other sections copied)."""
     node = mapping(data["rus_hexapod"], "rus_hexapod", LENGTHS + ANGLES, OPTIONAL)
-    degrees = _degrees(data)
+    degrees = degree_file(data)
     named = set(data.get("design") or {}) | set(data.get("parameters") or {}) if degrees else set()
-    v = {k: _value(node[k], f"rus_hexapod.{k}") for k in LENGTHS}
-    v.update({k: _angle(node[k], f"rus_hexapod.{k}", degrees, named) for k in ANGLES})
-    beta = _angle(node.get("crank_beta", 0), "rus_hexapod.crank_beta", degrees, named)
+    v = {k: value(node[k], f"rus_hexapod.{k}") for k in LENGTHS}
+    v.update({k: angle_in_radians(node[k], f"rus_hexapod.{k}", degrees, named, "rus_hexapod") for k in ANGLES})
+    beta = angle_in_radians(node.get("crank_beta", 0), "rus_hexapod.crank_beta", degrees, named, "rus_hexapod")
     acts = actuator_names(node, "rus_hexapod", DEFAULT_ACTUATORS, "the crank angles")
     platform = platform_section(data, "rus_hexapod")
     if "dof" in platform:
@@ -182,7 +138,7 @@ def expand(data: dict) -> dict:
         legs.append({"base": {"loop": k - 1, "after": f"L{k}_R"}, "platform": {"loop": k - 1, "after": f"L{k}_P"}})
         joints += [f"s1_{k}", f"s2_{k}", f"s3_{k}", f"u2_{k}", f"u1_{k}"]
     return dh_problem(
-        _crank_angles_in_radians(data) if degrees else data,
+        poses_in_radians(data) if degrees else data,
         "rus_hexapod",
         joints=joints,
         actuators=acts,

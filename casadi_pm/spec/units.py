@@ -11,7 +11,7 @@ model, the solvers and result.json hold radians (the report shows Euler angles i
 degrees, as it always has).  Where ``angle: deg`` applies is listed in
 :data:`DEGREE_FIELDS`; the DH loops' ``theta`` and ``alpha`` fields stay in radians
 (their expressions are written with ``pi``), so a DH problem refuses ``angle: deg`` (the
-``rus_hexapod`` template converts its own angles and crank angles, spec/rus_hexapod.py).
+``rus_hexapod``, ``prs3`` and ``planar_3rrr`` templates convert their own angles, spec/dh_template.py).
 
 In a radian file an Euler angle beyond 2 pi in magnitude is refused: it is almost surely
 a degree value (``[10, 0, 0]`` meant 10 deg), and a radian-valued workspace of several
@@ -43,9 +43,13 @@ DEGREE_FIELDS = (
     "rus_hexapod.crank_beta",
     "poses[].q (rus_hexapod: the crank angles)",
     "constraints.stroke (rus_hexapod: the crank angles)",
+    "prs3.rail_angle",
+    "prs3.arm_angles",
+    "poses[].q (planar_3rrr: the crank angles)",
+    "constraints.stroke (planar_3rrr: the crank angles)",
 )
 # the models a degree file may describe: the hexapod, and the templates that convert their own angles
-DEGREE_MODELS = ("hexapod", "rus_hexapod")
+DEGREE_MODELS = ("hexapod", "rus_hexapod", "prs3", "planar_3rrr")
 MAX_RADIAN_EULER = 2 * math.pi
 
 
@@ -87,7 +91,8 @@ def units(node, model: str) -> Units:
     if angle == "deg" and model not in DEGREE_MODELS:
         raise ProblemError(
             "units.angle",
-            "angle: deg applies to platform poses, the hexapod layout and the rus_hexapod section; the DH "
+            "angle: deg applies to platform poses, the hexapod layout and the rus_hexapod, prs3 and planar_3rrr "
+            "templates' angles; the DH "
             f"loops' theta and alpha fields are in radians (write them with pi), so a {model} problem keeps angle: rad",
         )
     return Units(length, angle, given=tuple(k for k in ("length", "angle") if k in node))

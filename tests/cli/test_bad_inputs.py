@@ -52,6 +52,8 @@ CASES = {
     "dynamic_force_untimed": "objective.kind: dynamic_force minimises the leg forces along a timed trajectory: "
     "give workspace.trajectory with duration",
     "rus_hexapod_missing_rod": "rus_hexapod.rod: required key is missing",
+    "prs3_missing_rod": "prs3.rod: required key is missing",
+    "planar_3rrr_short_base": "planar_3rrr.base: expected a list of 3 points [x, y], found [[0, 0], [1, 0]]",
     "rank_deficient": "joints: the closure is rank-deficient: generic rank 5 for 6 unknowns; "
     "joints t7, t5, t3 cannot be determined independently",
 }

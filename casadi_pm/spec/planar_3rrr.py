@@ -1,0 +1,98 @@
+"""The ``planar_3rrr`` family: a planar 3-RRR parallel manipulator written as DH loops.
+
+A template, not a front end: :func:`expand` turns the ``planar_3rrr`` section into the
+``joints``, ``actuators``, ``matrices``, ``loops``, ``platform`` and ``legs`` of the DH-loop
+front end.  Leg k: an actuated revolute joint at the base point A_k turns the proximal link
+(length ``proximal``) to the absolute angle q_k (from the base's x axis, counter-clockwise);
+a passive revolute joint at its tip, the elbow C_k = A_k + proximal (cos q_k, sin q_k),
+carries the distal link (length ``distal``) to a passive revolute joint at the platform
+point B_k (``platform`` points, in the platform frame).  Every axis is vertical:
+
+    |X + R(phi) b_k - C_k(q_k)| = distal   (k = 1, 2, 3),
+
+so at fixed q the forward kinematics is the 3-RPR's with the elbows as base points (up to
+6 assembly modes); each leg adds its two elbow branches to the inverse kinematics (the
+circles about A_k and B_k meet twice).  ``platform.dof`` is ``[X, Y, phi]`` (phi, the zyx
+Euler angle about z, is the platform's rotation, as for :mod:`.planar_3rpr`).
+
+DH chain of leg k, base to platform: ``{a: A_x}``, ``{theta: pi/2, a: A_y}`` (the planar
+translation, as in :mod:`.planar_3rpr`), ``{theta: q_k - pi/2, a: proximal}`` (the quarter turn
+undone: q_k is the absolute angle), ``{theta: e_k, a: distal}``, ``{theta: p_k + pi/2, a:
+-b_y}``, ``{theta: -pi/2, a: -b_x}`` (back to the platform's origin, the platform's axes).
+Two planar loops, leg 1 out and leg k (k = 2, 3) back (:func:`.dh_template.reverse_chain`),
+3 equations each: 6 equations for the 6 passive joints (e_k, p_k).
+
+Units: lengths in the file's unit; the crank angles q_k of ``poses[].q`` and
+``constraints.stroke`` in the file's angle unit (radians, or degrees with ``units: {angle:
+deg}``, turned into radians here: inside and in result.json they are radians).
+"""
+
+from __future__ import annotations
+
+from ..errors import ProblemError
+from .checks import mapping
+from .dh_template import (
+    actuator_names,
+    degree_file,
+    dh_problem,
+    platform_section,
+    poses_in_radians,
+    reverse_chain,
+    value,
+)
+from .planar_3rpr import _points
+
+REQUIRED = ("planar_3rrr",)
+DOF = ["X", "Y", "phi"]
+DEFAULT_ACTUATORS = ["q_1", "q_2", "q_3"]
+SUFFIXES = ("ax", "ay", "A", "E", "B", "P")
+
+
+def leg_chain(k: int, a: tuple, b: tuple, proximal: str, distal: str, act: str) -> list:
+    """Leg k's DH matrices from the base frame to the platform frame (module docstring)."""
+    return [
+        {"a": value(a[0], f"planar_3rrr.base[{k - 1}][0]")},
+        {"theta": "pi/2", "a": value(a[1], f"planar_3rrr.base[{k - 1}][1]")},
+        {"theta": f"{act} - pi/2", "a": proximal},
+        {"theta": f"e_{k}", "a": distal},
+        {"theta": f"p_{k} + pi/2", "a": f"-{value(b[1], f'planar_3rrr.platform[{k - 1}][1]')}"},
+        {"theta": "-pi/2", "a": f"-{value(b[0], f'planar_3rrr.platform[{k - 1}][0]')}"},
+    ]
+
+
+def expand(data: dict) -> dict:
+    """The DH-loop problem of a ``model: planar_3rrr`` mapping (the other sections copied)."""
+    node = mapping(data["planar_3rrr"], "planar_3rrr", ("base", "platform", "proximal", "distal"), ("actuators",))
+    base = _points(node["base"], "planar_3rrr.base")
+    plat = _points(node["platform"], "planar_3rrr.platform")
+    proximal = value(node["proximal"], "planar_3rrr.proximal")
+    distal = value(node["distal"], "planar_3rrr.distal")
+    acts = actuator_names(node, "planar_3rrr", DEFAULT_ACTUATORS, "the base crank angles")
+    platform = platform_section(data, "planar_3rrr")
+    if platform.get("euler", "zyx") != "zyx":
+        raise ProblemError(
+            "platform.euler", "a planar platform turns about z only: its angle is phi of zyx (zxz is singular there)"
+        )
+    platform.setdefault("dof", DOF)
+    platform["frame"] = {"loop": 1, "after": "R1_P"}
+
+    first = leg_chain(1, base[0], plat[0], proximal, distal, acts[0])
+    matrices = {f"R1_{s}": m for s, m in zip(SUFFIXES, first)}
+    leg1 = list(matrices)
+    joints = ["e_1", "p_1"]
+    loops: list = []
+    # leg frames: the base joint centre A_k (after R<k>_ay), the platform joint centre B_k
+    # (after R<k>_E); walked back, the matrix holding the angle of forward matrix i ends at
+    # the origin of forward frame i - 2 (reverse_chain): W<k>_E at A_k, W<k>_P at B_k
+    legs = [{"base": {"loop": 1, "after": "R1_ay"}, "platform": {"loop": 1, "after": "R1_E"}}]
+    for k in (2, 3):
+        back = reverse_chain(leg_chain(k, base[k - 1], plat[k - 1], proximal, distal, acts[k - 1]))
+        names = [f"W{k}_x"] + [f"W{k}_{s}" for s in reversed(SUFFIXES)]
+        matrices.update(zip(names, back))
+        loops.append({"matrices": leg1 + names, "equations": "planar"})
+        legs.append({"base": {"loop": k - 1, "after": f"W{k}_E"}, "platform": {"loop": k - 1, "after": f"W{k}_P"}})
+        joints += [f"e_{k}", f"p_{k}"]
+    out = dh_problem(
+        data, "planar_3rrr", joints=joints, actuators=acts, matrices=matrices, loops=loops, platform=platform, legs=legs
+    )
+    return poses_in_radians(out) if degree_file(data) else out
