@@ -356,6 +356,7 @@ def problem_from_dict(data, source=None, default_name="problem") -> Problem:
         trajectory_times=times,
         description=description,
         source=source,
+        family=family if family in TEMPLATES else "",
     )
     loads.check(problem)
     workspace.check_box_objective(problem)

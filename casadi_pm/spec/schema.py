@@ -449,6 +449,9 @@ class Problem:
     trajectory_times: Optional[Tuple[float, ...]] = None
     description: str = ""
     source: Optional[str] = None
+    # the family template the file used (model: delta, prs3, ...; its mechanism is then DH
+    # loops), "" for a file written as dh_loops or hexapod
+    family: str = ""
 
     def __repr__(self) -> str:
         kind = "platform pose" if self.poses and self.platform_poses else "actuator pose"

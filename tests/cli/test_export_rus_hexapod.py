@@ -1,7 +1,7 @@
-"""The 6-RUS (model: rus_hexapod) and the exports: the report is written; the URDF and MJCF
-exports refuse it (its legs' base points ride on the cranks, the exports take legs that are
-lines from a base point to a platform point) by a one-line message and exit 2, and write
-no model file."""
+"""The 6-RUS (model: rus_hexapod) and the MJCF export: the report is written; the export
+refuses it (its legs' base points ride on the cranks, the export takes legs that are lines
+from a base point to a platform point) by a one-line message and exit 2, and writes no
+model file.  The URDF export refuses it before any work (tests/cli/test_export_urdf.py)."""
 
 from pathlib import Path
 
@@ -17,9 +17,7 @@ def _no_compiles(monkeypatch):
     monkeypatch.setenv("CASADI_PM_CODEGEN", "0")
 
 
-@pytest.mark.parametrize(
-    ("flag", "target", "name"), [("--export-urdf", "URDF", "m.urdf"), ("--export-mjcf", "MuJoCo", "m.xml")]
-)
+@pytest.mark.parametrize(("flag", "target", "name"), [("--export-mjcf", "MuJoCo", "m.xml")])
 def test_exports_refuse_the_cranks(tmp_path, capsys, flag, target, name):
     problem = tmp_path / "rus_one.yaml"
     problem.write_text(

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from casadi_pm.cli.optimize import main
 
@@ -47,14 +48,35 @@ def test_analyze_only_writes_the_initial_design(tmp_path, capsys):
     assert "initial design, pose 1" in urdf.read_text()
 
 
-@pytest.mark.parametrize("name", ["planar_3rpr", "delta"])
-def test_lower_mobility_problems_are_refused_before_any_work(tmp_path, capsys, name):
+@pytest.mark.parametrize("name", ["planar_3rpr", "planar_3rrr", "delta", "prs3", "rus_hexapod"])
+def test_family_templates_are_refused_before_any_work(tmp_path, capsys, name):
+    """Every family template (the lower-mobility ones and the 6-dof 6-RUS) is refused with a
+    one-line reason and exit 2 before the analysis: no result.json, no report, no URDF."""
     urdf = tmp_path / "paper.urdf"
     problem = ROOT / "problems" / f"{name}.yaml"
     code = main([str(problem), "--analyze-only", "-o", str(tmp_path / "out"), "--export-urdf", str(urdf)])
     assert code == 2
     err = capsys.readouterr().err
-    assert "--export-urdf: cannot export a lower-mobility mechanism (platform.dof:" in err and "Traceback" not in err
+    errors = [line for line in err.splitlines() if line.startswith("pm-optimize:")]
+    assert len(errors) == 1 and "Traceback" not in err
+    assert f"--export-urdf: cannot export a model: {name} mechanism to URDF: its legs are " in errors[0]
+    assert not urdf.exists() and not (tmp_path / "out" / "result.json").exists()
+    assert not (tmp_path / "out" / "report.md").exists()
+
+
+def test_a_lower_mobility_dh_problem_is_refused_before_any_work(tmp_path, capsys):
+    """A lower-mobility mechanism written as DH loops (the 3-RPR template written out) is
+    refused by its platform.dof."""
+    from casadi_pm.spec import planar_3rpr
+
+    data = planar_3rpr.expand(yaml.safe_load((ROOT / "problems" / "planar_3rpr.yaml").read_text()))
+    problem = tmp_path / "dh_3rpr.yaml"
+    problem.write_text(yaml.safe_dump(data))
+    urdf = tmp_path / "m.urdf"
+    code = main([str(problem), "--analyze-only", "-o", str(tmp_path / "out"), "--export-urdf", str(urdf)])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "--export-urdf: cannot export a lower-mobility mechanism (platform.dof: X, Y, phi)" in err
     assert not urdf.exists() and not (tmp_path / "out" / "result.json").exists()
 
 
