@@ -55,6 +55,7 @@ from ..model.frontends import initial_guess
 from ..model.rotations import rotation_from_euler
 from ..progress import Progress
 from ..spec.schema import PlatformPose
+from .delta_modes import level_modes
 from .distance_legs import DistanceLegs
 from .homotopy import solve_distance_fk
 from .kinematics import Configuration, Kinematics, poses_match, wrap
@@ -425,9 +426,12 @@ class Analyzer:
 
     def first_selection(self, modes, p) -> int:
         """The first pose's mode among ``modes``: nearest ``assembly.platform_point`` if given,
-        else the best-conditioned (smallest condition number of dF/dtheta)."""
+        else the best-conditioned (smallest condition number of dF/dtheta); for a Delta only
+        among the modes with the platform level (numeric/delta_modes.py)."""
+        candidates = list(range(len(modes)))
+        if getattr(self.problem, "family", "") == "delta":  # never a crossed parallelogram (numeric/delta_modes.py)
+            candidates = level_modes(self.kin, modes, p, modes[0].q)
         target = self.problem.assembly.platform_point
         if target is None:
-            return int(np.argmin([c.condition for c in modes]))
-        dist = [np.linalg.norm(self.kin.pose(c.theta, c.q, p)[0] - target) for c in modes]
-        return int(np.argmin(dist))
+            return min(candidates, key=lambda i: modes[i].condition)
+        return min(candidates, key=lambda i: np.linalg.norm(self.kin.pose(modes[i].theta, modes[i].q, p)[0] - target))

@@ -25,7 +25,7 @@ from ..errors import ExpressionError, ProblemError
 from .expr import resolve_all
 from .schema import CirclePoint
 from .tolerances import classes_of
-from .units import MAX_RADIAN_EULER
+from .units import DEGREE_MODELS, MAX_RADIAN_EULER
 
 MAX_LENGTH = 1e9
 MAX_ANGLE = 1e3  # rad
@@ -154,8 +154,17 @@ def _actuator_values(problem) -> None:
     revolute = set()
     if mech.kind == "dh_loops":
         revolute = {n for m in mech.matrices.values() for n in m.theta.names} & set(mech.actuators)
+    family = getattr(problem, "family", "")
     for k, pose in enumerate(problem.poses):
         for i, (name, v) in enumerate(zip(mech.actuators, getattr(pose, "q", ()))):
+            if family and name in revolute and not problem.units.degrees and abs(v) > MAX_RADIAN_EULER:
+                # a family's crank angle (delta, planar_3rrr, rus_hexapod) beyond a turn: 30 "rad" is 30 deg
+                other = " or declare units: {angle: deg}" if family in DEGREE_MODELS else ""
+                raise ProblemError(
+                    f"poses[{k}].q[{i}]",
+                    f"crank angle {v:g} rad is beyond 2 pi ({MAX_RADIAN_EULER:.4f}); it looks like degrees: "
+                    f"write it in radians ({math.radians(v):.6g}){other}",
+                )
             (angle if name in revolute else length)(v, f"poses[{k}].q[{i}]")
 
 

@@ -425,6 +425,8 @@ class Problem:
         units: the units the file writes lengths and angles in.
         workspace_box: a continuous workspace (its current pose set is ``poses``).
         trajectory_times: the time of each pose of a timed trajectory.
+        family: the family template the file used (``model: delta``, ``prs3``, ...; the
+            mechanism is then its DH loops), "" for a file written as dh_loops or hexapod.
     """
 
     name: str

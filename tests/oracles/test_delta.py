@@ -97,3 +97,31 @@ def test_template_errors_name_the_key(edit, message):
     with pytest.raises(ProblemError) as err:
         casadi_pm.load_problem(delta_problem(**edit))
     assert str(err.value).startswith(message)
+
+
+def test_a_crank_angle_in_degrees_gets_the_hint():
+    """q = 30 in a radian file (the Delta's file unit): the 'looks like degrees' hint, with
+    the radian value to write (the delta template has no degree option)."""
+    with pytest.raises(ProblemError) as err:
+        casadi_pm.load_problem(delta_problem(q=[30, 30, 30]))
+    assert str(err.value) == (
+        "poses[0].q[0]: crank angle 30 rad is beyond 2 pi (6.2832); it looks like degrees: "
+        "write it in radians (0.523599)"
+    )
+
+
+def test_crossed_parallelograms_are_never_selected():
+    """Without assembly.platform_point the best-conditioned mode at these crank angles has
+    the platform turned by 180 deg (crossed parallelograms; tracking it failed at the next
+    pose with a loop-products message): the selection keeps to the level modes, and the
+    analysis of a second pose goes through."""
+    data = delta_problem(q=[0.5, 0.5, 0.5])
+    data["poses"].append({"q": [0.49, 0.505, 0.5]})
+    data["assembly"] = {"seed": 1, "starts": 300}
+    result = casadi_pm.analyze(casadi_pm.load_problem(data))
+    first = result.poses[0].initial
+    turned = [m for m in first.modes if not np.allclose(m.orientation, np.eye(3), atol=1e-6)]
+    assert turned and min(m.closure_condition for m in turned) < first.selected.closure_condition
+    assert np.allclose(first.selected.orientation, np.eye(3), atol=1e-9)
+    assert min(np.linalg.norm(first.selected.platform_point - p) for p in oracle([0.5] * 3)) < 1e-9
+    assert np.allclose(result.poses[1].initial.selected.orientation, np.eye(3), atol=1e-9)
