@@ -94,10 +94,12 @@ def export_urdf(
 ) -> Path:
     """A URDF of a design at an analysed pose (index ``pose``), written atomically to
     ``path``: the tree base -> legs with the platform on leg 1, the other legs' loop closures
-    as named frame pairs (layout: :mod:`casadi_pm.exports.urdf`).  The design is chosen as
-    :func:`export_mjcf` chooses it.  A lower-mobility problem (``platform.dof``) or legs that
-    are not base-to-platform lines driven along their axis are refused (ProblemError), and so is a
-    ``result`` that is not a Result of ``problem``.  An existing ``path`` that casadi_pm did
+    as named frame pairs (layout: :mod:`casadi_pm.exports.urdf`); a family template or a
+    lower-mobility DH problem one link per DH matrix, its loop closures as named frame pairs
+    (:mod:`casadi_pm.exports.urdf_loops`).  The design is chosen as :func:`export_mjcf`
+    chooses it.  Legs that are not base-to-platform lines driven along their axis, or a DH
+    field that is not a constant plus or minus one joint variable, are refused (ProblemError),
+    and so is a ``result`` that is not a Result of ``problem``.  An existing ``path`` that casadi_pm did
     not write is refused unless ``force``, one that is not a regular file always (OutputError)."""
     from .exports.urdf import check_model, is_ours, write_urdf
     from .model import ModelFunctions, build_model

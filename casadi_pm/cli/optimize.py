@@ -150,8 +150,8 @@ def _parser():
         metavar="FILE.urdf",
         default=None,
         help="write a URDF (the tree base -> legs with the platform on leg 1, the other legs' loop "
-        "closures as named frame pairs; strokes as limits) of the final design at pose 1 (the initial one with "
-        "--analyze-only)",
+        "closures as named frame pairs; strokes as limits; a family template one link per DH matrix) of the final "
+        "design at pose 1 (the initial one with --analyze-only)",
     )
     ap.add_argument(
         "--starts",

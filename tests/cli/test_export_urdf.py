@@ -48,35 +48,39 @@ def test_analyze_only_writes_the_initial_design(tmp_path, capsys):
     assert "initial design, pose 1" in urdf.read_text()
 
 
-@pytest.mark.parametrize("name", ["planar_3rpr", "planar_3rrr", "delta", "prs3", "rus_hexapod"])
-def test_family_templates_are_refused_before_any_work(tmp_path, capsys, name):
-    """Every family template (the lower-mobility ones and the 6-dof 6-RUS) is refused with a
-    one-line reason and exit 2 before the analysis: no result.json, no report, no URDF."""
-    urdf = tmp_path / "paper.urdf"
-    problem = ROOT / "problems" / f"{name}.yaml"
-    code = main([str(problem), "--analyze-only", "-o", str(tmp_path / "out"), "--export-urdf", str(urdf)])
-    assert code == 2
-    err = capsys.readouterr().err
-    errors = [line for line in err.splitlines() if line.startswith("pm-optimize:")]
-    assert len(errors) == 1 and "Traceback" not in err
-    assert f"--export-urdf: cannot export a model: {name} mechanism to URDF: its legs are " in errors[0]
-    assert not urdf.exists() and not (tmp_path / "out" / "result.json").exists()
-    assert not (tmp_path / "out" / "report.md").exists()
+def test_a_family_is_exported_joint_by_joint(tmp_path, capsys):
+    """A family template (here the planar 3-RRR at one pose) is written one link per DH
+    matrix with its loop closures (tests/oracles/test_urdf_loops.py loads them back)."""
+    problem = tmp_path / "rrr_one.yaml"
+    problem.write_text(f"extends: {ROOT / 'problems' / 'planar_3rrr.yaml'}\nposes:\n  - q: [-41.14, 78.86, -161.14]\n")
+    urdf = tmp_path / "rrr.urdf"
+    code = main([str(problem), "--analyze-only", "-o", str(tmp_path / "out"), "--no-plots", "--export-urdf", str(urdf)])
+    assert code == 0, capsys.readouterr().err
+    robot = ET.parse(urdf).getroot()
+    closures = [e for e in robot if e.tag.endswith("loop_closure")]
+    assert [(e.get("frame1"), e.get("frame2")) for e in closures] == [
+        ("loop1_frame1", "loop1_frame2"),
+        ("loop2_frame1", "loop2_frame2"),
+    ]
+    joints = {j.get("name"): j.get("type") for j in robot.iter("joint")}
+    assert all(joints[n] == "continuous" for n in ("q_1", "q_2", "q_3", "e_1", "p_3"))
 
 
-def test_a_lower_mobility_dh_problem_is_refused_before_any_work(tmp_path, capsys):
-    """A lower-mobility mechanism written as DH loops (the 3-RPR template written out) is
-    refused by its platform.dof."""
+def test_a_field_that_is_not_a_joint_value_is_refused_before_any_work(tmp_path, capsys):
+    """A DH field holding twice a joint variable has no URDF joint value: refused, exit 2,
+    before the analysis (no result.json)."""
     from casadi_pm.spec import planar_3rpr
 
     data = planar_3rpr.expand(yaml.safe_load((ROOT / "problems" / "planar_3rpr.yaml").read_text()))
+    data["matrices"]["M_1_A"]["theta"] = "2*theta_A1"
     problem = tmp_path / "dh_3rpr.yaml"
     problem.write_text(yaml.safe_dump(data))
     urdf = tmp_path / "m.urdf"
     code = main([str(problem), "--analyze-only", "-o", str(tmp_path / "out"), "--export-urdf", str(urdf)])
     assert code == 2
     err = capsys.readouterr().err
-    assert "--export-urdf: cannot export a lower-mobility mechanism (platform.dof: X, Y, phi)" in err
+    assert "matrices.M_1_A.theta: cannot export to URDF: the joint variable enters with the factor 2, not +-1" in err
+    assert "Traceback" not in err
     assert not urdf.exists() and not (tmp_path / "out" / "result.json").exists()
 
 
