@@ -33,7 +33,7 @@ intro: |
 sections:
   "":
     _: The sections of a problem file.  `model` chooses the front end and with it the required sections.
-    model: "`dh_loops` (default: the paper's Denavit-Hartenberg loops), `hexapod` (joint centres), or a template over DH loops: `planar_3rpr`, `delta`, `rus_hexapod`."
+    model: "`dh_loops` (default: the paper's Denavit-Hartenberg loops), `hexapod` (joint centres), or a template over DH loops: `planar_3rpr`, `planar_3rrr`, `delta`, `prs3`, `rus_hexapod`."
     name: "The problem's name, an identifier (default `problem`); the default output folder is `pm_results/<name>/`."
     description: A free text, copied into the report.
     design: "The design variables: `name: {initial, lower, upper}`.  Optional: a problem without it is a fixed geometry that can be analysed, not optimised."
@@ -48,6 +48,8 @@ sections:
     planar_3rpr: "`model: planar_3rpr`: the template's base and platform points."
     delta: "`model: delta`: the template's lengths and arm angles."
     rus_hexapod: "`model: rus_hexapod`: the template's lengths, joint-pair half-angles and crank direction."
+    prs3: "`model: prs3`: the template's lengths, rail angle and leg angles."
+    planar_3rrr: "`model: planar_3rrr`: the template's base and platform points and link lengths."
     poses: "The poses, a list of `{q: [...]}` (actuator values, direct kinematics) or, for a hexapod, `{point, euler}` (platform poses, inverse kinematics); may be empty when `workspace` gives the poses."
     workspace: "Hexapod: a grid, trajectory or continuous box of platform poses (added to `poses`)."
     assembly: The assembly-mode rule and its multi-start search.
@@ -221,7 +223,7 @@ sections:
     poses: "`worst` (default), `all` or a list of pose numbers."
   units:
     length: "`m` (default), `dm`, `cm`, `mm`, `um`, `in` or `ft`."
-    angle: "`rad` (default) or `deg` (hexapods and `rus_hexapod`, whose template converts its angle keys and crank angles; DH fields are radians)."
+    angle: "`rad` (default) or `deg` (hexapods and the `rus_hexapod`, `prs3` and `planar_3rrr` templates, which convert their angle keys and crank angles; DH fields are radians)."
   stiffness:
     leg: The legs' axial stiffness.
     joints: "The joints' axial compliance in series with each leg: 1/k_eff = 1/k_leg + 1/k_joints."
@@ -261,6 +263,21 @@ sections:
     platform_half_angle: "Each spherical joint of a pair from its pair's centre (pairs about 60, 180, 300 deg), in the file's angle unit."
     crank_beta: "The cranks' zero direction from the tangent of the base circle, turned outwards (default 0: along the tangent, the two of a pair pointing apart), in the file's angle unit."
     actuators: "The six crank angles' names (default `q_1` .. `q_6`)."
+  prs3:
+    _: "`model: prs3`: a 3-PRS (a slider on each of three rails, a revolute joint about the rail's tangent, a rod to a spherical joint on the platform), written by the template as two DH loops, 12 passive joints; the actuators are the sliders' travels; `platform.dof` is `[Z, psi, theta]`."
+    base_radius: "Distance from the base centre to each rail's foot (length)."
+    platform_radius: "Distance from the platform centre to each spherical joint (length)."
+    rod: "Rod length, slider revolute to spherical joint (length)."
+    rail_angle: "The rails' angle from the vertical in their leg's plane, positive leaning outwards (default 0), in the file's angle unit."
+    arm_angles: "The three legs' angles about the vertical (default 0, 120, 240 deg), in the file's angle unit."
+    actuators: "The three slider travels' names (default `q_1, q_2, q_3`)."
+  planar_3rrr:
+    _: "`model: planar_3rrr`: a planar 3-RRR (actuated base revolute, elbow, platform revolute), written by the template as two planar DH loops; the actuators are the crank angles from the base's x axis (in the file's angle unit, radians inside); `platform.dof` is `[X, Y, phi]`."
+    base: "The three base points A_k `[x, y]` (the motors) in the base frame."
+    platform: "The three platform points B_k `[x, y]` in the platform frame."
+    proximal: "Proximal link length, motor to elbow (length)."
+    distal: "Distal link length, elbow to platform joint (length)."
+    actuators: "The three crank angles' names (default `q_1, q_2, q_3`)."
   loops[i]:
     _: "A loop written as a mapping, for a lower-mobility closure."
     matrices: "The loop's matrix names, as in a bare-list loop."
