@@ -26,7 +26,7 @@ centres; a crank, a rail's slider or a parallelogram is no such leg.  Here every
   constraint each, e.g. Pinocchio's ``RigidConstraintModel CONTACT_6D``; a planar loop's
   pair coincides too, its constraint then redundant in 3 of its 6 rows).
 - ``platform``: fixed on the link of the platform frame, its origin the platform point P.
-- inertia: :data:`.urdf.DEFAULT_MASS` on every moving link, as in :mod:`.urdf`.
+- inertia: :data:`.urdf_elements.DEFAULT_MASS` on every moving link, as in :mod:`.urdf`.
 
 Refused (before any analysis, :func:`check_loops`): a ``theta`` or ``s`` field that is not
 ``constant + variable`` or ``constant - variable`` (a joint's URDF value must be the
@@ -45,6 +45,7 @@ import numpy as np
 from ..errors import ProblemError
 from ..spec.expr import resolve_all
 from ..spec.units import LENGTH_UNITS
+from .urdf_elements import MARK, NS, _joint, _link
 
 LIMIT = 1e3  # m: a prismatic joint without a stroke
 
@@ -204,8 +205,6 @@ def _tx(d):
 
 def loops_tree(problem, tree: LoopTree, mode, p, source: str) -> ET.Element:
     """The ``<robot>`` element of ``mode`` (a configuration of ``problem`` at design ``p``)."""
-    from .urdf import MARK, NS, _joint, _link
-
     scale = LENGTH_UNITS[problem.units.length]
     mech = problem.mechanism
     theta = np.array([mode.joints[n] for n in mech.joints], float)
