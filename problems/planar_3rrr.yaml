@@ -18,7 +18,9 @@
 # (proximal 170 mm, distal 150 mm: the elbows near the reach of the links).  Over these
 # poses the objective falls with a shorter proximal link (dX/dq scales with it: it ends on
 # its lower bound, which stands for the workspace the objective does not see), and the
-# distal link ends inside its bounds, where poses 2 and 5's dY/dq_1 balance.
+# distal link ends inside its bounds, where pose 4's dX/dq_2 and pose 5's dY/dq_3 balance.
+# The poses are crank angles: with the final links they hold the platform turned by about
+# 0.9-1.1 rad (the tracked mode), not at the start's orientations.
 name: planar_3rrr
 model: planar_3rrr
 description: >-
@@ -48,12 +50,12 @@ planar_3rrr:
 platform:
   point: [0, 0, 0]   # P: the platform's centre (the origin of the platform points)
 
-# Crank angles (deg): at the initial design these hold the platform at (x, y, phi) = (0, 0,
-# 0), (20, 10, 0), (-15, 20, 10 deg), (10, -20, -8 deg) and (0, 25, 5 deg) (mm; the inverse
+# Crank angles (deg): at the initial design these hold the platform at (x, y, phi) = (20, 10,
+# 0), (0, 0, 0), (-15, 20, 10 deg), (10, -20, -8 deg) and (0, 25, 5 deg) (mm; the inverse
 # kinematics of tests/planar_3rrr_oracle.py, each elbow left of its leg's line A_k -> B_k).
 poses:
-  - q: [-41.14, 78.86, -161.14]
   - q: [-33.20, 74.15, -165.11]
+  - q: [-41.14, 78.86, -161.14]
   - q: [-46.57, 83.52, -171.42]
   - q: [-40.32, 74.68, -151.31]
   - q: [-38.69, 80.94, -171.46]
@@ -65,8 +67,11 @@ objective:
   rows: [X, Y, phi]
   characteristic_length: 60
 
-# Two real assembly modes a pose; the best-conditioned one at the first pose (the platform
-# at phi = 0) is analysed and tracked.
+# Two real assembly modes a pose: the working one with the platform near phi = 0, and one
+# turned by about -85 deg.  At the symmetric pose (0, 0, 0) both have the platform's centre
+# at the origin and the same condition number, so the first pose is (20, 10, 0), where the
+# other mode's centre is at (11.0, 20.0): the mode nearest this point is analysed and tracked.
 assembly:
   seed: 1
   starts: 100
+  platform_point: [20, 10, 0]

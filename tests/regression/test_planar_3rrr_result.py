@@ -29,6 +29,8 @@ def test_committed_result_recomputed():
     for rec, written in zip(result["poses"], spec["poses"]):
         q = np.asarray(rec["q"], float)
         assert np.allclose(q, np.radians(written["q"]), atol=1e-12)  # result.json holds radians
+        start = rec["initial"]["modes"][rec["initial"]["selected_mode"]]
+        assert abs(start["euler"]["phi"]) < 0.2  # the working mode at the start, not the one turned by -85 deg
         mode = rec["final"]["modes"][rec["final"]["selected_mode"]]
         x = np.array([mode["platform_point"][0], mode["platform_point"][1], mode["euler"]["phi"]])
         roots = direct_kinematics(base, plat, l1, l2, q)

@@ -36,6 +36,7 @@ def test_committed_result_recomputed():
         e = mode["euler"]
         x = np.array([*mode["platform_point"], e["phi"], e["psi"], e["theta"]])
         assert x[2] > 0 and np.max(np.abs(leg_equations(geo, x, q))) < 1e-6
+        assert np.max(np.abs(x[3:])) < 0.5  # the working mode: upright, tilted a little (not a flipped one)
         assert np.allclose(inverse_kinematics(geo, x), q, atol=1e-8)
         for i in range(3):
             step = np.zeros(3)
