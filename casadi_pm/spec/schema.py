@@ -429,6 +429,8 @@ class Problem:
         units: the units the file writes lengths and angles in.
         workspace_box: a continuous workspace (its current pose set is ``poses``).
         trajectory_times: the time of each pose of a timed trajectory.
+        family: the family template the file used (``model: delta``, ``prs3``, ...; the
+            mechanism is then its DH loops), "" for a file written as dh_loops or hexapod.
     """
 
     name: str
@@ -453,6 +455,9 @@ class Problem:
     trajectory_times: Optional[Tuple[float, ...]] = None
     description: str = ""
     source: Optional[str] = None
+    # the family template the file used (model: delta, prs3, ...; its mechanism is then DH
+    # loops), "" for a file written as dh_loops or hexapod
+    family: str = ""
 
     def __repr__(self) -> str:
         kind = "platform pose" if self.poses and self.platform_poses else "actuator pose"
