@@ -56,6 +56,7 @@ nav:
   - Internals:
       - Layers: internals/layers.md
       - Evaluation and performance: internals/performance.md
+      - Caches: internals/caches.md
   - Changelog: changelog.md
 hooks:
   - docs/hooks.py

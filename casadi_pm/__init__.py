@@ -30,6 +30,7 @@ from .errors import (
     OutputError,
     PMError,
     ProblemError,
+    ResultWarning,
     SetupError,
     SingularPoseError,
 )
@@ -144,6 +145,7 @@ __all__ = [
     "Result",
     "PMError",
     "ProblemError",
+    "ResultWarning",
     "KinematicsError",
     "AssemblyError",
     "SingularPoseError",

@@ -16,12 +16,13 @@ import contextlib
 import signal
 import threading
 import time
+import warnings
 from pathlib import Path
 from typing import Any, Callable, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-from .errors import OutputError, ProblemError
+from .errors import OutputError, ProblemError, ResultWarning
 from .machine import (  # noqa: F401  (public names of the API)
     DesignValues,
     Machine,
@@ -145,6 +146,7 @@ def analyze(
             _export(problem, analyzer, p, poses[0].configuration, export_dir, force)
         if outdir is not None:
             write_outputs(result, problem, Path(outdir), plots=plots, pool=pool, force=force, view=view)
+    warn_result(result)
     return result
 
 
@@ -181,7 +183,9 @@ def optimize(
     max_iter = _int_option(max_iter, "max_iter")
     if outdir is not None:
         check_outdir(outdir, problem, force=force, plots=plots, view=view)
-    return _optimized(problem, outdir, quiet, max_iter, plots, export_dir, force, view=view)[0]
+    result = _optimized(problem, outdir, quiet, max_iter, plots, export_dir, force, view=view)[0]
+    warn_result(result)
+    return result
 
 
 def _engine_options(problem, workers, scheduler) -> Optional[int]:
@@ -259,6 +263,18 @@ def _optimized(
         if outdir is not None:
             write_outputs(result, problem, Path(outdir), plots=plots, pool=pool, force=force, view=view)
     return result, problem
+
+
+def warn_result(result: Result) -> None:
+    """Issue the result's warnings (report.md's "Warnings and diagnostics" of the kinds that
+    concern it: not converged, worse than the start, an infeasible start, design variables on
+    their bounds, final violations, singular poses) as :class:`casadi_pm.ResultWarning`, to
+    the caller of the public function.  The command line ignores them: it prints them itself."""
+    from .output.report_warnings import RESULT_WARNING_KINDS, flagged, plain
+
+    for kind, lines in flagged(result):
+        if kind in RESULT_WARNING_KINDS:
+            warnings.warn(plain(lines), ResultWarning, stacklevel=3)
 
 
 def _certified(result, problem) -> None:
@@ -420,6 +436,7 @@ def search(
             result.search = summary
     if outdir is not None:
         write_outputs(result, problem, Path(outdir), plots=plots, force=force, view=view)
+    warn_result(result)
     return result
 
 
@@ -482,6 +499,7 @@ def pareto(
         result = run_pareto(problem, kinds, points, workers, scheduler, max_iter, progress)
     if outdir is not None:
         write_outputs(result, problem, Path(outdir), plots=plots, force=force, view=view)
+    warn_result(result)
     return result
 
 

@@ -71,3 +71,12 @@ class CompilerError(SetupError, RuntimeError):
 
 class OutputError(SetupError, OSError):
     """An output file or folder cannot be written; the message names it and the reason."""
+
+
+class ResultWarning(UserWarning):
+    """A warning about a result a Python caller gets back (``warnings.warn``): the solve did
+    not converge, the result is worse than the start, the start violates constraints, the
+    final design violates them, design variables ended on their bounds, singular poses.  The
+    same words as report.md's "Warnings and diagnostics"; the command line prints them once
+    itself and does not issue them.  ``warnings.simplefilter("error", casadi_pm.ResultWarning)``
+    turns them into exceptions, ``"ignore"`` silences them."""

@@ -27,10 +27,11 @@ import argparse
 import os
 import sys
 import traceback
+import warnings
 from pathlib import Path
 
 from .. import api, export_api
-from ..errors import KinematicsError, PMError, ProblemError, SetupError, printable
+from ..errors import KinematicsError, PMError, ProblemError, ResultWarning, SetupError, printable
 from ..results.types import PoseDesign
 from .report import print_analysis, print_optimization, stop_reason
 
@@ -447,7 +448,10 @@ def run_guarded(prog, run_fn, args, input_kind, report_with) -> int:
     from ..startup import run_phase
 
     single_threaded_blas()
-    with run_phase(), progress_quiet(getattr(args, "quiet", False)):  # --quiet: progress as lines, no bar
+    with run_phase(), progress_quiet(getattr(args, "quiet", False)), warnings.catch_warnings():
+        # --quiet: progress as lines, no bar.  The result's warnings are printed once by the
+        # summary (cli/report.py print_warnings): the API's ResultWarning would repeat them
+        warnings.simplefilter("ignore", ResultWarning)
         return _run_reported(prog, run_fn, args, input_kind, report_with)
 
 

@@ -66,7 +66,8 @@ def describe_enumeration(en: dict, n_modes: int) -> str:
 
 
 def print_analysis(result: Result, out=None) -> None:
-    from ..output.report import actuator_unit, design_value
+    from ..output.active_report import actuator_unit
+    from ..output.report_text import design_value
 
     out = out or sys.stdout
 
@@ -109,14 +110,14 @@ def print_analysis(result: Result, out=None) -> None:
 
 def print_warnings(result: Result, out=None) -> None:
     """The report's warnings (bounds, violated constraints, singular poses, ...) as plain lines."""
-    from ..output.report import warnings
+    from ..output.report_warnings import warnings
 
     for line in warnings(result):
         print(("warning: " + line[2:] if line.startswith("- ") else line).replace("**", ""), file=out or sys.stdout)
 
 
 def print_optimization(result: Result, out=None) -> None:
-    from ..output.report import design_unit
+    from ..output.report_text import design_unit
     from ..results.units import with_unit
 
     out = out or sys.stdout

@@ -9,9 +9,11 @@ named, how it is built and when it may be trusted.  After PyBaMM's
   ``--version``), the flags and the CasADi version; the file is ``lib-<24 hex>.so``, so two
   problems with identical Functions share one library and any change makes a new one.
   Derived Functions (:func:`compile_derived`: the kinematics' Newton FK and platform
-  Jacobian) are keyed by what they are derived from and the text of the code deriving
-  them, so a hit needs none of them built.
-  An in-process memo means one process hashes and loads a given library once.
+  Jacobian) are keyed by what they are derived from and the code deriving them (its
+  syntax tree without docstrings, :func:`casadi_pm.memo.code_digest`: a comment or
+  docstring edit keeps every user's cache), so a hit needs none of them built.
+  An in-process :class:`~casadi_pm.memo.Memo` (64 libraries, least recently used out)
+  means one process hashes and loads a given library once.
 * **Verified before every load.**  A library is executed code.  Each build writes a JSON
   manifest next to it (SHA-256 of the ``.so``, key, compiler, flags, CasADi version, build
   time); a library is loaded only if its bytes match the manifest and both files are ours
@@ -59,6 +61,7 @@ import casadi as ca
 
 from ..atomic import write_atomic
 from ..errors import CompilerError
+from ..memo import MISSING, Memo
 from ..notices import notice
 
 # -O1, not -O2: the paper's kinematics (the HOT Functions, 0.93 MB of C) compile in 6.4 s
@@ -81,7 +84,8 @@ STALE_BUILD_SECONDS = 24 * 3600
 BUILD_PREFIX = "casadi_pm_cg_"
 
 _warned: set = set()  # messages already said on stderr (tests reset it)
-_memo: dict = {}  # ("path" | "functions", key) -> (stat signature of the .so, its Path, Path | {name: Function})
+# "path:<key>" | "functions:<key>" -> (stat signature of the .so, its Path, Path | {name: Function})
+_memo: Memo = Memo("compiled_library", 64, "a loaded library is a dlopen handle; a run loads two to four")
 _private: list = []  # the private fallback folder once made (at most one per process)
 
 
@@ -444,7 +448,7 @@ def _library(kind, functions, flags, write_source, label, texts=(), build=True) 
     if cc is None:
         return None
     key = cache_key(functions, cc, flags, kind, texts)
-    hit = _recall(("path", key))
+    hit = _recall(f"path:{key}")
     if hit:
         return key, hit
     name = f"lib-{key[:24]}"
@@ -454,18 +458,18 @@ def _library(kind, functions, flags, write_source, label, texts=(), build=True) 
     for folder in folders:  # the usual case, a hit: no lock and nothing said
         lib = folder / f"{name}.so"
         if _rejection(lib, key) is None:
-            return key, _remember(("path", key), lib, lib)
+            return key, _remember(f"path:{key}", lib, lib)
     if not build:
         return None
     with _folder_lock(None if problem else home):
         for folder in folders:  # again: another process may have built it while we waited
             lib = folder / f"{name}.so"
             if _verified(lib, key):
-                return key, _remember(("path", key), lib, lib)
+                return key, _remember(f"path:{key}", lib, lib)
         problem = problem or _unwritable(home)
         target = _fall_back(home, problem) if problem else home
         lib = _build(target, name, key, write_source, cc, flags, label or name)
-    return (key, _remember(("path", key), lib, lib)) if lib else None
+    return (key, _remember(f"path:{key}", lib, lib)) if lib else None
 
 
 @contextlib.contextmanager
@@ -492,7 +496,8 @@ def _folder_lock(folder):
 
 def _recall(memo_key):
     """The memo's value, if the library it came from is still the file that was verified."""
-    hit = _memo.get(memo_key)
+    hit = _memo.lookup(memo_key)
+    hit = None if hit is MISSING else hit
     try:
         return hit[2] if hit and _signature(hit[1]) == hit[0] else None
     except OSError:
@@ -500,7 +505,7 @@ def _recall(memo_key):
 
 
 def _remember(memo_key, lib, value):
-    _memo[memo_key] = (_signature(lib), lib, value)
+    _memo.put(memo_key, (_signature(lib), lib, value))
     return value
 
 
@@ -546,9 +551,10 @@ def compile_derived(names, sources, texts, derive, stem=None, flags=FLAGS):
     None (virtual machine), without calling ``derive`` when the library is cached.
 
     The key hashes ``sources``, the Functions they are derived from, and ``texts``, the
-    source code that derives them, instead of the derived Functions themselves: building
-    those can cost more than loading the library (the paper's hot kinematics: 0.24 s of
-    symbolic work on every run, against a few ms to serialize what they come from)."""
+    digest of the code that derives them (:func:`casadi_pm.memo.code_digest`), instead of
+    the derived Functions themselves: building those can cost more than loading the
+    library (the paper's hot kinematics: 0.24 s of symbolic work on every run,
+    against a few ms to serialize what they come from)."""
 
     def write(build, base):
         functions = derive()
@@ -563,10 +569,12 @@ def compile_derived(names, sources, texts, derive, stem=None, flags=FLAGS):
 
 def _load(key, lib, names):
     """{name: Function} of the verified library ``lib`` (loaded once per process)."""
-    loaded = _recall(("functions", key))
-    if loaded is None or _memo[("functions", key)][1] != lib:
+    memo_key = f"functions:{key}"
+    loaded = _recall(memo_key)
+    if loaded is None or _memo.lookup(memo_key)[1] != lib:
         # drop our handles first: while a Function from a library at this path is alive,
         # dlopen hands back that old mapping instead of reading the (rebuilt) file
-        loaded = _memo.pop(("functions", key), None)
-        loaded = _remember(("functions", key), lib, {n: ca.external(n, str(lib)) for n in names})
+        loaded = None
+        _memo.pop(memo_key)
+        loaded = _remember(memo_key, lib, {n: ca.external(n, str(lib)) for n in names})
     return dict(loaded)

@@ -12,10 +12,11 @@ number of poses beyond the mapping itself.  The per-pose Functions run as genera
 (compiled once per problem structure, cached by content) or, without a compiler or for a
 block too large to compile quickly, on CasADi's virtual machine (said once).
 
-With few poses (:data:`EXPAND_MAX_POSES`) the NLP is instead one expanded SX graph whose
-derivatives nlpsol builds itself: for the paper's example (one pose of 219 variables,
-a block Hessian of 302k instructions) that is faster than deriving, compiling or even
-evaluating the block separately (benchmarks/run.py).
+The path is chosen by :mod:`casadi_pm.codegen.evaluation` (and recorded as it ran in
+:attr:`DesignNLP.evaluation`).  With few poses (``EXPAND_MAX_POSES`` there) the NLP is
+instead one expanded SX graph whose derivatives nlpsol builds itself: for the paper's
+example (one pose of 219 variables, a block Hessian of 302k instructions) that is faster than
+deriving, compiling or even evaluating the block separately (benchmarks/run.py).
 """
 
 from __future__ import annotations
@@ -28,8 +29,9 @@ from typing import Optional
 import casadi as ca
 import numpy as np
 
-from ..codegen.cache import BLOCK_FLAGS, cached_derived, compile_derived, describe_backend
-from ..model.functions import source_bytes
+from ..codegen.cache import BLOCK_FLAGS, cached_derived, compile_derived
+from ..codegen.evaluation import COMPILE_MAX_INSTRUCTIONS, Choice, block_compilable, nlp_choice, nlp_expanded
+from ..memo import code_digest
 from ..model.rotations import rotation_from_euler
 from ..notices import notice
 from . import pose_block
@@ -44,12 +46,6 @@ from .pose_block import shared_block
 # default (benchmarks/run.py, "MUMPS ordering").
 MUMPS_PIVOT_ORDER = 6
 MU_EPIGRAPH_SHARE = 0.1  # the epigraph barrier's offset of t at the start, a share of t0 (DesignNLP.mu_init)
-# Up to this many poses: one expanded SX NLP, derived by nlpsol (see the module docstring).
-EXPAND_MAX_POSES = 4
-# Pose blocks whose derivative Functions exceed this many SX instructions run on the VM:
-# the paper example's block (436k instructions, 10 MB of C) compiles in 20 s at -O0 but gcc
-# then needs 1.4 GB; the hexapod's (70k) in seconds.
-COMPILE_MAX_INSTRUCTIONS = 250_000
 # Threads for the mapped per-pose derivative blocks (CasADi's "thread" map).  One: IPOPT on
 # the 1000-pose workspace with two threads against one measured 12.29 vs 12.69 s in one run and
 # 13.81 vs 11.32 s in another (benchmarks/run.py, "Pose-block derivatives on one thread against
@@ -98,7 +94,7 @@ class DesignNLP:
         block = self.block = shared_block(problem, functions)  # built once per content and process
         self.n, self.na, self.nd, self.nz = block.n, block.na, block.nd, block.nz
         K = self.K = problem.n_poses
-        self.assembled = K > EXPAND_MAX_POSES
+        self.assembled = not nlp_expanded(K)
         # x = [p; z_1; ...; z_K; t]
         nd, nz, ng = self.nd, self.nz, block.ng
         # few poses: x is SX and the NLP one SX graph, freed of common subexpressions before
@@ -112,13 +108,14 @@ class DesignNLP:
         self.jac_g = self.hess_lag = None
         self._g_function: Optional[ca.Function] = None  # g(x) alone, built on first use (max_violation)
         if self.assembled:
-            ev, self.backend = self._evaluators(codegen)
+            ev, self.evaluation = self._evaluators(codegen)
             self.g = ca.vec(ev["pose_block"].map(K)(P, Z, T, targets))  # P and T broadcast to every pose
             self.jac_g = self._jacobian(ev["pose_block_jacobian"], P, Z, T, targets)
             self.hess_lag = self._hessian(ev["pose_block_hessian"], P, Z, T, targets)
         else:
             self.g = ca.cse(ca.vec(block.constraints.map(K)(P, Z, T, targets)))
-            self.backend = "CasADi virtual machine (one expanded SX NLP, exact Hessian by nlpsol)"
+            self.evaluation = nlp_choice(expanded=True)
+        self.backend = self.evaluation.description  # what the messages print
         E = block.entries.map(K)(P, Z, targets)
         self.epigraph = Epigraph(ca.vec(E), tuple(pose_entry_labels(problem.objective, self.na, K)))
         rows = block.interference_rows
@@ -133,13 +130,13 @@ class DesignNLP:
         of :mod:`.pose_block` that derives the rest, so a warm run differentiates nothing
         (the hexapod block's Jacobian and Hessian: ~0.1 s of symbolic work)."""
         block = self.block
-        sources, code = [block.constraints], [source_bytes(pose_block)]
+        sources, code = [block.constraints], [code_digest(pose_block)]
         compiled = cached_derived(BLOCK_FUNCTIONS, sources, code, flags=BLOCK_FLAGS) if codegen else None
-        fns = None
+        fns, size = None, 0
         if codegen and compiled is None:  # derived here, outside the cache's lock, and measured
             fns = [block.constraints, block.jacobian, block.hessian]
             size = sum(f.n_instructions() for f in fns)
-            if size <= COMPILE_MAX_INSTRUCTIONS:
+            if block_compilable(size):
                 compiled = compile_derived(BLOCK_FUNCTIONS, sources, code, lambda: fns, flags=BLOCK_FLAGS)
             elif "large" not in _said:
                 _said.add("large")
@@ -147,11 +144,11 @@ class DesignNLP:
                     f"the NLP's pose block has {size} instructions (more than {COMPILE_MAX_INSTRUCTIONS}); "
                     f"its derivatives run on CasADi's virtual machine instead of being compiled"
                 )
-        what = "(exact Hessian assembled from one pose block)"
+        choice: Choice = nlp_choice(False, codegen=bool(codegen), compiled=bool(compiled), instructions=size)
         if compiled:
-            return compiled, f"{describe_backend(BLOCK_FLAGS)} {what}"
+            return compiled, choice
         fns = fns or [block.constraints, block.jacobian, block.hessian]
-        return {f.name(): f for f in fns}, f"CasADi virtual machine {what}"
+        return {f.name(): f for f in fns}, choice
 
     def _target_vectors(self):
         if not self.problem.platform_poses:

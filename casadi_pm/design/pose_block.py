@@ -20,14 +20,12 @@ one pose, compiled once) without differentiating the mapped graph.
 
 from __future__ import annotations
 
-import hashlib
-import pickle
 from functools import cached_property
-from typing import Dict
 
 import casadi as ca
 import numpy as np
 
+from ..memo import Memo
 from ..model.functions import pose_residual
 from ..precision.dynamics import dynamics_model
 from ..precision.leg_masses import split_motion
@@ -51,33 +49,40 @@ def dynamic_targets(problem) -> tuple:
 
 
 MAX_SHARED = 8  # pose blocks kept per process (:func:`shared_block`)
-_SHARED: Dict[str, PoseBlock] = {}
+_SHARED: Memo[PoseBlock] = Memo(
+    "pose_block",
+    MAX_SHARED,
+    "each holds its SX graph and derivatives (a few MB); a Pareto sweep or a search visits a few structures",
+)
 
 
 def shared_block(problem, functions) -> PoseBlock:
     """The :class:`PoseBlock` of ``problem`` and ``functions``, built once per process for each
     content: a search worker's tasks and each task's exchange rounds build the same block from
     equal Functions (0.09 s of symbolic work each on the H-811 hexapod, against 2 ms for the
-    key).  The key is what the block is built from: the model Functions it calls (serialized)
-    and the problem's design count, objective, load, pose kind and constraints, not its poses
-    nor its design values.  A robust objective's block reads the tolerances' own model too: it
-    is built every time."""
+    key).  The key (:func:`casadi_pm.memo.digest`) is what the block is built from: the model
+    Functions it calls and the problem's design count, objective, load, pose kind and
+    constraints, not its poses nor its design values.  A robust objective's block reads the
+    tolerances' own model too: it is built every time."""
     if problem.objective.kind == "robust":
         return PoseBlock(problem, functions)
-    h = hashlib.sha256()
-    for f in (functions.closure, functions.jacobian_parts, functions.platform_pose):
-        h.update(f.serialize().encode())
-    h.update(pickle.dumps((len(problem.design), problem.objective, problem.load, problem.platform_poses)))
-    h.update(pickle.dumps(dynamic_targets(problem)))
-    h.update(pickle.dumps((problem.stiffness, problem.payload, problem.platform, problem.units.length)))
-    # a Pareto point's epsilon: a bound of its rows (DesignNLP sets it), not part of the block
-    h.update(pickle.dumps(without_bound_value(problem.constraints)))
-    key = h.hexdigest()
-    if key not in _SHARED:
-        if len(_SHARED) >= MAX_SHARED:
-            _SHARED.pop(next(iter(_SHARED)))
-        _SHARED[key] = PoseBlock(problem, functions)
-    return _SHARED[key]
+    parts = (
+        functions.closure,
+        functions.jacobian_parts,
+        functions.platform_pose,
+        len(problem.design),
+        problem.objective,
+        problem.load,
+        problem.platform_poses,
+        dynamic_targets(problem),
+        problem.stiffness,
+        problem.payload,
+        problem.platform,
+        problem.units.length,
+        # a Pareto point's epsilon: a bound of its rows (DesignNLP sets it), not part of the block
+        without_bound_value(problem.constraints),
+    )
+    return _SHARED.get(parts, lambda: PoseBlock(problem, functions))
 
 
 class PoseBlock:

@@ -15,10 +15,10 @@ from __future__ import annotations
 
 import sys
 from functools import cached_property
-from pathlib import Path
 
 import casadi as ca
 
+from ..memo import code_digest
 from . import block_solve
 from .kinematic_model import KinematicModel, loop_residual
 from .rotations import euler_angles
@@ -64,11 +64,11 @@ class ModelFunctions:
 
     def hot_recipe(self) -> tuple:
         """(Functions, source texts) the :data:`HOT` Functions are derived from: the model's
-        SX Functions and the code of this module and of :mod:`.block_solve`, which build the
-        rest from them (the compile cache's key for them, see
+        SX Functions and the code (:func:`casadi_pm.memo.code_digest`) of this module and of
+        :mod:`.block_solve`, which build the rest from them (the compile cache's key for them, see
         :func:`~casadi_pm.codegen.cache.compile_derived`)."""
         base = [self.closure, self.closure_newton, self.loop_products, self.platform_pose, self.jacobian_parts]
-        return base, [source_bytes(sys.modules[__name__]), source_bytes(block_solve)]
+        return base, [code_digest(sys.modules[__name__]), code_digest(block_solve)]
 
     @cached_property
     def closure(self) -> ca.Function:
@@ -174,20 +174,6 @@ class ModelFunctions:
             ["theta_q", "p", "point", "rotation"],
             ["G", "G_z"],
         )
-
-
-def source_bytes(module) -> bytes:
-    """The source of ``module`` for a compile-cache key (the code that derives Functions);
-    where the file cannot be read (a zipped install) the package's version stands in."""
-    try:
-        return Path(module.__file__).read_bytes()
-    except (OSError, TypeError):
-        from importlib.metadata import PackageNotFoundError, version
-
-        try:
-            return f"{module.__name__} of casadi_pm {version('casadi_pm')}".encode()
-        except PackageNotFoundError:
-            return f"{module.__name__} (no source, no version)".encode()
 
 
 def _flattened(fn: ca.Function, max_instructions=None) -> ca.Function:

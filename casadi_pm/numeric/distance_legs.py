@@ -58,6 +58,7 @@ from typing import List, Optional, Tuple
 import casadi as ca
 import numpy as np
 
+from ..memo import Memo
 from ..model import dh
 from ..spec.expr import resolve_all
 from .damped_step import damped_steps
@@ -135,7 +136,10 @@ class DistanceLegs:
             rows.append(ca.vertcat(*bases, *local, ca.vertcat(*dist)))
         # per leg: 2 base forms (6), 4 local platform forms (12), 4 distances (4)
         self._candidates = ca.Function("distance_leg_candidates", [m.theta, m.q, m.p], [ca.horzcat(*rows)])
-        self._geometry_cache: dict = {}
+        # a design search visits many designs, each asked for at every pose: the last 64
+        self._geometry_cache: Memo = Memo(
+            "distance_leg_geometry", 64, "a few arrays per design; the designs a search is at"
+        )
         self._build_pose_blocks(plat_frames[0][:, 0])
 
     # ------------------------------------------------------------------ detection
@@ -149,12 +153,8 @@ class DistanceLegs:
 
     def geometry(self, p) -> Tuple[Optional[LegGeometry], str]:
         """(geometry, why) for design ``p``: the distance form, or None and the reason it is not one."""
-        key = tuple(np.asarray(p, float).ravel())
-        if key not in self._geometry_cache:
-            if len(self._geometry_cache) >= 64:  # a design search visits many designs: keep the memory bounded
-                self._geometry_cache.pop(next(iter(self._geometry_cache)))
-            self._geometry_cache[key] = self._detect(np.asarray(p, float))
-        return self._geometry_cache[key]
+        values = np.asarray(p, float).ravel()
+        return self._geometry_cache.get((values,), lambda: self._detect(np.asarray(p, float)))
 
     def _detect(self, p):
         m = self.model

@@ -13,7 +13,8 @@ from functools import cached_property
 
 import numpy as np
 
-from ..codegen.cache import compile_derived, describe_backend
+from ..codegen.cache import compile_derived
+from ..codegen.evaluation import Choice, kinematics_choice
 from ..errors import AssemblyError, SingularPoseError
 from ..model.functions import FK_NEWTON_STEPS, HOT, ModelFunctions
 from ..model.statics import driving_forces
@@ -91,18 +92,25 @@ class Kinematics:
         fns = self.functions
         sources, texts = fns.hot_recipe()
         compiled = compile_derived(HOT, sources, texts, fns.hot) if self.codegen else None
+        choice = kinematics_choice(bool(self.codegen), compiled is not None)
         if compiled:
-            return compiled, describe_backend()
-        return {f.name(): f for f in fns.hot()}, "CasADi virtual machine"
+            return compiled, choice
+        return {f.name(): f for f in fns.hot()}, choice
 
     @property
     def evaluators(self) -> dict:
         return self._compiled[0]
 
     @property
-    def backend(self) -> str:
-        """How the hot Functions are evaluated (compiles them if not done yet)."""
+    def evaluation(self) -> Choice:
+        """The path the hot Functions run on (:mod:`casadi_pm.codegen.evaluation`; compiles
+        them if not done yet)."""
         return self._compiled[1]
+
+    @property
+    def backend(self) -> str:
+        """How the hot Functions are evaluated, for people (:attr:`evaluation`'s description)."""
+        return self._compiled[1].description
 
     @cached_property
     def num(self) -> dict:

@@ -14,218 +14,19 @@ outside the legs" from a real small distance), the joint-cone and leg-clearance 
 
 from __future__ import annotations
 
-import math
-from typing import Any
-
 import numpy as np
 
-from ..results.types import EulerAngles, PoseDesign, PoseFailure, Result, SingularPose
+from ..results.types import PoseDesign, PoseFailure, Result, SingularPose
 from ..results.units import with_unit
 from .active_report import active_summary, actuator_unit
 from .box_report import box_paragraph
 from .dynamics_report import report_lines as dynamics_lines
 from .load_report import report_lines as load_lines
 from .precision_report import report_lines as precision_lines
+from .report_text import _num, design_unit, euler_text, point_text, vector_text
+from .report_warnings import warnings
 
 SHOWN_POSES = 10
-SHOWN_VIOLATIONS = 12
-
-
-def _num(v) -> str:
-    return "-" if v is None else f"{v:.6g}"
-
-
-def vector_text(v) -> str:
-    """``(0.1, 0, 1.2)``: a point, round-off below 1e-12 shown as 0."""
-    return "(" + ", ".join(f"{float(x) if abs(float(x)) > 1e-12 else 0.0:.4g}" for x in v) + ")"
-
-
-def point_text(v, unit: str) -> str:
-    """``(17, -17, 91.5) mm``: a point with its length unit."""
-    return with_unit(vector_text(v), unit)
-
-
-def _deg(a) -> str:
-    d = math.degrees(float(a))
-    return f"{d if abs(d) > 1e-9 else 0.0:.4g}"  # round-off of an angle that is zero reads as 0
-
-
-def euler_text(e: EulerAngles) -> str:
-    """``Euler zyx (phi, psi, theta) = (90, 0, 0) deg``."""
-    return f"Euler {e.convention} (phi, psi, theta) = ({', '.join(_deg(a) for a in (e.phi, e.psi, e.theta))}) deg"
-
-
-def design_unit(result: Result, name: str) -> str:
-    """The unit ``name``'s values are written in ("" a pure number or not known)."""
-    return (result.design.units or {}).get(name, "")
-
-
-def design_value(result: Result, name: str, v) -> str:
-    """``60 mm``: a design value with its unit."""
-    return with_unit(_num(v), design_unit(result, name))
-
-
-def _severity(v) -> float:
-    """How far a violation is from its limit (closure and pose errors: their size)."""
-    return abs(v.value - v.limit)
-
-
-def _listing(items, total_key) -> list:
-    """Sub-bullets: every violation when there are few, else per kind the count and the worst."""
-    if len(items) <= SHOWN_VIOLATIONS:
-        return [f"  - {v.message}" for v in items]
-    lines = []
-    for kind in dict.fromkeys(v.kind for v in items):
-        group = [v for v in items if v.kind == kind]
-        worst = max(group, key=_severity)
-        poses = len({v.pose for v in group})
-        lines.append(f"  - {kind}: {len(group)} violation(s) at {poses} pose(s); the worst: {worst.message}")
-    lines.append(f"  - every one is listed in result.json ({total_key})")
-    return lines
-
-
-NEAR_BOUND_SHARE = 0.01  # a final value this close to a bound, as a share of the range, is named
-
-
-def _near_bounds(result) -> list:
-    """'name = v (0.09 % of the range below its upper bound 120)' per final value near a bound
-    but not on it (those are in diagnostics.on_bounds); the trial's 119.897 of 120 was silent."""
-    des = result.design
-    if des is None or not des.final or not des.bounds:
-        return []
-    on = {h.name for h in (result.diagnostics.on_bounds.get("final") or [])} if result.diagnostics else set()
-    out = []
-    for name, v in des.final.items():
-        lo, hi = des.bounds.get(name, [float("-inf"), float("inf")])
-        if name in on or not (np.isfinite(lo) and np.isfinite(hi)) or hi <= lo:
-            continue
-        gap, side, limit = min((v - lo, "above its lower", lo), (hi - v, "below its upper", hi))
-        if 0 < gap <= NEAR_BOUND_SHARE * (hi - lo):
-            out.append(
-                f"{name} = {design_value(result, name, v)} ({gap / (hi - lo):.2%} of the range {side} bound "
-                f"{design_value(result, name, limit)})"
-            )
-    return out
-
-
-def warnings(result: Result) -> list:
-    """The bullet lines of the report's opening section (empty when there is nothing to flag)."""
-    d, o, s = result.diagnostics, result.objective, result.solver
-    out: list = []
-    if d is None:
-        return out
-    if s is not None and not s.success:
-        head = (
-            f"- **IPOPT did not converge** (status {s.status}, max constraint violation "
-            f"{s.max_constraint_violation:.2e}); the final design is IPOPT's last iterate."
-        )
-        last = d.last_iterate_violations or []
-        if last:
-            out += [head + " Constraints violated there:", *_listing(last, "diagnostics.last_iterate_violations")]
-        elif d.final_violations:  # constraints the last-iterate check does not cover (e.g. the load limits)
-            kinds = sorted({v.kind for v in d.final_violations})
-            out.append(head + f" The final design violates {', '.join(kinds)} (listed below).")
-        else:
-            out.append(
-                head + " No checked constraint (closure, pose, stroke, interference, joint limits, joint cones, "
-                "leg clearance) is "
-                "violated there by more than 1e-8: the solver stopped on its iteration limit or "
-                "tolerance, not on infeasibility."
-            )
-        limits = d.last_iterate_at_limits or []
-        if limits:
-            out += [
-                "- Limits the last iterate sits on (IPOPT keeps these bounds exactly, so a stroke or joint "
-                "limit that cannot be met shows up as a violated pose or closure equation above):",
-                *_listing(limits, "diagnostics.last_iterate_at_limits"),
-            ]
-    if o.final_error:
-        out.append(f"- **The final design could not be analysed**: {o.final_error}")
-    for line in d.before_solve or []:  # the checks before the solve (printed on stderr then)
-        out.append(f"- **Before the solve**: {line}")
-    search = getattr(result, "search", None)
-    if search is not None:
-        # the best task is re-run from ITS start (a point of the search), so "initial" is not the
-        # file's design and "worse than the start" compares with a random point (the trial's report
-        # said "worse than the start: 0.73 -> 1.22" against a file start at 4.44)
-        what = (
-            "the search's best design on the box's start poses, from which the box exchange went on"
-            if result.workspace_box
-            else "the start of the search's best task"
-        )
-        out.append(
-            f"- The 'initial' design in this report is {what} ({search.final}), "
-            "not the file's design; search.md lists every start and the optima they reached."
-        )
-    elif getattr(result, "pareto", None) is not None:  # the main point of a Pareto front
-        pf: Any = result.pareto  # a ParetoFront (output/pareto_report.py)
-        out.append(
-            f"- This is one point of a Pareto front {pf.kinds[0]} / {pf.kinds[1]}: {pf.main}; its objective is "
-            f"{pf.kinds[0]} under the bound on {pf.kinds[1]} (pareto.md lists every point)."
-        )
-    elif d.worse_than_start:
-        line = f"- **The result is worse than the start**: objective {o.initial:.6g} -> {_num(o.final)}."
-        if d.initial_violations:  # an infeasible start is no fair comparison: the constraints cost precision
-            line += " The start violates constraints (below), so the optimum may be worse than it."
-        out.append(line)
-    for tag, hits in d.on_bounds.items():
-        if hits:
-            names = ", ".join(
-                f"{h.name} = {design_value(result, h.name, h.value)} (on its {h.bound} bound "
-                f"{design_value(result, h.name, h.limit)})"
-                for h in hits
-            )
-            if tag == "final":
-                feasible = (s is None or s.success) and not d.final_violations
-                out.append(
-                    f"- Design variables that ended on their bounds (final design): {names}. "
-                    + (
-                        "The bound is active: widening it may improve the objective."
-                        if feasible
-                        else "The final design is not a feasible optimum (see above): resolve that first."
-                    )
-                )
-            else:
-                out.append(f"- Design variables that start on their bounds (initial design): {names}.")
-    near = _near_bounds(result)
-    if near:
-        out.append(
-            f"- Design variables that ended near a bound (within {NEAR_BOUND_SHARE:.0%} of their range, not on it): "
-            + ", ".join(near)
-            + ". Likely held by that bound: widening it may improve the objective."
-        )
-    if d.initial_violations:
-        kinds = sorted({v.kind for v in d.initial_violations})
-        strokes = [v for v in d.initial_violations if v.kind == "stroke"]
-        head = f"- **The initial design violates constraints** ({', '.join(kinds)})"
-        if strokes:
-            head += f"; **{len(strokes)} leg value(s) outside the stroke**"
-        out += [head + ":", *_listing(d.initial_violations, "diagnostics.initial_violations")]
-    if d.final_violations:
-        out += [
-            "- **The final design violates constraints**:",
-            *_listing(d.final_violations, "diagnostics.final_violations"),
-        ]
-    for line in d.precision_warnings or ():
-        out.append(f"- **Error budget:** {line}.")
-    recorded = [(k, result.poses[k - 1].initial) for k in d.singular_poses]
-    singular = [(k, rec) for k, rec in recorded if isinstance(rec, SingularPose)]
-    if singular:
-        out.append(
-            f"- **{len(singular)} singular pose(s), not analysed** (dF/dtheta near-singular: no platform "
-            f"Jacobian there); the other poses are analysed; optimising from this design is refused until "
-            f"they are moved or removed:"
-        )
-        out += [
-            f"  - pose {k} at P = {point_text(rec.point, result.units)}, {euler_text(rec.euler)}: "
-            f"condition {rec.condition:.3g}"
-            for k, rec in singular[:SHOWN_VIOLATIONS]
-        ]
-        if len(singular) > SHOWN_VIOLATIONS:
-            out.append(
-                f"  - ... and {len(singular) - SHOWN_VIOLATIONS} more in result.json (diagnostics.singular_poses)"
-            )
-    return out
 
 
 def _design_table(result: Result) -> list:
@@ -469,6 +270,19 @@ def _exchange_paragraph(rounds, box_rounds: int = 0) -> list:
     ]
 
 
+def _evaluation_lines(result: Result) -> list:
+    """How the run was evaluated (result.json ``evaluation``, chosen by codegen/evaluation.py)."""
+    ev = result.evaluation
+
+    def code(path):
+        return f" (`{path}`)" if path else ""
+
+    text = f"Evaluation: kinematics {ev.kinematics}{code(ev.kinematics_path)}"
+    if ev.nlp_path:
+        text += f"; NLP {ev.nlp}{code(ev.nlp_path)}"
+    return [text + ".", ""]
+
+
 def render(result: Result, plots=()) -> str:
     """report.md of ``result``; ``plots``: file names written beside it (PNGs are embedded,
     view.html linked)."""
@@ -495,6 +309,7 @@ def render(result: Result, plots=()) -> str:
             "",
         ]
         lines += _exchange_paragraph(s.exchange, len((result.workspace_box or {}).get("rounds", [])))
+    lines += _evaluation_lines(result)
     lines += box_paragraph(result.workspace_box, result.units)
     lines += _design_table(result) + [""]
     if result.optimized:

@@ -44,36 +44,38 @@ report in one call (:meth:`LoadModel.batch`).
 
 from __future__ import annotations
 
-import hashlib
 import math
-import pickle
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Dict, NamedTuple
+from typing import NamedTuple
 
 import casadi as ca
 import numpy as np
 
+from ..memo import Memo
 from ..model.rotations import rotation
 from ..numeric.evaluate import NumericFunction
 from ..spec.units import LENGTH_UNITS
 from .sensitivity import rotation_rate_rows
 
 MAX_MODELS = 8  # LoadModels kept per process (each holds its Functions)
-_MODELS: Dict[str, LoadModel] = {}
-_EULER_RATES: Dict[str, ca.Function] = {}
-_LAST: dict = {}  # the Problem last asked for and its LoadModel
+_MODELS: Memo[LoadModel] = Memo(
+    "load_model", MAX_MODELS, "a few MB of Functions each; a search or a Pareto sweep asks for one or two load cases"
+)
+_EULER_RATES: Memo[ca.Function] = Memo("euler_rate_map", 12, "one small Function per Euler convention (12 exist)")
 
 
 def euler_rate_map(convention: str) -> ca.Function:
     """``euler_rate_map(euler) -> E`` (3 x 3): w = E d(euler), w the platform's small rotation
     vector (base frame) and euler the problem's angles in the paper's order.  Built once."""
-    if convention not in _EULER_RATES:
+
+    def build() -> ca.Function:
         e = ca.SX.sym("euler", 3)
         rot = rotation([e[0], e[1], e[2]], convention)
         rates = rotation_rate_rows(rot, ca.jacobian(ca.vec(rot), e))
-        _EULER_RATES[convention] = ca.Function(f"euler_rate_map_{convention}", [e], [rates], ["euler"], ["E"])
-    return _EULER_RATES[convention]
+        return ca.Function(f"euler_rate_map_{convention}", [e], [rates], ["euler"], ["E"])
+
+    return _EULER_RATES.get((convention,), build)
 
 
 class LoadedPose(NamedTuple):
@@ -105,33 +107,21 @@ class PoseLoads:
 def load_model(problem) -> LoadModel:
     """The :class:`LoadModel` of ``problem``, built once per content in a process (and found
     again for the same Problem object without hashing it: the analysis asks at every pose)."""
-    last = _LAST.get("problem")
-    if last is not None and last[0] is problem:
-        return last[1]
     mech = problem.mechanism
     legs = getattr(mech, "legs", ())
     signs = tuple(getattr(leg, "sign", 1.0) for leg in legs)
     offsets = tuple(getattr(leg, "offset", 0.0) for leg in legs)
-    key = hashlib.sha256(
-        pickle.dumps(
-            (
-                problem.stiffness,
-                problem.payload,
-                problem.load,
-                problem.platform,
-                problem.units.length,
-                signs,
-                offsets,
-                len(problem.actuators),
-            )
-        )
-    ).hexdigest()
-    if key not in _MODELS:
-        if len(_MODELS) >= MAX_MODELS:
-            _MODELS.pop(next(iter(_MODELS)))
-        _MODELS[key] = LoadModel(problem, signs, offsets)
-    _LAST["problem"] = (problem, _MODELS[key])
-    return _MODELS[key]
+    parts = (
+        problem.stiffness,
+        problem.payload,
+        problem.load,
+        problem.platform,
+        problem.units.length,
+        signs,
+        offsets,
+        len(problem.actuators),
+    )
+    return _MODELS.get(parts, lambda: LoadModel(problem, signs, offsets), owner=problem)
 
 
 class LoadModel:
@@ -214,10 +204,9 @@ class LoadModel:
         return self._call(jac, q, rot, eul)[1]
 
     def _mapped(self, k: int) -> ca.Function:
-        cache = self.__dict__.setdefault("_maps", {})
-        if k not in cache:
-            cache[k] = self.pose_loads.map(k)
-        return cache[k]
+        # a lazy attribute per pose count (a few counts per run: the poses, the exchange's grid)
+        maps = self.__dict__.setdefault("_maps", Memo("load_model_map", 8, "one mapped Function per batch size"))
+        return maps.get((k,), lambda: self.pose_loads.map(k))
 
     def batch(self, jacs, qs, rots, euls, wrenches=None) -> PoseLoads:
         """Every number of the module docstring at K poses in one mapped call: ``jacs`` (K, 6, m),

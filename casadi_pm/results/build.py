@@ -196,7 +196,7 @@ def _analysis(problem, analyzer, poses, design) -> T.Result:
         problem=problem.name,
         source=problem.source,
         casadi_version=ca.__version__,
-        evaluation=T.Evaluation(kinematics=kin.backend),
+        evaluation=T.Evaluation(kinematics=kin.backend, kinematics_path=kin.evaluation.path),
         design=T.Design(
             initial=dict(zip(problem.design_names, p.tolist())),
             bounds={d.name: [d.lower, d.upper] for d in problem.design},
@@ -230,7 +230,8 @@ def optimization_result(problem, analyzer, initial_poses, outcome, total_wall_s)
     if outcome.final_poses is not None:
         per_design.append(("final", outcome.final_poses, design))
     result.constraints = constraint_records(problem, kin, per_design)
-    result.evaluation.nlp = outcome.nlp.backend + " (exact Hessian)"
+    result.evaluation.nlp = outcome.nlp.backend
+    result.evaluation.nlp_path = outcome.nlp.evaluation.path
     result.solver = T.Solver(
         name="ipopt",
         status=sol.status,

@@ -458,8 +458,19 @@ class Diagnostics(Record):
 
 @dataclass(repr=False)
 class Evaluation(Record):
+    """How a run was evaluated, as it ran (the paths are chosen in :mod:`casadi_pm.codegen.evaluation`).
+
+    Fields:
+        kinematics: the kinematics' path for people (the compiler and flags, or why the VM).
+        nlp: the design NLP's, or "none: ..." for an analysis.
+        kinematics_path: ``"C"`` (generated C) or ``"VM"`` (CasADi's virtual machine).
+        nlp_path: ``"expanded_sx"``, ``"block_c"`` or ``"block_vm"``; absent for an analysis.
+    """
+
     kinematics: str
     nlp: str = NO_NLP
+    kinematics_path: Optional[str] = _omit_none()  # absent in results written before it was recorded
+    nlp_path: Optional[str] = _omit_none()
 
 
 @dataclass(repr=False)

@@ -21,8 +21,6 @@ problem and keeps it for later calls.
 from __future__ import annotations
 
 import dataclasses
-import hashlib
-import pickle
 import time
 import traceback
 from dataclasses import dataclass, field
@@ -30,11 +28,13 @@ from typing import Any, Dict, List, Optional
 
 import numpy as np
 
+from ..memo import Memo
 from ..results.types import Record
 from . import budget as budgets
 
 OK_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-_ANALYZERS: Dict[str, object] = {}  # per process: problem digest -> Analyzer
+# per process, keyed by the problem's content: a worker's tasks share one or two problems
+_ANALYZERS: Memo = Memo("analyzer", 4, "an Analyzer holds the model's Functions and compiled libraries (tens of MB)")
 
 
 @dataclass(repr=False)
@@ -85,20 +85,11 @@ class TaskRecord(Record):
     near: Optional[List[int]] = field(default=None, metadata={"omit_none": True})
 
 
-def digest(problem) -> str:
-    return hashlib.sha256(pickle.dumps(problem)).hexdigest()[:16]
-
-
 def analyzer_for(problem):
     """This process's Analyzer of ``problem``, built once."""
     from ..numeric.analysis import Analyzer
 
-    key = digest(problem)
-    if key not in _ANALYZERS:
-        if len(_ANALYZERS) >= 4:
-            _ANALYZERS.pop(next(iter(_ANALYZERS)))
-        _ANALYZERS[key] = Analyzer(problem)
-    return _ANALYZERS[key]
+    return _ANALYZERS.get((problem,), lambda: Analyzer(problem), owner=problem)
 
 
 def _named(problem, values) -> Dict[str, float]:

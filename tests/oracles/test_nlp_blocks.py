@@ -8,10 +8,11 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from casadi_pm.codegen import cache
+from casadi_pm.codegen import cache, evaluation
 from casadi_pm.codegen.cache import find_compiler
 from casadi_pm.design import nlp as nlp_module
 from casadi_pm.design import pose_block
+from casadi_pm.memo import Memo
 from casadi_pm.numeric.analysis import Analyzer
 from casadi_pm.spec import load_problem
 
@@ -39,7 +40,7 @@ def make_nlp(workspace6, codegen):
 
 def test_assembled_derivatives_equal_casadi_symbolic(workspace6):
     nlp, x0 = make_nlp(workspace6, codegen=False)
-    assert nlp.assembled and nlp.K > nlp_module.EXPAND_MAX_POSES
+    assert nlp.assembled and nlp.K > evaluation.EXPAND_MAX_POSES
     # CasADi's own derivatives of the same mapped constraints (SX block, differentiated whole)
     jac_ref = ca.Function("jac_ref", [nlp.x], [ca.jacobian(nlp.g, nlp.x)]).expand()
     lam = ca.MX.sym("lam", nlp.g.numel())
@@ -68,7 +69,7 @@ def test_assembled_derivatives_equal_casadi_symbolic(workspace6):
 def test_assembled_and_expanded_paths_give_the_same_iterates(workspace6, monkeypatch):
     nlp, x0 = make_nlp(workspace6, codegen=False)
     assembled = nlp.solve(x0, quiet=True)
-    monkeypatch.setattr(nlp_module, "EXPAND_MAX_POSES", N_POSES)
+    monkeypatch.setattr(evaluation, "EXPAND_MAX_POSES", N_POSES)
     expanded_nlp, _ = make_nlp(workspace6, codegen=False)
     assert not expanded_nlp.assembled
     expanded = expanded_nlp.solve(x0, quiet=True)
@@ -102,8 +103,8 @@ def test_a_warm_build_differentiates_nothing(workspace6, monkeypatch):
 
     monkeypatch.setattr(pose_block.PoseBlock, "jacobian", property(refuse))
     monkeypatch.setattr(pose_block.PoseBlock, "hessian", property(refuse))
-    monkeypatch.setattr(cache, "_memo", {})  # a later run: found on disk
-    monkeypatch.setattr(pose_block, "_SHARED", {})  # ... with its pose block built again
+    monkeypatch.setattr(cache, "_memo", Memo("compiled_library", 64, "test"))  # a later run: found on disk
+    monkeypatch.setattr(pose_block, "_SHARED", Memo("pose_block", 8, "test"))  # ... its pose block built again
     again, _ = make_nlp(workspace6, codegen=True)
     assert again.backend == first.backend
     assert np.array_equal(

@@ -26,6 +26,7 @@ import pytest
 
 from casadi_pm.codegen import cache
 from casadi_pm.errors import CompilerError
+from casadi_pm.memo import Memo
 
 FIND_COMPILER = cache.find_compiler  # tests replace it; its lru_cache is cleared through this
 FIND_COMPILER.cache_clear()
@@ -43,7 +44,7 @@ def isolated(tmp_path, monkeypatch):
         monkeypatch.delenv(var, raising=False)
     monkeypatch.setattr(tempfile, "tempdir", str(tmp))
     monkeypatch.setattr(cache, "_private", [])
-    monkeypatch.setattr(cache, "_memo", {})
+    monkeypatch.setattr(cache, "_memo", Memo("compiled_library", 64, "test"))
     monkeypatch.setattr(cache, "_warned", set())
     FIND_COMPILER.cache_clear()
     yield home, tmp

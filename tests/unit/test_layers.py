@@ -16,6 +16,7 @@ PKG = Path(__file__).resolve().parents[2] / "casadi_pm"
 RANK = {
     "errors": 0,
     "atomic": 0,
+    "memo": 0,  # the one in-process cache: bounded LRU keyed by a content digest
     "notices": 0,  # lines on stderr: any layer may speak
     "progress": 0,  # progress of long loops (a bar or lines on stderr): any layer may show it
     "startup": 0,  # the CLI's signal handling: standard library only

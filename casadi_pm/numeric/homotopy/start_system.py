@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ...memo import Memo
 from .study import N_SOLUTIONS, _crandn, _leg_M, _merge, _StudySystem
 from .tracker import FINITE, TrackerOptions, _classify, _newton, _random_gamma, _track, track_parameter_homotopy
 
@@ -101,22 +102,27 @@ class StartSystem:
         return start
 
 
-_START_CACHE: dict = {}
+_START_CACHE: Memo = Memo("start_system", 2, "the shipped start system (290 kB) and at most one of a study's own")
 
 
 def load_start_system(path=None):
     """The shipped start system (cached), or the one at ``path``."""
     path = Path(path) if path is not None else DEFAULT_START_SYSTEM
-    key = str(path)
-    if key not in _START_CACHE:
-        if not path.exists():
+    try:  # the file as it is now (size and modification time: a rewritten file is read again)
+        st = path.stat()
+        content: object = (st.st_size, st.st_mtime_ns)
+    except OSError:
+        content = None
+
+    def build():
+        if content is None:
             warnings.warn(
-                f"start system {path} missing: generating one (run scripts/make_start_system.py)", stacklevel=2
+                f"start system {path} missing: generating one (run scripts/make_start_system.py)", stacklevel=3
             )
-            _START_CACHE[key] = generate_start_system(seed=DEFAULT_SEED)
-        else:
-            _START_CACHE[key] = StartSystem.load(path)
-    return _START_CACHE[key]
+            return generate_start_system(seed=DEFAULT_SEED)
+        return StartSystem.load(path)
+
+    return _START_CACHE.get((str(path), content), build)
 
 
 def monodromy_loop(solutions, params, chart, rng, opts=None):
