@@ -115,7 +115,10 @@ def _write_output_files(result: Result, problem: Problem, outdir: Path, pool, vi
             from .output import plots as figures
             from .output.view3d import write_view
 
-            pool.draw(figures.plot_result_designs, outdir / "designs.png", result)
+            # each worker is sent its figure's data, not the result: a 15,625-pose grid's
+            # result pickles to 35 MB (6.5 s), its figures' data to a few kB
+            units = result.units
+            pool.draw(figures.plot_designs, outdir / "designs.png", figures.result_design_panels(result), units)
             names += ["designs.png"] + (["view.html"] if view else [])
             if result.solver is not None:
                 title = f"{problem.name}: IPOPT {result.solver.status}"
@@ -124,7 +127,8 @@ def _write_output_files(result: Result, problem: Problem, outdir: Path, pool, vi
             if result.accuracy and problem.platform_poses:
                 for tag in result.accuracy:
                     path = outdir / f"accuracy_{tag}.png"
-                    pool.draw(figures.plot_accuracy, path, result, tag, f"{problem.name}, {tag} design")
+                    data = figures.accuracy_data(result, tag)
+                    pool.draw(figures.plot_accuracy_data, path, data, f"{problem.name}, {tag} design")
                     names.append(f"accuracy_{tag}.png")
             from .output.region_figure import plot_region, region_map_of
 

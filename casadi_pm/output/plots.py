@@ -239,18 +239,19 @@ def accuracy_grids(result: Result, tag: str) -> dict:
     position, condition = np.full(shape, np.nan), np.full(shape, np.nan)
     count, singular = np.zeros(shape, int), np.zeros(shape, bool)
 
-    def cell(p):
-        return np.searchsorted(ys, round(float(p[1]), 9)), np.searchsorted(xs, round(float(p[0]), 9))
+    def cells(p):  # (row, column) indices of points p (n, >= 2), as xs and ys were rounded
+        p = np.asarray(p, float).reshape(-1, 3)
+        return np.searchsorted(ys, np.round(p[:, 1], 9)), np.searchsorted(xs, np.round(p[:, 0], 9))
 
-    for row, p in zip(acc.poses, pts):
-        ij = cell(p)
-        position[ij] = np.fmax(position[ij], float(np.max(row.error_bound[:3])))
-        condition[ij] = np.fmax(condition[ij], row.jacobian_condition)
-        count[ij] += 1
-    for p in singular_pts:
-        ij = cell(p)
+    # one pass in NumPy over the poses (a 15,625-pose grid: no Python loop per pose)
+    ij = cells(pts)
+    np.fmax.at(position, ij, np.array([np.max(r.error_bound[:3]) for r in acc.poses], float).reshape(-1))
+    np.fmax.at(condition, ij, np.array([r.jacobian_condition for r in acc.poses], float).reshape(-1))
+    np.add.at(count, ij, 1)
+    if singular_pts:
+        ij = cells(np.array(singular_pts))
         singular[ij] = True
-        count[ij] += 1
+        np.add.at(count, ij, 1)
     return {"xs": xs, "ys": ys, "position": position, "condition": condition, "count": count, "singular": singular}
 
 
@@ -267,21 +268,37 @@ def cell_edges(centres, other=None) -> np.ndarray:
     return np.array([c[0] - half, c[0] + half])
 
 
-def accuracy_figure(result: Result, tag: str, title: str):
+def accuracy_data(result: Result, tag: str) -> dict:
+    """What :func:`accuracy_figure` draws, small (the cells, not the poses): a figure worker
+    gets this instead of the whole result (a 15,625-pose grid's result pickles to 35 MB)."""
     g = accuracy_grids(result, tag)
     assert result.accuracy is not None
     acc = result.accuracy[tag]
-    xs, ys, u = g["xs"], g["ys"], result.units
-    zs = np.unique(np.round([r.point[2] for r in acc.poses], 9))
     orientations = set()
     for r in acc.poses:
         rec = getattr(result.poses[r.pose - 1], tag)
         if isinstance(rec, PoseDesign):
             e = rec.selected.euler
             orientations.add(tuple(np.round([e.phi, e.psi, e.theta], 9)))
-    n_orient = len(orientations)
-    qu = result.actuator_units if result.actuator_units is not None else u
-    dq = f"{acc.actuator_resolution:g} {qu}".strip()
+    qu = result.actuator_units if result.actuator_units is not None else result.units
+    return {
+        **g,
+        "units": result.units,
+        "zs": np.unique(np.round([r.point[2] for r in acc.poses], 9)),
+        "n_orient": len(orientations),
+        "dq": f"{acc.actuator_resolution:g} {qu}".strip(),
+        "n_regular": len(acc.poses),
+        "n_singular": len(acc.singular_poses or []),
+    }
+
+
+def accuracy_figure(result: Result, tag: str, title: str):
+    return accuracy_data_figure(accuracy_data(result, tag), title)
+
+
+def accuracy_data_figure(g: dict, title: str):
+    """The heat maps of :func:`accuracy_data`'s cells."""
+    xs, ys, u, zs, n_orient, dq = g["xs"], g["ys"], g["units"], g["zs"], g["n_orient"], g["dq"]
     fields = [
         (
             g["position"],
@@ -318,8 +335,8 @@ def accuracy_figure(result: Result, tag: str, title: str):
     zpart = f"z in [{zs.min():g}, {zs.max():g}] ({len(zs)} levels)" if len(zs) > 1 else f"z = {zs[0]:g}"
     fig.suptitle(
         f"{title}: per (x, y) cell the WORST over all z and all orientations\n"
-        f"{zpart}, {n_orient} orientation(s), {len(acc.poses)} regular poses"
-        + (f", {len(acc.singular_poses)} singular" if acc.singular_poses else ""),
+        f"{zpart}, {n_orient} orientation(s), {g['n_regular']} regular poses"
+        + (f", {g['n_singular']} singular" if g["n_singular"] else ""),
         fontsize=FONT + 1,
     )
     fig.subplots_adjust(left=0.07, right=0.97, bottom=0.11, top=0.83, wspace=0.3)
@@ -329,3 +346,8 @@ def accuracy_figure(result: Result, tag: str, title: str):
 def plot_accuracy(path, result: Result, tag: str, title: str) -> None:
     """Heat maps of ``result.accuracy[tag]``: worst over z and orientation per (x, y) cell."""
     _save(accuracy_figure(result, tag, title), path)
+
+
+def plot_accuracy_data(path, data: dict, title: str) -> None:
+    """:func:`plot_accuracy` from :func:`accuracy_data` (what a figure worker is sent)."""
+    _save(accuracy_data_figure(data, title), path)

@@ -26,11 +26,15 @@ import numpy as np
 from ..atomic import write_atomic
 from ..results.types import PoseDesign, Result, SingularPose, to_plain
 from .plots import BASE_COLOUR, LEG_COLOUR, PLATFORM_COLOUR, POINT_COLOUR, polygon_order
-from .report import euler_text, vector_text
+from .report_text import euler_text, vector_text
 
 VIEW_ID = "casadi-pm-view"
 PLOTLY_JS = "plotly.min.js"  # beside view.html, in the same output set
 TRACES = ("base", "base outline", "platform", "platform outline", "legs", "joint centres", "P")
+# The most poses the slider holds (one plotly frame each, ~8 kB of JSON for a hexapod's two
+# designs).  A 15,625-pose grid drew every pose: a view of 130 MB that took most of the
+# figures' 48 s; 500 frames keep the page near 4 MB and the slider usable (:func:`shown_poses`).
+MAX_VIEW_POSES = 500
 
 
 def _where(point, euler) -> str:
@@ -237,16 +241,42 @@ def _annotations(titles) -> list:
     ]
 
 
+def shown_poses(result: Result, limit: int = MAX_VIEW_POSES) -> list:
+    """The 0-based poses the view shows: every pose up to ``limit``; beyond, the rule is
+    pose 1, each design's worst pose, the poses active at the optimum and the singular ones
+    (at most ``limit`` of these, in that order), then poses evenly spaced over the file's
+    order (``numpy.linspace`` over the indices) until ``limit``; shown in the file's order."""
+    n = len(result.poses)
+    if n <= limit:
+        return list(range(n))
+    must = [0]
+    for w in (result.objective.worst_pose or {}).values():
+        must.append(w.pose - 1)
+    must += [k - 1 for k in sorted(active_poses(result))]
+    must += [k - 1 for k in (result.diagnostics.singular_poses if result.diagnostics else [])]
+    chosen = list(dict.fromkeys(k for k in must if 0 <= k < n))[:limit]
+    taken = set(chosen)
+    spread = np.unique(np.linspace(0, n - 1, limit).round().astype(int))
+    for k in spread:
+        if len(chosen) >= limit:
+            break
+        if int(k) not in taken:
+            chosen.append(int(k))
+            taken.add(int(k))
+    return sorted(chosen)
+
+
 def view_figure(result: Result) -> dict:
     """The plotly figure (a dict: data, layout, frames) of ``result``: one scene per design,
-    one frame per pose."""
+    one frame per pose shown (:func:`shown_poses`: all up to :data:`MAX_VIEW_POSES`)."""
     tags, units = _tags(result), result.units
     scenes = ["scene" if i == 0 else f"scene{i + 1}" for i in range(len(tags))]
-    per_pose = [[_pose_geometry(getattr(p, tag)) for tag in tags] for p in result.poses]
+    shown = shown_poses(result, MAX_VIEW_POSES)
+    per_pose = [(k, [_pose_geometry(getattr(result.poses[k], tag)) for tag in tags]) for k in shown]
     active = active_poses(result)  # marked on the slider (*) and in the frame's title
     frames: list = []
     allp: list = []
-    for k, geos in enumerate(per_pose):
+    for k, geos in per_pose:
         data = []
         for i, (tag, geo) in enumerate(zip(tags, geos)):
             data += design_traces(geo, tag, scenes[i], units, show_legend=True)
@@ -261,10 +291,16 @@ def view_figure(result: Result) -> dict:
         )
     pts = np.vstack(allp) if allp else np.zeros((1, 3))
     c, half = pts.mean(axis=0), max((pts.max(axis=0) - pts.min(axis=0)).max() / 2, 1e-9) * 1.1
+    n_poses = len(result.poses)
+    count = f"{n_poses} pose{'s' if n_poses != 1 else ''}"
+    if len(shown) < n_poses:
+        count = (
+            f"{len(shown)} of {n_poses} poses: pose 1, the worst, the active and singular ones, the rest evenly spaced"
+        )
     layout = {
         "title": {
             "text": f"{result.problem}: {'initial and final design' if result.optimized else 'initial design'}"
-            f" ({len(result.poses)} pose{'s' if len(result.poses) != 1 else ''}); lengths in {units}",
+            f" ({count}); lengths in {units}",
             "x": 0.5,
         },
         "legend": {
@@ -303,7 +339,7 @@ def view_figure(result: Result) -> dict:
                         "method": "animate",
                         "args": [[f["name"]], anim],
                     }
-                    for k, f in enumerate(frames)
+                    for k, f in zip(shown, frames)
                 ],
             }
         ]

@@ -185,7 +185,8 @@ def check_real_solutions(res, b, c, L):
 
 def test_module_imports_only_numpy_and_stdlib():
     """Every module of the homotopy package imports NumPy, the standard library and its own
-    sibling modules only (no other casadi_pm module: it runs without CasADi)."""
+    sibling modules only (no other casadi_pm module: it runs without CasADi), but for
+    casadi_pm.memo, the package's one cache, itself of the standard library only."""
     folder = ROOT / "casadi_pm" / "numeric" / "homotopy"
     own = {p.stem for p in folder.glob("*.py")} - {"__init__"}
     files = sorted(folder.glob("*.py"))
@@ -196,6 +197,8 @@ def test_module_imports_only_numpy_and_stdlib():
             if isinstance(node, ast.Import):
                 names |= {a.name.split(".")[0] for a in node.names}
             elif isinstance(node, ast.ImportFrom):
+                if node.level == 3 and node.module == "memo":  # casadi_pm.memo: checked below
+                    continue
                 if node.level:
                     assert node.level == 1, f"{path.name}: only the package's own modules (no other casadi_pm module)"
                     assert node.module in own, f"{path.name}: from .{node.module}"
@@ -203,6 +206,13 @@ def test_module_imports_only_numpy_and_stdlib():
                 names.add(node.module.split(".")[0])
     stdlib = {"__future__", "contextlib", "json", "time", "typing", "warnings", "dataclasses", "pathlib"}
     assert names <= stdlib | {"numpy"}, names
+    memo = ROOT / "casadi_pm" / "memo.py"  # what the homotopy takes from casadi_pm: no CasADi, no sibling
+    for node in ast.walk(ast.parse(memo.read_text())):
+        if isinstance(node, (ast.Import, ast.ImportFrom)):
+            assert not getattr(node, "level", 0), "memo.py imports no casadi_pm module"
+            for a in node.names if isinstance(node, ast.Import) else [node]:
+                top = (a.name if isinstance(node, ast.Import) else node.module).split(".")[0]
+                assert top not in ("casadi", "casadi_pm"), f"memo.py imports {top}"
 
 
 @pytest.fixture(scope="module")

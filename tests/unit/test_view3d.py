@@ -165,3 +165,18 @@ def test_the_poses_active_at_the_optimum_are_marked(monkeypatch):
     k = min(marked)
     titles = [a["text"] for a in fig["frames"][k - 1]["layout"]["annotations"]]
     assert any("active at the optimum" in t for t in titles)
+
+
+def test_a_large_pose_set_is_shown_by_the_stated_rule(workspace_result, monkeypatch):
+    """Beyond MAX_VIEW_POSES: pose 1, the worst pose, then evenly spaced ones, in file order;
+    the frames, the slider and the title follow that choice."""
+    r = workspace_result
+    worst = r.objective.worst_pose["initial"].pose - 1
+    assert view3d.shown_poses(r, limit=3) == [0, 1, 2]  # not more than the limit: every pose
+    two = view3d.shown_poses(r, limit=2)
+    assert two == sorted({0, worst} | ({2} if worst == 0 else set()))
+    monkeypatch.setattr(view3d, "MAX_VIEW_POSES", 2)
+    fig = view3d.view_figure(r)
+    assert [f["name"] for f in fig["frames"]] == [f"pose {k + 1}" for k in two]
+    assert [s["label"] for s in fig["layout"]["sliders"][0]["steps"]] == [str(k + 1) for k in two]
+    assert "2 of 3 poses" in fig["layout"]["title"]["text"]
