@@ -22,6 +22,8 @@ from .spec.schema import Problem
 
 FORCE_OPTION = "--force (force=True)"
 
+OUTPUT_LINE_S = 10.0  # the outputs' progress line at most this often, off a terminal (result_set.py)
+
 
 def result_file_names(plots=True, optimization=True, search=False, workspace=True, pareto=False, view=True) -> tuple:
     """Names (glob patterns) of the files a run may write into its output folder: what
@@ -107,55 +109,66 @@ def _write_output_files(result: Result, problem: Problem, outdir: Path, pool, vi
     """Every file of the set into ``outdir``; figures (``pool`` not None) drawn by the pool
     while this process writes view.html (with ``view``), result.json and report.md."""
     from .output import report
+    from .progress import Progress, interval_s
 
     names: list = []
     done = False
-    try:  # the workers are waited for even when this process fails: they write into the staging folder
-        if pool is not None:
-            from .output import plots as figures
-            from .output.view3d import write_view
+    steps = 2 + (pool is not None) * (1 + bool(view))  # [view.html,] result.json, report.md[, the figures]
+    # a large pose set's outputs take long (15,625 poses: result.json 62 MB, ~25 s): a line
+    # every OUTPUT_LINE_S off a terminal (a bar on one), none for outputs written sooner
+    label = f"writing the outputs ({len(result.poses):,} poses)"
+    with Progress(label, steps, "file", interval=min(interval_s(), OUTPUT_LINE_S)) as prog:
+        try:  # the workers are waited for even when this process fails: they write into the staging folder
+            if pool is not None:
+                from .output import plots as figures
+                from .output.view3d import write_view
 
-            # each worker is sent its figure's data, not the result: a 15,625-pose grid's
-            # result pickles to 35 MB (6.5 s), its figures' data to a few kB
-            units = result.units
-            pool.draw(figures.plot_designs, outdir / "designs.png", figures.result_design_panels(result), units)
-            names += ["designs.png"] + (["view.html"] if view else [])
-            if result.solver is not None:
-                title = f"{problem.name}: IPOPT {result.solver.status}"
-                pool.draw(figures.plot_history, outdir / "history.png", result.solver.history, title)
-                names.append("history.png")
-            if result.accuracy and problem.platform_poses:
-                for tag in result.accuracy:
-                    path = outdir / f"accuracy_{tag}.png"
-                    data = figures.accuracy_data(result, tag)
-                    pool.draw(figures.plot_accuracy_data, path, data, f"{problem.name}, {tag} design")
-                    names.append(f"accuracy_{tag}.png")
-            from .output.region_figure import plot_region, region_map_of
+                # each worker is sent its figure's data, not the result: a 15,625-pose grid's
+                # result pickles to 35 MB (6.5 s), its figures' data to a few kB
+                units = result.units
+                pool.draw(figures.plot_designs, outdir / "designs.png", figures.result_design_panels(result), units)
+                names += ["designs.png"] + (["view.html"] if view else [])
+                if result.solver is not None:
+                    title = f"{problem.name}: IPOPT {result.solver.status}"
+                    pool.draw(figures.plot_history, outdir / "history.png", result.solver.history, title)
+                    names.append("history.png")
+                if result.accuracy and problem.platform_poses:
+                    for tag in result.accuracy:
+                        path = outdir / f"accuracy_{tag}.png"
+                        data = figures.accuracy_data(result, tag)
+                        pool.draw(figures.plot_accuracy_data, path, data, f"{problem.name}, {tag} design")
+                        names.append(f"accuracy_{tag}.png")
+                from .output.region_figure import plot_region, region_map_of
 
-            if region_map_of(result) is not None:  # a box's accuracy map from its certificate
-                pool.draw(plot_region, outdir / "region.png", result, problem.name)
-                names.append("region.png")
-            if result.precision:  # the error budget of tolerances: (results/precision.py)
-                from .output.precision_report import plot_precision
+                if region_map_of(result) is not None:  # a box's accuracy map from its certificate
+                    pool.draw(plot_region, outdir / "region.png", result, problem.name)
+                    names.append("region.png")
+                if result.precision:  # the error budget of tolerances: (results/precision.py)
+                    from .output.precision_report import plot_precision
 
-                pool.draw(plot_precision, outdir / "precision.png", result, problem.name)
-                names.append("precision.png")
-            if view:  # view.html and plotly.min.js: files of this set
-                write_view(outdir / "view.html", result)
-        _write(write_json, outdir / "result.json", result)
-        _write(write_atomic, outdir / "report.md", report.render(result, names))
-        if result.search is not None:  # search.md, search.png: files of the same set
-            from .search import write_search_files
+                    pool.draw(plot_precision, outdir / "precision.png", result, problem.name)
+                    names.append("precision.png")
+                if view:  # view.html and plotly.min.js: files of this set
+                    write_view(outdir / "view.html", result)
+                    prog.step(last="view.html")
+            _write(write_json, outdir / "result.json", result)
+            prog.step(last="result.json")
+            _write(write_atomic, outdir / "report.md", report.render(result, names))
+            prog.step(last="report.md")
+            if result.search is not None:  # search.md, search.png: files of the same set
+                from .search import write_search_files
 
-            write_search_files(result, problem, outdir, plots=pool is not None)
-        if result.pareto is not None:  # pareto.md, pareto.png: files of the same set
-            from .search.pareto_driver import write_pareto_files
+                write_search_files(result, problem, outdir, plots=pool is not None)
+            if result.pareto is not None:  # pareto.md, pareto.png: files of the same set
+                from .search.pareto_driver import write_pareto_files
 
-            names += write_pareto_files(result, problem, outdir, pool)
-        done = True
-    finally:
-        if pool is not None:
-            pool.wait(raise_errors=done)
+                names += write_pareto_files(result, problem, outdir, pool)
+            done = True
+        finally:
+            if pool is not None:
+                prog.note(waiting="for the figures")
+                pool.wait(raise_errors=done)
+                prog.step(last="the figures")
     return names
 
 

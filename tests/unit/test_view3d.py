@@ -29,9 +29,8 @@ def _same_points(a, b):
     return a.shape == b.shape and all(np.min(np.linalg.norm(b - p, axis=1)) < 1e-12 for p in a)
 
 
-@pytest.fixture(scope="module")
-def workspace_result():
-    problem = problem_from_dict(
+def _three_poses():
+    return problem_from_dict(
         semi_regular_hexapod(
             name="three_poses",
             poses=[
@@ -42,6 +41,11 @@ def workspace_result():
             units={"length": "dm"},  # a label only: every length axis must say it
         )
     )
+
+
+@pytest.fixture(scope="module")
+def workspace_result():
+    problem = _three_poses()
     an = Analyzer(problem, codegen=False)
     p = np.asarray(problem.design_initial)
     return build.analysis_result(problem, an, an.analyze_design(p, singular="record"), p)
@@ -180,3 +184,16 @@ def test_a_large_pose_set_is_shown_by_the_stated_rule(workspace_result, monkeypa
     assert [f["name"] for f in fig["frames"]] == [f"pose {k + 1}" for k in two]
     assert [s["label"] for s in fig["layout"]["sliders"][0]["steps"]] == [str(k + 1) for k in two]
     assert "2 of 3 poses" in fig["layout"]["title"]["text"]
+
+
+def test_writing_the_outputs_says_its_progress(workspace_result, tmp_path, monkeypatch, capsys):
+    """A line per file with the interval 0 (at most every 10 s otherwise: result_set.OUTPUT_LINE_S)."""
+    from casadi_pm.progress import quiet
+    from casadi_pm.result_set import write_outputs
+
+    monkeypatch.setenv("CASADI_PM_PROGRESS_INTERVAL", "0")
+    with quiet():
+        write_outputs(workspace_result, _three_poses(), tmp_path / "out", plots=False)
+    err = capsys.readouterr().err
+    assert "writing the outputs (3 poses): 1 of 2 files, last result.json" in err
+    assert "writing the outputs (3 poses): 2 of 2 files, last report.md" in err
