@@ -269,12 +269,10 @@ class DistanceLegs:
             blocks.append((np.array(rs), np.array(sorted(cs))))
         self._cols1 = np.array(cols1, int)
         self._blocks2: List[Tuple[np.ndarray, np.ndarray]] = blocks
-        self._maps: dict = {}
+        self._maps: Memo = Memo("distance_leg_map", 8, "a mapped Function per (kind, batch size)")
 
     def _mapped(self, which, fun, n):
-        if (which, n) not in self._maps:
-            self._maps[(which, n)] = NumericFunction(fun.map(n))
-        return self._maps[(which, n)]
+        return self._maps.get((which, n), lambda: NumericFunction(fun.map(n)))
 
     def joint_values(self, closure_newton, q, p, origins, rotations, starts=8, rounds=4, seed=0) -> list:
         """Joint values assembling the model at actuators ``q`` with the platform frame at each

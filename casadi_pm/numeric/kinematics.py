@@ -16,6 +16,7 @@ import numpy as np
 from ..codegen.cache import compile_derived
 from ..codegen.evaluation import Choice, kinematics_choice
 from ..errors import AssemblyError, SingularPoseError
+from ..memo import Memo
 from ..model.functions import FK_NEWTON_STEPS, HOT, ModelFunctions
 from ..model.statics import driving_forces
 from .damped_step import damped_steps
@@ -82,8 +83,10 @@ class Kinematics:
         # (see placement), which P does not move
         self.platform_offset = np.zeros(3) if platform_offset is None else np.asarray(platform_offset, float)
         self.codegen = codegen  # run the hot Functions as generated C where a compiler is found
-        self._newton_maps: dict = {}
-        self._batch_maps: dict = {}  # name -> (batch size, mapped NumericFunction), see _batch_map
+        # mapped Functions per batch size (casadi_pm/memo.py): the sizes vary (the poses, the
+        # starts, the exchange's candidates), a map with its buffers per size must not pile up
+        self._newton_maps: Memo = Memo("newton_map", 8, "a mapped closure Newton per batch size")
+        self._batch_maps: Memo = Memo("kinematics_batch_map", 8, "a mapped hot Function per (name, batch size)")
 
     @cached_property
     def _compiled(self) -> tuple:
@@ -234,9 +237,7 @@ class Kinematics:
         return conf
 
     def _newton_map(self, n):
-        if n not in self._newton_maps:
-            self._newton_maps[n] = NumericFunction(self.evaluators["closure_newton"].map(n))
-        return self._newton_maps[n]
+        return self._newton_maps.get((n,), lambda: NumericFunction(self.evaluators["closure_newton"].map(n)))
 
     def enumerate_modes(self, q, p, starts=300, seed=0, iterations=60, pose_tol=1e-6):
         """Assembly modes at ``q`` by seeded multi-start Levenberg-Marquardt.
@@ -400,12 +401,9 @@ class Kinematics:
         return self._batch_map(name, self.evaluators[name], k)
 
     def _batch_map(self, name, fn, k):
-        """``fn`` mapped over k poses, kept for the last k asked per Function only (the batch
-        sizes vary: a map with its buffers per size would grow without bound)."""
-        kept = self._batch_maps.get(name)
-        if kept is None or kept[0] != k:
-            kept = self._batch_maps[name] = (k, NumericFunction(fn.map(k)))
-        return kept[1]
+        """``fn`` mapped over k poses, kept for the 8 (name, k) used last (the batch sizes vary:
+        a map with its buffers per size would grow without bound)."""
+        return self._batch_maps.get((name, k), lambda: NumericFunction(fn.map(k)))
 
     def _check_batch(self, thetas, qs, pp, iterations) -> list:
         """:meth:`check` of the columns of ``thetas``, ``qs`` (design columns ``pp``), with one

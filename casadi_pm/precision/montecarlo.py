@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import KinematicsError
+from ..memo import Memo
 from ..numeric.evaluate import NumericFunction
 from ..numeric.kinematics import Kinematics
 from .budget import ErrorBudget, PoseBudget
@@ -96,13 +97,13 @@ class MonteCarlo:
     def __init__(self, budget: ErrorBudget, max_condition=np.inf, codegen=True):
         self.budget = budget
         self.kin = Kinematics(budget.sensitivity.functions, max_condition=max_condition, codegen=codegen)
-        self._maps: dict = {}
+        self._maps: Memo = Memo("montecarlo_map", 4, "the mapped FK and pose per batch size (the batch, the rest)")
 
     def _batched(self, n):
-        if n not in self._maps:
-            ev = self.kin.evaluators
-            self._maps[n] = (NumericFunction(ev["fk_newton"].map(n)), NumericFunction(ev["platform_pose"].map(n)))
-        return self._maps[n]
+        ev = self.kin.evaluators
+        return self._maps.get(
+            (n,), lambda: (NumericFunction(ev["fk_newton"].map(n)), NumericFunction(ev["platform_pose"].map(n)))
+        )
 
     def solve(self, theta0, q, p_ext):
         """Exact perturbed configurations from ``theta0`` for actuator values ``q`` (m, N) and
