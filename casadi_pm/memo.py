@@ -50,15 +50,16 @@ T = TypeVar("T")
 
 _MEMOS: weakref.WeakSet[Memo] = weakref.WeakSet()
 _MISSING = object()
+_FIELDS: dict = {}  # dataclass type -> its field names (:func:`_encode`)
 
 
 def digest(*parts: Any) -> str:
     """Hex SHA-256 of the canonical encoding of ``parts`` (the module docstring's rule): the
     same in every process for equal content, different when any part differs."""
-    h = hashlib.sha256()
+    out: list = []
     for part in parts:
-        _encode(part, h.update)
-    return h.hexdigest()
+        _encode(part, out.append)
+    return hashlib.sha256(b"".join(out)).hexdigest()
 
 
 def code_digest(module: Any) -> str:
@@ -114,12 +115,16 @@ def _encode(x: Any, out: Callable[[bytes], Any]) -> None:
     elif isinstance(x, (bytes, bytearray, memoryview)):
         chunk(b"B", bytes(x))
     elif dataclasses.is_dataclass(x) and not isinstance(x, type):
+        names = _FIELDS.get(type(x))
+        if names is None:  # one entry per dataclass type of the code: a fixed set, not a cache of data
+            names = _FIELDS[type(x)] = tuple(f.name for f in dataclasses.fields(x))
         chunk(b"C", type(x).__qualname__.encode())
-        fields = dataclasses.fields(x)
-        chunk(b"n", str(len(fields)).encode())
-        for f in fields:
-            chunk(b"k", f.name.encode())
-            _encode(getattr(x, f.name), out)
+        chunk(b"n", str(len(names)).encode())
+        for name in names:
+            chunk(b"k", name.encode())
+            _encode(getattr(x, name), out)
+    elif isinstance(x, (tuple, list)) and x and all(type(v) is float for v in x):  # points, angles: one chunk
+        chunk(b"l" if isinstance(x, list) else b"u", struct.pack(f"<{len(x)}d", *x))
     elif isinstance(x, (tuple, list)):
         chunk(b"L" if isinstance(x, list) else b"U", str(len(x)).encode())
         for item in x:
