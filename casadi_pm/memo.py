@@ -212,6 +212,7 @@ class Memo(Generic[T]):
             return _MISSING
 
     def put(self, key: str, value: T) -> None:
+        """Keep ``value`` under ``key`` (the most recently used); the oldest-used go past the bound."""
         with self._lock:
             self._entries[key] = value
             self._entries.move_to_end(key)
@@ -220,10 +221,12 @@ class Memo(Generic[T]):
                 self.evictions += 1
 
     def pop(self, key: str) -> Any:
+        """Drop the entry of ``key`` and return it (:data:`MISSING` if there is none)."""
         with self._lock:
             return self._entries.pop(key, _MISSING)
 
     def clear(self) -> None:
+        """Drop every entry and the remembered owner."""
         with self._lock:
             self._entries.clear()
             self._owner = None
