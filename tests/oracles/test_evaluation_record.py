@@ -10,9 +10,11 @@ import casadi as ca
 import pytest
 
 import casadi_pm
+from casadi_pm.codegen import cache
 from casadi_pm.codegen.cache import find_compiler
 from casadi_pm.codegen.evaluation import EXPAND_MAX_POSES
 from casadi_pm.design.nlp import BLOCK_FUNCTIONS
+from casadi_pm.memo import Memo
 from casadi_pm.model.functions import HOT
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -21,7 +23,9 @@ PLANAR = ROOT / "problems" / "planar_3rpr.yaml"  # 5 poses: the pose block's pat
 
 @pytest.fixture
 def loaded(monkeypatch):
-    """The names of the compiled Functions the run loads."""
+    """The names of the compiled Functions the run loads (as in a new process: the libraries an
+    earlier test loaded into this one are forgotten, so every load goes through casadi.external)."""
+    monkeypatch.setattr(cache, "_memo", Memo("compiled_library", 64, "test"))
     names: list = []
     real = ca.external
 

@@ -62,21 +62,30 @@ def _part():
 CHILD = """
 import sys
 sys.path.insert(0, {tests!r})
-from test_memo import _part, PROBLEM
-from casadi_pm.memo import digest
-from casadi_pm.spec import load_problem
-print(digest(_part()), digest(load_problem(PROBLEM)))
+from test_memo import _keys
+print(" ".join(_keys()))
 """
 
 
-def test_key_is_the_same_in_other_processes():
+def _keys():
+    """The digests of a value with sets and dicts, of a Problem and of each of its fields."""
+    problem = load_problem(PROBLEM)
+    fields = [digest(getattr(problem, f.name)) for f in dataclasses.fields(problem)]
+    return [digest(_part()), digest(problem), *fields]
+
+
+def test_key_is_the_same_in_other_processes(tmp_path):
     """Another interpreter with another string-hash salt (set order differs) gets the same keys."""
-    here = f"{digest(_part())} {digest(load_problem(PROBLEM))}"
+    here = _keys()
+    names = ["part", "problem"] + [f.name for f in dataclasses.fields(load_problem(PROBLEM))]
     code = CHILD.format(tests=str(Path(__file__).parent))
     for seed in ("1", "2"):
         env = dict(os.environ, PYTHONHASHSEED=seed)
-        out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
-        assert out.stdout.split() == here.split()
+        # cwd: not the repository, whose casadi_pm folder "-c" would import instead of this process's
+        run = [sys.executable, "-c", code]
+        out = subprocess.run(run, env=env, cwd=tmp_path, capture_output=True, text=True, check=True)
+        differ = [n for n, a, b in zip(names, here, out.stdout.split()) if a != b]
+        assert not differ, f"keys differ in {differ}"
 
 
 def test_digest_tells_values_and_types_apart():
