@@ -13,8 +13,10 @@ from functools import cached_property
 
 import numpy as np
 
-from ..codegen.cache import compile_derived, describe_backend
+from ..codegen.cache import compile_derived
+from ..codegen.evaluation import Choice, kinematics_choice
 from ..errors import AssemblyError, SingularPoseError
+from ..memo import Memo
 from ..model.functions import FK_NEWTON_STEPS, HOT, ModelFunctions
 from ..model.statics import driving_forces
 from .damped_step import damped_steps
@@ -81,8 +83,10 @@ class Kinematics:
         # (see placement), which P does not move
         self.platform_offset = np.zeros(3) if platform_offset is None else np.asarray(platform_offset, float)
         self.codegen = codegen  # run the hot Functions as generated C where a compiler is found
-        self._newton_maps: dict = {}
-        self._batch_maps: dict = {}  # name -> (batch size, mapped NumericFunction), see _batch_map
+        # mapped Functions per batch size (casadi_pm/memo.py): the sizes vary (the poses, the
+        # starts, the exchange's candidates), a map with its buffers per size must not pile up
+        self._newton_maps: Memo = Memo("newton_map", 8, "a mapped closure Newton per batch size")
+        self._batch_maps: Memo = Memo("kinematics_batch_map", 8, "a mapped hot Function per (name, batch size)")
 
     @cached_property
     def _compiled(self) -> tuple:
@@ -91,18 +95,25 @@ class Kinematics:
         fns = self.functions
         sources, texts = fns.hot_recipe()
         compiled = compile_derived(HOT, sources, texts, fns.hot) if self.codegen else None
+        choice = kinematics_choice(bool(self.codegen), compiled is not None)
         if compiled:
-            return compiled, describe_backend()
-        return {f.name(): f for f in fns.hot()}, "CasADi virtual machine"
+            return compiled, choice
+        return {f.name(): f for f in fns.hot()}, choice
 
     @property
     def evaluators(self) -> dict:
         return self._compiled[0]
 
     @property
-    def backend(self) -> str:
-        """How the hot Functions are evaluated (compiles them if not done yet)."""
+    def evaluation(self) -> Choice:
+        """The path the hot Functions run on (:mod:`casadi_pm.codegen.evaluation`; compiles
+        them if not done yet)."""
         return self._compiled[1]
+
+    @property
+    def backend(self) -> str:
+        """How the hot Functions are evaluated, for people (:attr:`evaluation`'s description)."""
+        return self._compiled[1].description
 
     @cached_property
     def num(self) -> dict:
@@ -226,9 +237,7 @@ class Kinematics:
         return conf
 
     def _newton_map(self, n):
-        if n not in self._newton_maps:
-            self._newton_maps[n] = NumericFunction(self.evaluators["closure_newton"].map(n))
-        return self._newton_maps[n]
+        return self._newton_maps.get((n,), lambda: NumericFunction(self.evaluators["closure_newton"].map(n)))
 
     def enumerate_modes(self, q, p, starts=300, seed=0, iterations=60, pose_tol=1e-6):
         """Assembly modes at ``q`` by seeded multi-start Levenberg-Marquardt.
@@ -392,12 +401,9 @@ class Kinematics:
         return self._batch_map(name, self.evaluators[name], k)
 
     def _batch_map(self, name, fn, k):
-        """``fn`` mapped over k poses, kept for the last k asked per Function only (the batch
-        sizes vary: a map with its buffers per size would grow without bound)."""
-        kept = self._batch_maps.get(name)
-        if kept is None or kept[0] != k:
-            kept = self._batch_maps[name] = (k, NumericFunction(fn.map(k)))
-        return kept[1]
+        """``fn`` mapped over k poses, kept for the 8 (name, k) used last (the batch sizes vary:
+        a map with its buffers per size would grow without bound)."""
+        return self._batch_maps.get((name, k), lambda: NumericFunction(fn.map(k)))
 
     def _check_batch(self, thetas, qs, pp, iterations) -> list:
         """:meth:`check` of the columns of ``thetas``, ``qs`` (design columns ``pp``), with one
