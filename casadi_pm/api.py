@@ -128,10 +128,16 @@ def analyze(
     if export_dir is not None:
         check_writable(export_dir)
     _check_export_dir(export_dir, force)
+    from .spec.units import angle_unit_hints
+
+    hints = angle_unit_hints(problem)  # degree-looking radians, radian-looking degrees: said first
+    notice(*(f"warning: {line}" for line in hints))
     with _figure_pool(outdir, plots) as pool:
         analyzer = Analyzer(problem)
         poses = analyzer.analyze_design(p, singular="record")
         result = build.analysis_result(problem, analyzer, poses, p)
+        if hints and result.diagnostics is not None:
+            result.diagnostics.before_solve = hints
         if problem.workspace_box is not None:  # the pose set is a sample: what lies beyond it
             from .certify.section import certificate_section
             from .design.box_exchange import box_analysis
@@ -211,25 +217,33 @@ def _optimized(
     from .design.cone_reach import check_cones_reachable
     from .design.optimize import optimize_design
     from .design.reachability import check_reachable
-    from .spec.units import degree_like_euler
+    from .spec.units import angle_unit_hints
 
     if export_dir is not None:
         check_writable(export_dir)
     _check_export_dir(export_dir, force)
     before_solve: list = []  # what the checks below found, kept in result.diagnostics.before_solve
+    reach = None  # the stroke reachability check (design/reachability.py), with a design
     if problem.design:  # before anything is compiled: a workspace the strokes cannot reach is refused here
-        if hint := degree_like_euler(problem):
-            before_solve.append(hint)
+        before_solve += angle_unit_hints(problem)
+        notice(*(f"warning: {line}" for line in before_solve))  # said on its own line, before a stroke refusal
         reach = check_reachable(problem)
-        if not reach.ok:
-            before_solve += reach.lines()
-        before_solve += check_cones_reachable(problem)  # a warning only: the solve runs all the same
-        notice(*(f"warning: {line}" for line in before_solve))
+        checks = check_cones_reachable(problem)  # a warning only: the solve runs all the same
+        notice(*(f"warning: {line}" for line in checks))
+        before_solve += checks
     with _figure_pool(outdir, plots) as pool, progress_quiet(quiet):  # quiet: progress as lines, no bar
         t0 = time.perf_counter()
         analyzer = Analyzer(problem)
         initial = analyzer.analyze_design(np.asarray(problem.design_initial, float))
         if problem.design:
+            if (
+                reach is not None and reach.feasible_design is not None and not reach.ok
+            ):  # the strokes' design, checked for the rest
+                from .results.start_check import suggested_design_line
+
+                others = suggested_design_line(problem, analyzer, reach.feasible_design)
+                notice(*(f"warning: {line.replace('**', '')}" for line in reach.lines(others)))
+                before_solve += reach.lines(others)
             _notice_start_violations(problem, analyzer, initial)
         box = None
         with _sigint_noted() as interrupted:

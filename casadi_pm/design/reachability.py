@@ -75,16 +75,21 @@ class Reachability:
     def ok(self) -> bool:
         return not self.shortfalls
 
-    def lines(self) -> list:
+    def lines(self, others: str = "") -> list:
         """The notice printed before the solve when the start is outside the strokes but a
-        checked design is not (the start's violations themselves are listed with the others)."""
+        checked design is not (the start's violations themselves are listed with the others).
+        The design was searched for the strokes only; ``others``: what it does to the other
+        constraints (results/start_check.py suggested_design_line), if checked."""
         if self.ok or self.feasible_design is None:
             return []
         values = ", ".join(f"{k} = {v:.6g}" for k, v in self.feasible_design.items())
+        legs = len(self.shortfalls)
         return [
-            f"the start puts {len(self.shortfalls)} leg(s) outside their strokes; a design within the design "
-            f"bounds keeps every leg in its stroke at every pose ({values}); IPOPT starts from the file's "
-            "design all the same"
+            f"the start puts {legs} leg{'s' if legs != 1 else ''} (actuator{'s' if legs != 1 else ''} "
+            f"{', '.join(s.actuator for s in self.shortfalls)}) outside their strokes at some pose; a design "
+            f"within the design bounds keeps every leg in its stroke at every pose ({values}; found for the "
+            f"strokes only{'; ' + others if others else ', not checked against the other constraints'}); "
+            "IPOPT starts from the file's design all the same"
         ]
 
 
@@ -199,17 +204,19 @@ def check_reachable(problem) -> Reachability:
     )
     if feasible is None:
         values = ", ".join(f"{k} = {v:.6g}" for k, v in zip(problem.design_names, least))
+        hint = degree_like_euler(problem)
         raise ProblemError(
             "constraints.stroke",
-            "no design reaches the workspace within the strokes: at the start "
+            (f"{hint}. No" if hint else "no")  # the likely cause first, before the numbers
+            + " design reaches the workspace within the strokes (the absolute range of each leg's length, "
+            "constraints.stroke): at the start "
             + "; ".join(s.text() for s in shortfalls)
             + f"; none of the {len(designs)} designs checked (the start, the design box's corners and random points "
             f"inside it) keeps every leg in its stroke at every pose, and the design minimising the largest excess "
             f"over the box (from the best of them) still leaves a leg {least_excess:.6g} {problem.units.length} "
             "beyond its stroke "
             f"({values}; a local minimum: evidence, not a proof). Lower or shrink the workspace, or widen "
-            "constraints.stroke, or start from a design you know reaches it"
-            + (f" ({hint})" if (hint := degree_like_euler(problem)) else ""),
+            "constraints.stroke, or start from a design you know reaches it",
         )
     return report
 

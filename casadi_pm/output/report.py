@@ -141,8 +141,9 @@ def warnings(result: Result) -> list:
             ]
     if o.final_error:
         out.append(f"- **The final design could not be analysed**: {o.final_error}")
+    before = "Before the solve" if result.optimized else "Before the analysis"
     for line in d.before_solve or []:  # the checks before the solve (printed on stderr then)
-        out.append(f"- **Before the solve**: {line}")
+        out.append(f"- **{before}**: {line}")
     search = getattr(result, "search", None)
     if search is not None:
         # the best task is re-run from ITS start (a point of the search), so "initial" is not the
@@ -199,7 +200,11 @@ def warnings(result: Result) -> list:
         strokes = [v for v in d.initial_violations if v.kind == "stroke"]
         head = f"- **The initial design violates constraints** ({', '.join(kinds)})"
         if strokes:
-            head += f"; **{len(strokes)} leg value(s) outside the stroke**"
+            legs, at = len({v.what for v in strokes}), len({v.pose for v in strokes})
+            head += (
+                f"; **{len(strokes)} leg value(s) outside the stroke** ({legs} leg(s) at {at} pose(s); "
+                "a leg at a pose counts once)"
+            )
         out += [head + ":", *_listing(d.initial_violations, "diagnostics.initial_violations")]
     if d.final_violations:
         out += [

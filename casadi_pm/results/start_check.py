@@ -50,3 +50,42 @@ def start_violation_lines(problem, analyzer, poses, p) -> list:
     if len(found) > SHOWN:
         lines.append(f"  ... and {len(found) - SHOWN} more (report.md lists them after the run)")
     return lines
+
+
+def _checked_kinds(problem) -> list:
+    """The constraint kinds (Violation.kind) the problem sets, as start_violations checks them."""
+    c = problem.constraints
+    kinds = [
+        ("stroke", c.stroke is not None),
+        ("joint_limit", bool(c.joint_limits)),
+        ("interference", c.interference is not None),
+        ("joint_cone", bool(c.joint_cones)),
+        ("clearance", c.leg_clearance is not None),
+    ]
+    return [k for k, present in kinds if present]
+
+
+def suggested_design_line(problem, analyzer, design: dict) -> str:
+    """What the stroke-feasible design of the reachability check (design/reachability.py, found
+    for the strokes only) does to every other constraint at the poses: which it meets, which it
+    violates and how often, in one sentence."""
+    import numpy as np
+
+    from ..errors import KinematicsError
+
+    p = np.array([design[n] for n in problem.design_names], float)
+    try:
+        poses = analyzer.analyze_design(p, singular="record")
+        found = start_violations(problem, analyzer, poses, p)
+    except KinematicsError as exc:  # it does not assemble everywhere: said, not raised
+        return f"checked against the other constraints, it does not assemble at every pose ({exc})"
+    kinds = Counter(v.kind for v in found)
+    names = {"joint_cone": "joint cones", "clearance": "leg clearance", "joint_limit": "joint limits"}
+    meets = [names.get(k, k) for k in _checked_kinds(problem) if k not in kinds]
+    fails = [f"{names.get(k, k)} ({n} violation(s))" for k, n in kinds.most_common()]
+    return (
+        "checked at the same poses against every constraint: it "
+        + (f"meets {', '.join(meets)}" if meets else "")
+        + ("; " if meets and fails else "")
+        + (f"**violates** {', '.join(fails)}" if fails else "")
+    )

@@ -144,19 +144,56 @@ def euler_angles(values: tuple, path: str, unit: Units) -> tuple:
 SUSPECT_RADIAN_EULER = math.pi / 2
 
 
+def _euler_source(problem) -> str:
+    """Where a problem's Euler angles come from, for a hint: its box's angle ranges, or its poses."""
+    return "workspace.box phi, psi, theta" if problem.workspace_box is not None else "the platform's Euler angles"
+
+
+def _largest_euler(problem) -> float:
+    """The largest |Euler angle| (rad) of the poses (a box's: its corners, so its bounds)."""
+    return max((abs(e) for pose in problem.poses for e in pose.euler), default=0.0)
+
+
 def degree_like_euler(problem) -> str:
-    """A sentence when a radian file's Euler angles (poses and workspace) reach beyond a
-    quarter turn, else ''."""
+    """A sentence when a radian file's Euler angles (poses, workspace grid or box) reach beyond
+    a quarter turn, else ''."""
     if problem.units.degrees or not problem.platform_poses:
         return ""
-    largest = max((abs(e) for pose in problem.poses for e in pose.euler), default=0.0)
+    largest = _largest_euler(problem)
     if largest <= SUSPECT_RADIAN_EULER:
         return ""
     return (
-        f"the platform's Euler angles reach {largest:g} rad ({math.degrees(largest):.4g} deg), read as radians "
-        f"({'units.angle: rad' if 'angle' in problem.units.given else 'the default: units.angle is not set'}): "
-        "if they are degrees, declare units: {angle: deg}"
+        f"{_euler_source(problem)} reach {largest:g} rad ({math.degrees(largest):.4g} deg), read as radians "
+        f"({'units.angle: rad' if 'angle' in problem.units.given else 'the default: units.angle is not set'}); "
+        "it looks like degrees: if they are, declare units: {angle: deg}"
     )
+
+
+# In a degree file, an orientation range of a fifth of a degree or less is rare as a
+# requirement, while radians typed into a degree file land there (a mirror's +-3 deg written
+# as +-0.0524 reads +-0.0524 deg). Not refused: said before the solve.
+SUSPECT_DEGREE_EULER = 0.2  # deg: radians of up to 11 deg typed as degrees
+
+
+def radian_like_euler(problem) -> str:
+    """A sentence when a degree file's nonzero Euler angles (poses, workspace grid or box)
+    all stay within :data:`SUSPECT_DEGREE_EULER`, else ''."""
+    if not problem.units.degrees or not problem.platform_poses:
+        return ""
+    largest = math.degrees(_largest_euler(problem))
+    if not 0 < largest <= SUSPECT_DEGREE_EULER:
+        return ""
+    return (
+        f"{_euler_source(problem)} reach only {largest:.4g} deg (units.angle: deg): an orientation range "
+        f"that small looks like radians ({largest:.4g} rad = {math.degrees(largest):.4g} deg); if they are "
+        "radians, write them in degrees or declare units: {angle: rad}"
+    )
+
+
+def angle_unit_hints(problem) -> list:
+    """The angle-unit hints of a problem (degree-looking radians, radian-looking degrees), for
+    the run's warnings before any solve or analysis."""
+    return [h for h in (degree_like_euler(problem), radian_like_euler(problem)) if h]
 
 
 def angle_expression(text, unit: Units, path: str = "hexapod.layout"):

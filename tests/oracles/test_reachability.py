@@ -139,3 +139,28 @@ def test_feasibility_phase_finds_what_the_samples_miss(monkeypatch):
     for pose in problem.poses:
         q = _numpy_legs(1.0, d["platform_radius"], d["base_spacing"], d["platform_spacing"], pose.point, np.eye(3))
         assert np.all((q >= 0.9 - 1e-9) & (q <= 1.42 + 1e-9))
+
+
+def test_the_stroke_feasible_design_is_checked_against_the_other_constraints():
+    """The issue-22 trial: the design suggested before the solve keeps every leg in its stroke
+    but collides the legs; the notice says so, with the count of clearance violations taken
+    from the NumPy segment gaps of an analysis of that design."""
+    from casadi_pm.results.start_check import suggested_design_line
+
+    problem = api.load_problem("tests/problems/mirror_box.yaml")
+    report = check_reachable(problem)
+    assert not report.ok and report.feasible_design is not None
+    analyzer = Analyzer(problem, codegen=False)
+    line = suggested_design_line(problem, analyzer, report.feasible_design)
+    result = api.analyze(problem, design=report.feasible_design, plots=False)
+    lc = result.constraints.leg_clearance
+    below = sum(g < lc.clearance - 1e-9 for gaps in lc.initial.gaps for g in gaps if g is not None)
+    assert below > 0  # the trial's 195
+    assert (
+        line == f"checked at the same poses against every constraint: it meets stroke, joint cones; "
+        f"**violates** leg clearance ({below} violation(s))"
+    ), line
+    (text,) = report.lines(line)
+    assert "found for the strokes only; checked at the same poses" in text
+    assert "the start puts 6 legs (actuators q1, q2, q3, q4, q5, q6) outside their strokes at some pose" in text
+    assert "not checked against the other constraints" in report.lines()[0]

@@ -3,6 +3,7 @@ poses and joint centres as the radian file; a radian file with degree-looking Eu
 refused before any numerics; the length unit labels report.md and result.json."""
 
 import math
+import re
 import subprocess
 import sys
 
@@ -155,5 +156,88 @@ def test_a_stroke_refusal_of_degree_like_angles_names_the_angles():
     from casadi_pm.design.reachability import check_reachable
 
     data = _workspace([[5, 0, 0], [-5, 0, 0]], constraints={"stroke": [[1.0, 1.2]] * 6})
-    with pytest.raises(ProblemError, match=r"no design reaches.*reach 5 rad \(286\.5 deg\).*units: \{angle: deg\}"):
+    with pytest.raises(ProblemError) as err:
         check_reachable(problem_from_dict(data))
+    # the unit hint first, before the stroke numbers (the trial's hint came after 1,500 characters)
+    assert re.match(
+        r"the platform's Euler angles reach 5 rad \(286\.5 deg\).*looks like degrees.*"
+        r"units: \{angle: deg\}\. No design reaches",
+        err.value.message,
+    ), err.value.message
+
+
+def _mirror(box, angle="deg", stroke=((255, 285),) * 6):
+    """A mm hexapod with a box workspace (the issue-22 trial's mirror positioner)."""
+    return {
+        "name": "mirror",
+        "model": "hexapod",
+        "units": {"length": "mm", "angle": angle},
+        "design": {
+            "base_radius": {"initial": 170, "lower": 140, "upper": 200},
+            "platform_radius": {"initial": 110, "lower": 80, "upper": 125},
+        },
+        "hexapod": {
+            "leg_type": "UPS",
+            "layout": {
+                "kind": "semi_regular",
+                "base_radius": "base_radius",
+                "platform_radius": "platform_radius",
+                "base_spacing": 30 if angle == "deg" else 0.5236,
+                "platform_spacing": 30 if angle == "deg" else 0.5236,
+            },
+        },
+        "platform": {"point": [0, 0, 0], "euler": "zyx"},
+        "poses": [],
+        "workspace": {"box": {"x": [-5, 5], "y": [-5, 5], "z": [245, 255], **box}},
+        "constraints": {"stroke": [list(s) for s in stroke]},
+    }
+
+
+def test_box_angles_looking_like_degrees_in_a_radian_file_are_said_first():
+    """+-3 rad box angles (meant as degrees) in a radian file: said by the analysis too (the
+    trial's --analyze-only gave no hint) and first in the stroke refusal."""
+    from casadi_pm.design.reachability import check_reachable
+    from casadi_pm.spec.units import angle_unit_hints
+
+    problem = problem_from_dict(_mirror({"phi": [-3, 3], "psi": [-2, 2], "theta": [-2, 2]}, angle="rad"))
+    (hint,) = angle_unit_hints(problem)
+    assert hint.startswith("workspace.box phi, psi, theta reach 3 rad (171.9 deg)") and "looks like degrees" in hint
+    with pytest.raises(ProblemError) as err:
+        check_reachable(problem)
+    assert err.value.message.startswith(hint + ". No design reaches the workspace"), err.value.message
+
+
+def test_box_angles_looking_like_radians_in_a_degree_file_are_warned_not_refused(tmp_path):
+    from casadi_pm.spec.units import SUSPECT_DEGREE_EULER, angle_unit_hints
+
+    small = problem_from_dict(_mirror({"phi": [-0.0524, 0.0524], "psi": [-0.035, 0.035]}))
+    (hint,) = angle_unit_hints(small)
+    assert "reach only 0.0524 deg" in hint and "looks like radians (0.0524 rad = 3.002 deg)" in hint  # 0.0524*180/pi
+    assert angle_unit_hints(problem_from_dict(_mirror({"phi": [-3, 3]}))) == []
+    edge = SUSPECT_DEGREE_EULER * 1.01
+    assert angle_unit_hints(problem_from_dict(_mirror({"phi": [-edge, edge]}))) == []
+    assert angle_unit_hints(problem_from_dict(_mirror({}))) == []  # no orientation at all: nothing to say
+    path = tmp_path / "small.yaml"
+    path.write_text(yaml.safe_dump(_mirror({"phi": [-0.0524, 0.0524]}) | {"accuracy": {"actuator_resolution": 5e-4}}))
+    data = dict(yaml.safe_load(path.read_text()))
+    data["workspace"]["box_search"] = {"certify_seconds": 0, "samples": 16}
+    path.write_text(yaml.safe_dump(data))
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "casadi_pm.cli.optimize",
+            str(path),
+            "--analyze-only",
+            "--quiet",
+            "--no-plots",
+            "-o",
+            str(tmp_path / "o"),
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert run.returncode == 0, run.stderr
+    assert "looks like radians" in run.stderr
+    report = (tmp_path / "o" / "report.md").read_text()
+    assert "**Before the analysis**: workspace.box phi, psi, theta reach only 0.0524 deg" in report
