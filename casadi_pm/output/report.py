@@ -495,7 +495,10 @@ def render(result: Result, plots=()) -> str:
     if s is not None:
         lines += [
             f"Solver: IPOPT, status **{s.status}** (success: {s.success}), {s.iterations} iterations, "
-            f"{s.wall_s:.3f} s in IPOPT, {s.total_wall_s:.2f} s end to end; max constraint violation "
+            f"{s.wall_s:.3f} s in IPOPT, {s.total_wall_s:.2f} s from building the kinematics to the final "
+            f"design's analysis{' (the box searches and the certificate included)' if result.workspace_box else ''}; "
+            "reading the file, the checks before it and writing these files and figures are not counted; "
+            "max constraint violation "
             f"{s.max_constraint_violation:.2e}, KKT stationarity {s.kkt_stationarity:.2e}.",
             "",
         ]

@@ -311,7 +311,9 @@ class Solver(Record):
     success: bool
     iterations: int
     wall_s: float  # IPOPT alone
-    total_wall_s: float  # NLP build, IPOPT and the re-analysis of the final design
+    # from the kinematics' build to the final design's analysis (NLP build, IPOPT, a box's exchange, searches and
+    # certificate, the re-analysis); not the file's reading, the checks before it, nor writing the outputs
+    total_wall_s: float
     max_constraint_violation: float
     kkt_stationarity: float
     tol: float

@@ -80,6 +80,12 @@ def test_variables_that_end_on_their_bounds_are_named(paper_run, paper_problem):
     phi, psi, theta = zyx_euler_deg(m.orientation)
     assert f"final design: pose 1 at P = ({m.platform_point[0]:.4g}, " in text
     assert f"Euler zyx (phi, psi, theta) = ({phi:.4g}, {psi:.4g}, {theta:.4g}) deg" in text
+    # the time says what it covers (the trial's "15.67 s end to end" was of a 24.2 s command)
+    assert "end to end" not in text
+    assert (
+        f"{r.solver.total_wall_s:.2f} s from building the kinematics to the final design's analysis; reading the "
+        "file, the checks before it and writing these files and figures are not counted" in text
+    )
 
 
 def test_analysis_report_warns_about_a_leg_outside_its_stroke(paper_problem, paper_analyzer, paper_initial):
@@ -93,7 +99,7 @@ def test_analysis_report_warns_about_a_leg_outside_its_stroke(paper_problem, pap
     assert (v.kind, v.pose, v.what, v.value, v.limit) == ("stroke", 1, first, q[0], 2.0)
     text = report.render(r, ["designs.png", "view.html"])
     assert text.startswith("# paper_example: analysis report")
-    assert "**1 leg value(s) outside the stroke**" in text and "warning:" not in text
+    assert "**1 leg value(s) outside the stroke** (1 leg(s) at 1 pose(s)" in text and "warning:" not in text
     assert f"pose 1: actuator {first} = {q[0]:.6g} > 2 (upper stroke limit)" in _warnings(text)
     assert "![designs.png](designs.png)" in text and "[view.html](view.html)" in text
     # the paper's initial design violates nothing with its own constraints
