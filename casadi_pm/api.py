@@ -141,11 +141,13 @@ def analyze(
         if problem.workspace_box is not None:  # the pose set is a sample: what lies beyond it
             from .certify.section import certificate_section
             from .design.box_exchange import box_analysis
+            from .results.box_types import box_search_record
             from .search.cluster import engine_for
 
             with engine_for(workers, scheduler) as engine:
-                result.workspace_box = box_analysis(problem, p, engine)
-                result.workspace_box["certificate"] = certificate_section(problem, p, None, engine)
+                summary = box_analysis(problem, p, engine)
+                summary["certificate"] = certificate_section(problem, p, None, engine)
+                result.workspace_box = box_search_record(summary)
             _certified(result, problem)
         if export_dir is not None:
             _export(problem, analyzer, p, poses[0].configuration, export_dir, force)
@@ -264,7 +266,9 @@ def _optimized(
         if before_solve and result.diagnostics is not None:
             result.diagnostics.before_solve = before_solve
         if box is not None:
-            result.workspace_box = box.summary()
+            from .results.box_types import box_search_record
+
+            result.workspace_box = box_search_record(box.summary())
             _certified(result, problem)
         if export_dir is not None:
             poses = outcome.final_poses or initial
@@ -279,14 +283,17 @@ def _certified(result, problem) -> None:
     """result.certificate from the box's certificate; a certified bound becomes the
     objective (the max over the whole box, proved, instead of over the pose set)."""
     from .certify.section import certificate_record
+    from .results.box_types import certificate_summary
 
-    section = (result.workspace_box or {}).get("certificate")
+    box = result.workspace_box
+    section = box.certificate if box is not None else None
     if not section or not section.get("computed"):
         return
     on_set = result.objective.final if result.optimized else result.objective.initial
-    result.certificate = certificate_record(problem, section, result.workspace_box, on_set)
-    if result.optimized and result.certificate["certified"] and result.certificate["objective_bound"] is not None:
-        result.objective.final = result.certificate["objective_bound"]
+    summary = {"largest_found": box.largest_found, "min_singular_value": box.min_singular_value, "rounds": box.rounds}
+    result.certificate = certificate_summary(certificate_record(problem, section, summary, on_set))
+    if result.optimized and result.certificate.certified and result.certificate.objective_bound is not None:
+        result.objective.final = result.certificate.objective_bound
 
 
 def _notice_start_violations(problem, analyzer, initial) -> None:

@@ -206,6 +206,9 @@ def certify_box(
     exhausted = exhausted and bool(search.heap)
     seconds = time.perf_counter() - start
     cert = _certificate(problem, search, properties, exhausted, seconds, leg)
+    from .volume_shares import volume_shares  # a record of the verdicts: per property, shares of the volume
+
+    cert.shares = volume_shares(cert, evaluator, clearance, search.scale, maps, design)
     if region_cells > 0 and "regularity" not in search.disproved:
         from .region_map import certified_map
 

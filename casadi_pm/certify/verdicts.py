@@ -47,6 +47,9 @@ class Certificate:
     region: Optional[dict] = None  # RegionMap.to_dict (certify/region_map.py): bounds per (x, y) cell
     monotone_faces: int = 0  # faces enclosed by the monotonicity test (certify/monotone.py)
     monotone_boxes: int = 0  # boxes with at least one such face
+    # per property: share of the box's volume proved / disproved (boxes holding a violating pose) /
+    # undecided, from the branch and bound's boxes (certify/certificate.py _shares)
+    shares: dict = field(default_factory=dict)
 
     @property
     def proved(self) -> bool:
@@ -100,17 +103,28 @@ class Certificate:
             "seconds": self.seconds,
             "boxes_per_second": self.boxes / self.seconds if self.seconds > 0 else None,
             "budget_exhausted": self.budget_exhausted,
+            "volume_shares": self.shares,
             "region_map": self.region,
         }
 
-    def lines(self) -> list:
-        """Report sentences."""
-        box = ", ".join(f"{n} in [{a:.6g}, {b:.6g}]" for n, a, b in zip(COORDINATES, self.lo, self.hi))
-        out = [f"Certificate over the pose box {box} ({self.boxes} boxes, {self.seconds:.1f} s)."]
+    def lines(self, length: str = "", degrees: bool = False) -> list:
+        """Report sentences; poses in the problem file's units (``length``: its length unit,
+        ``degrees``: angles in degrees; both said), else as computed (angles in rad)."""
+
+        def pose(x) -> str:
+            return format_pose(x, length, degrees)
+
+        angle = "deg" if degrees else "rad"
+        box = ", ".join(
+            f"{n} in [{_v(a, i, degrees):.6g}, {_v(b, i, degrees):.6g}]"
+            for i, (n, a, b) in enumerate(zip(COORDINATES, self.lo, self.hi))
+        )
+        units = f" ({length + ' for X, Y, Z; ' if length else ''}{angle} for phi, psi, theta)"
+        out = [f"Certificate over the pose box {box}{units} ({self.boxes} boxes, {self.seconds:.1f} s)."]
         if np.isfinite(self.bound):
             out.append(
                 f"max |objective entry| over the box <= {self.bound:.6g} (rigorous); "
-                f"{self.reached:.6g} reached at pose {_pose(self.reached_pose)}."
+                f"{self.reached:.6g} reached at pose {pose(self.reached_pose)}."
             )
         else:
             out.append("No finite bound of the objective entries: A = dq/dx is not proved regular on the whole box.")
@@ -130,9 +144,12 @@ class Certificate:
             sentence = f"{what}: {state}"
             cx = self.counterexamples.get(name)
             if state == "disproved" and cx:
-                sentence += f", at pose {_pose(cx['pose'])}"
+                sentence += f", at pose {pose(cx['pose'])}"
                 if "detail" in cx:
                     sentence += f" ({cx['detail']})"
+            share = self.shares.get(name)
+            if share and state != "proved":
+                sentence += f" [{share_text(share, pose)}]"
             out.append(sentence + ".")
         if self.open_boxes:
             out.append(
@@ -142,10 +159,52 @@ class Certificate:
             )
             for b in self.listed_boxes()[:5]:
                 centre = 0.5 * (np.array(b["lo"]) + np.array(b["hi"]))
-                out.append(
-                    f"  centre {_pose(centre)}, widths {_pose(b['widths'])}: {', '.join(b['undecided'])} undecided"
-                )
+                widths = ", ".join(f"{_v(w, i, degrees):.6g}" for i, w in enumerate(b["widths"]))
+                out.append(f"  centre {pose(centre)}, widths ({widths}): {', '.join(b['undecided'])} undecided")
         return out + list(self.notes)
+
+
+def share_text(share: dict, pose=None) -> str:
+    """``of the box's volume: 0.2 % proved, 99.8 % in boxes holding a violating pose, 0 % undecided;
+    sampled: 41 % of 4096 poses violate, the worst q1 13.3 mm beyond its stroke at (...)``;
+    ``pose``: formats a pose (the file's units)."""
+    names = {
+        "proved": "proved",
+        "disproved": "disproved (boxes each holding a violating pose)",
+        "undecided": "undecided",
+    }
+    text = "of the box's volume: " + ", ".join(
+        f"{_percent(share[k])} {names[k]}" for k in ("proved", "disproved", "undecided") if k in share
+    )
+    found = share.get("sampled")
+    if found:
+        text += (
+            f"; sampled: {_percent(found['share'])} of {found['samples']} Sobol poses violate, the worst "
+            f"{found['detail']} at {(pose or _pose)(found['worst_pose'])}"
+        )
+    return text
+
+
+def _percent(v: float) -> str:
+    return f"{100 * v:.3g} %" if v >= 1e-6 else "0 %"
+
+
+def _v(value, i: int, degrees: bool) -> float:
+    """Coordinate ``i`` of a pose (X Y Z phi psi theta) in the file's units."""
+    return float(np.degrees(value)) if degrees and i >= 3 else float(value)
+
+
+def format_pose(x, length: str = "", degrees: bool = False) -> str:
+    """A pose ``(X, Y, Z, phi, psi, theta)`` as the file writes it, units said:
+    ``(-10, -10, 260) mm, (phi, psi, theta) = (5, -4, 4) deg``; without a length unit and
+    in radians, the bare tuple as computed."""
+    if x is None:
+        return "-"
+    if not length and not degrees:
+        return _pose(x)
+    point = ", ".join(f"{v:.6g}" for v in x[:3])
+    angles = ", ".join(f"{_v(v, 3, degrees):.6g}" for v in x[3:])
+    return f"({point}){' ' + length if length else ''}, (phi, psi, theta) = ({angles}) {'deg' if degrees else 'rad'}"
 
 
 def _plain(v):

@@ -6,6 +6,7 @@ this module only says it."""
 from __future__ import annotations
 
 import sys
+from typing import Optional
 
 import numpy as np
 
@@ -104,7 +105,40 @@ def print_analysis(result: Result, out=None) -> None:
     if len(result.poses) > shown:
         w(f"... {len(result.poses) - shown} more poses in result.json")
     w(f"objective (initial design): {o.initial:.6f}")
+    if (line := certificate_summary(result)) is not None:
+        w(line)
     print_warnings(result, out)
+
+
+def certificate_summary(result: Result) -> Optional[str]:
+    """One line on the certificate over a box workspace: certified, or which constraints it
+    disproved and how much of the box (None without a certificate)."""
+    cert = result.certificate
+    if cert is None:
+        return None
+    if cert.certified:
+        return (
+            f"certificate over the box: certified (every property proved); objective bound {cert.objective_bound:.6g}"
+        )
+    bad = []
+    for name, v in cert.verdicts.items():
+        if v.status == "disproved":
+            share = v.volume_shares.get("proved")
+            bad.append(
+                f"{name} disproved"
+                + (
+                    f" ({100 * v.sampled.share_violating:.3g} % of {v.sampled.samples} Sobol poses violate, "
+                    f"worst {v.sampled.worst_violation:.4g} {v.sampled.worst_violation_unit})"
+                    if v.sampled is not None
+                    else ""
+                )
+                + (f", proved on {100 * share:.3g} % of the box" if share is not None else "")
+            )
+        elif v.status == "undecided":
+            bad.append(f"{name} undecided")
+    bound = "-" if cert.objective_bound is None else f"{cert.objective_bound:.6g}"
+    why = "; ".join(bad) or "the objective is not proved"
+    return f"certificate over the box: NOT certified (disproved or undecided): {why}; objective bound {bound}"
 
 
 def print_warnings(result: Result, out=None) -> None:
@@ -133,9 +167,11 @@ def print_optimization(result: Result, out=None) -> None:
         print(f"  {k}: {v:.7g} -> {with_unit(f'{result.design.final[k]:.7g}', unit)}", file=out)
     fin = "-" if o.final is None else f"{o.final:.7g}"
     cert = result.certificate
-    if cert and cert.get("certified") and cert.get("objective_pose_set") is not None:
-        fin += f" (the certified bound over the whole box; {cert['objective_pose_set']:.7g} on the final pose set)"
+    if cert is not None and cert.certified and cert.objective_pose_set is not None:
+        fin += f" (the certified bound over the whole box; {cert.objective_pose_set:.7g} on the final pose set)"
     print(f"objective: {o.initial:.7g} -> {fin}; active: {', '.join(o.active_entries or []) or '-'}", file=out)
+    if (line := certificate_summary(result)) is not None:
+        print(line, file=out)
     final = result.poses[0].final
     if not isinstance(final, PoseDesign):
         print(f"final design could not be analysed: {o.final_error}", file=out)

@@ -247,10 +247,14 @@ class BoxSearch:
 
         return self._refine(fun_grad, x0)
 
-    def smallest_singular_value(self, design) -> float:
-        """The smallest singular value of A = dq/dx over a fresh batch of samples at
-        ``design`` (evidence of the distance to a singularity, not a proof)."""
+    def smallest_singular_value(self, design, poses=()) -> float:
+        """The smallest singular value of A = dq/dx over a fresh batch of samples and the
+        ``poses`` (k x 6: the pose set, whose own minimum report.md shows) at ``design``: a
+        sampled value (evidence of the distance to a singularity), not a bound."""
         xs = self.samples()
+        extra = np.asarray(poses, float).reshape(-1, 6)
+        if len(extra):  # the pose set first, in batches of the mapped function's width
+            return min(self.smallest_singular_value(design), _sigma_min(self.maps, design, extra))
         if not hasattr(self, "_a"):
             self._a = self.maps.inverse_jacobian.map(self.n)
         pad = np.vstack([xs, np.repeat(xs[-1:], self.n - len(xs), axis=0)])
@@ -303,6 +307,13 @@ def _ranked(found: List[BoxCandidate], lo, hi, limit: int) -> List[BoxCandidate]
         if not kept or np.min(np.max(np.abs(np.array([k.x for k in kept]) - c.x) / width, axis=1)) > SAME_POSE:
             kept.append(c)
     return kept
+
+
+def _sigma_min(maps, design, xs) -> float:
+    """The smallest singular value of A = dq/dx over the poses ``xs`` (k x 6)."""
+    a = np.asarray(maps.inverse_jacobian(np.asarray(design, float), xs.T), float)  # 6 x 6k (mapped columns)
+    blocks = a.reshape(6, len(xs), 6).transpose(1, 0, 2)
+    return float(np.linalg.svd(blocks, compute_uv=False)[:, -1].min())
 
 
 @dataclass
@@ -425,7 +436,8 @@ def solve_box(problem, analyzer, quiet=False, max_iter=None, engine=None) -> Box
     final = dataclasses.replace(problem, poses=current.poses)
     an = Analyzer(final, model=analyzer.model)
     initial = an.analyze_design(np.asarray(problem.design_initial, float))
-    sigma = search.smallest_singular_value(design) if converged else None
+    on_set = np.array([pose_vector(p) for p in final.poses])  # the final pose set's own poses too
+    sigma = search.smallest_singular_value(design, on_set) if converged else None
     return BoxSolve(final, an, initial, _over_rounds(outcome, solved), rounds, converged, reason, *largest, sigma)
 
 
@@ -482,7 +494,7 @@ def box_analysis(problem, design, engine=None) -> dict:
         reason,
         top,
         [float(v) for v in top_x],
-        search.smallest_singular_value(design),
+        search.smallest_singular_value(design, np.array([pose_vector(p) for p in problem.poses])),
         worst_slack=worst_slack,
         violations_found=[{"kind": c.kind, "slack": c.value, "pose": [float(v) for v in c.x]} for c in beyond],
         rounds=[],

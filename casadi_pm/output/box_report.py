@@ -32,6 +32,8 @@ def certificate_lines(cert, converged=None) -> list:
     proved = [names.get(k, k.replace("_", " ")) for k, v in status.items() if v == "proved"]
     other = [f"{names.get(k, k.replace('_', ' '))} {v}" for k, v in status.items() if v != "proved"]
     bound = cert.get("bound")
+    if bound is not None and cert.get("map_bound") is not None:  # the map's cells cover the box: tighter, rigorous
+        bound = min(bound, cert["map_bound"])
     one = (
         "**Certified over the whole box**"
         if cert.get("proved")
@@ -65,10 +67,10 @@ def box_paragraph(summary, length: str) -> list:
         return []
     ranges = "; ".join(
         f"{k} {lo:.6g} .. {hi:.6g}" + ("" if i < 3 else f" rad ({math.degrees(lo):.4g} .. {math.degrees(hi):.4g} deg)")
-        for i, (k, lo, hi) in enumerate(zip(AXES, summary["lo"], summary["hi"]))
+        for i, (k, lo, hi) in enumerate(zip(AXES, summary.lo, summary.hi))
         if hi > lo
-    ) or "of the single pose " + _pose(summary["lo"], length)
-    rounds = summary["rounds"]
+    ) or "of the single pose " + _pose(summary.lo, length)
+    rounds = summary.rounds
     parts = [
         f"round {r['round']}: {r['poses']} poses, objective {r['objective_start']:.6g} -> "
         + (f"{r['objective']:.6g}" if r["objective"] is not None else "-")
@@ -77,41 +79,37 @@ def box_paragraph(summary, length: str) -> list:
         + (f" ({r['violating']} violating a constraint)" if r["violating"] else "")
         for r in rounds
     ]
-    if summary["converged"] is None:  # an analysis: no design was solved
+    if summary.converged is None:  # an analysis: no design was solved
         return [
             "## Continuous workspace",
             "",
             f"The workspace is the box {ranges} ({length} for lengths). The poses analysed below are its "
-            f"centre and corners; a box search ({summary['samples_per_round']} Sobol samples and local "
-            f"maximisation) at this design: {summary['stop_reason'].split(': ', 1)[1]}; the largest at "
-            f"{_pose(summary['largest_pose'], length)}. Evidence, not a proof.",
+            f"centre and corners; a box search ({summary.samples_per_round} Sobol samples and local "
+            f"maximisation) at this design: {summary.stop_reason.split(': ', 1)[1]}; the largest at "
+            f"{_pose(summary.largest_pose, length)}. Evidence, not a proof.",
             "",
-            *certificate_lines(summary.get("certificate")),
+            *certificate_lines(summary.certificate),
             "",
         ]
-    verdict = (
-        f"converged: {summary['stop_reason']}"
-        if summary["converged"]
-        else f"**not converged**: {summary['stop_reason']}"
-    )
+    verdict = f"converged: {summary.stop_reason}" if summary.converged else f"**not converged**: {summary.stop_reason}"
     lines = [
         "## Continuous workspace",
         "",
         f"The workspace is the box {ranges} ({length} for lengths), not a grid. Designed by semi-infinite "
         f"exchange (design/box_exchange.py): the NLP on a pose set grown by the poses of the box that beat "
-        f"its objective or violate a constraint, found each round by {summary['samples_per_round']} Sobol "
+        f"its objective or violate a constraint, found each round by {summary.samples_per_round} Sobol "
         f"samples and local maximisation from the worst of them; {verdict}. Rounds: {'; '.join(parts)}. "
-        f"The final pose set has {summary['final_poses']} poses (result.json lists every one).",
+        f"The final pose set has {summary.final_poses} poses (result.json lists every one).",
         "",
         (
-            f"Largest entry the search found over the box at the final design: {summary['largest_found']:.6g} "
-            f"at {_pose(summary['largest_pose'], length)}. The search is evidence, not a proof; the certificate "
+            f"Largest entry the search found over the box at the final design: {summary.largest_found:.6g} "
+            f"at {_pose(summary.largest_pose, length)}. The search is evidence, not a proof; the certificate "
             "below is one where it says proved."
-            if summary["largest_found"] is not None
+            if summary.largest_found is not None
             else "No box search ran at the last design (the round's solve stopped before it)."
         ),
         "",
-        *certificate_lines(summary.get("certificate"), summary["converged"]),
+        *certificate_lines(summary.certificate, summary.converged),
         "",
     ]
     return lines

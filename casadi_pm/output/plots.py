@@ -293,7 +293,8 @@ def accuracy_figure(result: Result, tag: str, title: str):
     fig = _figure(figsize=(5.6 * len(fields), 4.8))
     axes = np.atleast_1d(fig.subplots(1, len(fields)))
     filled = np.isfinite(g["position"]).sum()
-    as_grid = filled >= 0.5 * g["position"].size
+    box = result.workspace_box is not None  # a continuous box: its pose set is a sample, not a grid
+    as_grid = filled >= 0.5 * g["position"].size and not box
     for ax, (grid, label, bar) in zip(axes, fields):
         if as_grid:  # cells around the grid points, clipped to the grid: the map is the workspace
             ex, ey = cell_edges(xs, ys), cell_edges(ys, xs)
@@ -316,16 +317,24 @@ def accuracy_figure(result: Result, tag: str, title: str):
         ax.tick_params(labelsize=FONT - 1)
         ax.set_title(label, fontsize=FONT + 1)
     zpart = f"z in [{zs.min():g}, {zs.max():g}] ({len(zs)} levels)" if len(zs) > 1 else f"z = {zs[0]:g}"
+    head = (
+        f"{title}: per (x, y) of the box's pose set (its centre and corners and the poses the exchange added), "
+        "the worst over those poses only,\nnot over the whole box (region.png: the certified worst over every z "
+        "and orientation of the box); "
+        if box
+        else f"{title}: per (x, y) cell the WORST over all z and all orientations\n"
+    )
     fig.suptitle(
-        f"{title}: per (x, y) cell the WORST over all z and all orientations\n"
-        f"{zpart}, {n_orient} orientation(s), {len(acc.poses)} regular poses"
+        head
+        + f"{zpart}, {n_orient} orientation(s), {len(acc.poses)} regular poses"
         + (f", {len(acc.singular_poses)} singular" if acc.singular_poses else ""),
         fontsize=FONT + 1,
     )
-    fig.subplots_adjust(left=0.07, right=0.97, bottom=0.11, top=0.83, wspace=0.3)
+    fig.subplots_adjust(left=0.07, right=0.97, bottom=0.11, top=0.78 if box else 0.83, wspace=0.3)
     return fig
 
 
 def plot_accuracy(path, result: Result, tag: str, title: str) -> None:
-    """Heat maps of ``result.accuracy[tag]``: worst over z and orientation per (x, y) cell."""
+    """Heat maps of ``result.accuracy[tag]``: worst over z and orientation per (x, y) cell (on a
+    box workspace: dots, the worst over its pose set's poses at each (x, y), said in the title)."""
     _save(accuracy_figure(result, tag, title), path)

@@ -502,7 +502,7 @@ def render(result: Result, plots=()) -> str:
             f"{s.max_constraint_violation:.2e}, KKT stationarity {s.kkt_stationarity:.2e}.",
             "",
         ]
-        lines += _exchange_paragraph(s.exchange, len((result.workspace_box or {}).get("rounds", [])))
+        lines += _exchange_paragraph(s.exchange, len(result.workspace_box.rounds) if result.workspace_box else 0)
     lines += box_paragraph(result.workspace_box, result.units)
     lines += _design_table(result) + [""]
     if result.optimized:

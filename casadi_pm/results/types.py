@@ -11,12 +11,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields
-from typing import Dict, List, Optional, Union
+from typing import TYPE_CHECKING, Dict, List, Optional, Union
 
 import numpy as np
 
 SCHEMA_VERSION = 2  # 1: the untyped layout of casadi_pm 0.1; 2 adds schema_version and keeps every key of 1
 NO_NLP = "none: analysis only, no NLP was solved"
+
+if TYPE_CHECKING:  # a box workspace's records (results/box_types.py, which builds on Record)
+    from .box_types import BoxCertificate, BoxSearchRecord
 
 
 def _omit_none(**kw):
@@ -528,10 +531,10 @@ class Result(Record):
     pareto: Optional[Record] = _omit_none()  # casadi_pm.output.pareto_report.ParetoFront of a Pareto front
     # a continuous workspace (workspace.box): the rounds of the semi-infinite exchange and the
     # largest entry the box search found (design/box_exchange.py BoxSolve.summary)
-    workspace_box: Optional[dict] = _omit_none()
-    # what the interval certificate proved over the box (casadi_pm/certify/section.py
-    # certificate_record); with ``certified`` true, objective.final is its bound
-    certificate: Optional[dict] = _omit_none()
+    workspace_box: Optional[BoxSearchRecord] = _omit_none()  # results/box_types.py
+    # what the interval certificate proved over the box (results/box_types.py BoxCertificate, from
+    # casadi_pm/certify/section.py certificate_record); with ``certified`` true, objective.final is its bound
+    certificate: Optional[BoxCertificate] = _omit_none()
     units: str = "m"  # the length unit of the problem file (``units.length``), for every label
     angle_units: str = "rad"  # the unit the FILE writes angles in (``units.angle``): design values use it;
     # the Euler angles and joint values in result.json are radians whatever it says

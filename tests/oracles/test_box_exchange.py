@@ -124,7 +124,7 @@ def test_a_search_over_a_box_goes_on_by_exchange_from_its_best(tmp_path):
 
     problem = box_problem()
     found = search(problem, starts=2, workers=1, outdir=tmp_path / "s", plots=False)
-    assert found.workspace_box is not None and found.workspace_box["converged"]
+    assert found.workspace_box is not None and found.workspace_box.converged
     assert found.search is not None and len(found.search.tasks) >= 2
     alone = optimize(problem, plots=False, quiet=True)
     assert found.objective.final == pytest.approx(alone.objective.final, rel=1e-6)
@@ -139,10 +139,10 @@ def test_an_analysis_of_a_box_says_what_lies_beyond_its_pose_set():
     problem = box_problem({"x": [-0.2, 0.2], "y": [-0.2, 0.2], "z": [1.0, 1.3], "phi": [-0.05, 0.05]}, samples=128)
     result = analyze(problem, plots=False)
     box = result.workspace_box
-    assert box is not None and box["converged"] is None and box["rounds"] == []
+    assert box is not None and box.converged is None and box.rounds == []
     # objective.initial: the DH-chain analysis over the pose set; the search reaches at least that
-    assert box["largest_found"] >= result.objective.initial * (1 - 1e-9)
-    assert box["largest_pose"] is not None and len(box["largest_pose"]) == 6
+    assert box.largest_found >= result.objective.initial * (1 - 1e-9)
+    assert box.largest_pose is not None and len(box.largest_pose) == 6
 
 
 def test_the_optimum_over_a_box_is_certified_against_a_dense_analysis():
@@ -152,7 +152,7 @@ def test_the_optimum_over_a_box_is_certified_against_a_dense_analysis():
     from casadi_pm.api import optimize
 
     result = optimize(box_problem(), plots=False, quiet=True)
-    cert = result.workspace_box["certificate"]
+    cert = result.workspace_box.certificate
     assert cert["computed"] and cert["proved"], cert["status"]
     assert set(cert["status"]) == {"objective", "regularity", "strokes", "joint_cones", "leg_clearance", "interference"}
     assert cert["not_certified"] == []
