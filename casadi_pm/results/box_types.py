@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, fields
 from typing import Dict, List, Optional
 
-from .types import Record, _omit_none
+from .record import Record, _omit_none
 
 
 @dataclass(repr=False)
