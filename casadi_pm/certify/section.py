@@ -153,7 +153,9 @@ def certificate_record(problem, section: dict, box_summary: dict, pose_set_objec
         """A constraint's state, its shares of the box's volume and its counterexample."""
         out = {
             "status": status[name],
-            "volume_shares": {k: v for k, v in shares.get(name, {}).items() if k != "sampled"},
+            "volume_shares": {
+                k: v for k, v in shares.get(name, {}).items() if k in ("proved", "disproved", "undecided")
+            },
         }
         cx = section.get("counterexamples", {}).get(name)
         if cx and cx.get("pose") is not None:

@@ -5,7 +5,7 @@ A proved property: the whole box. An undecided one: the certificate's open boxes
 (certify/certificate.py) are its undecided share, the rest proved. A disproved one: the
 certificate stops refining a property at its first counterexample (the search is for a
 verdict, not a map), so its boxes say nothing more; here the property alone is refined again
-from the whole box, breadth first, within a small budget: a box where it holds on the whole
+from the whole box, breadth first, within a small budget (2048 boxes): a box where it holds on the whole
 box (interval enclosure) is proved, a box where a pose certainly violates it (a midpoint or
 corner enclosure outside) holds a violation, the others are bisected along their widest
 coordinate (angles scaled by the mean leg length) until the budget ends, then undecided.
@@ -22,8 +22,8 @@ import time
 import numpy as np
 
 BATCH = 256  # boxes enclosed per call (certify/certificate.py measured this size)
-MAX_BOXES = 4096  # per disproved property
-MAX_SECONDS = 10.0  # per disproved property: a safety stop; the box budget decides (deterministic)
+MAX_BOXES = 2048  # per disproved property: the budget that decides (deterministic), ~1-2 s
+MAX_SECONDS = 30.0  # per disproved property: a safety stop only (a loaded machine), said by ``boxes``
 
 
 def volume_shares(
@@ -176,4 +176,5 @@ def _refine(test, lo, hi, free, total, scale, max_boxes, seconds) -> dict:
         fail = np.concatenate([fail[take:], f[~h]])
     vol = np.prod((box_hi - box_lo)[:, free], axis=1) if len(box_lo) else np.zeros(0)
     p, d = min(1.0, proved / total), min(1.0, float(vol[fail].sum()) / total)
-    return {"proved": p, "disproved": d, "undecided": max(0.0, 1.0 - p - d), "boxes": used}
+    rest = 1.0 - p - d
+    return {"proved": p, "disproved": d, "undecided": rest if rest > 1e-12 else 0.0, "boxes": used}
