@@ -21,8 +21,9 @@ turns it off): the problem is solved first with the bound relaxed just below the
 frequency f_0 (the start meets it strictly), then with the bound raised in ``STEPS`` even
 steps to f_min, each solve warm-started from the previous one's design and configurations; a
 step that does not converge is followed from the last converged one.  The last step is the
-file's problem itself; if it fails as well, the direct solve's outcome is kept (with the
-steps recorded).
+file's problem itself, and its outcome is the run's, converged or not (the steps recorded,
+with each converged step's design: when the file's bound fails, the last of them is a design
+that meets the highest bound reached).
 """
 
 from __future__ import annotations

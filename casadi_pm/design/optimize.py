@@ -70,8 +70,9 @@ def optimize_design(problem, analyzer, initial_poses, quiet=False, max_iter=None
 
 def _continued(problem, analyzer, initial_poses, steps, direct, quiet, max_iter, stop_when) -> DesignOutcome:
     """The continuation of design/frequency_start.py after the ``direct`` solve failed: the
-    relaxed bounds ``steps``, then the file's, each from the last converged design; the
-    direct solve's outcome is kept when the last solve does not converge either."""
+    relaxed bounds ``steps``, then the file's, each from the last converged design.  The last
+    solve's outcome is returned whether it converged or not (the ``direct`` one is only what
+    started the continuation), with every step recorded and each converged step's design."""
     done: List[dict] = []
     start, poses = problem, initial_poses
     for f in steps:
@@ -86,18 +87,22 @@ def _continued(problem, analyzer, initial_poses, steps, direct, quiet, max_iter,
             }
         )
         if carried:
-            start, poses = start.with_design(_clipped(problem, out.design)), out.final_poses
+            done[-1]["design"] = _clipped(problem, out.design)  # a design meeting this lower bound
+            start, poses = start.with_design(done[-1]["design"]), out.final_poses
     outcome = _solve(start, analyzer, poses, quiet, max_iter, stop_when)
     if not outcome.solution.success:
-        direct.continuation = done + [
+        # the last solve, at the file's bound, is what the results report (its status, its last
+        # iterate and the violations it has: the report says "the solver line above is the last
+        # solve"); a new user's trial found the direct solve's 300-iteration iterate reported
+        # instead, while the steps' last converged design (recorded here) met a lower bound
+        done.append(
             {
                 "min_frequency": problem.constraints.min_frequency,
                 "status": outcome.solution.status,
                 "iterations": outcome.solution.iterations,
                 "carried_on": False,
             }
-        ]
-        return direct
+        )
     outcome.continuation = done
     return outcome
 

@@ -279,12 +279,20 @@ def _continuation_paragraph(steps) -> list:
         + ("" if r["carried_on"] else " (not carried on)")
         for r in steps
     ]
-    return [
+    text = (
         f"The start is below constraints.min_frequency: solved first with the bound relaxed to the start's "
         f"first frequency and raised in steps, each warm-started from the last converged one ({'; '.join(parts)}); "
-        "the solver line above is the last solve, at the file's bound.",
-        "",
-    ]
+        "the solver line above is the last solve, at the file's bound."
+    )
+    reached = [r for r in steps if r.get("design")]
+    if reached and not steps[-1]["carried_on"]:
+        last = reached[-1]
+        values = ", ".join(f"{k} = {v:.6g}" for k, v in last["design"].items())
+        text += (
+            f"  That last solve did not converge; the last converged step meets min_frequency "
+            f"{last['min_frequency']:.6g} Hz with {values} (the file's units; result.json solver.continuation)."
+        )
+    return [text, ""]
 
 
 def _evaluation_lines(result: Result) -> list:

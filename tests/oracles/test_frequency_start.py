@@ -95,3 +95,27 @@ def test_bad_continuation_key():
     with pytest.raises(ProblemError) as err:
         casadi_pm.load_problem(data)
     assert err.value.path == "solver.frequency_continuation"
+
+
+def test_an_unreachable_bound_reports_the_last_solve_and_keeps_the_last_converged_design():
+    """f_min 12 % above the start: the steps converge, the solve at f_min does not.  The run
+    reports that last solve (its status and iterations, not the direct solve's: a new user's
+    trial read a 300-iteration iterate under "the solver line above is the last solve"), and
+    records each converged step's design, which scipy's first frequency shows meeting its bound."""
+    data = _design_problem()
+    start, _ = _start_frequency(data)
+    case = _case(data, 1.12 * start)
+    result, _ = solve(casadi_pm.load_problem(case))
+    steps = result.solver.continuation
+    assert steps and not result.solver.success
+    assert steps[-1]["status"] == result.solver.status and steps[-1]["iterations"] == result.solver.iterations
+    reached = [s for s in steps if s.get("design")]
+    assert reached and all(s["carried_on"] for s in reached)
+    last = reached[-1]
+    fixed = {**data, "design": {k: {"initial": v} for k, v in last["design"].items()}}
+    at = casadi_pm.analyze(casadi_pm.load_problem(fixed))
+    first = min(_scipy_frequencies(fixed, m)[0] for m in modes(at))
+    assert first >= last["min_frequency"] * (1 - 1e-6)
+    from casadi_pm.output.report import render
+
+    assert f"meets min_frequency {last['min_frequency']:.6g} Hz" in render(result)
