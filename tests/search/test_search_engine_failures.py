@@ -6,6 +6,7 @@ from every worker); ``--workers`` above the cores starts as many workers as core
 
 import json
 import os
+import re
 import select
 import signal
 import subprocess
@@ -158,4 +159,7 @@ def test_ctrl_c_of_a_local_cluster_search_and_the_worker_cap(wide, tmp_path):
     assert len(workers) <= cores + 1, workers
     assert proc.returncode == 130, err
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
-    assert [line for line in err.splitlines() if line.startswith("pm-optimize:")] == ["pm-optimize: interrupted"]
+    # the Dask workers share this stderr (the Ctrl-C reaches the whole group) and, unbuffered,
+    # may write a message and its newline in two writes: the CLI's one line can then follow
+    # another process's half line, so it is looked for anywhere in a line, not only at its start
+    assert re.findall(r"pm-optimize: [^\n]*", err) == ["pm-optimize: interrupted"], err[-3000:]
