@@ -11,6 +11,7 @@ of the quadratic in q_k); forward kinematics by Newton on the six leg equations 
 pose (x, y, z, phi, psi, theta)."""
 
 import numpy as np
+from rus_hexapod_oracle import euler_zyx  # the same NumPy zyx rotation, one copy
 
 GAMMA = np.radians([0.0, 120.0, 240.0])
 Z = np.array([0.0, 0.0, 1.0])
@@ -22,14 +23,6 @@ def geometry(base_radius, platform_radius, rod, rail_angle=0.0, gamma=GAMMA):
     a = np.cross(Z, u)
     d = np.sin(rail_angle) * u + np.cos(rail_angle) * Z
     return base_radius * u, d, a, platform_radius * u, rod
-
-
-def euler_zyx(phi, psi, theta):
-    cz, sz, cy, sy, cx, sx = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta), np.cos(psi), np.sin(psi)
-    rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
-    ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
-    rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
-    return rz @ ry @ rx
 
 
 def platform_points(geo, pose):

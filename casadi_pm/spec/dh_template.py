@@ -39,6 +39,19 @@ def platform_section(data: dict, family: str) -> dict:
     return platform
 
 
+def planar_platform_section(data: dict, family: str, dof: list, after: str) -> dict:
+    """:func:`platform_section` of a planar family: zyx Euler angles only (its angle is phi;
+    zxz is singular there), ``dof`` by default, the frame after loop 1's matrix ``after``."""
+    platform = platform_section(data, family)
+    if platform.get("euler", "zyx") != "zyx":
+        raise ProblemError(
+            "platform.euler", "a planar platform turns about z only: its angle is phi of zyx (zxz is singular there)"
+        )
+    platform.setdefault("dof", dof)
+    platform["frame"] = {"loop": 1, "after": after}
+    return platform
+
+
 def dh_problem(data: dict, family: str, *, joints, actuators, matrices, loops, platform, legs) -> dict:
     """The DH-loop problem: ``data`` without ``model``, the family's section and ``platform``,
     plus what the template wrote."""

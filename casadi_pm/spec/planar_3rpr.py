@@ -24,7 +24,7 @@ from __future__ import annotations
 
 from ..errors import ProblemError
 from .checks import mapping, show
-from .dh_template import actuator_names, dh_problem, platform_section
+from .dh_template import actuator_names, dh_problem, planar_platform_section
 
 REQUIRED = ("planar_3rpr",)
 DOF = ["X", "Y", "phi"]
@@ -56,13 +56,7 @@ def expand(data: dict) -> dict:
     base = _points(node["base"], "planar_3rpr.base")
     plat = _points(node["platform"], "planar_3rpr.platform")
     acts = actuator_names(node, "planar_3rpr", DEFAULT_ACTUATORS, "the leg lengths")
-    platform = platform_section(data, "planar_3rpr")
-    if platform.get("euler", "zyx") != "zyx":
-        raise ProblemError(
-            "platform.euler", "a planar platform turns about z only: its angle is phi of zyx (zxz is singular there)"
-        )
-    platform.setdefault("dof", DOF)
-    platform["frame"] = {"loop": 1, "after": "M_1_P"}
+    platform = planar_platform_section(data, "planar_3rpr", DOF, "M_1_P")
 
     (a1x, a1y), (b1x, b1y) = base[0], plat[0]
     matrices = {

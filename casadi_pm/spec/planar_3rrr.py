@@ -29,13 +29,12 @@ deg}``, turned into radians here: inside and in result.json they are radians).
 
 from __future__ import annotations
 
-from ..errors import ProblemError
 from .checks import mapping
 from .dh_template import (
     actuator_names,
     degree_file,
     dh_problem,
-    platform_section,
+    planar_platform_section,
     poses_in_radians,
     reverse_chain,
     value,
@@ -68,13 +67,7 @@ def expand(data: dict) -> dict:
     proximal = value(node["proximal"], "planar_3rrr.proximal")
     distal = value(node["distal"], "planar_3rrr.distal")
     acts = actuator_names(node, "planar_3rrr", DEFAULT_ACTUATORS, "the base crank angles")
-    platform = platform_section(data, "planar_3rrr")
-    if platform.get("euler", "zyx") != "zyx":
-        raise ProblemError(
-            "platform.euler", "a planar platform turns about z only: its angle is phi of zyx (zxz is singular there)"
-        )
-    platform.setdefault("dof", DOF)
-    platform["frame"] = {"loop": 1, "after": "R1_P"}
+    platform = planar_platform_section(data, "planar_3rrr", DOF, "R1_P")
 
     first = leg_chain(1, base[0], plat[0], proximal, distal, acts[0])
     matrices = {f"R1_{s}": m for s, m in zip(SUFFIXES, first)}
