@@ -392,10 +392,16 @@ def write_mjcf(path, problem, functions, result: T.Result, pose: int = 0) -> Pat
     body = D.leg_body(problem.constraints, float(np.mean([leg.length for leg in model.legs])))
     source = f"problem {problem.name}, {which} design, pose {pose + 1}"  # a validated identifier: safe in a comment
     root = mjcf_tree(problem.name, model, problem.constraints.stroke, body, source)
-    kind = special_kind(path)  # again: the path may have changed during the analysis
+    return write_model_file(path, mjcf_text(root), "the MuJoCo model")
+
+
+def write_model_file(path, text: str, what: str) -> Path:
+    """``text`` written atomically to ``path`` (an export of ``what``), after checking the path
+    again: it may have become a device, fifo or link during the analysis (OutputError)."""
+    kind = special_kind(path)
     if kind is not None:
-        raise OutputError(f"cannot write the MuJoCo model to {str(path)!r}: it is {kind}, not a regular file")
+        raise OutputError(f"cannot write {what} to {str(path)!r}: it is {kind}, not a regular file")
     try:
-        return write_atomic(path, mjcf_text(root))
+        return write_atomic(path, text)
     except OSError as exc:
-        raise OutputError(f"cannot write the MuJoCo model to {str(path)!r}: {exc.strerror or exc}") from None
+        raise OutputError(f"cannot write {what} to {str(path)!r}: {exc.strerror or exc}") from None

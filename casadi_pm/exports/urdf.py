@@ -76,11 +76,10 @@ from typing import Dict, Tuple
 
 import numpy as np
 
-from ..atomic import special_kind, write_atomic
-from ..errors import OutputError, ProblemError
+from ..errors import ProblemError
 from ..results import types as T
 from ..spec.units import LENGTH_UNITS
-from .mjcf import Pose, analysed_mode, frame_along, leg_model
+from .mjcf import Pose, analysed_mode, frame_along, leg_model, write_model_file
 from .urdf_elements import MARK, NS, _joint, _link, _num
 
 UNLIMITED_STROKE = 1e3  # m: a prismatic joint without constraints.stroke
@@ -292,10 +291,4 @@ def write_urdf(path, problem, functions, result: T.Result, pose: int = 0) -> Pat
     else:
         model = leg_model(problem, functions, mode, problem.design_vector(design), target="URDF")
         root = urdf_tree(problem, model, source)
-    kind = special_kind(path)  # again: the path may have changed during the analysis
-    if kind is not None:
-        raise OutputError(f"cannot write the URDF to {str(path)!r}: it is {kind}, not a regular file")
-    try:
-        return write_atomic(path, urdf_text(root))
-    except OSError as exc:
-        raise OutputError(f"cannot write the URDF to {str(path)!r}: {exc.strerror or exc}") from None
+    return write_model_file(path, urdf_text(root), "the URDF")
