@@ -142,8 +142,14 @@ def test_the_view_draws_without_errors_and_its_slider_shows_every_pose(browser, 
     rail = browser.find_element(By.CSS_SELECTOR, "#plot .slider-rail-rect")
     ActionChains(browser).move_to_element_with_offset(rail, rail.rect["width"] // 2 - 1, 0).click().perform()
     last = len(result.poses) - 1
+    # the slider's index changes before the frame's animation has drawn it (a fresh-clone CI run
+    # read the title of pose 1 there): wait for both, then check what is drawn
     WebDriverWait(browser, LOAD_S).until(
-        lambda d: d.execute_script("return document.getElementById('plot').layout.sliders[0].active;") == last
+        lambda d: (
+            d.execute_script("return document.getElementById('plot').layout.sliders[0].active;") == last
+            and f"pose {last + 1}:"
+            in d.execute_script("return document.getElementById('plot')._fullLayout.annotations[0].text;")
+        )
     )
     shown = browser.execute_script(
         "var g = document.getElementById('plot');"
