@@ -90,6 +90,23 @@ def test_ctrl_c_while_reading_the_problem_file(tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+def gone_within(pid, seconds):
+    """True once process ``pid`` is dead (gone, or a zombie waiting to be reaped), polled
+    for up to ``seconds``: on a loaded machine the kill took longer than the fixed 0.2 s
+    this test used to allow."""
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return True
+        with contextlib.suppress(OSError):  # Linux: a zombie is dead, only not yet reaped
+            if Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] == "Z":
+                return True
+        time.sleep(0.05)
+    return False
+
+
 def test_ctrl_c_while_compiling(tmp_path):
     """A stand-in compiler that sleeps: the CLI stops, the compiler (in its own session)
     is killed with its children, no library is left in the cache."""
@@ -119,9 +136,7 @@ def test_ctrl_c_while_compiling(tmp_path):
     code, _, err = interrupted(proc)
     assert code == 130, err
     assert our_lines(err) == ["pm-optimize: interrupted"]
-    time.sleep(0.2)
-    with pytest.raises(ProcessLookupError):
-        os.kill(compiler_pid, 0)
+    assert gone_within(compiler_pid, 10.0), f"the compiler {compiler_pid} still runs 10 s after the CLI stopped"
     assert not list((tmp_path / "cache").rglob("*.so")) and not (tmp_path / "out" / "result.json").exists()
 
 

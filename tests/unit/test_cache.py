@@ -100,6 +100,17 @@ def libs(folder):
     return sorted(Path(folder).glob("lib-*.so"))
 
 
+def manifests(folder):
+    """{library name: its manifest (or why it has none)}: what a failed count shows."""
+    found = {}
+    for lib in libs(folder):
+        try:
+            found[lib.name] = json.loads(lib.with_suffix(".json").read_text())
+        except (OSError, ValueError) as error:
+            found[lib.name] = repr(error)
+    return found
+
+
 def leftovers(home, tmp):
     """Debris a build may leave: temp files in the cache, build folders in the temp folder."""
     found = list(Path(home).glob("*.tmp")) if Path(home).is_dir() else []
@@ -176,7 +187,10 @@ def test_derived_functions_are_built_on_a_miss_only(home, loads):
     assert_equals_vm(again["g"], _derived_from(f, 2.0))
     cache.compile_derived(["g"], [f], ["recipe v2"], lambda: derive(3.0))  # the deriving code changed
     cache.compile_derived(["g"], [make_f(5.0)], ["recipe v1"], derive)  # what it derives from changed
-    assert calls == [2.0, 3.0, 2.0] and len(libs(home)) == 3
+    assert calls == [2.0, 3.0, 2.0]
+    # one library per (base, recipe) pair; a failure lists each library's manifest, so an
+    # extra one (seen once at load 13, not reproduced) says what it was built from
+    assert len(libs(home)) == 3, manifests(home)
 
 
 @needs_cc
