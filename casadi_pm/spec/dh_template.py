@@ -130,8 +130,10 @@ def angle_in_radians(v, path, degrees, named, family) -> str:
 
 
 def poses_in_radians(data: dict) -> dict:
-    """``poses[].q`` and ``constraints.stroke`` of a degree file in radians, for a family
-    whose actuators are angles (shapes and types are left to their readers, which name the key)."""
+    """``poses[].q``, ``constraints.stroke`` and ``accuracy.actuator_resolution`` of a degree
+    file in radians, for a family whose actuators are angles (shapes and types are left to
+    their readers, which name the key).  The resolution too: 0.1 in a degree file is a
+    0.1 deg encoder step, and was read as 0.1 rad (a 57x too large error bound)."""
     out = dict(data)
 
     def rad(x):
@@ -147,4 +149,7 @@ def poses_in_radians(data: dict) -> dict:
     if isinstance(cons, dict) and isinstance(cons.get("stroke"), list):
         stroke = [[rad(v) for v in s] if isinstance(s, list) else s for s in cons["stroke"]]
         out["constraints"] = {**cons, "stroke": stroke}
+    acc = data.get("accuracy")
+    if isinstance(acc, dict) and "actuator_resolution" in acc:
+        out["accuracy"] = {**acc, "actuator_resolution": rad(acc["actuator_resolution"])}
     return out

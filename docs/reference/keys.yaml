@@ -206,7 +206,7 @@ sections:
     exchange: "`auto` (default: an exchange solve above 64 poses), `always` or `never`."
     frequency_continuation: "`true` (default): a start below `constraints.min_frequency` is solved first with the bound relaxed to its frequency, then raised in 3 warm-started steps; `false` solves the file's bound at once."
   accuracy:
-    actuator_resolution: "The smallest actuator step (length): per pose the worst-case error bound, conditioning and distance to a singularity; heat maps over a workspace."
+    actuator_resolution: "The smallest actuator step in the actuators' unit (a length; an angle for rotary actuators, degrees in a degree file): per pose the worst-case error bound, conditioning and distance to a singularity; heat maps over a workspace."
   search:
     starts: "Starts of the search (default 8): 0 is the file's initial design, the others Sobol points."
     seed: "Seed of the Sobol points (default 0)."
