@@ -18,7 +18,8 @@ platform and arm k (k = 2, 3) back to the base close two loops of 6 equations wh
 redundant where the parallelograms are closed (:data:`ARM_LOOP_EQUATIONS`): 18 equations
 for the 18 passive joints.  (At random joint values, where the rank check draws, the
 parallelograms are open and all 21 rows are independent: this redundancy must be declared.)
-``platform.dof`` is ``[X, Y, Z]``.
+``platform.dof`` is ``[X, Y, Z]``.  ``constraints.joint_cones`` and ``leg_clearance`` are
+refused (:data:`BODY_CHECKS`): the arms' legs are motor-to-platform lines, not bodies.
 
 DH conventions as in :mod:`.planar_3rpr`: ``A = Rot_z(theta) Trans_z(s) Trans_x(a) Rot_x(alpha)``;
 ``{theta: g, a: r, alpha: -pi/2}`` from the base centre reaches the motor with z along a_k.
@@ -50,9 +51,29 @@ def _value(v, path):
     return f"({v})"
 
 
+# What the body checks would measure on a Delta: its ``legs`` (the view's and the exports'
+# arms) run from the motor to the platform hinge, a line through no body, and its passive
+# joints are hinges: a cone about that line (a new user's 40 deg cone read 173 deg where the
+# real rod was at 38 deg) or a clearance between such lines would be a wrong number.
+BODY_CHECKS = {
+    "joint_cones": "the joint cones would be measured on the motor-to-platform line of each arm, "
+    "which is no body (the rods hang from the elbows), and the Delta's passive joints are hinges",
+    "leg_clearance": "the clearance would be measured between the motor-to-platform lines of the arms, "
+    "which are no bodies (the cranks and the parallelograms' rods are)",
+}
+
+
+def _refuse_body_checks(data: dict) -> None:
+    cons = data.get("constraints")
+    for key, why in BODY_CHECKS.items():
+        if isinstance(cons, dict) and cons.get(key) is not None:
+            raise ProblemError(f"constraints.{key}", f"not available for model: delta: {why}")
+
+
 def expand(data: dict) -> dict:
     """The DH-loop problem of a ``model: delta`` mapping (the other sections copied)."""
     node = mapping(data["delta"], "delta", LENGTHS, ("arm_angles", "actuators"))
+    _refuse_body_checks(data)
     v = {k: _value(node[k], f"delta.{k}") for k in LENGTHS}
     angles = node.get("arm_angles", DEFAULT_ANGLES)
     if not isinstance(angles, list) or len(angles) != 3:

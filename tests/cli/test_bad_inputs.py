@@ -53,6 +53,9 @@ CASES = {
     "give workspace.trajectory with duration",
     "rus_hexapod_missing_rod": "rus_hexapod.rod: required key is missing",
     "prs3_missing_rod": "prs3.rod: required key is missing",
+    "delta_joint_cones": "constraints.joint_cones: not available for model: delta: the joint cones would be "
+    "measured on the motor-to-platform line of each arm, which is no body (the rods hang from the elbows), and the "
+    "Delta's passive joints are hinges",
     "planar_3rrr_short_base": "planar_3rrr.base: expected a list of 3 points [x, y], found [[0, 0], [1, 0]]",
     "rank_deficient": "joints: the closure is rank-deficient: generic rank 5 for 6 unknowns; "
     "joints t7, t5, t3 cannot be determined independently",
