@@ -288,8 +288,8 @@ def objective_label(problem) -> str:
     except (MixedDimension, KeyError):
         dims = set()
     unit = ""
-    if dims == {ANGLE}:
-        unit = f" [{u.length}/{u.angle}]"
+    if dims == {ANGLE}:  # per radian whatever the file's angle unit: the Jacobian is taken in rad
+        unit = f" [{u.length}/rad]"
     elif dims and ANGLE not in dims:
         unit = f" [{u.length}/{u.length}]"
     return f"objective: max |dX/dq|{unit}"
