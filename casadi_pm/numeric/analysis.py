@@ -198,11 +198,20 @@ class Analyzer:
                         if "complex" in stats
                         else f"with {stats['starts']} starts (seed {a.seed})"
                     )
-                    raise AssemblyError(f"no assembly mode found at q = {q.tolist()} {how}; check the dimensions")
+                    raise AssemblyError(
+                        f"pose 1: no assembly mode found at q = {q.tolist()} {how}; check the dimensions"
+                    )
                 sel = self.first_selection(modes, p)
             else:
                 prev = out[-1].configuration
-                conf = self.kin.continuation(q, p, prev.theta, prev.q, steps=20)
+                try:
+                    conf = self.kin.continuation(q, p, prev.theta, prev.q, steps=20)
+                except AssemblyError as exc:  # its q is a point on the way, which the user never wrote
+                    raise AssemblyError(
+                        f"pose {k + 1} could not be reached from pose {k} by continuation of the direct "
+                        f"kinematics (q from {np.round(prev.q, 6).tolist()} to {np.round(q, 6).tolist()}, "
+                        f"angles in rad, lengths in the file's unit): {exc}"
+                    ) from None
                 sel = self._index_of(modes, conf, p)
         except SingularPoseError as exc:  # name the pose; the user gave q here, so q names it too
             raise SingularPoseError(f"pose {k + 1}: {exc}", condition=exc.condition, sigma_min=exc.sigma_min) from None

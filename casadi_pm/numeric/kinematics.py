@@ -232,7 +232,10 @@ class Kinematics:
             qa = q0 + (q1 - q0) * (k - 1) / steps
             qb = q0 + (q1 - q0) * k / steps
             dth = self.sensitivity(theta, qa, p)[1]
-            conf = self.solve_fk(qb, p, theta + dth @ (qb - qa))
+            try:
+                conf = self.solve_fk(qb, p, theta + dth @ (qb - qa))
+            except AssemblyError as exc:
+                raise AssemblyError(f"step {k} of {steps} of the way: {exc}") from None
             theta = conf.theta
         return conf
 
