@@ -166,6 +166,17 @@ def _actuator_values(problem) -> None:
                     f"write it in radians ({math.radians(v):.6g}){other}",
                 )
             (angle if name in revolute else length)(v, f"poses[{k}].q[{i}]")
+    stroke = problem.constraints.stroke if problem.constraints is not None else None
+    for i, (name, bounds) in enumerate(zip(mech.actuators, stroke or ())):
+        for j, v in enumerate(bounds):
+            if family and name in revolute and not problem.units.degrees and abs(v) > MAX_RADIAN_EULER:
+                # a crank's stroke of [-30, 90] "rad" is 19 turns: degrees written in a radian file
+                other = " or declare units: {angle: deg}" if family in DEGREE_MODELS else ""
+                raise ProblemError(
+                    f"constraints.stroke[{i}][{j}]",
+                    f"crank angle {v:g} rad is beyond 2 pi ({MAX_RADIAN_EULER:.4f}); it looks like degrees: "
+                    f"write it in radians ({math.radians(v):.6g}){other}",
+                )
 
 
 # ----------------------------------------------------------------------------- the machine's size

@@ -53,6 +53,8 @@ CASES = {
     "give workspace.trajectory with duration",
     "rus_hexapod_missing_rod": "rus_hexapod.rod: required key is missing",
     "prs3_missing_rod": "prs3.rod: required key is missing",
+    "delta_stroke_in_degrees": "constraints.stroke[0][0]: crank angle -30 rad is beyond 2 pi (6.2832); it looks "
+    "like degrees: write it in radians (-0.523599)",
     "delta_joint_cones": "constraints.joint_cones: not available for model: delta: the joint cones would be "
     "measured on the motor-to-platform line of each arm, which is no body (the rods hang from the elbows), and the "
     "Delta's passive joints are hinges",
