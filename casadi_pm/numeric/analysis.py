@@ -55,7 +55,7 @@ from ..model.frontends import initial_guess
 from ..model.rotations import rotation_from_euler
 from ..progress import Progress
 from ..spec.schema import PlatformPose
-from .delta_modes import level_modes
+from .delta_modes import hanging_modes, level_modes
 from .distance_legs import DistanceLegs
 from .homotopy import solve_distance_fk
 from .kinematics import Configuration, Kinematics, poses_match, wrap
@@ -436,11 +436,14 @@ class Analyzer:
     def first_selection(self, modes, p) -> int:
         """The first pose's mode among ``modes``: nearest ``assembly.platform_point`` if given,
         else the best-conditioned (smallest condition number of dF/dtheta); for a Delta only
-        among the modes with the platform level (numeric/delta_modes.py)."""
+        among the modes with the platform level, and without a point among those hanging
+        below the base (numeric/delta_modes.py)."""
         candidates = list(range(len(modes)))
+        target = self.problem.assembly.platform_point
         if getattr(self.problem, "family", "") == "delta":  # never a crossed parallelogram (numeric/delta_modes.py)
             candidates = level_modes(self.kin, modes, p, modes[0].q)
-        target = self.problem.assembly.platform_point
+            if target is None:  # and hanging below the base, as a Delta robot does
+                candidates = hanging_modes(self.kin, modes, p, candidates)
         if target is None:
             return min(candidates, key=lambda i: modes[i].condition)
         return min(candidates, key=lambda i: np.linalg.norm(self.kin.pose(modes[i].theta, modes[i].q, p)[0] - target))

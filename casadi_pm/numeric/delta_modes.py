@@ -8,7 +8,12 @@ not parallel to its upper bar, the platform turns, and the multi-start finds suc
 with every declared equation solved.  Tracked from one pose to the next, such a mode fails
 later with a loop-products message (the undeclared rotation rows do not hold off it): the
 first pose's selection keeps to the modes with the platform level
-(:func:`level_modes`) and, if there is none, says so at once."""
+(:func:`level_modes`) and, if there is none, says so at once.
+
+A level mode can still have the platform above the motors (the arms folded up): a Delta
+robot hangs below its base.  Without ``assembly.platform_point`` the first pose's mode is
+chosen among the hanging ones (:func:`hanging_modes`), where there is one; a new user's
+pick-and-place Delta was otherwise optimised with the platform 239 mm above the base."""
 
 from __future__ import annotations
 
@@ -32,3 +37,10 @@ def level_modes(kin, modes, p, q) -> list:
             "check the dimensions and the crank angles, or raise assembly.starts"
         )
     return level
+
+
+def hanging_modes(kin, modes, p, candidates) -> list:
+    """The ``candidates`` whose platform is below the base (z < 0 in the base frame), or all
+    of them if none is."""
+    below = [i for i in candidates if float(np.asarray(kin.pose(modes[i].theta, modes[i].q, p)[0], float)[2]) < 0.0]
+    return below or list(candidates)

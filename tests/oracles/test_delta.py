@@ -59,6 +59,15 @@ def test_forward_kinematics_is_the_intersection_of_three_spheres(analysed):
         assert min(np.linalg.norm(p - low), np.linalg.norm(p - high)) < 1e-9
 
 
+def test_without_a_platform_point_the_platform_hangs_below_the_base(analysed):
+    """No assembly.platform_point: of the two level modes (the spheres' two intersections)
+    the selected one is the lower, the platform below the motors as a Delta robot hangs; a
+    new user's Delta was optimised with the platform 239 mm above its base (trial 11)."""
+    low, high = oracle(Q)
+    assert low[2] < 0 < high[2]
+    assert np.allclose(analysed.poses[0].initial.selected.platform_point, low, atol=1e-9)
+
+
 def test_jacobian_against_finite_differences(analysed):
     """d(X, Y, Z)/dq of the level modes against central differences of the closed form; the
     orientation rows are zero (the platform only translates)."""
