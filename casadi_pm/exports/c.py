@@ -71,6 +71,10 @@ HEADER = """/* casadi_pm export of problem "{name}" at design {design}.
  *   rotation[3*3]: rotation[i + 3*j] = M(i+1, j+1), direction cosines of the platform frame (eq. 5)
  *   jac[6*PM_N_Q]: jac[r + 6*i] = d out_r / d q_(i+1), out = (X, Y, Z, phi, psi, theta)
  * Euler angles (phi, psi, theta), convention "{euler}".
+ * Units: every length (P, prismatic actuators and joints, the Jacobian's numerators) in
+ * {length}, the problem file's length unit; every angle (revolute actuators and joints,
+ * Euler angles, the Jacobian's angular rows and denominators) in RADIANS, whatever the
+ * file's angle unit; forces as the file's load.
  */
 #ifndef CASADI_PM_EXPORT_H
 #define CASADI_PM_EXPORT_H
@@ -174,7 +178,8 @@ void pm_driving_forces(const double *theta, const double *q, const double load[6
 }}
 """
 
-EXAMPLE = """/* Example: pm_example q1 ... q{na}  ->  prints the platform pose and the Jacobian. */
+EXAMPLE = """/* Example: pm_example q1 ... q{na}  ->  prints the platform pose and the Jacobian
+ * (q in the units of casadi_pm_export.h: lengths in the file's unit, angles in radians). */
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
@@ -290,6 +295,7 @@ def export_c(functions, problem, design, reference, outdir) -> Path:
             n=m.n_unknowns,
             na=m.n_actuators,
             euler=m.euler,
+            length=problem.units.length,
             steps=EXPORT_NEWTON_STEPS,
             cont=CONTINUATION_STEPS,
         ),

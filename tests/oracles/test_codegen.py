@@ -42,6 +42,8 @@ def test_generated_kinematics_equal_virtual_machine(paper_analyzer, paper_initia
 def test_exported_c_matches_python(tmp_path, paper_problem, paper_analyzer, paper_initial):
     p, poses = paper_initial
     out = api.export(paper_problem, tmp_path / "export")
+    header = (out / "casadi_pm_export.h").read_text()  # the units the numbers below are in, stated
+    assert "* m, the problem file's length unit" in header and "in RADIANS" in header
     env = dict(os.environ, CFLAGS="-O0")  # the numbers, not the optimiser, are under test: -O2 costs ~10 s here
     subprocess.run(["make", "-s"], cwd=out, check=True, env=env, capture_output=True)
     conf = poses[0].configuration
