@@ -117,7 +117,8 @@ def _parser():
         prog="pm-optimize",
         description="Optimum kinematic design of parallel manipulators (DH loop-closure models, CasADi + IPOPT).",
         epilog="exit codes: 0 solved, 1 not converged (results written), 2 bad input, 3 kinematics "
-        "(unassemblable, singular), 4 environment (compiler, unwritable output), 130 interrupted",
+        "(unassemblable, singular), 4 environment (compiler, unwritable output), 70 internal error (a bug: "
+        "please report it), 130 interrupted",
     )
     ap.add_argument("--version", action=VersionAction)
     ap.add_argument("problem", help="problem file (YAML)")
