@@ -149,7 +149,7 @@ def _write_output_files(result: Result, problem: Problem, outdir: Path, pool, vi
                     pool.draw(plot_precision, outdir / "precision.png", result, problem.name)
                     names.append("precision.png")
                 if view:  # view.html and plotly.min.js: files of this set
-                    write_view(outdir / "view.html", result)
+                    write_view(outdir / "view.html", result, problem)
                     prog.step(last="view.html")
             _write(write_json, outdir / "result.json", result)
             prog.step(last="result.json")

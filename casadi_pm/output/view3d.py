@@ -2,7 +2,9 @@
 
 One 3D scene per design (initial, and final after an optimisation), side by side with
 the same axes: the base and the platform as filled polygons in two colours (with their
-outlines), the legs, the joint centres and the platform point P, a legend (click an
+outlines), the legs (each as its chain of links when the Problem is given: the crank and
+rod of a 6-RUS, the elbow of a 3-RRR, the rail and rod of a 3-PRS, the Delta's crank and
+parallelogram; :mod:`casadi_pm.model.chains`), the joint centres and the platform point P, a legend (click an
 entry to hide it in both scenes) and a slider over the poses (each pose is a plotly
 frame).  A singular pose is drawn from the configuration inverse kinematics reached
 there and titled as singular.  Lengths are labelled with ``result.units``.
@@ -120,8 +122,10 @@ def _empty(kind, name, scene, show, **style):
     return trace
 
 
-def design_traces(geometry, tag, scene, units, show_legend) -> list:
-    """The seven traces (``TRACES``) of one design at one pose; empty ones if ``geometry`` is None."""
+def design_traces(geometry, tag, scene, units, show_legend, chains=None) -> list:
+    """The seven traces (``TRACES``) of one design at one pose; empty ones if ``geometry`` is None.
+    ``chains``: (leg polylines, extra polylines), each an (n, 3) array, drawn as the legs
+    (:mod:`casadi_pm.model.chains`); None: each leg the line of its joint centres."""
     names = [f"{t} ({tag})" for t in TRACES]
     show = [show_legend and t in ("base", "platform", "legs", "joint centres", "P") for t in TRACES]
     if geometry is None:
@@ -141,11 +145,19 @@ def design_traces(geometry, tag, scene, units, show_legend) -> list:
     ly: list = []
     lz: list = []
     text: list = []
-    for k in range(len(base)):
-        length = float(np.linalg.norm(plat[k] - base[k]))
-        for axis, lst in enumerate((lx, ly, lz)):
-            lst += [base[k][axis], plat[k][axis], None]
-        text += [f"leg {k + 1}: length {length:.5g} {units}"] * 2 + [None]
+    if chains is None:
+        for k in range(len(base)):
+            length = float(np.linalg.norm(plat[k] - base[k]))
+            for axis, lst in enumerate((lx, ly, lz)):
+                lst += [base[k][axis], plat[k][axis], None]
+            text += [f"leg {k + 1}: length {length:.5g} {units}"] * 2 + [None]
+    else:
+        legs, extras = chains
+        named = [(f"leg {k + 1}", line) for k, line in enumerate(legs)] + [("link", line) for line in extras]
+        for label, line in named:
+            for axis, lst in enumerate((lx, ly, lz)):
+                lst += list(line[:, axis]) + [None]
+            text += [label] * len(line) + [None]
     out.append(
         {
             "type": "scatter3d",
@@ -266,22 +278,54 @@ def shown_poses(result: Result, limit: int = MAX_VIEW_POSES) -> list:
     return sorted(chosen)
 
 
-def view_figure(result: Result) -> dict:
+def chain_lines(result: Result, problem, shown, tags) -> dict:
+    """(pose, tag) -> (leg polylines, extra polylines) of the selected mode of each design at
+    each pose of ``shown`` that has one (:mod:`casadi_pm.model.chains`, one mapped
+    evaluation per design); a singular pose (no passive joint values) is not in it."""
+    from ..model.chains import leg_chains
+
+    chains = leg_chains(problem)
+    mech = problem.mechanism
+    out: dict = {}
+    for tag in tags:
+        values = getattr(result.design, tag)
+        ks = [k for k in shown if isinstance(getattr(result.poses[k], tag), PoseDesign)]
+        if values is None or not ks:
+            continue
+        modes = [getattr(result.poses[k], tag).selected for k in ks]
+        thetas = [[m.joints[n] for n in mech.joints] for m in modes]
+        qs = [[m.actuators[n] for n in mech.actuators] for m in modes]
+        ps = [problem.design_vector(values)] * len(ks)
+        pts = chains.points_at(thetas, qs, ps)
+        tol = 1e-9 * max(float(np.max(np.abs(pts), initial=0.0)), 1.0)
+        for k, block in zip(ks, pts):
+            out[(k, tag)] = chains.polylines(block, tol)
+    return out
+
+
+def view_figure(result: Result, problem=None) -> dict:
     """The plotly figure (a dict: data, layout, frames) of ``result``: one scene per design,
-    one frame per pose shown (:func:`shown_poses`: all up to :data:`MAX_VIEW_POSES`)."""
+    one frame per pose shown (:func:`shown_poses`: all up to :data:`MAX_VIEW_POSES`).
+    With ``problem`` (the Problem of ``result``) each leg is drawn as its chain of links
+    (:func:`chain_lines`: the crank and rod of a 6-RUS, the elbow of a 3-RRR, the Delta's
+    parallelograms); without, as the line of its joint centres."""
     tags, units = _tags(result), result.units
     scenes = ["scene" if i == 0 else f"scene{i + 1}" for i in range(len(tags))]
     shown = shown_poses(result, MAX_VIEW_POSES)
     per_pose = [(k, [_pose_geometry(getattr(result.poses[k], tag)) for tag in tags]) for k in shown]
+    lines = chain_lines(result, problem, shown, tags) if problem is not None else {}
     active = active_poses(result)  # marked on the slider (*) and in the frame's title
     frames: list = []
     allp: list = []
     for k, geos in per_pose:
         data = []
         for i, (tag, geo) in enumerate(zip(tags, geos)):
-            data += design_traces(geo, tag, scenes[i], units, show_legend=True)
+            chain = lines.get((k, tag))
+            data += design_traces(geo, tag, scenes[i], units, show_legend=True, chains=chain)
             if geo is not None:
                 allp.append(np.vstack([geo[0], geo[1], geo[2][None]]))
+            if chain is not None:
+                allp += chain[0] + chain[1]
         frames.append(
             {
                 "name": f"pose {k + 1}",
@@ -401,11 +445,12 @@ def read_view_figure(html: str) -> dict:
     return json.loads(html[start : html.index("</script>", start)])  # JSON reads the escaped "<\\/" itself
 
 
-def write_view(path, result: Result) -> list:
+def write_view(path, result: Result, problem=None) -> list:
     """view.html of ``result`` at ``path`` and plotly.js beside it (``PLOTLY_JS``), each
     written atomically; into an output set's staging folder they are moved in together with
-    the rest of the set.  Returns the two names."""
+    the rest of the set.  ``problem``: the Problem of ``result``, to draw each leg as its
+    chain of links (:func:`view_figure`).  Returns the two names."""
     path = Path(path)
     write_atomic(path.parent / PLOTLY_JS, plotly_js())
-    write_atomic(path, render_html(view_figure(result), f"{result.problem}: 3D view"))
+    write_atomic(path, render_html(view_figure(result, problem), f"{result.problem}: 3D view"))
     return [path.name, PLOTLY_JS]

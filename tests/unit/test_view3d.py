@@ -197,3 +197,47 @@ def test_writing_the_outputs_says_its_progress(workspace_result, tmp_path, monke
     err = capsys.readouterr().err
     assert "writing the outputs (3 poses): 1 of 2 files, last result.json" in err
     assert "writing the outputs (3 poses): 2 of 2 files, last report.md" in err
+
+
+def _polylines(trace):
+    """The legs trace's polylines (split at the None separators), each an (n, 3) array."""
+    out, cur = [], []
+    for x, y, z in zip(trace["x"], trace["y"], trace["z"]):
+        if x is None:
+            out.append(np.array(cur, float))
+            cur = []
+        else:
+            cur.append((x, y, z))
+    return out
+
+
+def test_with_the_problem_a_3rrr_leg_is_drawn_through_its_elbow():
+    """Given the Problem, each leg of a planar 3-RRR is the polyline base pivot A_k, elbow
+    C_k = A_k + proximal (cos q_k, sin q_k) (NumPy, tests/planar_3rrr_oracle.py), platform
+    joint B_k (the result's joint centre); without it, the line of the two joint centres."""
+    from planar_3rrr_oracle import elbows, inverse_kinematics
+
+    import casadi_pm
+
+    base, plat = [[0.0, 0.3], [-0.26, -0.12], [0.24, -0.17]], [[0.0, 0.07], [-0.06, -0.03], [0.055, -0.04]]
+    q = [float(v) for v in inverse_kinematics(base, plat, 0.2, 0.17, (0.02, 0.01, 0.1), [0, 0, 0])]
+    data = {
+        "name": "rrr_view",
+        "model": "planar_3rrr",
+        "planar_3rrr": {"base": base, "platform": plat, "proximal": 0.2, "distal": 0.17},
+        "poses": [{"q": q}],
+        "assembly": {"seed": 1, "starts": 60},
+    }
+    problem = casadi_pm.load_problem(data)
+    result = casadi_pm.analyze(problem)
+    mode = result.poses[0].initial.selected
+    elbow = elbows(base, 0.2, q)
+    lines = _polylines(_trace(view3d.view_figure(result, problem)["frames"][0], "legs (initial)"))
+    assert len(lines) == 3
+    for k, line in enumerate(lines):
+        assert line.shape == (3, 3)
+        assert np.allclose(line[0, :2], base[k], atol=1e-12)
+        assert np.allclose(line[1, :2], elbow[k], atol=1e-12)
+        assert np.allclose(line[2], mode.joint_centres.platform[k], atol=1e-12)
+    straight = _polylines(_trace(view3d.view_figure(result)["frames"][0], "legs (initial)"))
+    assert [line.shape for line in straight] == [(2, 3)] * 3
