@@ -61,19 +61,28 @@ def export_mjcf(
     ``result``'s (the final one of an optimisation whose final design was analysed, else the
     initial one) or, without ``result``, ``problem``'s initial design, analysed here.
     Writing needs no ``mujoco``; loading the file does (``pip install 'casadi_pm[mujoco]'``).
-    A mechanism whose legs are not base-to-platform lines driven along their axis is refused
-    (ProblemError), and so is a ``result`` that is not a Result of ``problem``.  An existing
+    A family template or a lower-mobility DH problem is written joint by joint
+    (:mod:`casadi_pm.exports.mjcf_loops`: a DH field that is not a constant plus or minus one
+    joint variable is refused before any work); any other mechanism whose legs are not
+    base-to-platform lines driven along their axis is refused (ProblemError), and so is a
+    ``result`` that is not a Result of ``problem``.  An existing
     ``path`` that casadi_pm did not write is refused unless ``force``, one that is not a
     regular file (a device, a fifo, a link) always (OutputError)."""
-    from .exports.mjcf import is_ours, write_mjcf
+    from .exports.mjcf import check_model, is_ours, write_mjcf
+    from .exports.urdf_loops import by_loops
     from .model import ModelFunctions, build_model
 
     problem = _problem(problem)
     pose = _int_option(pose, "pose") or 0
     _check_export_result(problem, result)
+    check_model(problem)
     path = check_output_file(path, ours=is_ours, force=force, option="--export-mjcf")
     if result is None:
         result = analyze(problem)
+    if by_loops(problem):  # a family template or a lower-mobility DH problem: joint by joint
+        from .exports.mjcf_loops import write_loops_mjcf
+
+        return write_loops_mjcf(path, problem, result, pose=pose)
     return write_mjcf(path, problem, ModelFunctions(build_model(problem)), result, pose=pose)
 
 

@@ -244,8 +244,10 @@ def run(args, out=None) -> int:
     if getattr(args, "pareto", None) is not None or getattr(args, "points", None) is not None:
         return run_pareto(args, problem, outdir, out)
     if mjcf is not None:  # before any work: exit 2 / 4 now, not after the solve
+        from ..exports.mjcf import check_model as check_mjcf_model
         from ..exports.mjcf import is_ours
 
+        check_mjcf_model(problem)
         export_api.check_output_file(mjcf, ours=is_ours, force=args.force, option="--export-mjcf")
     if urdf is not None:
         from ..exports.urdf import check_model

@@ -383,6 +383,16 @@ def mjcf_text(root: ET.Element) -> str:
     return ET.tostring(root, encoding="unicode") + "\n"
 
 
+def check_model(problem) -> None:
+    """Refuse (ProblemError), before any work, a joint-by-joint mechanism (a family template,
+    a lower-mobility DH problem) whose DH fields :mod:`.mjcf_loops` cannot write as joints
+    (:func:`.urdf_loops.check_loops`); the leg export's checks need the analysed pose."""
+    from .urdf_loops import by_loops, check_loops
+
+    if by_loops(problem):
+        check_loops(problem, "MuJoCo")
+
+
 def write_mjcf(path, problem, functions, result: T.Result, pose: int = 0) -> Path:
     """Write the MuJoCo model of ``result``'s design (see :func:`analysed_mode`) at ``pose``
     to ``path``, atomically; returns the path."""

@@ -81,6 +81,7 @@ from ..results import types as T
 from ..spec.units import LENGTH_UNITS
 from .mjcf import Pose, analysed_mode, frame_along, leg_model, write_model_file
 from .urdf_elements import MARK, NS, _joint, _link, _num
+from .urdf_loops import by_loops
 
 UNLIMITED_STROKE = 1e3  # m: a prismatic joint without constraints.stroke
 
@@ -245,14 +246,6 @@ def is_ours(head: bytes) -> bool:
 def urdf_text(root: ET.Element) -> str:
     ET.indent(root, space="  ")
     return ET.tostring(root, encoding="unicode") + "\n"
-
-
-def by_loops(problem) -> bool:
-    """The mechanism is exported joint by joint (:mod:`.urdf_loops`): a family template or
-    any lower-mobility DH problem; else by legs (this module)."""
-    return problem.mechanism.kind == "dh_loops" and (
-        bool(getattr(problem, "family", "")) or problem.platform.dof is not None
-    )
 
 
 def check_model(problem) -> None:

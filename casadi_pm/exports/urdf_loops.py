@@ -50,6 +50,14 @@ from .urdf_elements import MARK, NS, _joint, _link
 LIMIT = 1e3  # m: a prismatic joint without a stroke
 
 
+def by_loops(problem) -> bool:
+    """The mechanism is exported joint by joint (:mod:`.urdf_loops`): a family template or
+    any lower-mobility DH problem; else by legs (this module)."""
+    return problem.mechanism.kind == "dh_loops" and (
+        bool(getattr(problem, "family", "")) or problem.platform.dof is not None
+    )
+
+
 def _union_find():
     parent: Dict = {}
 
@@ -71,8 +79,9 @@ class LoopTree:
     with the affine structure of each matrix's ``theta`` and ``s`` (built once: CasADi
     Function ``urdf_dh_fields``)."""
 
-    def __init__(self, problem):
+    def __init__(self, problem, target: str = "URDF"):
         mech = problem.mechanism
+        self.target = target  # the export named in the refusals
         self.problem, self.mech = problem, mech
         find, union = _union_find()
         for loop in mech.loops:
@@ -110,7 +119,7 @@ class LoopTree:
         if missing:
             raise ProblemError(
                 "--export-urdf",
-                f"cannot export to URDF: matrix {missing[0]!r} is not reached from the base by the loops",
+                f"cannot export to {target}: matrix {missing[0]!r} is not reached from the base by the loops",
             )
         self.order = placed  # parents before children
         self._fields()
@@ -138,7 +147,7 @@ class LoopTree:
                 if ca.depends_on(d, unknowns):
                     raise ProblemError(
                         f"matrices.{m}.{f}",
-                        "cannot export to URDF: the field is not a constant plus or minus one joint variable",
+                        f"cannot export to {self.target}: the field is not a constant plus or minus one joint variable",
                     )
         self.names = names
         # the fields and their derivatives in the joint variables (constant: checked above)
@@ -154,12 +163,13 @@ class LoopTree:
                 nz = [(j, float(c)) for j, c in enumerate(f_jac[row]) if c != 0.0]
                 if len(nz) > 1:
                     raise ProblemError(
-                        f"matrices.{m}.{f}", "cannot export to URDF: the field holds two joint variables"
+                        f"matrices.{m}.{f}", f"cannot export to {self.target}: the field holds two joint variables"
                     )
                 if nz and abs(abs(nz[0][1]) - 1.0) > 1e-12:
                     raise ProblemError(
                         f"matrices.{m}.{f}",
-                        f"cannot export to URDF: the joint variable enters with the factor {nz[0][1]:g}, not +-1",
+                        f"cannot export to {self.target}: the joint variable enters with the factor "
+                        f"{nz[0][1]:g}, not +-1",
                     )
                 if nz:
                     own.append((f, self.names[nz[0][0]], math.copysign(1.0, nz[0][1])))
@@ -167,9 +177,10 @@ class LoopTree:
         return out
 
 
-def check_loops(problem) -> LoopTree:
-    """The tree of ``problem`` (the refusals of the module docstring), before any analysis."""
-    tree = LoopTree(problem)
+def check_loops(problem, target: str = "URDF") -> LoopTree:
+    """The tree of ``problem`` (the refusals of the module docstring, naming the export
+    ``target``), before any analysis."""
+    tree = LoopTree(problem, target)
     theta = np.zeros(len(problem.mechanism.joints))
     q = np.zeros(len(problem.mechanism.actuators))
     _, df = tree.function(theta, q, np.asarray(problem.design_initial, float))
