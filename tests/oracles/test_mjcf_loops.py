@@ -11,11 +11,13 @@ that pose (the result's selected mode) to :data:`TOL` of the machine's size, the
 joints at their targets, and every equality row closed.
 
 Tolerance: each actuator is a critically damped servo at 60 rad/s (mjcf_dynamics.OMEGA_N),
-which leaves (1 + 60 t) exp(-60 t) of a step after t: 9e-15 at 0.6 s; measured after
-0.6 s: 1e-14 to 3e-14 of the size on every family and every pose of the shipped files
-(1e-5 to 7e-3 after 0.1 s).  TOL = 1e-9 of the size leaves room for the solver's and the
-integrator's rounding, and fails by orders of magnitude for a wrong joint axis, sign, ref
-or closure (the platform then settles elsewhere, or the loops open).
+which leaves (1 + 60 t) exp(-60 t) of a step after t: 9e-15 at 0.6 s.  Measured from pose
+1 to every other pose of the committed optima: after 0.6 s the platform point is 6e-15 to
+2.3e-13 of the size from ours, the rotation 1e-15 to 3.6e-13 (after 0.1 s: 7e-5 to 3e-3
+of the size); during the step the loops open by at most 6e-10 (3-PRS) to 2e-5 (Delta) of
+the size and close again.  TOL = 1e-9 leaves room for the solver's and the integrator's
+rounding, and a wrong joint axis, sign, ref or closure misses it by orders of magnitude
+(flipping the axes of the joints walked backwards fails all five).
 
 ``mujoco`` is an optional extra: marked ``needs_mujoco`` (tests/extras.py).
 """
