@@ -153,8 +153,13 @@ def design_traces(geometry, tag, scene, units, show_legend, chains=None) -> list
             text += [f"leg {k + 1}: length {length:.5g} {units}"] * 2 + [None]
     else:
         legs, extras = chains
-        named = [(f"leg {k + 1}", line) for k, line in enumerate(legs)] + [("link", line) for line in extras]
-        for label, line in named:
+        named = [(f"leg {k + 1}", line) for k, line in enumerate(legs)] + [("links", line) for line in extras]
+        for name, line in named:
+            links = np.linalg.norm(np.diff(line, axis=0), axis=1)
+            if len(links) == 1:
+                label = f"{name}: length {links[0]:.5g} {units}"
+            else:
+                label = f"{name}: links {', '.join(f'{x:.5g}' for x in links)} {units}"
             for axis, lst in enumerate((lx, ly, lz)):
                 lst += list(line[:, axis]) + [None]
             text += [label] * len(line) + [None]

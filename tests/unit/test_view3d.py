@@ -232,8 +232,10 @@ def test_with_the_problem_a_3rrr_leg_is_drawn_through_its_elbow():
     result = casadi_pm.analyze(problem)
     mode = result.poses[0].initial.selected
     elbow = elbows(base, 0.2, q)
-    lines = _polylines(_trace(view3d.view_figure(result, problem)["frames"][0], "legs (initial)"))
+    legs = _trace(view3d.view_figure(result, problem)["frames"][0], "legs (initial)")
+    lines = _polylines(legs)
     assert len(lines) == 3
+    assert [t for t in legs["text"] if t][0] == "leg 1: links 0.2, 0.17 m"  # proximal, distal
     for k, line in enumerate(lines):
         assert line.shape == (3, 3)
         assert np.allclose(line[0, :2], base[k], atol=1e-12)
