@@ -52,6 +52,14 @@ VARIANTS = (
     ),
     # the joints' axial compliance in series with the legs (stiffness.joints)
     _variant("problems/hexapod_payload.yaml", stiffness={"leg": {"k": 2.0e7}, "joints": {"k": 5.0e7}}),
+    # legs as cylinder and piston bodies (payload.leg_mass as a mapping: a rod and a given body)
+    _variant(
+        "problems/hexapod_payload.yaml",
+        payload={
+            "mass": 300,
+            "leg_mass": {"cylinder": {"mass": 8, "length": 600}, "piston": {"mass": 4, "com": 250, "inertia": 0.1}},
+        },
+    ),
     # a search section (no shipped file has one: the command line's --starts is the usual way)
     _variant("problems/paper_example.yaml", search={"starts": 4, "seed": 1, "modes_per_start": 2, "workers": 1}),
 )

@@ -155,7 +155,9 @@ def constraint_margins(problem, analyzer, poses, design) -> dict:
                 for w, b, pt, pose in zip(wrenches, plat, points, problem.poses)
             ]
         centres = [np.asarray(f[0], float).ravel() for f in frames]
-        loads = load_model(problem).batch(jacs, [c.q for c in confs], rot, eul, wrenches, plats=plat, points=centres)
+        loads = load_model(problem).batch(
+            jacs, [c.q for c in confs], rot, eul, wrenches, plats=plat, points=centres, bases=base
+        )
         out.update(load_margins(problem, loads))
     return {**frame_margins(problem, q, rot, base, plat), **out}
 

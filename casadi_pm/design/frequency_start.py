@@ -59,7 +59,8 @@ def first_frequencies(problem, analyzer, design, poses) -> np.ndarray:
     plats = [np.asarray(f[4], float) for f in frames]
     points = [np.asarray(f[0], float).ravel() for f in frames]
     qs = [np.asarray(c.q, float) for c in confs]
-    loads = load_model(problem).batch(jacs, qs, rots, euls, plats=plats, points=points)
+    bases = [np.asarray(f[3], float) for f in frames]
+    loads = load_model(problem).batch(jacs, qs, rots, euls, plats=plats, points=points, bases=bases)
     if loads.frequencies is None:
         raise ValueError("min_frequency needs a payload and six legs (spec/loads.py refuses the others)")
     return loads.frequencies[:, 0]

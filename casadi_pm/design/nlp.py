@@ -229,8 +229,9 @@ class DesignNLP:
                 parts.append(extra)
                 ents.append(bound)
                 continue
-            point, rot, eul, _, plat = (np.asarray(v) for v in self.functions.platform_pose(conf.theta, conf.q, design))
-            state = pose_state(self.problem, np.asarray(conf.q, float), rot, eul.ravel(), pose, plat, point)
+            frame = self.functions.platform_pose(conf.theta, conf.q, design)
+            point, rot, eul, base, plat = (np.asarray(v) for v in frame)
+            state = pose_state(self.problem, np.asarray(conf.q, float), rot, eul.ravel(), pose, plat, point, base)
             ents.append(objective_entries(jac, self.problem.objective, self.problem.load, state))
         parts.append(np.array([np.max(np.abs(np.concatenate(ents)))], float))
         return np.concatenate(parts)

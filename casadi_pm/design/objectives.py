@@ -23,7 +23,7 @@ ENTRY_KINDS = ("precision", "force", "compliance", "dynamic_force")  # the kinds
 STATE_KINDS = ("compliance", "dynamic_force")
 
 
-def pose_state(problem, q, rotation, euler, pose=None, plat=None, point=None):
+def pose_state(problem, q, rotation, euler, pose=None, plat=None, point=None, base=None):
     """The :class:`~casadi_pm.precision.stiffness.LoadedPose` :func:`objective_entries` needs
     for the compliance and dynamic-force objectives (actuators, platform rotation and Euler
     angles of the pose; numbers or CasADi symbols); None for a problem without stiffness and
@@ -31,10 +31,11 @@ def pose_state(problem, q, rotation, euler, pose=None, plat=None, point=None):
     timed sample's wrench (precision/dynamics.py ``with_sample_wrenches``) the state carries it,
     plus the legs' share (precision/leg_masses.py) from ``plat`` (m x 3 platform joint centres)
     and ``point`` (P) when the pose carries its motion too (numbers only: the pose block adds
-    its symbolic wrench itself)."""
+    its symbolic wrench itself); ``base`` the m x 3 base joint centres (legs as bodies,
+    precision/leg_bodies.py)."""
     if problem.stiffness is None and problem.payload is None:
         return None
-    state = LoadedPose(load_model(problem), q, rotation, euler, plat=plat, point=point)
+    state = LoadedPose(load_model(problem), q, rotation, euler, plat=plat, point=point, base=base)
     wrench = getattr(pose, "wrench", None)
     if wrench is None:
         return state
@@ -58,8 +59,8 @@ def pose_states(problem, kin, confs, design, poses=None) -> list:
     out = []
     p = np.asarray(design, float)
     for c, pose in zip(confs, poses):
-        point, rot, eul, _, plat = (np.asarray(v, float) for v in kin.pose(c.theta, c.q, p))
-        out.append(pose_state(problem, np.asarray(c.q, float), rot, eul.ravel(), pose, plat, point))
+        point, rot, eul, base, plat = (np.asarray(v, float) for v in kin.pose(c.theta, c.q, p))
+        out.append(pose_state(problem, np.asarray(c.q, float), rot, eul.ravel(), pose, plat, point, base))
     return out
 
 
@@ -84,7 +85,7 @@ def objective_entries(jac, objective, load, pose=None):
             raise ValueError(
                 "the dynamic_force objective needs the sample's wrench (objectives.pose_state with its pose)"
             )
-        jt = pose.loads._call(jac, pose.q, pose.rotation, pose.euler, pose.plat, pose.point)[3]
+        jt = pose.loads._call(jac, pose.q, pose.rotation, pose.euler, pose.plat, pose.point, pose.base)[3]
         if symbolic:
             return dynamic_leg_forces(jt, jac, pose.wrench, pose.loads.load)
         return dynamic_leg_forces(

@@ -106,7 +106,7 @@ class PoseBlock:
         f_th, f_q, g_th, g_q = fn.jacobian_parts(th, q, p)
         point, rot, eul, base, plat = fn.platform_pose(th, q, p)
         jac = g_q + ca.mtimes(g_th, dk)
-        state = pose_state(problem, q, rot, eul, plat=plat, point=point)
+        state = pose_state(problem, q, rot, eul, plat=plat, point=point, base=base)
         if dynamic and state is not None:
             wrench = target[12:18]
             if legs:

@@ -372,8 +372,23 @@ class Scaling:
                 center_of_mass=tuple(self.down(v) for v in pay.center_of_mass),
                 inertia=tuple(tuple(shifted(v, -kf - 2 * kl) for v in row) for row in pay.inertia),
                 leg_mass=pay.leg_mass and tuple(shifted(v, -kf) for v in pay.leg_mass),
+                leg_bodies=pay.leg_bodies and self._leg_bodies(pay.leg_bodies),
             )
         return {"stiffness": st, "payload": pay}
+
+    def _leg_bodies(self, b):
+        """Legs as bodies (precision/leg_bodies.py) made dimensionless: masses / 10**kf, centre of
+        mass distances / L, inertias / (10**kf L^2), as the payload's."""
+        kf, kl = self.force_decades, self.length_decades
+        return replace(
+            b,
+            cylinder_mass=tuple(shifted(v, -kf) for v in b.cylinder_mass),
+            cylinder_com=tuple(self.down(v) for v in b.cylinder_com),
+            cylinder_inertia=tuple(shifted(v, -kf - 2 * kl) for v in b.cylinder_inertia),
+            piston_mass=tuple(shifted(v, -kf) for v in b.piston_mass),
+            piston_com=tuple(self.down(v) for v in b.piston_com),
+            piston_inertia=tuple(shifted(v, -kf - 2 * kl) for v in b.piston_inertia),
+        )
 
     def _wrench(self, w):
         """A trajectory sample's wrench (precision/dynamics.py) as the load: forces / 10**kf,

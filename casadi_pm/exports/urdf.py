@@ -52,7 +52,11 @@ by default), as:
   ``velocity`` 0: URDF requires the attributes, the problem does not give them (0: unknown).
 - inertia: the platform carries ``payload`` (mass, centre of mass, inertia about it) when the
   problem gives one; ``payload.leg_mass`` is put on ``leg<k>_cylinder`` at the analysed leg
-  midpoint.  Every other link (and those without payload data) gets the small default
+  midpoint; written as cylinder and piston bodies (precision/leg_bodies.py) the cylinder's mass
+  is on ``leg<k>_cylinder`` at its centre of mass (c_1 from the base joint along the leg) and the
+  piston's on ``leg<k>_rod`` (c_2 from the platform joint), each with its transverse inertia and
+  the default one about the leg axis (whose spin the model neglects).  Every other link (and
+  those without payload data) gets the small default
   :data:`.urdf_elements.DEFAULT_MASS` kg with :data:`.urdf_elements.DEFAULT_INERTIA` kg m^2
   on the diagonal, so that tools that reject massless links load the file; the kinematics do not depend on them.
 
@@ -80,7 +84,7 @@ from ..errors import ProblemError
 from ..results import types as T
 from ..spec.units import LENGTH_UNITS
 from .mjcf import Pose, analysed_mode, frame_along, leg_model, write_model_file
-from .urdf_elements import MARK, NS, _joint, _link, _num
+from .urdf_elements import DEFAULT_INERTIA, MARK, NS, _joint, _link, _num
 
 UNLIMITED_STROKE = 1e3  # m: a prismatic joint without constraints.stroke
 
@@ -135,8 +139,12 @@ def urdf_tree(problem, pose: Pose, source: str) -> ET.Element:
             last = i == len(base_axes) - 1
             child = f"leg{k}_cylinder" if last else f"leg{k}_base_{ax}_link"
             width = cones.get(("base", k - 1), (half, 0.0))[0] if ax != "z" else half
+            bodies = payload.leg_bodies if payload is not None else None
             if last and payload is not None and payload.leg_mass is not None:
                 _link(robot, child, mass=payload.leg_mass[k - 1], com=(0.0, 0.0, 0.5 * leg.length * s))
+            elif last and bodies is not None and bodies.cylinder_mass[k - 1] > 0:
+                c, i = bodies.cylinder_com[k - 1], bodies.cylinder_inertia[k - 1]
+                _link(robot, child, mass=bodies.cylinder_mass[k - 1], com=(0.0, 0.0, c * s), inertia=_rod(i * s * s))
             else:
                 _link(robot, child)
             _joint(
@@ -151,7 +159,12 @@ def urdf_tree(problem, pose: Pose, source: str) -> ET.Element:
                 limit=(-width, width),
             )
             prev = child
-        _link(robot, f"leg{k}_rod")
+        bodies = payload.leg_bodies if payload is not None else None
+        if bodies is not None and bodies.piston_mass[k - 1] > 0:  # the rod's frame is at the platform joint
+            c, i = bodies.piston_com[k - 1], bodies.piston_inertia[k - 1]
+            _link(robot, f"leg{k}_rod", mass=bodies.piston_mass[k - 1], com=(0.0, 0.0, -c * s), inertia=_rod(i * s * s))
+        else:
+            _link(robot, f"leg{k}_rod")
         limit = (
             (min(stroke[k - 1]) * s, max(stroke[k - 1]) * s)
             if stroke is not None
@@ -292,3 +305,9 @@ def write_urdf(path, problem, functions, result: T.Result, pose: int = 0) -> Pat
         model = leg_model(problem, functions, mode, problem.design_vector(design), target="URDF")
         root = urdf_tree(problem, model, source)
     return write_model_file(path, urdf_text(root), "the URDF")
+
+
+def _rod(transverse: float) -> np.ndarray:
+    """A leg body's inertia in its link frame (z along the leg): the transverse moment (kg m^2)
+    about x and y, the default about z (precision/leg_bodies.py neglects the spin)."""
+    return np.diag([transverse, transverse, DEFAULT_INERTIA])

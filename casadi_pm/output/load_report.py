@@ -140,6 +140,14 @@ def report_lines(result) -> list:
 
 def _leg_masses(rec) -> str:
     """How the legs enter the frequencies: massless, or their midpoint masses (precision/leg_masses.py)."""
+    bodies = (rec.payload or {}).get("leg_bodies")
+    if bodies:
+        cyl, pis = bodies["cylinder"]["mass"], bodies["piston"]["mass"]
+        return (
+            f"legs as cylinder ({', '.join(f'{v:g}' for v in sorted(set(cyl)))} kg) and piston "
+            f"({', '.join(f'{v:g}' for v in sorted(set(pis)))} kg) bodies turning about their base joints "
+            f"({bodies['given']}; their inertia in M, their weights in f)"
+        )
     legs = (rec.payload or {}).get("leg_mass")
     if not legs:
         return "massless legs"

@@ -82,26 +82,27 @@ def mass_matrix(loads, rot):
 
 
 def frequency_function(loads) -> ca.Function:
-    """``pose_frequency(J, q, R, euler, lambda, B, P) -> minors`` (6): the leading principal minors of
+    """``pose_frequency(J, q, R, euler, lambda, B, P, A) -> minors`` (6): the leading principal minors of
     A = I - lambda S J_t^T M J_t S (module docstring) at one pose.  Built once per LoadModel
     (:attr:`casadi_pm.precision.stiffness.LoadModel.frequency`)."""
     n = loads.n
     jac, q = ca.SX.sym("J", 6, n), ca.SX.sym("q", n)
     rot, eul, lam = ca.SX.sym("R", 3, 3), ca.SX.sym("euler", 3), ca.SX.sym("lambda")
     plat, point = ca.SX.sym("B", n, 3), ca.SX.sym("P", 3)  # the legs' share with leg masses
+    base = ca.SX.sym("A", n, 3)  # and the base joints for legs as bodies (precision/leg_bodies.py)
     out = loads.pose_loads(jac, q, rot, eul)
     jt, k = out[3], out[4]
     scaled = jt / ca.repmat(ca.sqrt(k).T, 6, 1)  # J_t S
     mass = mass_matrix(loads, rot)
-    if loads.legs_static is not None:  # each leg m_i / 4 at B_i (precision/leg_masses.py)
-        mass = mass + loads.legs_static(plat, point)[1]
+    if loads.legs_static is not None:  # precision/leg_masses.py (m_i / 4 at B_i) or leg_bodies.py
+        mass = mass + loads.legs_static(plat, point, base)[1]
     a = ca.DM.eye(n) - lam * ca.mtimes([scaled.T, mass, scaled])
     a = 0.5 * (a + a.T)
     return ca.Function(
         "pose_frequency",
-        [jac, q, rot, eul, lam, plat, point],
+        [jac, q, rot, eul, lam, plat, point, base],
         [leading_minors(ldl_pivots(a))],
-        ["J", "q", "R", "euler", "lambda", "B", "P"],
+        ["J", "q", "R", "euler", "lambda", "B", "P", "A"],
         ["minors"],
     )
 
@@ -139,7 +140,8 @@ def frequency_rows(problem, pose, jac):
     lam = frequency_lambda(f_min, loads.metres)
     plat = pose.plat if pose.plat is not None else ca.DM.zeros(loads.n, 3)
     point = ca.vec(pose.point) if pose.point is not None else ca.DM.zeros(3)
-    minors = loads.frequency(jac, pose.q, pose.rotation, pose.euler, lam, plat, point)
+    base = pose.base if pose.base is not None else ca.DM.zeros(loads.n, 3)
+    minors = loads.frequency(jac, pose.q, pose.rotation, pose.euler, lam, plat, point, base)
     return [minors], [EPS] * loads.n, [np.inf] * loads.n
 
 

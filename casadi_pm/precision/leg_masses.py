@@ -60,11 +60,13 @@ def leg_wrench_function(masses, gravity) -> ca.Function:
 
 
 def leg_static_function(masses, gravity) -> ca.Function:
-    """``leg_statics(B, P) -> (w, M)``: the legs' weight as a wrench at P (6, N and N length
+    """``leg_statics(B, P, A) -> (w, M)``: the legs' weight as a wrench at P (6, N and N length
     unit) and their share of the mass matrix at P (6 x 6, kg and kg length unit^2), module
-    docstring; ``B`` the m x 3 platform joint centres (base frame, length unit)."""
+    docstring; ``B`` the m x 3 platform joint centres (base frame, length unit).  ``A`` (the base
+    joint centres) is not used by the midpoint masses; it is there so that this Function and the
+    rigid legs' of precision/leg_bodies.py are called alike."""
     n = len(masses)
-    plat, point = ca.SX.sym("B", n, 3), ca.SX.sym("P", 3)
+    plat, point, base = ca.SX.sym("B", n, 3), ca.SX.sym("P", 3), ca.SX.sym("A", n, 3)
     g = ca.DM(np.asarray(gravity, float))
     force, moment, mass = ca.SX.zeros(3), ca.SX.zeros(3), ca.SX.zeros(6, 6)
     for i, m in enumerate(masses):
@@ -77,7 +79,7 @@ def leg_static_function(masses, gravity) -> ca.Function:
         bottom = ca.horzcat(rx, -ca.mtimes(rx, rx))
         mass += float(m) / 4 * ca.vertcat(top, bottom)
     return ca.Function(
-        "leg_statics", [plat, point], [ca.vertcat(force, moment), mass], ["B", "P"], ["w_legs", "M_legs"]
+        "leg_statics", [plat, point, base], [ca.vertcat(force, moment), mass], ["B", "P", "A"], ["w_legs", "M_legs"]
     )
 
 

@@ -88,6 +88,7 @@ class LoadedPose(NamedTuple):
     wrench: object = None  # a timed trajectory's sample: W of precision/dynamics.py (the pose's target)
     plat: object = None  # the m x 3 platform joint centres (base frame): the legs' share with leg masses
     point: object = None  # P (3)
+    base: object = None  # the m x 3 base joint centres (base frame): legs as bodies (precision/leg_bodies.py)
 
 
 @dataclass
@@ -144,6 +145,8 @@ class LoadModel:
         # payload.leg_mass: each leg a point mass at mid-leg (precision/leg_masses.py), in the
         # statics and the mass matrix as in the dynamics
         self.leg_mass = tuple(pay.leg_mass) if pay is not None and pay.leg_mass is not None else None
+        # payload.leg_mass as {cylinder, piston}: rigid legs about their base joints (precision/leg_bodies.py)
+        self.leg_bodies = pay.leg_bodies if pay is not None else None
         self.gravity = np.asarray(pay.gravity, float) if pay else np.zeros(3)
 
     def leg_stiffness(self, q):
@@ -187,7 +190,12 @@ class LoadModel:
 
     @cached_property
     def legs_static(self) -> ca.Function | None:
-        """``leg_statics(B, P) -> (w_legs, M_legs)`` of precision/leg_masses.py, None without leg masses."""
+        """``leg_statics(B, P, A) -> (w_legs, M_legs)`` of precision/leg_masses.py (point masses) or
+        precision/leg_bodies.py (cylinder and piston bodies), None without leg masses."""
+        if self.leg_bodies is not None:
+            from .leg_bodies import leg_body_function
+
+            return leg_body_function(self.leg_bodies, self.gravity)
         if self.leg_mass is None:
             return None
         from .leg_masses import leg_static_function
@@ -205,43 +213,53 @@ class LoadModel:
     def _numeric(self) -> NumericFunction:
         return NumericFunction(self.pose_loads)  # bound NumPy buffers: ~10x faster than a DM call
 
-    def _call(self, jac, q, rot, eul, plat=None, point=None):
+    def _call(self, jac, q, rot, eul, plat=None, point=None, base=None):
         """(dx, f, C, J_t, k, w) of one pose; with leg masses the legs' weight w_legs added to w
-        (f -= J_t^T w_legs, dx += C w_legs: precision/leg_masses.py), which needs ``plat`` and ``point``."""
-        symbolic = any(isinstance(v, (ca.SX, ca.MX)) for v in (jac, q, rot, eul, plat, point))
+        (f -= J_t^T w_legs, dx += C w_legs: precision/leg_masses.py, leg_bodies.py), which needs
+        ``plat`` and ``point`` (and ``base`` for legs as bodies)."""
+        symbolic = any(isinstance(v, (ca.SX, ca.MX)) for v in (jac, q, rot, eul, plat, point, base))
         if symbolic:
             out = list(self.pose_loads(jac, q, rot, eul))
         else:
             out = [v.ravel() if v.shape[1] == 1 else v for v in self._numeric(jac, q, rot, eul)]
         if self.legs_static is None:
             return out
-        if plat is None or point is None:
-            raise ValueError("leg masses (payload.leg_mass) need the platform joint centres and P of the pose")
+        if plat is None or point is None or (base is None and self.leg_bodies is not None):
+            raise ValueError("leg masses (payload.leg_mass) need the joint centres and P of the pose")
         dx, f, comp, jt, k, w = out
+        base = self._base(base)
         if symbolic:
-            w_legs = self.legs_static(plat, ca.vec(point))[0]
+            w_legs = self.legs_static(plat, ca.vec(point), base)[0]
             return [dx + ca.mtimes(comp, w_legs), f - ca.mtimes(jt.T, w_legs), comp, jt, k, w + w_legs]
-        w_legs = np.asarray(self.legs_static(np.asarray(plat, float), np.asarray(point, float).ravel())[0]).ravel()
+        w_legs = np.asarray(
+            self.legs_static(np.asarray(plat, float), np.asarray(point, float).ravel(), np.asarray(base, float))[0]
+        ).ravel()
         return [dx + comp @ w_legs, f - jt.T @ w_legs, comp, jt, k, w + w_legs]
 
-    def deflection(self, jac, q, rot, eul, plat=None, point=None):
-        """dx (6) of one pose: numbers in, a NumPy array out; CasADi symbols in, an expression out."""
-        return self._call(jac, q, rot, eul, plat, point)[0]
+    def _base(self, base):
+        """The base joint centres the legs' Function is given: the midpoint masses do not use them
+        (zeros stand in when a caller has none)."""
+        return np.zeros((self.n, 3)) if base is None else base
 
-    def leg_forces(self, jac, q, rot, eul, plat=None, point=None):
+    def deflection(self, jac, q, rot, eul, plat=None, point=None, base=None):
+        """dx (6) of one pose: numbers in, a NumPy array out; CasADi symbols in, an expression out."""
+        return self._call(jac, q, rot, eul, plat, point, base)[0]
+
+    def leg_forces(self, jac, q, rot, eul, plat=None, point=None, base=None):
         """f (m) of one pose, as :meth:`deflection`."""
-        return self._call(jac, q, rot, eul, plat, point)[1]
+        return self._call(jac, q, rot, eul, plat, point, base)[1]
 
     def _mapped(self, k: int) -> ca.Function:
         # a lazy attribute per pose count (a few counts per run: the poses, the exchange's grid)
         maps = self.__dict__.setdefault("_maps", Memo("load_model_map", 8, "one mapped Function per batch size"))
         return maps.get((k,), lambda: self.pose_loads.map(k))
 
-    def batch(self, jacs, qs, rots, euls, wrenches=None, plats=None, points=None) -> PoseLoads:
+    def batch(self, jacs, qs, rots, euls, wrenches=None, plats=None, points=None, bases=None) -> PoseLoads:
         """Every number of the module docstring at K poses in one mapped call: ``jacs`` (K, 6, m),
         ``qs`` (K, m), ``rots`` (K, 3, 3), ``euls`` (K, 3); with ``wrenches`` (K, 6: the samples'
         W of precision/dynamics.py) the dynamic leg forces too; with leg masses ``plats`` (K, m, 3)
-        and ``points`` (K, 3) are needed (the legs' weight and mass: precision/leg_masses.py)."""
+        and ``points`` (K, 3) are needed (the legs' weight and mass: precision/leg_masses.py), and
+        for legs as bodies ``bases`` (K, m, 3) too (precision/leg_bodies.py)."""
         jacs, qs = np.asarray(jacs, float), np.asarray(qs, float)
         rots, euls = np.asarray(rots, float), np.asarray(euls, float)
         kk, n = qs.shape
@@ -257,9 +275,9 @@ class LoadModel:
         jts = jt.reshape(6, kk, n).transpose(1, 0, 2)
         leg_mass = None
         if self.legs_static is not None and kk:
-            if plats is None or points is None:
-                raise ValueError("leg masses (payload.leg_mass) need the platform joint centres and P of every pose")
-            w_legs, leg_mass = self._leg_statics(plats, points)
+            if plats is None or points is None or (bases is None and self.leg_bodies is not None):
+                raise ValueError("leg masses (payload.leg_mass) need the joint centres and P of every pose")
+            w_legs, leg_mass = self._leg_statics(plats, points, bases)
             dx = dx + np.einsum("kij,kj->ik", comp, w_legs)
             f = f - np.einsum("kij,ki->jk", jts, w_legs)
             w = w + w_legs.T
@@ -273,14 +291,20 @@ class LoadModel:
             dyn = dynamic_leg_forces(jts, jacs, np.asarray(wrenches, float), self.load)
         return PoseLoads(dx.T, f.T, comp, 0.5 * (stiff + stiff.transpose(0, 2, 1)), k.T, w.T, freqs, dyn)
 
-    def _leg_statics(self, plats, points) -> tuple:
-        """((K, 6) w_legs, (K, 6, 6) M_legs) of K poses (precision/leg_masses.py)."""
+    def _leg_statics(self, plats, points, bases=None) -> tuple:
+        """((K, 6) w_legs, (K, 6, 6) M_legs) of K poses (precision/leg_masses.py, leg_bodies.py)."""
         assert self.legs_static is not None
         kk = len(points)
         cache = self.__dict__.setdefault("_leg_maps", {})
         if kk not in cache:
             cache[kk] = self.legs_static.map(kk)
-        w, m = cache[kk](np.hstack([np.asarray(b, float) for b in plats]), np.asarray(points, float).reshape(kk, 3).T)
+        if bases is None:
+            bases = [self._base(None)] * kk
+        w, m = cache[kk](
+            np.hstack([np.asarray(b, float) for b in plats]),
+            np.asarray(points, float).reshape(kk, 3).T,
+            np.hstack([np.asarray(a, float) for a in bases]),
+        )
         return np.asarray(w).T, np.asarray(m).reshape(6, kk, 6).transpose(1, 0, 2)
 
     def mass_matrix(self, rots) -> np.ndarray:
@@ -315,7 +339,7 @@ def compliance_entries(pose: LoadedPose, jac, rows, characteristic_length):
     rotations times the characteristic length (so every entry is a length)."""
     from ..spec.schema import DEFLECTION_ROWS
 
-    dx = pose.loads.deflection(jac, pose.q, pose.rotation, pose.euler, pose.plat, pose.point)
+    dx = pose.loads.deflection(jac, pose.q, pose.rotation, pose.euler, pose.plat, pose.point, pose.base)
     idx = [DEFLECTION_ROWS.index(r) for r in rows]
     scale = [1.0 if i < 3 else characteristic_length for i in idx]
     if isinstance(dx, (ca.SX, ca.MX)):
@@ -337,7 +361,7 @@ def load_rows(problem, pose: LoadedPose, jac):
         parts, lb, ub = frequency_rows(problem, pose, jac)
     if c.max_deflection is None and c.max_leg_force is None:
         return parts, lb, ub
-    out = pose.loads._call(jac, pose.q, pose.rotation, pose.euler, pose.plat, pose.point)
+    out = pose.loads._call(jac, pose.q, pose.rotation, pose.euler, pose.plat, pose.point, pose.base)
     if c.max_deflection is not None:
         parts.append(out[0][:3])
         lb += [-c.max_deflection] * 3

@@ -44,7 +44,7 @@ def mode_record(problem, kin, conf, p, pose=None) -> T.Mode:
     (a timed sample's wrench for the dynamic-force objective, :func:`sample_poses`)."""
     point, rot, eul, base, plat = kin.pose(conf.theta, conf.q, p)
     jac = kin.jacobian(conf.theta, conf.q, p)
-    state = pose_state(problem, conf.q, rot, eul, pose, plat, point)
+    state = pose_state(problem, conf.q, rot, eul, pose, plat, point, base)
     entries = objective_entries(jac, problem.objective, problem.load, state)
     m = kin.model
     return T.Mode(

@@ -104,7 +104,8 @@ def loads_of_modes(problem, modes) -> Optional[Loads]:
     euls = [[m.euler.phi, m.euler.psi, m.euler.theta] for _, m in modes]
     plats = [m.joint_centres.platform for _, m in modes]
     points = [m.platform_point for _, m in modes]
-    out = load_model(problem).batch(jacs, qs, rots, euls, plats=plats, points=points)
+    bases = [m.joint_centres.base for _, m in modes]
+    out = load_model(problem).batch(jacs, qs, rots, euls, plats=plats, points=points, bases=bases)
     lengths = np.array([np.linalg.norm(m.joint_centres.platform - m.joint_centres.base, axis=1) for _, m in modes])
     stroke = problem.constraints.stroke
     legs = []
@@ -154,6 +155,7 @@ def loads_of_modes(problem, modes) -> Optional[Loads]:
             "center_of_mass": list(pay.center_of_mass),
             "gravity": list(pay.gravity),
             **({} if pay.leg_mass is None else {"leg_mass": list(pay.leg_mass)}),
+            **({} if pay.leg_bodies is None else {"leg_bodies": _bodies_record(pay.leg_bodies, u)}),
         },
         units={
             "force": "N",
@@ -242,3 +244,23 @@ def load_violations(loads: Optional[Loads]) -> list:
                 )
             )
     return out
+
+
+def _bodies_record(b, unit: str) -> dict:
+    """``payload.leg_bodies`` of result.json (precision/leg_bodies.py): per leg, in the file's
+    length unit and kg (length unit)^2."""
+    return {
+        "model": "cylinder and piston rigid bodies turning about the base joint (precision/leg_bodies.py)",
+        "given": b.given,
+        "units": {"mass": "kg", "com": unit, "inertia": f"kg {unit}^2"},
+        "cylinder": {
+            "mass": list(b.cylinder_mass),
+            "com_from_base_joint": list(b.cylinder_com),
+            "inertia": list(b.cylinder_inertia),
+        },
+        "piston": {
+            "mass": list(b.piston_mass),
+            "com_from_platform_joint": list(b.piston_com),
+            "inertia": list(b.piston_inertia),
+        },
+    }

@@ -16,6 +16,11 @@ its legs are (precision under load, :mod:`casadi_pm.precision.stiffness`).
                                          #   midpoint of its joint centres: its weight in the
                                          #   static forces, its inertia in the dynamics and the
                                          #   natural frequencies (precision/leg_masses.py)
+      # leg_mass:                        # or each leg two rigid bodies about its base joint
+      #   cylinder: {mass: 8, length: 600}   # uniform slender rod from the base joint (length unit)
+      #   piston: {mass: 4, length: 500}     # uniform slender rod ending at the platform joint
+      #   # or per body {mass, com, inertia}: com from the body's joint along the leg (length
+      #   # unit), inertia kg m^2 transverse about its centre of mass (precision/leg_bodies.py)
 
 Units: forces are newtons and masses kilograms whatever the file's length unit; every
 quantity written per metre is SI as written (k in N/m, E in Pa, area in m^2, inertia in
@@ -40,7 +45,7 @@ from typing import Optional
 from ..errors import ProblemError
 from . import magnitudes
 from .checks import found, mapping, number, show, vector
-from .schema import STANDARD_GRAVITY, Payload, Stiffness
+from .schema import STANDARD_GRAVITY, LegBodies, Payload, Stiffness
 from .units import LENGTH_UNITS, Units
 
 # the largest magnitude of a mass, stiffness, E, area, inertia or acceleration as written: beyond
@@ -161,7 +166,11 @@ def payload(node, unit: Units, n_act: int = 0) -> Optional[Payload]:
     if node is None:
         return None
     mapping(node, "payload", ("mass",), ("center_of_mass", "inertia", "gravity", "leg_mass"))
-    legs = _per_leg(node["leg_mass"], "payload.leg_mass", n_act) if node.get("leg_mass") is not None else None
+    legs, bodies = None, None
+    if isinstance(node.get("leg_mass"), dict):
+        bodies = leg_bodies(node["leg_mass"], "payload.leg_mass", n_act, LENGTH_UNITS[unit.length])
+    elif node.get("leg_mass") is not None:
+        legs = _per_leg(node["leg_mass"], "payload.leg_mass", n_act)
     mass = _bounded(number(node["mass"], "payload.mass", positive=True), "payload.mass")
     com = magnitudes.lengths(
         vector(node.get("center_of_mass", [0, 0, 0]), "payload.center_of_mass", 3), "payload.center_of_mass"
@@ -170,7 +179,59 @@ def payload(node, unit: Units, n_act: int = 0) -> Optional[Payload]:
     gravity = vector(node.get("gravity", list(STANDARD_GRAVITY)), "payload.gravity", 3)
     for i, g in enumerate(gravity):
         _bounded(g, f"payload.gravity[{i}]")
-    return Payload(mass, com, inertia or Payload.inertia, gravity, legs)
+    return Payload(mass, com, inertia or Payload.inertia, gravity, legs, bodies)
+
+
+# what each body of ``payload.leg_mass: {cylinder, piston}`` may say: a uniform slender rod, or its
+# centre of mass and transverse inertia as given
+BODY_FORMS = (("mass", "length"), ("mass", "com", "inertia"))
+
+
+def leg_bodies(node, path: str, n_act: int, metres: float) -> LegBodies:
+    """``{cylinder: {...}, piston: {...}}`` (either may be left out: a massless part), each
+    ``{mass, length}`` (a uniform slender rod: centre of mass at length / 2 from its joint,
+    transverse inertia m length^2 / 12) or ``{mass, com, inertia}`` (com from its joint along the
+    leg in the length unit, inertia in kg m^2 about its centre of mass); each value one or per leg."""
+    mapping(node, path, (), ("cylinder", "piston"))
+    if not node:
+        raise ProblemError(
+            path, "give cylinder: {mass, length} and/or piston: {mass, length} (or {mass, com, inertia})"
+        )
+    parts, forms = {}, set()
+    for part in ("cylinder", "piston"):
+        sub = node.get(part)
+        if sub is None:
+            parts[part] = ((0.0,) * n_act,) * 3
+            continue
+        where = f"{path}.{part}"
+        mapping(sub, where, ("mass",), ("length", "com", "inertia"))
+        keys = tuple(k for k in ("mass", "length", "com", "inertia") if k in sub)
+        if keys not in BODY_FORMS:
+            raise ProblemError(
+                where,
+                f"give {{mass, length}} (a uniform slender rod) or {{mass, com, inertia}}, found {show(sorted(sub))}",
+            )
+        mass = _per_leg(sub["mass"], f"{where}.mass", n_act)
+        if "length" in sub:
+            length = _per_leg(sub["length"], f"{where}.length", n_act)
+            com = tuple(v / 2 for v in length)
+            inertia = tuple(m * v**2 / 12 for m, v in zip(mass, length))
+            forms.add("rods")
+        else:
+            com = _nonnegative(sub["com"], f"{where}.com", n_act)
+            inertia = tuple(v / metres**2 for v in _nonnegative(sub["inertia"], f"{where}.inertia", n_act))
+            forms.add("com, inertia")
+        parts[part] = (mass, com, inertia)
+    (cm, cc, ci), (pm, pc, pi) = parts["cylinder"], parts["piston"]
+    return LegBodies(cm, cc, ci, pm, pc, pi, given=" and ".join(sorted(forms)))
+
+
+def _nonnegative(value, path: str, n_act: int) -> tuple:
+    out = _per_leg(value, path, n_act, positive=False)
+    for i, v in enumerate(out):
+        if v < 0:
+            raise ProblemError(path if not isinstance(value, list) else f"{path}[{i}]", f"expected >= 0, found {v:g}")
+    return out
 
 
 def check(problem) -> None:
@@ -231,7 +292,15 @@ def check(problem) -> None:
                 path,
                 f"the frequency rows need six actuators (a square twist Jacobian), found {len(problem.actuators)}",
             )
-    if problem.payload is not None and problem.payload.leg_mass is not None:
+    pay = problem.payload
+    if pay is not None and (pay.leg_mass is not None or pay.leg_bodies is not None):
         path = "payload.leg_mass"
         if problem.model != "hexapod":
             raise ProblemError(path, "a leg mass sits between a leg's joint centres: a hexapod's (model: hexapod)")
+    if pay is not None and pay.leg_bodies is not None and problem.trajectory_times is not None:
+        raise ProblemError(
+            "payload.leg_mass",
+            "legs as cylinder and piston bodies are modelled in the statics and the natural frequencies, not yet in "
+            "the dynamics of a timed trajectory (workspace.trajectory.duration): give leg_mass as kg per leg (the "
+            "midpoint point mass), or drop the duration",
+        )

@@ -239,7 +239,20 @@ sections:
     center_of_mass: "In the platform frame, the file's length unit (default 0)."
     inertia: "About the centre of mass in kg m^2, platform frame: `[Ixx, Iyy, Izz, Ixy, Ixz, Iyz]` or 3 x 3."
     gravity: "In m/s^2, base frame (default `[0, 0, -9.81]`)."
-    leg_mass: "kg, one value or one per leg: each leg a point mass at the midpoint of its joint centres (hexapods): its weight in the static leg forces and deflections, its inertia in the dynamics of a timed trajectory and in the natural frequencies (m/4 at the platform joint)."
+    leg_mass: "kg, one value or one per leg: each leg a point mass at the midpoint of its joint centres (hexapods): its weight in the static leg forces and deflections, its inertia in the dynamics of a timed trajectory and in the natural frequencies (m/4 at the platform joint). Or a mapping `{cylinder, piston}`: each leg two rigid bodies turning about its base joint, in the statics and the natural frequencies (not on a timed trajectory)."
+  payload.leg_mass:
+    cylinder: "The body turning with the leg about its base joint: `{mass, length}` (a uniform slender rod from the base joint) or `{mass, com, inertia}`."
+    piston: "The body sliding in the cylinder and ending at the platform joint: `{mass, length}` (a uniform slender rod ending at the platform joint) or `{mass, com, inertia}`."
+  payload.leg_mass.cylinder:
+    mass: "kg, one value or one per leg."
+    length: "A uniform slender rod of this length from the base joint centre (the file's length unit): centre of mass at length/2, transverse inertia m length^2/12."
+    com: "Instead of `length`: the centre of mass's distance from the base joint centre along the leg (length unit, >= 0)."
+    inertia: "With `com`: the transverse moment of inertia about the centre of mass in kg m^2 (>= 0; the spin about the leg axis is neglected)."
+  payload.leg_mass.piston:
+    mass: "kg, one value or one per leg."
+    length: "A uniform slender rod of this length ending at the platform joint centre (length unit)."
+    com: "Instead of `length`: the centre of mass's distance from the platform joint centre along the leg (length unit, >= 0)."
+    inertia: "With `com`: the transverse moment of inertia about the centre of mass in kg m^2 (>= 0)."
   planar_3rpr:
     _: "`model: planar_3rpr`: a planar 3-RPR, written by the template as two planar DH loops; `platform.dof` is `[X, Y, phi]`."
     base: "The three base points A_k `[x, y]` in the base frame (numbers or design expressions)."

@@ -24,8 +24,8 @@ def _minors(problem, mode, f_min):
     lm = load_model(problem)
     e = [mode.euler.phi, mode.euler.psi, mode.euler.theta]
     lam = frequency_lambda(f_min, lm.metres)
-    plat, point = mode.joint_centres.platform, mode.platform_point
-    out = lm.frequency(mode.jacobian, list(mode.actuators.values()), mode.orientation, e, lam, plat, point)
+    plat, point, base = mode.joint_centres.platform, mode.platform_point, mode.joint_centres.base
+    out = lm.frequency(mode.jacobian, list(mode.actuators.values()), mode.orientation, e, lam, plat, point, base)
     return np.asarray(out, float).ravel()
 
 

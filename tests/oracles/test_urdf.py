@@ -225,3 +225,35 @@ def test_the_platform_cone_boxes_hold_every_direction_of_the_cones(tmp_path):
             assert max(abs(c), abs(d)) <= box + 1e-12
             widest = max(widest, abs(c), abs(d))
     assert widest > 0.5
+
+
+def test_leg_bodies_sit_at_their_centres_of_mass(tmp_path):
+    """``payload.leg_mass: {cylinder, piston}`` (precision/leg_bodies.py): loaded back by yourdfpy at
+    the second analysed pose, each leg's cylinder link holds its mass at A + c_1 u and its piston
+    link at B - c_2 u (u along the leg; NumPy from the analysed joint centres), with the transverse
+    inertia in SI; the file is in millimetres, the URDF in metres."""
+    bodies = {"cylinder": {"mass": 0.3, "length": 80}, "piston": {"mass": 0.1, "com": 30, "inertia": 2e-5}}
+    problem = two_poses(
+        "positioning_hexapod",
+        [{"point": [5, -3, 150], "euler": [2, 1, -3]}, {"point": [-12, 9, 158], "euler": [-5, 4, 6]}],
+        payload={"mass": 2.5, "leg_mass": bodies},
+    )
+    result = casadi_pm.analyze(problem)
+    path = casadi_pm.export_urdf(problem, tmp_path / "design.urdf", result=result)
+    robot = yourdfpy.URDF.load(str(path), load_meshes=False, build_collision_scene_graph=False)
+    mode = result.poses[1].initial.selected
+    cfg, _, _ = configuration(robot, 6, mode, 1e-3)
+    robot.update_cfg(cfg)
+    base, plat = mode.joint_centres.base * 1e-3, mode.joint_centres.platform * 1e-3
+    u = (plat - base) / np.linalg.norm(plat - base, axis=1)[:, None]
+    for k in range(6):
+        for link, mass, at in (
+            (f"leg{k + 1}_cylinder", 0.3, base[k] + 0.04 * u[k]),
+            (f"leg{k + 1}_rod", 0.1, plat[k] - 0.03 * u[k]),
+        ):
+            inertial = robot.link_map[link].inertial
+            frame = robot.get_transform(link, "base") @ inertial.origin
+            assert inertial.mass == pytest.approx(mass, rel=1e-15)
+            assert np.abs(frame[:3, 3] - at).max() < TOL
+        assert robot.link_map[f"leg{k + 1}_rod"].inertial.inertia[0, 0] == pytest.approx(2e-5, rel=1e-12)
+        assert robot.link_map[f"leg{k + 1}_cylinder"].inertial.inertia[0, 0] == pytest.approx(0.3 * 0.08**2 / 12)
