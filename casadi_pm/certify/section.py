@@ -8,6 +8,7 @@ from typing import Optional
 
 import numpy as np
 
+from ..design.box_loads import load_kinds
 from ..design.pose_map import pose_vector
 from ..notices import notice
 from ..progress import Progress
@@ -60,6 +61,7 @@ def certificate_section(problem, design, target: Optional[float], engine=None) -
     out["engine"] = "in-process" if engine is None else engine.description
     c = problem.constraints
     uncovered = [name for name, present in (("joint limits", bool(c.joint_limits)),) if present]
+    uncovered += load_kinds(problem)  # design/box_loads.py: the load case has no interval form here
     out["not_certified"] = uncovered
     length, degrees = problem.units.length, problem.units.degrees
     for name, cx in out.get("counterexamples", {}).items():  # the file's units beside the computed (rad) pose
@@ -214,4 +216,5 @@ def certificate_record(problem, section: dict, box_summary: dict, pose_set_objec
         "rounds": len(box_summary.get("rounds", [])),
         "poses_used": problem.n_poses,
         "wall_s": section.get("seconds"),
+        "not_covered": list(section.get("not_certified", [])),
     }

@@ -118,6 +118,12 @@ def certificate_summary(result: Result) -> Optional[str]:
     if cert is None:
         return None
     if cert.certified:
+        if cert.not_covered:
+            return (
+                f"certificate over the box: certified (every property it covers proved; not covered, checked at "
+                f"the box search's poses only: {', '.join(cert.not_covered)}); "
+                f"objective bound {cert.objective_bound:.6g}"
+            )
         return (
             f"certificate over the box: certified (every property proved); objective bound {cert.objective_bound:.6g}"
         )

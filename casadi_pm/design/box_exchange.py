@@ -13,7 +13,9 @@ semi-infinite programs), with the usual design NLP on a finite pose set S:
    (design/pose_map.py), then local maximisation (projected BFGS within the box,
    design/box_minimize.py, exact gradients; finite differences for the leg clearance's
    segment distances) from the worst
-   samples, for the objective entries, the strokes, the joint cones and the leg clearance;
+   samples, for the objective entries, the strokes, the joint cones, the leg clearance and
+   the load constraints (max_leg_force, max_deflection, min_frequency: design/box_loads.py,
+   forward-difference gradients);
    the interference rule is checked on the samples and the maximisers (its rows switch on
    and off with where the common normal falls, no local search of its own);
 4. add the poses that beat S's objective by more than ``rtol`` (relative) or violate a
@@ -21,7 +23,9 @@ semi-infinite programs), with the usual design NLP on a finite pose set S:
 5. stop when none is found: no pose the search finds beats S by more than ``rtol``.
 
 The search is evidence, not a proof (a maximum the samples miss and no local search
-reaches stays unseen); the interval certificate (casadi_pm/certify) is the proof.  A
+reaches stays unseen); the interval certificate (casadi_pm/certify) is the proof, of the
+objective and the geometric constraints only: the load constraints are met at the pose set
+and checked by the search alone (``checked_at_found_poses_only`` in the summary).  A
 near-singular pose needs no separate test: the entries of J = A^-1 grow without bound
 there, so it is the objective's worst pose and the search finds it as such.
 """
@@ -40,6 +44,7 @@ from ..model.rotations import rotation_from_euler
 from ..notices import notice
 from ..spec.schema import PlatformPose
 from ..spec.workspace import check_box_objective
+from .box_loads import load_components, load_kinds
 from .box_minimize import minimize_unit_box
 from .exchange import VIOLATION_RTOL, frame_margins
 from .pose_map import PoseMap, pose_vector
@@ -105,6 +110,8 @@ class BoxSearch:
         self._entries = self.maps.entries.map(self.n)
         self._joints = self.maps.joints.map(self.n)
         self._q = self.maps.actuators.map(self.n)
+        self.load_kinds = load_kinds(problem)
+        self._a = self.maps.inverse_jacobian.map(self.n) if self.load_kinds else None
         # design/sobol.py: scipy.stats.qmc's construction without importing scipy.stats (1.45 s)
         self._sobol = Sobol(len(self.free), scramble=True, seed=0) if self.free.size else None
         self._dask = None
@@ -133,7 +140,7 @@ class BoxSearch:
         k, n = len(xs), self.n
         chunks = -(-k // n)
         pad = np.vstack([xs, np.repeat(xs[-1:], chunks * n - k, axis=0)])  # the mapped Functions take n poses
-        ent, q, b, c = [], [], [], []
+        ent, q, b, c, a = [], [], [], [], []
         for i in range(chunks):
             chunk = pad[i * n : (i + 1) * n].T
             ent.append(np.abs(np.asarray(self._entries(design, chunk))).max(axis=0))
@@ -141,13 +148,20 @@ class BoxSearch:
             bj, cj = self._joints(design, chunk)
             b.append(np.asarray(bj))
             c.append(np.asarray(cj))
+            if self._a is not None:
+                a.append(np.asarray(self._a(design, chunk)))
         m = self.maps.n_act
         entries = np.concatenate(ent)[:k]
         qs = np.hstack(q)[:, :k].T
         base = np.hstack(b)[:, : k * m].T.reshape(k, m, 3)
         plat = np.hstack(c)[:, : k * m].T.reshape(k, m, 3)
         rot = np.array([rotation_from_euler(x[3:], self.problem.platform.euler) for x in xs])
-        return entries, frame_margins(self.problem, qs, rot, base, plat)
+        slack = frame_margins(self.problem, qs, rot, base, plat)
+        if a:  # the load constraints (design/box_loads.py), the smallest component per pose
+            inv = np.hstack(a)[:, : k * 6].reshape(m, k, 6).transpose(1, 0, 2)
+            comps = load_components(self.problem, qs, inv, rot, xs[:, 3:], base, plat, xs[:, :3])
+            slack.update({kind: v.min(axis=1) for kind, v in comps.items()})
+        return entries, slack
 
     # ------------------------------------------------------------------ local maximisation
 
@@ -166,7 +180,16 @@ class BoxSearch:
         u0 = (x0[self.free] - self.lo[self.free]) / width
         return self._x(np.clip(minimize_unit_box(f, u0), 0, 1)[None, :])[0]
 
-    REFINED_KINDS = ("entry", "stroke", "joint_cone", "leg_clearance")  # kinds with a local search
+    # kinds with a local search
+    REFINED_KINDS = (
+        "entry",
+        "stroke",
+        "joint_cone",
+        "leg_clearance",
+        "max_leg_force",
+        "max_deflection",
+        "min_frequency",
+    )
 
     def refine(self, kind: str, design, x0) -> np.ndarray:
         """The local maximiser for ``kind`` (REFINED_KINDS) from ``x0`` at ``design``."""
@@ -175,7 +198,9 @@ class BoxSearch:
             "stroke": self._refine_stroke,
             "joint_cone": self._refine_cone,
             "leg_clearance": self._refine_clearance,
-        }[kind]
+        }.get(kind)
+        if method is None:  # a load constraint (design/box_loads.py)
+            return self._refine_load(kind, np.asarray(design, float), np.asarray(x0, float))
         return method(np.asarray(design, float), np.asarray(x0, float))
 
     def _refine_entry(self, design, x0) -> np.ndarray:
@@ -243,6 +268,51 @@ class BoxSearch:
 
         return self._refine(fun_grad, x0)
 
+    def _load_steps(self, design, kind: str):
+        """(poses(x), slacks(xs)) of a load constraint's forward differences: the pose and its
+        1 + n_free steps in one batched call of maps of that width (design/box_loads.py)."""
+        k = 1 + self.free.size
+        if not hasattr(self, "_fd_maps"):
+            maps = self.maps
+            self._fd_maps = (maps.actuators.map(k), maps.inverse_jacobian.map(k), maps.joints.map(k))
+        q_map, a_map, j_map = self._fd_maps
+        steps = 1e-7 * (self.hi - self.lo)[self.free]
+        m = self.maps.n_act
+
+        def slacks(xs):
+            q = np.asarray(q_map(design, xs.T)).T
+            a = np.asarray(a_map(design, xs.T)).reshape(m, k, 6).transpose(1, 0, 2)
+            b, c = (np.asarray(v).T.reshape(k, m, 3) for v in j_map(design, xs.T))
+            rot = np.array([rotation_from_euler(x[3:], self.problem.platform.euler) for x in xs])
+            return load_components(self.problem, q, a, rot, xs[:, 3:], b, c, xs[:, :3])[kind]
+
+        def poses(x):
+            xs = np.tile(x, (k, 1))
+            xs[np.arange(1, k), self.free] += steps
+            return xs
+
+        return poses, slacks, steps
+
+    def _refine_load(self, kind: str, design, x0) -> np.ndarray:
+        """The component (leg or axis) of ``kind`` nearest to violated at ``x0``, its slack
+        minimised over the box with forward-difference gradients (the load model is a NumPy
+        batch over CasADi maps, without an x-derivative of its own)."""
+        poses, slacks, steps = self._load_steps(design, kind)
+        first = slacks(poses(x0))[0]
+        if not np.all(np.isfinite(first)):  # a singular pose: nothing to follow
+            return x0
+        col = int(np.argmin(first))
+
+        def fun_grad(x):
+            s = slacks(poses(x))[:, col]
+            grad = np.zeros(6)
+            grad[self.free] = (s[1:] - s[0]) / steps
+            if not np.all(np.isfinite(grad)):
+                grad[:] = 0.0
+            return s[0], grad
+
+        return self._refine(fun_grad, x0)
+
     def smallest_singular_value(self, design, poses=()) -> float:
         """The smallest singular value of A = dq/dx over a fresh batch of samples and the
         ``poses`` (k x 6: the pose set, whose own minimum report.md shows) at ``design``: a
@@ -251,7 +321,7 @@ class BoxSearch:
         extra = np.asarray(poses, float).reshape(-1, 6)
         if len(extra):  # the pose set first, in batches of the mapped function's width
             return min(self.smallest_singular_value(design), _sigma_min(self.maps, design, extra))
-        if not hasattr(self, "_a"):
+        if self._a is None:
             self._a = self.maps.inverse_jacobian.map(self.n)
         pad = np.vstack([xs, np.repeat(xs[-1:], self.n - len(xs), axis=0)])
         a = np.asarray(self._a(np.asarray(design, float), pad.T))  # 6 x (6 n), one 6 x 6 block per pose
@@ -347,6 +417,7 @@ def _summary(problem, converged, stop_reason, largest_found, largest_pose, min_s
     """The fields of a ``workspace_box`` section shared by a solve and an analysis."""
     box = problem.workspace_box
     return {
+        "checked_at_found_poses_only": load_kinds(problem),
         "lo": list(box.lo),
         "hi": list(box.hi),
         "samples_per_round": box.samples,

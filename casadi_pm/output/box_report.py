@@ -34,8 +34,10 @@ def certificate_lines(cert, converged=None) -> list:
     bound = cert.get("bound")
     if bound is not None and cert.get("map_bound") is not None:  # the map's cells cover the box: tighter, rigorous
         bound = min(bound, cert["map_bound"])
+    uncovered = cert.get("not_certified") or []
     one = (
         "**Certified over the whole box**"
+        + (f" (the properties it covers; not {', '.join(uncovered)}: see below)" if uncovered else "")
         if cert.get("proved")
         else "**Not certified over the whole box**" + (f" ({', '.join(other)})" if other else "")
     )
@@ -59,6 +61,22 @@ def certificate_lines(cert, converged=None) -> list:
             + ".",
         ]
     return out
+
+
+def load_checks_line(summary) -> list:
+    """The sentence on the load constraints of a box (design/box_loads.py): where they are
+    checked, and that no certificate covers them (empty without any)."""
+    kinds = getattr(summary, "checked_at_found_poses_only", None) or []
+    if not kinds:
+        return []
+    return [
+        f"Load constraints ({', '.join(kinds)}): met at the pose set's poses (NLP rows) and checked by the box "
+        "search (its Sobol samples and local minima of each slack) at each round's design; **not certified** "
+        "over the box: no interval bound of the leg forces, deflections or frequencies is computed, so between "
+        "the poses checked nothing is proved (the smallest slack found per round is in result.json's "
+        "workspace_box.rounds[].worst_slack).",
+        "",
+    ]
 
 
 def box_paragraph(summary, length: str) -> list:
@@ -88,6 +106,7 @@ def box_paragraph(summary, length: str) -> list:
             f"maximisation) at this design: {summary.stop_reason.split(': ', 1)[1]}; the largest at "
             f"{_pose(summary.largest_pose, length)}. Evidence, not a proof.",
             "",
+            *load_checks_line(summary),
             *certificate_lines(summary.certificate),
             "",
         ]
@@ -109,6 +128,7 @@ def box_paragraph(summary, length: str) -> list:
             else "No box search ran at the last design (the round's solve stopped before it)."
         ),
         "",
+        *load_checks_line(summary),
         *certificate_lines(summary.certificate, summary.converged),
         "",
     ]

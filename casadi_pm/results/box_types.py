@@ -78,7 +78,7 @@ class BoxCertificate(Record):
     objective_bound_from: Optional[str]  # the branch and bound, or the certified map's cells
     objective_sampled_max: Optional[float]
     objective_pose_set: Optional[float]
-    certified: bool
+    certified: bool  # every property the certificate covers proved (not_covered: the ones it does not)
     constraints: CertifiedConstraints
     verdicts: Dict[str, ConstraintVerdict]  # per property but the objective
     pose_units: str
@@ -87,6 +87,8 @@ class BoxCertificate(Record):
     rounds: int
     poses_used: int
     wall_s: Optional[float]
+    # the file's constraints the certificate does not evaluate (checked by the box search only)
+    not_covered: List[str] = field(default_factory=list)
 
 
 @dataclass(repr=False)
@@ -106,6 +108,9 @@ class BoxSearchRecord(Record):
     largest_found: Optional[float]
     largest_pose: Optional[List[float]]
     min_singular_value: Optional[float]  # sampled, not a bound
+    # the load constraints (design/box_loads.py): NLP rows at the pose set, checked by the box
+    # search's samples and local searches, not covered by the interval certificate
+    checked_at_found_poses_only: List[str] = field(default_factory=list)
     worst_slack: Optional[Dict[str, float]] = _omit_none()  # an analysis: per constraint kind
     violations_found: Optional[List[dict]] = _omit_none()  # an analysis: the violating poses found
     rounds: List[dict] = field(default_factory=list)  # design/box_exchange.py BoxRound.to_dict

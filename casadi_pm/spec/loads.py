@@ -238,22 +238,6 @@ def check(problem) -> None:
     """What the objective and the constraints need from these sections, and where a leg
     stiffness cannot be axial (a revolute DH actuator)."""
     c, o = problem.constraints, problem.objective
-    if problem.workspace_box is not None:
-        for key in ("max_deflection", "max_leg_force", "min_frequency"):
-            if getattr(c, key) is not None:
-                box = problem.workspace_box
-                ranges = ", ".join(
-                    f"{axis}: [{lo:g}, {hi:g}, 5]" for axis, lo, hi in zip("xyz", box.lo[:3], box.hi[:3])
-                )
-                raise ProblemError(
-                    f"constraints.{key}",
-                    "a box workspace is designed by a worst-pose search over the box of the objective's closed-form "
-                    "map and certified by interval bounds of that map; neither evaluates stiffness, payload or "
-                    "frequencies, so the limit would hold only at the exchange's sampled poses with nothing known "
-                    f"between them. Use a grid over the box for it (workspace: {{grid: {{{ranges}}}}}, with "
-                    "orientations over its angle ranges), or drop the limit here and re-check the box's design "
-                    "with --analyze-only on such a grid",
-                )
     if problem.stiffness is not None and problem.model == "dh_loops":
         for name in problem.actuators:
             for mat in problem.mechanism.matrices.values():

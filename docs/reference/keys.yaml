@@ -168,7 +168,7 @@ sections:
     leg_clearance: The clearance between the leg bodies, as capsules.
     max_deflection: "Under the payload: the largest deflection of P per axis (length)."
     max_leg_force: "Under the payload: the largest static leg force (N); on a timed trajectory the dynamic leg forces too."
-    min_frequency: "The first natural frequency of the payload on the legs at every pose (Hz; needs `stiffness` and `payload`, six actuators, not on a box workspace)."
+    min_frequency: "The first natural frequency of the payload on the legs at every pose (Hz; needs `stiffness` and `payload`, six actuators; on a box workspace checked at the box search's poses, not certified)."
   constraints.interference:
     d_min: "The least distance between two actuator axes where their common normal falls between the joint centres (length)."
     pairs: "The pairs of legs checked, `[[i, j], ...]` (default consecutive legs)."
