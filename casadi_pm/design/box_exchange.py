@@ -269,8 +269,9 @@ class BoxSearch:
         return self._refine(fun_grad, x0)
 
     def _load_steps(self, design, kind: str):
-        """(poses(x), slacks(xs)) of a load constraint's forward differences: the pose and its
-        1 + n_free steps in one batched call of maps of that width (design/box_loads.py)."""
+        """(poses(x), slacks(xs), steps) of a load constraint's forward differences: the pose and
+        its n_free steps, 1 + n_free poses in one batched call of maps of that width
+        (design/box_loads.py), and the steps (1e-7 of the box's widths)."""
         k = 1 + self.free.size
         if not hasattr(self, "_fd_maps"):
             maps = self.maps
@@ -307,7 +308,7 @@ class BoxSearch:
             s = slacks(poses(x))[:, col]
             grad = np.zeros(6)
             grad[self.free] = (s[1:] - s[0]) / steps
-            if not np.all(np.isfinite(grad)):
+            if not np.all(np.isfinite(grad)):  # a step onto a singular pose (slack -inf): stop here
                 grad[:] = 0.0
             return s[0], grad
 
