@@ -302,14 +302,17 @@ def test_compliance_rows_with_rotations():
 
 
 def test_refusals_of_the_front_ends():
-    """A box workspace with a load constraint, and an axial stiffness on a revolute DH actuator."""
+    """A box workspace with the compliance objective (a load constraint there is accepted:
+    tests/oracles/test_box_loads.py), and an axial stiffness on a revolute DH actuator."""
     import yaml
 
     data = _hexapod(poses=[], workspace={"box": {"x": [-0.05, 0.05], "y": [0, 0], "z": [1.0, 1.1]}})
     data["constraints"] = {"max_leg_force": 900.0}
+    assert casadi_pm.load_problem(data).constraints.max_leg_force == 900.0
+    data["objective"] = {"kind": "compliance"}
     with pytest.raises(ProblemError) as err:
         casadi_pm.load_problem(data)
-    assert err.value.path == "constraints.max_leg_force"
+    assert err.value.path == "objective.kind"
     dh = yaml.safe_load((Path(__file__).parents[1] / "tiny_valid.yaml").read_text())
     dh["matrices"]["A4"] = {"theta": "q1", "s": 0.3, "alpha": "pi/2"}
     dh["stiffness"] = {"leg": {"k": 1.0e7}}
