@@ -10,6 +10,7 @@ poses.  The block's constraints ``g_k(p, z_k, t, target_k)`` are
     interference of the chosen pairs (see :mod:`.interference`)
     joint cone limits, one row per joint (see :mod:`.joint_cones`)
     leg-body clearance, one row per body pair (see :mod:`.clearance`)
+    a family's revolute joint ranges, one row per joint (see :mod:`.joint_angles`)
     -eps <= e2_j(J_k) <= eps                       a Pareto point's bound (see :mod:`.pareto`)
 The NLP (:mod:`.nlp`) maps these Functions over the poses; because t enters linearly
 (only in the epigraph rows), the Lagrangian's Hessian has no t row or column, and its
@@ -33,6 +34,7 @@ from ..precision.stiffness import load_rows
 from .clearance import clearance_rows
 from .epigraph import Epigraph
 from .interference import smooth_constraint
+from .joint_angles import angle_rows
 from .joint_cones import cone_rows
 from .objectives import objective_entries, pose_state
 from .pareto import bound_rows, without_bound_value
@@ -141,7 +143,8 @@ class PoseBlock:
         clear, self.clearance_labels = (
             ([], []) if cons.leg_clearance is None else clearance_rows(cons.leg_clearance, base, plat)
         )
-        for rows in (cones, clear):
+        angles = angle_rows(cons.joint_angles, th, m.unknown_names)
+        for rows in (cones, clear, angles):
             if rows:
                 parts.append(ca.vertcat(*rows))
                 lb += [0.0] * len(rows)
@@ -153,7 +156,7 @@ class PoseBlock:
         ub += load_ub
         self.n_entries = entries.numel()
         self.n_interference = len(interference)
-        self.n_cones, self.n_clearance = len(cones), len(clear)
+        self.n_cones, self.n_clearance, self.n_angles = len(cones), len(clear), len(angles)
         if self.robust:
             parts += [robust_eq, robust_ineq]
             lb += [0.0] * (robust_eq.numel() + robust_ineq.numel())
@@ -185,6 +188,11 @@ class PoseBlock:
     def clearance_rows(self) -> slice:
         start = self.cone_rows.stop
         return slice(start, start + self.n_clearance)
+
+    @property
+    def angle_rows(self) -> slice:
+        start = self.clearance_rows.stop
+        return slice(start, start + self.n_angles)
 
     @cached_property
     def constraints(self) -> ca.Function:

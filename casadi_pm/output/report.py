@@ -109,6 +109,23 @@ def _cone_table(cones, tag, items) -> list:
     return lines + [""]
 
 
+def _angle_table(angles, tag, items) -> list:
+    lines = [
+        f"Joint ranges, {tag} design (each revolute joint's angle as the family defines it, re-evaluated in "
+        f"NumPy at every pose; at the limit: within {angles.tolerance_deg:g} deg):",
+        "",
+        "| joint | DH variable | range (deg) | smallest (deg) | largest (deg) | poses at a limit | poses beyond |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for c in items.joints:
+        bad = f"**{_poses_text(c.violated_poses)}**" if c.violated_poses else "-"
+        lines.append(
+            f"| {c.joint} | {c.dh_joint} | [{c.lower_deg:.6g}, {c.upper_deg:.6g}] | {c.smallest_deg:.6g} | "
+            f"{c.largest_deg:.6g} | {_poses_text(c.active_poses)} | {bad} |"
+        )
+    return lines + [""]
+
+
 def _clearance_table(lc, tag, items, units) -> list:
     bodies = ", ".join(f"{k} {v:g} {units}" for k, v in lc.bodies.items())
     lines = [
@@ -142,11 +159,13 @@ def _active_lines(result: Result) -> list:
 def _cone_and_clearance_lines(result: Result) -> list:
     """Joint-cone and leg-clearance tables (when the problem has them), final design first."""
     c = result.constraints
-    if c is None or (c.joint_cones is None and c.leg_clearance is None):
+    if c is None or (c.joint_cones is None and c.leg_clearance is None and c.joint_angles is None):
         return []
     tags = ["final", "initial"] if result.optimized else ["initial"]
     lines = []
     for tag in tags:
+        if c.joint_angles is not None and getattr(c.joint_angles, tag) is not None:
+            lines += _angle_table(c.joint_angles, tag, getattr(c.joint_angles, tag))
         if c.joint_cones is not None and getattr(c.joint_cones, tag) is not None:
             lines += _cone_table(c.joint_cones, tag, getattr(c.joint_cones, tag))
         if c.leg_clearance is not None and getattr(c.leg_clearance, tag) is not None:

@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from ..design import clearance as _clearance
+from ..design import joint_angles as _angles
 from ..design import joint_cones as _cones
 from ..design.interference import paper_rule_batch
 from ..spec.schema import default_pairs
@@ -190,10 +191,61 @@ def clearance_set(problem, frames) -> T.ClearanceSet | None:
     return T.ClearanceSet(pairs=checks, gaps=_per_pose(len(frames), idx, table))
 
 
+def _configuration(pa):
+    """The configuration of a pose analysis (a singular pose's if it has one), or None."""
+    if getattr(pa, "singular", None) is not None:
+        return pa.singular.configuration
+    return pa.configuration
+
+
+def angle_set(problem, joint_values) -> T.JointAngleSet | None:
+    """Every designer-named revolute joint of a family at every pose of one design, by the NumPy
+    reference; ``joint_values`` per pose a mapping DH joint -> value, or None (no configuration)."""
+    limits = problem.constraints.joint_angles
+    if not limits:
+        return None
+    idx = [k for k, v in enumerate(joint_values) if v is not None]
+    ang = np.degrees(_angles.joint_angles(limits, [joint_values[k] for k in idx]))
+    checks = []
+    for j, lim in enumerate(limits):
+        lo, hi = math.degrees(lim.lower), math.degrees(lim.upper)
+        col = ang[:, j]
+        near = (np.abs(col - lo) <= CONE_TOL_DEG) | (np.abs(col - hi) <= CONE_TOL_DEG)
+        beyond = (col < lo - CONE_TOL_DEG) | (col > hi + CONE_TOL_DEG)
+        checks.append(
+            T.JointAngleCheck(
+                joint=lim.label,
+                dh_joint=lim.joint,
+                lower_deg=lo,
+                upper_deg=hi,
+                smallest_deg=float(col.min()) if col.size else float("nan"),
+                largest_deg=float(col.max()) if col.size else float("nan"),
+                active_poses=[idx[i] + 1 for i in np.flatnonzero(near)],
+                violated_poses=[idx[i] + 1 for i in np.flatnonzero(beyond)],
+            )
+        )
+    return T.JointAngleSet(joints=checks, angles_deg=_per_pose(len(joint_values), idx, ang))
+
+
+def _joint_values(kin, pa):
+    conf = _configuration(pa)
+    return None if conf is None else dict(zip(kin.model.unknown_names, np.asarray(conf.theta, float).ravel()))
+
+
 def add_cone_and_clearance(problem, kin, constraints, per_design) -> None:
-    """Fill ``constraints.joint_cones`` and ``constraints.leg_clearance`` (typed records) for the
-    designs ``per_design``: [(tag, pose analyses, design)], when the problem has them."""
+    """Fill ``constraints.joint_cones``, ``constraints.leg_clearance`` and ``constraints.joint_angles``
+    (typed records) for the designs ``per_design``: [(tag, pose analyses, design)], when the problem has them."""
     cons = problem.constraints
+    if cons.joint_angles:
+        sets = {tag: angle_set(problem, [_joint_values(kin, pa) for pa in poses]) for tag, poses, _ in per_design}
+        initial_angles = sets["initial"]
+        assert initial_angles is not None  # the problem has joint angle ranges
+        constraints.joint_angles = T.JointAngles(
+            formulation=_angles.FORMULATION,
+            tolerance_deg=CONE_TOL_DEG,
+            initial=initial_angles,
+            final=sets.get("final"),
+        )
     if not cons.joint_cones and cons.leg_clearance is None:
         return
     frames = {tag: [_frames(kin, pa, np.asarray(p, float)) for pa in poses] for tag, poses, p in per_design}

@@ -14,7 +14,15 @@ import math
 import numpy as np
 
 from . import types as T
-from .constraints import CONE_TOL_DEG, GAP_TOL, clearance_set, cone_set, interference_checks, interference_settings
+from .constraints import (
+    CONE_TOL_DEG,
+    GAP_TOL,
+    angle_set,
+    clearance_set,
+    cone_set,
+    interference_checks,
+    interference_settings,
+)
 from .dynamics import dynamic_violations
 from .loads import load_violations
 from .precision import MC_FAILED_WARN, mc_lost_most
@@ -138,7 +146,38 @@ def design_violations(problem, records, checks, cones=None, clearance=None) -> l
             JOINT,
         )
         out += _interference_violations(k + 1, checks[k] if k < len(checks) else [])
+    out += _angle_violations(angle_set(problem, _record_joints(records)), CONE_TOL_DEG)
     return out + _cone_violations(cones, CONE_TOL_DEG) + _clearance_violations(problem, clearance, GAP_TOL)
+
+
+def _record_joints(records) -> list:
+    """Per typed pose record: its selected mode's joint values (name -> value), or None."""
+    return [rec.selected.joints if isinstance(rec, T.PoseDesign) else None for rec in records]
+
+
+def _angle_violations(angles, tol_deg, *, active=False) -> list:
+    """The designer-named revolute joints beyond their ranges (``active``: on them) in a
+    :class:`~.types.JointAngleSet` (None: the problem has none)."""
+    out: list = []
+    if angles is None:
+        return out
+    for k, row in enumerate(angles.angles_deg):
+        for chk, a in zip(angles.joints, row or ()):
+            for side, b, beyond in (
+                ("lower", chk.lower_deg, a < chk.lower_deg),
+                ("upper", chk.upper_deg, a > chk.upper_deg),
+            ):
+                if active and abs(a - b) <= tol_deg:
+                    message = f"pose {k + 1}: joint {chk.joint} at {a:.6g} deg on its {side} limit {b:.6g} deg"
+                elif not active and beyond and abs(a - b) > tol_deg:
+                    message = (
+                        f"pose {k + 1}: joint {chk.joint} at {a:.6g} deg is beyond its {side} limit {b:.6g} deg "
+                        f"(range [{chk.lower_deg:.6g}, {chk.upper_deg:.6g}] deg)"
+                    )
+                else:
+                    continue
+                out.append(T.Violation("joint_angle", k + 1, chk.joint, a, b, message))
+    return out
 
 
 def design_at_limits(problem, records) -> list:
@@ -152,7 +191,7 @@ def design_at_limits(problem, records) -> list:
         m = rec.selected
         out += _at_limits("stroke", k + 1, m.actuators, stroke, STROKE)
         out += _at_limits("joint_limit", k + 1, m.joints, {n: v for n, v in joints.items() if n in m.joints}, JOINT)
-    return out
+    return out + _angle_violations(angle_set(problem, _record_joints(records)), CONE_TOL_DEG, active=True)
 
 
 def last_iterate_at_limits(problem, sol) -> list:
@@ -221,6 +260,8 @@ def last_iterate_violations(problem, kin, sol) -> list:
         )
         checks = interference_checks(problem, base, plat, d_min)
         out += [v for v in _interference_violations(pose, checks) if v.limit - v.value > LAST_ITERATE_TOL]
+        angles = angle_set(problem, [dict(zip(m.unknown_names, theta))])
+        out += [_as_pose(v, pose) for v in _angle_violations(angles, math.degrees(LAST_ITERATE_TOL))]
         rot = kin.pose(theta, q, design)[1]
         frames = [(np.asarray(rot, float), np.asarray(base, float), np.asarray(plat, float))]
         cones, clear = cone_set(problem, frames), clearance_set(problem, frames)

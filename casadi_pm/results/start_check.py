@@ -60,6 +60,7 @@ def _checked_kinds(problem) -> list:
         ("joint_limit", bool(c.joint_limits)),
         ("interference", c.interference is not None),
         ("joint_cone", bool(c.joint_cones)),
+        ("joint_angle", bool(c.joint_angles)),
         ("clearance", c.leg_clearance is not None),
     ]
     return [k for k, present in kinds if present]
@@ -80,7 +81,12 @@ def suggested_design_line(problem, analyzer, design: dict) -> str:
     except KinematicsError as exc:  # it does not assemble everywhere: said, not raised
         return f"checked against the other constraints, it does not assemble at every pose ({exc})"
     kinds = Counter(v.kind for v in found)
-    names = {"joint_cone": "joint cones", "clearance": "leg clearance", "joint_limit": "joint limits"}
+    names = {
+        "joint_cone": "joint cones",
+        "clearance": "leg clearance",
+        "joint_limit": "joint limits",
+        "joint_angle": "joint ranges",
+    }
     meets = [names.get(k, k) for k in _checked_kinds(problem) if k not in kinds]
     fails = [f"{names.get(k, k)} ({n} violation(s))" for k, n in kinds.most_common()]
     return (

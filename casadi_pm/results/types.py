@@ -215,11 +215,42 @@ class LegClearance(Record):
 
 
 @dataclass(repr=False)
+class JointAngleCheck(Record):
+    """One revolute joint's range over the poses of one design (a family's designer-named
+    joint, ``constraints.joint_limits.elbow`` ...; angles by the independent NumPy check)."""
+
+    joint: str  # "elbow 1", "platform_joint 3", "revolute 2": the name and the 1-based leg
+    dh_joint: str  # the template's DH joint variable it is measured from
+    lower_deg: float
+    upper_deg: float
+    smallest_deg: float  # the smallest and largest angle over the poses
+    largest_deg: float
+    active_poses: List[int]  # 1-based poses where the angle is at a limit (within JointAngles.tolerance_deg)
+    violated_poses: List[int]  # 1-based poses where it is beyond a limit by more than the tolerance
+
+
+@dataclass(repr=False)
+class JointAngleSet(Record):
+    joints: List[JointAngleCheck]
+    angles_deg: List[Optional[List[float]]]  # per pose, per joint in the order of joints; None: no configuration
+
+
+@dataclass(repr=False)
+class JointAngles(Record):
+    formulation: str
+    tolerance_deg: float
+    initial: JointAngleSet
+    final: Optional[JointAngleSet] = _omit_none()
+
+
+@dataclass(repr=False)
 class Constraints(Record):
     interference: Interference
     stroke: Optional[List[List[float]]] = _omit_none()
     joint_cones: Optional[JointCones] = _omit_none()  # constraints.joint_cones, when the problem has them
     leg_clearance: Optional[LegClearance] = _omit_none()  # constraints.leg_clearance, when the problem has it
+    # a family's designer-named revolute ranges (constraints.joint_limits.elbow ...), when it has them
+    joint_angles: Optional[JointAngles] = _omit_none()
 
 
 @dataclass(repr=False)
@@ -343,7 +374,7 @@ class BoundHit(Record):
 class Violation(Record):
     """A constraint a configuration violates (checked in NumPy on the typed records)."""
 
-    # "stroke" | "interference" | "joint_limit" | "joint_cone" | "clearance" | "closure" | "pose" |
+    # "stroke" | "interference" | "joint_limit" | "joint_angle" | "joint_cone" | "clearance" | "closure" | "pose" |
     # "max_deflection" | "max_leg_force" | "min_frequency"
     kind: str
     pose: int  # 1-based

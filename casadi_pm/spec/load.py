@@ -19,6 +19,7 @@ from ..errors import ProblemError
 from . import (
     delta,
     dh_loops,
+    family_joints,
     hexapod,
     loads,
     magnitudes,
@@ -271,7 +272,9 @@ def problem_from_dict(data, source=None, default_name="problem") -> Problem:
         raise ProblemError("model", f"expected dh_loops or hexapod (or a family: {families}), found {show(model)}")
     mapping(data, "", *FRONT_ENDS[model])
     family = model
+    angle_limits: tuple = ()
     if model in TEMPLATES:
+        data, angle_limits = family_joints.split(data, model)  # the designer's joint names (elbow, ...)
         data, model = TEMPLATES[model](data), "dh_loops"
     name = identifier(data.get("name", default_name), "name")
     description = data.get("description", "")
@@ -322,6 +325,8 @@ def problem_from_dict(data, source=None, default_name="problem") -> Problem:
     if not poses:
         raise ProblemError("poses", "no poses: give poses (q or platform poses) or a workspace")
     constraints = sections.constraints(data.get("constraints", {}) or {}, len(actuators), joints)
+    if angle_limits:
+        constraints = replace(constraints, joint_angles=angle_limits)
     if constraints.stroke is not None:
         for k, pose in enumerate(poses):
             for i, (v, (lo, hi)) in enumerate(zip(getattr(pose, "q", ()), constraints.stroke)):

@@ -252,6 +252,27 @@ class JointCone:
 
 
 @dataclass(frozen=True)
+class JointAngleLimit:
+    """The angle range of one revolute joint of a family template, by the designer's name
+    (``constraints.joint_limits.elbow`` of a ``planar_3rrr``, ``.revolute`` of a ``prs3``; see
+    :mod:`casadi_pm.spec.family_joints`): the joint's angle ``sign * joint + offset`` (rad, the
+    DH joint variable ``joint`` turned into the family's convention), taken modulo 2 pi about
+    the range's middle, lies in [lower, upper] (rad, ``0 < upper - lower < 2 pi``)."""
+
+    name: str  # the designer's key: elbow, platform_joint, revolute
+    leg: int  # 0-based
+    joint: str  # the DH joint variable the template wrote
+    sign: float  # +1 or -1
+    offset: float  # rad
+    lower: float  # rad
+    upper: float  # rad
+
+    @property
+    def label(self) -> str:
+        return f"{self.name} {self.leg + 1}"
+
+
+@dataclass(frozen=True)
 class LegClearance:
     """Leg bodies as capsules (``constraints.leg_clearance``): every listed pair of legs keeps its
     bodies at least ``clearance`` apart, surface to surface.  Either one capsule per leg of
@@ -294,6 +315,7 @@ class Constraints:
     joint_limits: Tuple[JointLimit, ...] = ()
     joint_cones: Tuple[JointCone, ...] = ()
     leg_clearance: Optional[LegClearance] = None
+    joint_angles: Tuple[JointAngleLimit, ...] = ()  # a family's revolute ranges (spec/family_joints.py)
     objective_bound: Optional[ObjectiveBound] = None  # a Pareto point's epsilon constraint
     # precision under load (precision/stiffness.py): |translation of P under the payload and load|
     # per axis at every pose (file length unit), |static leg force| at every pose (N)

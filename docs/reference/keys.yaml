@@ -163,7 +163,7 @@ sections:
   constraints:
     interference: "The paper's actuator-interference rule."
     stroke: "One `[min, max]` per actuator: checked for given q, bounds for platform poses."
-    joint_limits: "DH loops: `joint: [min, max]` for passive joints."
+    joint_limits: "DH loops: `joint: [min, max]` for passive joints. `planar_3rrr`: `elbow` and `platform_joint`, `prs3`: `revolute`, each `[min, max]` for the three legs or three of them, in the file's angle unit (docs/howto/constraints.md)."
     joint_cones: The cones of motion of the passive joints.
     leg_clearance: The clearance between the leg bodies, as capsules.
     max_deflection: "Under the payload: the largest deflection of P per axis (length)."
