@@ -56,10 +56,20 @@ def describe_enumeration(en: dict, n_modes: int) -> str:
             f"{n_modes} assembly modes: every solution by homotopy ({en['complex']} complex, {en['real']} real, "
             f"{en['infinity']} at infinity, {en['failed_paths']} failed; count {word})"
         )
+    if method == "polynomial":
+        word = "certified" if en.get("certified") else "NOT certified"
+        return (
+            f"{n_modes} assembly modes: every solution of the {en['polynomial']} polynomial ({en['complex']} "
+            f"complex, {en['real']} real; count {word}"
+            + (f"; multi-start added {en['multistart_added']}" if "multistart_added" in en else "")
+            + ")"
+        )
     if method == "multi-start":
         return (
             f"{n_modes} assembly modes found by multi-start ({en['starts']} starts, seed {en['seed']}, "
-            f"{en['converged']} converged; count not certified)"
+            f"{en['converged']} converged; count not certified"
+            + (f": {en['not_certified']}" if "not_certified" in en else "")
+            + ")"
         )
     if "target_point" in en:
         return f"solved by {method} for the platform point {_fmt(en['target_point'])}"

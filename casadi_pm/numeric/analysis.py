@@ -31,6 +31,10 @@ Enumerating the assembly modes at an actuator pose (:meth:`Analyzer.enumerate_mo
   (residual, loop products, regularity, the pose it reaches) and deduplicated.  The
   record says ``method: homotopy``, the path counts, and ``certified`` (the homotopy's
   certificate, and every real solution mapped);
+* the planar families (``planar_3rpr``, ``planar_3rrr``: at fixed crank angles a 3-RPR with
+  the elbows as base points): every solution of the 3-RPR's polynomial (:mod:`.planar_fk`,
+  6 complex), each real one mapped, polished and checked the same way; ``method:
+  polynomial``, ``certified`` when the 6 solutions were found and every real one mapped;
 * any other model: the seeded multi-start, in batches of ``assembly.starts`` starts,
   until no new mode appeared in the last ``max(200, 5 x modes found)`` starts
   (:func:`multistart_should_stop`) or ``MULTISTART_CAP`` = 5000 starts (or one batch, if
@@ -55,10 +59,12 @@ from ..model.frontends import initial_guess
 from ..model.rotations import rotation_from_euler
 from ..progress import Progress
 from ..spec.schema import PlatformPose
+from . import planar_modes
 from .delta_modes import level_modes
 from .distance_legs import DistanceLegs
 from .homotopy import solve_distance_fk
 from .kinematics import Configuration, Kinematics, poses_match, wrap
+from .planar_fk import solve_planar_fk
 
 # adaptive multi-start (models outside the distance class): stop once no new mode appeared in
 # the last max(MULTISTART_WINDOW, MULTISTART_FACTOR * found) starts, or at MULTISTART_CAP starts.
@@ -66,6 +72,11 @@ from .kinematics import Configuration, Kinematics, poses_match, wrap
 MULTISTART_WINDOW = 200
 MULTISTART_FACTOR = 5
 MULTISTART_CAP = 5000
+# families whose forward kinematics has no polynomial or homotopy formulation here: said in the record
+UNCERTIFIED_FAMILIES = {
+    "prs3": "casadi_pm has no polynomial or homotopy formulation of the 3-PRS forward kinematics: the modes are "
+    "the multi-start's, and a mode no start reached is not excluded",
+}
 MAPPED_POSE_TOL = 1e-8  # a mapped homotopy pose and the polished configuration's pose agree to this
 
 
@@ -230,9 +241,14 @@ class Analyzer:
                 return [initial_guess(self.problem, o + rot @ point, rot) for o, rot in zip(origins, rotations)]
 
             return self._homotopy_modes(q, p, seed, base, plat_local, lengths, hexapod_guesses, {})
+        planar = planar_modes.geometry(self.problem, q, p)
+        if planar is not None:
+            return self._planar_modes(q, p, seed, planar)
         geo, why = self.distance_legs.geometry(p) if self.distance_legs is not None else (None, "")
         if geo is None:
             modes, stats = self.multistart_modes(q, p, seed)
+            if self.problem.family in UNCERTIFIED_FAMILIES:
+                stats["not_certified"] = UNCERTIFIED_FAMILIES[self.problem.family]
             return modes, ({**stats, "homotopy_not_used": why} if why else stats)
         legs = self.distance_legs
         assert legs is not None  # a geometry came from it
@@ -244,6 +260,40 @@ class Analyzer:
         lengths = legs.lengths(geo, q, p)
         extra = {"distance_legs": geo.description}
         return self._homotopy_modes(q, p, seed, legs.bases(geo, q, p), geo.platform, lengths, dh_guesses, extra)
+
+    def _planar_modes(self, q, p, seed, planar):
+        """Modes of a planar family from every solution of its 3-RPR polynomial
+        (:mod:`.planar_fk`, :mod:`.planar_modes`), mapped to the model like the homotopy's."""
+        base, plat, sq = planar
+        res = solve_planar_fk(base, plat, sq, seed=seed)
+        stats = {
+            "method": "polynomial",
+            "polynomial": "3-RPR" + (" at the elbows" if self.problem.family == "planar_3rrr" else ""),
+            "complex": res.n_complex,
+            "real": res.n_real,
+            "certified": bool(res.certified),
+            "message": res.message,
+            "singular": 0,
+            "no_polish": 0,
+        }
+        origins = [np.array([x, y, 0.0]) for x, y, _ in res.poses_real]
+        rotations = [rotation_from_euler((phi, 0.0, 0.0), "zyx") for _, _, phi in res.poses_real]
+        legs = self.distance_legs
+        assert legs is not None  # a planar family is a DH-loop model
+
+        def guesses(o, r):
+            return legs.joint_values(self.kin.evaluators["closure_newton"], q, p, o, r, seed=seed)
+
+        modes, stats = self._mapped_modes(q, p, origins, rotations, guesses, stats)
+        if stats["certified"]:
+            return modes, stats
+        # a degenerate pose (e.g. base and platform triangles similar at equal lengths: roots where
+        # the elimination's det M vanishes) or a real solution the model did not reach: the count is
+        # not proven, so the multi-start looks too and its modes are merged (said in the record)
+        extra, ms = self.multistart_modes(q, p, seed)
+        added = [c for c in extra if not any(self._same_pose(c, m, p) for m in modes)]
+        stats.update(multistart=ms, multistart_added=len(added))
+        return modes + added, stats
 
     @cached_property
     def distance_legs(self) -> Optional[DistanceLegs]:
@@ -279,8 +329,15 @@ class Analyzer:
             certified=bool(res.certified),
             message=res.message,
         )
+        return self._mapped_modes(q, p, res.t_real, res.R_real, guesses, stats)
+
+    def _mapped_modes(self, q, p, origins, rotations, guesses, stats):
+        """The model's configurations at the real platform frames (``origins``, ``rotations``)
+        of a solver that found every solution: each mapped to joint values (``guesses``),
+        polished by Newton, checked and deduplicated; ``stats["certified"]`` kept only when
+        every real one maps."""
         modes: list = []
-        for target, rot, theta0 in zip(res.t_real, res.R_real, guesses(res.t_real, res.R_real)):
+        for target, rot, theta0 in zip(origins, rotations, guesses(origins, rotations)):
             if theta0 is None:  # no joint values reach this pose: the model is not the distance problem here
                 stats["no_polish"] += 1
                 continue

@@ -229,6 +229,18 @@ def _q_text(values) -> str:
     return "(" + ", ".join(f"{float(v):.6g}" for v in values) + ")"
 
 
+def _count_word(en) -> str:
+    """`` (count certified by ...)`` or `` (count not certified)`` of a pose's enumeration record."""
+    method = (en or {}).get("method")
+    if method in ("homotopy", "polynomial"):
+        how = "homotopy" if method == "homotopy" else f"the {en.get('polynomial', '')} polynomial"
+        word = "certified" if en.get("certified") else "NOT certified"
+        return f" ({en.get('complex', '?')} complex solutions by {how}, count {word})"
+    if method == "multi-start":
+        return " (multi-start, count not certified)"
+    return ""
+
+
 def _pose_line(k, pose, optimized, unit="", length="") -> str:
     """One pose: its actuator values (``q``: the pose's own when it gives them, else those the
     inverse kinematics reached; after an optimisation the final design's, the initial ones
@@ -240,9 +252,10 @@ def _pose_line(k, pose, optimized, unit="", length="") -> str:
         return f"Pose {k}: singular, not analysed: q = {q} reached by inverse kinematics; {ini.error}"
     mi = ini.selected
     where = f"P = {point_text(mi.platform_point, length)}, {euler_text(mi.euler)}"
+    count = _count_word(ini.enumeration)
     if not optimized:
         return (
-            f"Pose {k}: q = {q}; {len(ini.modes)} mode(s) found; selected-mode objective {mi.objective:.6f}; "
+            f"Pose {k}: q = {q}; {len(ini.modes)} mode(s) found{count}; selected-mode objective {mi.objective:.6f}; "
             f"{where}; cond(dF/dtheta) {mi.closure_condition:.1f}; closure residual {mi.closure_residual:.1e}."
         )
     if isinstance(pose.final, PoseFailure) or not isinstance(pose.final, PoseDesign):
@@ -257,7 +270,7 @@ def _pose_line(k, pose, optimized, unit="", length="") -> str:
         q = f"q final = {_q_text(q_final)}{u} (initial {_q_text(q_initial)})"
     final_modes = pose.final.enumeration.get("method") or f"{len(pose.final.modes)} found"
     return (
-        f"Pose {k}: {q}; modes found initial {len(ini.modes)}, final: {final_modes}; selected-mode "
+        f"Pose {k}: {q}; modes found initial {len(ini.modes)}{count}, final: {final_modes}; selected-mode "
         f"objective {mi.objective:.6f} -> {mf.objective:.6f}; final P = {point_text(mf.platform_point, length)}, "
         f"{euler_text(mf.euler)}; cond(dF/dtheta) {mi.closure_condition:.1f} -> {mf.closure_condition:.1f}; "
         f"closure residual {mf.closure_residual:.1e}."

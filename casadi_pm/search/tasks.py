@@ -357,6 +357,6 @@ def skipped_record(problem, start: int, design, mode: dict, reason: Optional[str
 
 def _method(stats) -> str:
     """How the modes were looked for, for a start that has none."""
-    if stats.get("method") == "homotopy":
-        return f"homotopy: {stats.get('real', 0)} real of {stats.get('complex', 0)} complex solutions"
+    if stats.get("method") in ("homotopy", "polynomial"):
+        return f"{stats['method']}: {stats.get('real', 0)} real of {stats.get('complex', 0)} complex solutions"
     return f"multi-start: {stats.get('starts', '?')} starts, seed {stats.get('seed', '?')}"
