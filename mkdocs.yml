@@ -43,6 +43,7 @@ nav:
   - How-to:
       - Workspaces: howto/workspace.md
       - Constraints: howto/constraints.md
+      - Families and features: howto/families.md
       - Tolerances and calibration: howto/tolerances.md
       - Precision under load: howto/loads.md
       - Global search on Dask: howto/search.md

@@ -20,6 +20,7 @@ from .errors import ProblemError
 from .machine import PathLike, ProblemLike
 from .output.outputs import check_ownership
 from .result_set import check_writable
+from .spec.load import as_dh_loops
 from .spec.schema import Problem
 
 
@@ -97,6 +98,7 @@ def calibrate(
         if not isinstance(measurements, (str, os.PathLike)):
             raise ProblemError("measurements", f"expected a CSV file path, found {type(measurements).__name__}")
         measurements = read_measurements(measurements, problem.actuators, problem.platform.euler)
+        measurements = crank_angles_in_radians(problem, measurements)
     result = cal.calibrate(
         problem,
         measurements,
@@ -105,10 +107,27 @@ def calibrate(
         max_iter=cal.MAX_ITER if max_iter is None else max_iter,
     )
     if raw is not None:
-        result = replace(result, calibrated=cal.calibrated_mapping(problem, raw, result))
+        # a family's calibrated file is its template's DH loops (the deviations are those fields')
+        result = replace(result, calibrated=cal.calibrated_mapping(problem, as_dh_loops(raw), result))
     if outdir is not None:
         write_calibration(result, Path(outdir))
     return result
+
+
+ANGLE_ACTUATOR_FAMILIES = ("planar_3rrr", "rus_hexapod")  # their poses[].q are crank angles (spec/dh_template.py)
+
+
+def crank_angles_in_radians(problem, measurements):
+    """A measurement file of a degree file (``units: {angle: deg}``) whose family's actuators
+    are crank angles holds them in degrees, as its ``poses[].q`` (and ``sigma_q``): turned into
+    radians, as the loader turns the poses."""
+    if problem.family not in ANGLE_ACTUATOR_FAMILIES or not problem.units.degrees:
+        return measurements
+    sigma = measurements.sigma
+    if sigma is not None:
+        sigma = sigma.copy()
+        sigma[:, 2] = np.radians(sigma[:, 2])
+    return replace(measurements, q=np.radians(measurements.q), sigma=sigma)
 
 
 def select_calibration_poses(

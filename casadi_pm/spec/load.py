@@ -190,6 +190,20 @@ def _read_yaml(path: Path, key: str = ""):
         raise ProblemError(key, f"invalid YAML: {reason}") from None
 
 
+def as_dh_loops(data: dict) -> dict:
+    """A family file's mapping written out as the DH-loop problem its template makes (the
+    angles already in radians, so ``units.angle`` becomes rad: a DH problem has no degree
+    fields); the designer-named joint ranges (spec/family_joints.py) are dropped, a DH problem
+    has no names for them.  Other mappings are returned as they are."""
+    family = data.get("model")
+    if family not in TEMPLATES:
+        return data
+    out = TEMPLATES[family](family_joints.split(data, family)[0])
+    if isinstance(out.get("units"), dict):
+        out["units"] = {**out["units"], "angle": "rad"}
+    return out
+
+
 def load_problem(path_or_dict, *, name: str | None = None) -> Problem:
     """Read and validate a problem: a YAML file path, or an already-parsed mapping."""
     if isinstance(path_or_dict, Problem):
