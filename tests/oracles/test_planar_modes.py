@@ -108,3 +108,34 @@ def test_a_degenerate_pose_is_not_certified_and_the_multistart_looks_too():
     assert pose.enumeration["method"] == "polynomial" and not pose.enumeration["certified"]
     assert pose.enumeration["multistart"]["method"] == "multi-start"
     assert len(pose.modes) >= res.n_real
+
+
+def test_3rpr_error_budget_of_one_base_coordinate_is_the_oracles_derivative():
+    """tolerances: on a family (the 3-RPR of ALIAS's example, one tolerance on leg 2's base
+    x, the DH field M_2_A.a = -A_2x): the worst case of X, Y and the rotation is |d(x, y,
+    phi)/dA_2x| tol, the derivative by central differences of the oracle's pose solver."""
+    from planar_3rpr_oracle import numpy_pose
+
+    tol = 1e-3
+    data = {
+        "name": "alias_budget",
+        "model": "planar_3rpr",
+        "planar_3rpr": {"base": BASE, "platform": PLATFORM},
+        "poses": [{"q": [float(np.sqrt(v)) for v in SQUARED_LENGTHS]}],
+        "assembly": {"seed": 1, "starts": 50},
+        "tolerances": {"parameters": {"M_2_A.a": tol}, "monte_carlo": {"samples": 50, "seed": 0}},
+    }
+    result = casadi_pm.analyze(casadi_pm.load_problem(data))
+    m = result.poses[0].initial.selected
+    start = (m.platform_point[0], m.platform_point[1], m.euler.phi)
+    h = 1e-6
+    moved = []
+    for step in (h, -h):
+        base = np.array(BASE, float)
+        base[1, 0] += step
+        moved.append(numpy_pose(np.asarray(SQUARED_LENGTHS), start, base, PLATFORM))
+    derivative = (moved[0] - moved[1]) / (2 * h)
+    budget = result.precision["initial"].poses[0].worst_case_geometric
+    assert budget["X"] == pytest.approx(abs(derivative[0]) * tol, rel=1e-6)
+    assert budget["Y"] == pytest.approx(abs(derivative[1]) * tol, rel=1e-6)
+    assert budget["rz"] == pytest.approx(abs(derivative[2]) * tol, rel=1e-6)
