@@ -18,6 +18,12 @@ from .parameters import reference_scales, select_columns
 from .result import SV_THRESHOLD, PoseSelection
 
 
+def _model_name(problem, kind: str) -> str:
+    """``dh_loops``, or ``prs3 (a template of DH loops)`` for a family file."""
+    family = getattr(problem, "family", "")
+    return f"model: {family} (a template of DH loops)" if family else kind
+
+
 def _candidate_jacobians(im: IdentificationModel, kind: str, cols, scale):
     """Per usable platform pose: its identification Jacobian block at the drawing (unit weights)."""
     problem = im.problem
@@ -25,7 +31,8 @@ def _candidate_jacobians(im: IdentificationModel, kind: str, cols, scale):
         raise ProblemError(
             "--select-poses",
             f"pose selection chooses among platform poses, which only model: hexapod has; this problem is "
-            f"{im.kind} (its poses are actuator values): measure around them and run pm-calibrate on the file",
+            f"{_model_name(problem, im.kind)} (its poses are actuator values): measure around them and run "
+            "pm-calibrate on the file",
         )
     if not problem.platform_poses:
         raise ProblemError("poses", "pose selection needs platform poses (poses with point/euler, or a workspace)")
