@@ -19,6 +19,7 @@ from ..errors import ProblemError
 from . import (
     delta,
     dh_loops,
+    family_joints,
     hexapod,
     loads,
     magnitudes,
@@ -189,6 +190,20 @@ def _read_yaml(path: Path, key: str = ""):
         raise ProblemError(key, f"invalid YAML: {reason}") from None
 
 
+def as_dh_loops(data: dict) -> dict:
+    """A family file's mapping written out as the DH-loop problem its template makes (the
+    angles already in radians, so ``units.angle`` becomes rad: a DH problem has no degree
+    fields); the designer-named joint ranges (spec/family_joints.py) are dropped, a DH problem
+    has no names for them.  Other mappings are returned as they are."""
+    family = data.get("model")
+    if family not in TEMPLATES:
+        return data
+    out = TEMPLATES[family](family_joints.split(data, family)[0])
+    if isinstance(out.get("units"), dict):
+        out["units"] = {**out["units"], "angle": "rad"}
+    return out
+
+
 def load_problem(path_or_dict, *, name: str | None = None) -> Problem:
     """Read and validate a problem: a YAML file path, or an already-parsed mapping."""
     if isinstance(path_or_dict, Problem):
@@ -271,7 +286,9 @@ def problem_from_dict(data, source=None, default_name="problem") -> Problem:
         raise ProblemError("model", f"expected dh_loops or hexapod (or a family: {families}), found {show(model)}")
     mapping(data, "", *FRONT_ENDS[model])
     family = model
+    angle_limits: tuple = ()
     if model in TEMPLATES:
+        data, angle_limits = family_joints.split(data, model)  # the designer's joint names (elbow, ...)
         data, model = TEMPLATES[model](data), "dh_loops"
     name = identifier(data.get("name", default_name), "name")
     description = data.get("description", "")
@@ -322,6 +339,8 @@ def problem_from_dict(data, source=None, default_name="problem") -> Problem:
     if not poses:
         raise ProblemError("poses", "no poses: give poses (q or platform poses) or a workspace")
     constraints = sections.constraints(data.get("constraints", {}) or {}, len(actuators), joints)
+    if angle_limits:
+        constraints = replace(constraints, joint_angles=angle_limits)
     if constraints.stroke is not None:
         for k, pose in enumerate(poses):
             for i, (v, (lo, hi)) in enumerate(zip(getattr(pose, "q", ()), constraints.stroke)):
