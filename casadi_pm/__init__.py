@@ -48,6 +48,7 @@ if TYPE_CHECKING:
     from .calibration_api import calibrate, select_calibration_poses
     from .export_api import export_mjcf, export_urdf
     from .machine import Machine, PlatformState, fk, ik, jacobian_at
+    from .output.io import read_result
     from .results.types import Result
     from .spec.schema import Problem
 
@@ -70,6 +71,7 @@ _LAZY = {
     "PlatformState": "machine",
     "select_calibration_poses": "calibration_api",
     "Result": "results.types",
+    "read_result": "output.io",
     "Problem": "spec.schema",
 }
 
@@ -143,6 +145,7 @@ __all__ = [
     "default_outdir",
     "Problem",
     "Result",
+    "read_result",
     "PMError",
     "ProblemError",
     "ResultWarning",

@@ -1,6 +1,6 @@
 """The files of one run's result as a set: which names a run may write (checked before any
 work, :func:`check_outdir`), and writing them together (:func:`write_outputs`): result.json,
-report.md, the figures (drawn by a figure pool while this process writes the rest), view.html
+poses.npz, report.md, the figures (drawn by a figure pool while this process writes the rest), view.html
 and the plotly.min.js it loads, and a search's or a Pareto front's own files; staged and moved in at once
 (:mod:`casadi_pm.output.outputs`). Used by :mod:`casadi_pm.api` (its public names are
 re-exported there)."""
@@ -14,7 +14,7 @@ from pathlib import Path
 
 from .atomic import write_atomic
 from .errors import OutputError, ProblemError
-from .output.io import write_json
+from .output.io import POSES_FILE, result_files
 from .output.outputs import check_ownership, output_set
 from .output.view3d import PLOTLY_JS
 from .results.types import Result
@@ -29,7 +29,9 @@ def result_file_names(plots=True, optimization=True, search=False, workspace=Tru
     """Names (glob patterns) of the files a run may write into its output folder: what
     :func:`check_outdir` looks for before any work (:func:`_write_output_files` writes them).
     ``view``: with ``plots``, the 3D view (view.html and the plotly.min.js beside it)."""
-    names = ["result.json", "report.md"] + (["search.md"] if search else []) + (["pareto.md"] if pareto else [])
+    names = (
+        ["result.json", POSES_FILE, "report.md"] + (["search.md"] if search else []) + (["pareto.md"] if pareto else [])
+    )
     if plots:
         names += ["designs.png", "precision.png", "region.png"] + (["view.html", PLOTLY_JS] if view else [])
         names += (["history.png"] if optimization else []) + (["accuracy_*.png"] if workspace else [])
@@ -151,7 +153,8 @@ def _write_output_files(result: Result, problem: Problem, outdir: Path, pool, vi
                 if view:  # view.html and plotly.min.js: files of this set
                     write_view(outdir / "view.html", result)
                     prog.step(last="view.html")
-            _write(write_json, outdir / "result.json", result)
+            for name, content in result_files(result):  # result.json and poses.npz (output/io.py)
+                _write(write_atomic, outdir / name, content)
             prog.step(last="result.json")
             _write(write_atomic, outdir / "report.md", report.render(result, names))
             prog.step(last="report.md")

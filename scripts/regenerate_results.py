@@ -17,7 +17,8 @@ RUNS; wall-clock fields differ from run to run.  What keeps the set small:
   and ``results/hexapod_tolerances/`` holds its optimum (the same design, poses,
   constraints and figures; its result.json equal to hexapod_workspace's but for the name,
   the timings and the error budget ``precision``) and the error budget besides;
-* result.json over 200 kB of compact JSON is written compact (output/io.py) and every
+* the modes' arrays are in poses.npz beside result.json, and result.json over 200 kB of
+  compact JSON is written compact (output/io.py); every
   PNG as a 256-colour PNG (output/plots.py).
 
 results/benchmarks.md is not regenerated here (benchmarks/run.py, tens of minutes).

@@ -336,10 +336,7 @@ def run(args, out=None) -> int:
             force=args.force,
         )
         print_optimization(result, out)
-    from ..output.outputs import read_manifest
-
-    written = [f for f in read_manifest(outdir).get("results", []) if f not in ("result.json", "report.md")]
-    print(f"wrote {outdir / 'result.json'}, {outdir / 'report.md'}" + "".join(f", {f}" for f in written), file=out)
+    print(_wrote_line(outdir), file=out)
     if args.export_c:
         print(f"wrote C export to {args.export_c} (make; ./pm_example q1 ... q{na})", file=out)
     if mjcf:
@@ -402,10 +399,7 @@ def run_pareto(args, problem, outdir, out) -> int:
     assert isinstance(pf, ParetoFront), "a Pareto result"
     for line in summary_lines(pf):
         print(line, file=out)
-    from ..output.outputs import read_manifest
-
-    written = [f for f in read_manifest(outdir).get("results", []) if f not in ("result.json", "report.md")]
-    print(f"wrote {outdir / 'result.json'}, {outdir / 'report.md'}" + "".join(f", {f}" for f in written), file=out)
+    print(_wrote_line(outdir), file=out)
     out.flush()
     if pf.incomplete:
         print(f"pm-optimize: error: Pareto front incomplete: {pf.incomplete}; written to {outdir}", file=sys.stderr)
@@ -507,6 +501,16 @@ def _run_reported(prog, run_fn, args, input_kind, report_with) -> int:
         if os.environ.get("CASADI_PM_DEBUG"):
             traceback.print_exc()
         return EXIT_INTERNAL
+
+
+def _wrote_line(outdir: Path) -> str:
+    """``wrote OUTDIR/result.json, OUTDIR/poses.npz, OUTDIR/report.md, designs.png, ...``: the set's files."""
+    from ..output.outputs import read_manifest
+
+    listed = read_manifest(outdir).get("results", [])
+    first = ["result.json"] + (["poses.npz"] if "poses.npz" in listed else []) + ["report.md"]
+    rest = [f for f in listed if f not in first]
+    return "wrote " + ", ".join([str(outdir / f) for f in first] + rest)
 
 
 if __name__ == "__main__":

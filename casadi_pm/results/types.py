@@ -17,7 +17,9 @@ import numpy as np
 from .box_types import BoxCertificate, BoxSearchRecord  # a box workspace's records
 from .record import REPR_WIDTH, Record, _omit_none, brief, to_plain  # noqa: F401  (re-exported: the records' base)
 
-SCHEMA_VERSION = 2  # 1: the untyped layout of casadi_pm 0.1; 2 adds schema_version and keeps every key of 1
+# 1: the untyped layout of casadi_pm 0.1; 2 adds schema_version and keeps every key of 1; 3: the
+# modes' arrays in poses.npz beside result.json (output/io.py), to_dict() unchanged but for this number
+SCHEMA_VERSION = 3
 NO_NLP = "none: analysis only, no NLP was solved"
 
 

@@ -21,7 +21,7 @@ def test_analyze_only_success_prints_the_modes(tmp_path, capsys):
     assert "6 assembly modes: every solution by homotopy (40 complex, 6 real" in out and "count certified" in out
     assert f"objective (initial design): {paper_pins.INITIAL_OBJECTIVE:.6f}" in out
     r = json.loads((tmp_path / "result.json").read_text())
-    assert r["schema_version"] == 2 and r["evaluation"]["nlp"].startswith("none")
+    assert r["schema_version"] == 3 and r["evaluation"]["nlp"].startswith("none")
 
 
 def test_optimize_success_exit_0(tmp_path, capsys):

@@ -1,6 +1,5 @@
 """``pm-optimize --export-mjcf FILE.xml``: the file written, the design it holds, the exit codes."""
 
-import json
 import os
 import stat
 from pathlib import Path
@@ -8,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from casadi_pm import read_result
 from casadi_pm.cli.optimize import main
 from extras import optional_module
 
@@ -47,7 +47,7 @@ def test_analyze_only_writes_the_initial_design(tmp_path, capsys):
     )
     assert code == 0
     assert f"wrote MuJoCo model {xml} (initial design" in capsys.readouterr().out
-    r = json.loads((tmp_path / "out" / "result.json").read_text())
+    r = read_result(tmp_path / "out")
     q = list(r["poses"][0]["initial"]["modes"][r["poses"][0]["initial"]["selected_mode"]]["actuators"].values())
     assert np.abs(keyframe_ctrl(xml) - q).max() < 1e-15
     assert "initial design, pose 1" in xml.read_text()
@@ -62,7 +62,7 @@ def test_optimisation_writes_the_final_design(tmp_path, capsys):
     )
     assert code in (0, 1)  # three iterations: converged or not, the final design is analysed and exported
     assert "(final design" in capsys.readouterr().out
-    r = json.loads((tmp_path / "out" / "result.json").read_text())
+    r = read_result(tmp_path / "out")
     final = r["poses"][0]["final"]
     q = list(final["modes"][final["selected_mode"]]["actuators"].values())
     initial = r["poses"][0]["initial"]

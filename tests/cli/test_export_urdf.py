@@ -1,6 +1,5 @@
 """``pm-optimize --export-urdf FILE.urdf``: the file written, the design it holds, the refusals."""
 
-import json
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -8,6 +7,7 @@ import numpy as np
 import pytest
 import yaml
 
+from casadi_pm import read_result
 from casadi_pm.cli.optimize import main
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -32,7 +32,7 @@ def test_analyze_only_writes_the_initial_design(tmp_path, capsys):
     args = [str(one_pose(tmp_path)), "--analyze-only", "-o", str(tmp_path / "out"), "--no-plots"]
     assert main([*args, "--export-urdf", str(urdf)]) == 0
     assert f"wrote URDF {urdf} (initial design" in capsys.readouterr().out
-    r = json.loads((tmp_path / "out" / "result.json").read_text())
+    r = read_result(tmp_path / "out")
     mode = r["poses"][0]["initial"]["modes"][r["poses"][0]["initial"]["selected_mode"]]
     robot = ET.parse(urdf).getroot()
     assert robot.tag == "robot" and robot.get("name") == "hexapod_workspace"

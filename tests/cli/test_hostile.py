@@ -232,10 +232,10 @@ def test_a_failing_write_leaves_the_previous_set_untouched(tmp_path, capsys, mon
     assert {"result.json", "report.md", "designs.png", MANIFEST} <= set(before)
     capsys.readouterr()
 
-    def full_disk(path, content):
+    def full_disk(path, content, **kw):  # result_set's first own write is result.json (view.html is view3d's)
         raise OSError(errno.ENOSPC, "No space left on device", str(path))
 
-    monkeypatch.setattr(result_set, "write_json", full_disk)
+    monkeypatch.setattr(result_set, "write_atomic", full_disk)
     assert run_into(tmp_path, out) == 4
     line = one_error_line(capsys.readouterr().err)
     assert f"cannot write {str(out / 'result.json')!r}: No space left on device" in line  # the real name
@@ -261,7 +261,7 @@ def test_an_only_ours_folder_is_replaced_whole(tmp_path):
     assert run_into(tmp_path, out) == 0
     assert "designs.png" in snapshot(out)
     assert run_into(tmp_path, out, "--no-plots") == 0
-    assert set(snapshot(out)) == {"result.json", "report.md", MANIFEST}  # no stale PNG beside the new json
+    assert set(snapshot(out)) == {"result.json", "poses.npz", "report.md", MANIFEST}  # no stale PNG beside the new json
     manifest = json.loads((out / MANIFEST).read_text())
     assert manifest["complete"] and manifest["kinds"]["results"] == ["report.md", "result.json"]
     assert not leftovers(tmp_path)
@@ -401,7 +401,7 @@ def test_results_and_export_may_share_a_folder(tmp_path):
     args = [str(tiny_file(tmp_path)), "--analyze-only", "--no-plots", "-o", str(folder), "--export-c", str(folder)]
     assert main(args) == 0 and main(args) == 0
     kinds = json.loads((folder / MANIFEST).read_text())["kinds"]
-    assert kinds["results"] == ["report.md", "result.json"] and "Makefile" in kinds["c-export"]
+    assert kinds["results"] == ["poses.npz", "report.md", "result.json"] and "Makefile" in kinds["c-export"]
     assert set(snapshot(folder)) == set(kinds["results"]) | set(kinds["c-export"]) | {MANIFEST}
 
 
@@ -421,7 +421,7 @@ def test_swap_without_an_atomic_exchange(tmp_path, monkeypatch):
     monkeypatch.setattr(outputs, "_renameat2_exchange", lambda a, b: False)
     out = tmp_path / "out"
     assert run_into(tmp_path, out) == 0 and run_into(tmp_path, out, "--no-plots") == 0
-    assert set(snapshot(out)) == {"result.json", "report.md", MANIFEST} and not leftovers(tmp_path)
+    assert set(snapshot(out)) == {"result.json", "poses.npz", "report.md", MANIFEST} and not leftovers(tmp_path)
 
 
 def test_staging_left_by_a_killed_run_is_swept_later(tmp_path):

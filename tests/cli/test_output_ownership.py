@@ -69,7 +69,7 @@ def test_the_users_own_report_and_result_are_refused_before_any_work(tmp_path, t
     assert main([str(tiny), "--analyze-only", "--no-plots", "-o", str(out), "--force"]) == 0  # asked for
     assert json.loads((out / "result.json").read_text())["problem"] == "tiny"
     assert (out / "notes.txt").read_text() == "keep\n"  # a file of another name is never touched
-    assert json.loads((out / MANIFEST).read_text())["kinds"]["results"] == ["report.md", "result.json"]
+    assert json.loads((out / MANIFEST).read_text())["kinds"]["results"] == ["poses.npz", "report.md", "result.json"]
     assert main([str(tiny), "--analyze-only", "--no-plots", "-o", str(out)]) == 0  # ours now: no --force
 
 
@@ -119,7 +119,7 @@ def test_search_files_are_part_of_the_set(tmp_path, tiny):
     out = tmp_path / "out"
     api.search(tiny, starts=1, workers=1, max_iter=0, outdir=out, plots=False)
     listed = json.loads((out / MANIFEST).read_text())["kinds"]["results"]
-    assert listed == ["report.md", "result.json", "search.md"]
+    assert listed == ["poses.npz", "report.md", "result.json", "search.md"]
     assert "Global design search" in (out / "search.md").read_text()
     (out / "notes.txt").write_text("keep")  # a user's file: the set is moved file by file
     casadi_pm.analyze(tiny, outdir=out, plots=False)

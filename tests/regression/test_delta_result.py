@@ -3,12 +3,13 @@ recomputed in closed form: at the final design, each pose's selected mode has th
 level at the lower intersection of the three spheres, and the objective is the largest
 |d(X, Y, Z)/dq| by central differences of that intersection."""
 
-import json
 from pathlib import Path
 
 import numpy as np
 import yaml
 from delta_oracle import sphere_centres, three_spheres
+
+from casadi_pm import read_result
 
 ROOT = Path(__file__).resolve().parents[2]
 RESULT = ROOT / "results" / "delta" / "result.json"
@@ -16,7 +17,7 @@ PROBLEM = ROOT / "problems" / "delta.yaml"
 
 
 def test_committed_result_recomputed():
-    result, spec = json.loads(RESULT.read_text()), yaml.safe_load(PROBLEM.read_text())
+    result, spec = read_result(RESULT), yaml.safe_load(PROBLEM.read_text())
     final, fixed = result["design"]["final"], spec["delta"]
 
     def lower(q):

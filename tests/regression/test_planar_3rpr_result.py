@@ -3,12 +3,13 @@
 root of the 3-RPR's direct-kinematics polynomial, and the objective is the largest entry of
 the Jacobian of (X, Y, 3 m x phi) in the leg lengths by central differences."""
 
-import json
 from pathlib import Path
 
 import numpy as np
 import yaml
 from planar_3rpr_oracle import numpy_direct_kinematics, numpy_pose
+
+from casadi_pm import read_result
 
 ROOT = Path(__file__).resolve().parents[2]
 RESULT = ROOT / "results" / "planar_3rpr" / "result.json"
@@ -25,7 +26,7 @@ def geometry(design, twist):
 
 
 def test_committed_result_recomputed():
-    result, spec = json.loads(RESULT.read_text()), yaml.safe_load(PROBLEM.read_text())
+    result, spec = read_result(RESULT), yaml.safe_load(PROBLEM.read_text())
     base, plat = geometry(result["design"]["final"], spec["parameters"]["twist"])
     length, h = result["objective"]["characteristic_length"], 1e-6
     worst = 0.0

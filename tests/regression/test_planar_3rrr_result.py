@@ -4,12 +4,13 @@ design each pose's selected mode is a real root of the 3-RPR polynomial at the e
 circle intersections give its crank angles back, and the objective is the largest of
 |dX/dq|, |dY/dq| and 60 |dphi/dq| by central differences of the oracle's pose solver."""
 
-import json
 from pathlib import Path
 
 import numpy as np
 import yaml
 from planar_3rrr_oracle import direct_kinematics, inverse_kinematics, pose
+
+from casadi_pm import read_result
 
 ROOT = Path(__file__).resolve().parents[2]
 RESULT = ROOT / "results" / "planar_3rrr" / "result.json"
@@ -18,7 +19,7 @@ ANGLES = np.radians([90, 210, 330])  # the problem's base and platform points, a
 
 
 def test_committed_result_recomputed():
-    result, spec = json.loads(RESULT.read_text()), yaml.safe_load(PROBLEM.read_text())
+    result, spec = read_result(RESULT), yaml.safe_load(PROBLEM.read_text())
     final = result["design"]["final"]
     assert spec["planar_3rrr"]["base"][1] == ["250*cos(7*pi/6)", "250*sin(7*pi/6)"]
     base = 250 * np.column_stack([np.cos(ANGLES), np.sin(ANGLES)])

@@ -4,7 +4,6 @@ pose's selected mode solves the leg equations, the closed-form inverse kinematic
 slider travels back, and the objective is the largest of |dZ/dq|, 80 |dpsi/dq| and
 80 |dtheta/dq| by central differences of the oracle's forward kinematics."""
 
-import json
 import math
 from pathlib import Path
 
@@ -12,13 +11,15 @@ import numpy as np
 import yaml
 from prs3_oracle import forward_kinematics, geometry, inverse_kinematics, leg_equations
 
+from casadi_pm import read_result
+
 ROOT = Path(__file__).resolve().parents[2]
 RESULT = ROOT / "results" / "prs3" / "result.json"
 PROBLEM = ROOT / "problems" / "prs3.yaml"
 
 
 def test_committed_result_recomputed():
-    result, spec = json.loads(RESULT.read_text()), yaml.safe_load(PROBLEM.read_text())
+    result, spec = read_result(RESULT), yaml.safe_load(PROBLEM.read_text())
     final, section = result["design"]["final"], spec["prs3"]
     length = spec["objective"]["characteristic_length"]
     geo = geometry(

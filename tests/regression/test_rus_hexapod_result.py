@@ -4,7 +4,6 @@ the final design each pose's selected mode closes the six rods, the oracle's clo
 inverse kinematics gives its crank angles back, and the objective is the largest
 |d(X, Y, Z)/dq| by central differences of the oracle's forward kinematics."""
 
-import json
 import math
 from pathlib import Path
 
@@ -12,13 +11,15 @@ import numpy as np
 import yaml
 from rus_hexapod_oracle import fk, geometry, ik, residual
 
+from casadi_pm import read_result
+
 ROOT = Path(__file__).resolve().parents[2]
 RESULT = ROOT / "results" / "rus_hexapod" / "result.json"
 PROBLEM = ROOT / "problems" / "rus_hexapod.yaml"
 
 
 def test_committed_result_recomputed():
-    result, spec = json.loads(RESULT.read_text()), yaml.safe_load(PROBLEM.read_text())
+    result, spec = read_result(RESULT), yaml.safe_load(PROBLEM.read_text())
     final, section = result["design"]["final"], spec["rus_hexapod"]
     assert spec["units"]["angle"] == "deg"
     geo = geometry(
