@@ -132,3 +132,28 @@ def test_code_digest_ignores_comments_and_docstrings(tmp_path):
     base = code_digest(module('"""Doc."""\n\ndef f(x):\n    return x + 1\n'))
     assert code_digest(module('"""Other doc."""\n# a comment\n\n\ndef f(x):  # why\n    return x + 1\n')) == base
     assert code_digest(module('"""Doc."""\n\ndef f(x):\n    return x + 2\n')) != base
+
+
+def test_a_pose_sequence_is_keyed_by_every_value():
+    """The poses are digested field by field (one chunk of doubles per field): still every
+    value counts, and equal poses read twice give one key."""
+    problem = load_problem(PROBLEM)
+    poses = problem.poses
+    assert len(poses) > 2 and digest(load_problem(PROBLEM)) == digest(problem)
+    base = digest(poses)
+    first = poses[1]
+    nudged = (first.point[0], np.nextafter(first.point[1], np.inf).item(), first.point[2])
+    swapped = dataclasses.replace(first, point=first.euler, euler=first.point)
+    variants = [
+        poses[:1] + (dataclasses.replace(first, point=nudged),) + poses[2:],  # one ulp of one coordinate
+        poses[:1] + (swapped,) + poses[2:],  # point and Euler angles exchanged
+        poses[::-1],  # the order
+        list(poses),  # a list is not a tuple
+        poses[:-1],
+        poses[:1] + (dataclasses.replace(first, wrench=(1.0,) * 6),) + poses[2:],  # a field None elsewhere
+    ]
+    keys = [digest(v) for v in variants]
+    assert base not in keys and len(set(keys)) == len(keys)
+    assert digest(tuple(dataclasses.replace(p) for p in poses)) == base  # equal content, new objects
+    one_float, one_int = (dataclasses.replace(first, point=(x, *first.point[1:])) for x in (1.0, 1))
+    assert digest((one_float,) + poses[1:]) != digest((one_int,) + poses[1:])  # 1 (an int) is not 1.0
