@@ -303,11 +303,11 @@ def _certified(result, problem) -> None:
 
     box = result.workspace_box
     section = box.certificate if box is not None else None
-    if not section or not section.get("computed"):
+    if section is None or not section.computed:
         return
     on_set = result.objective.final if result.optimized else result.objective.initial
     summary = {"largest_found": box.largest_found, "min_singular_value": box.min_singular_value, "rounds": box.rounds}
-    result.certificate = certificate_summary(certificate_record(problem, section, summary, on_set))
+    result.certificate = certificate_summary(certificate_record(problem, section.to_dict(), summary, on_set))
     if result.optimized and result.certificate.certified and result.certificate.objective_bound is not None:
         result.objective.final = result.certificate.objective_bound
 

@@ -5,6 +5,9 @@ certificate over the box."""
 from __future__ import annotations
 
 import math
+from typing import Optional
+
+from ..results.box_types import CertificateDetail
 
 AXES = ("x", "y", "z", "phi", "psi", "theta")
 
@@ -18,32 +21,32 @@ def _pose(x, length: str) -> str:
     return f"({point}) {length}, (phi, psi, theta) = ({angles}) deg"
 
 
-def certificate_lines(cert, converged=None) -> list:
+def certificate_lines(cert: Optional[CertificateDetail], converged=None) -> list:
     """The certificate's sentences (casadi_pm/certify), or why there is none (``converged``
     False: the exchange did not converge, so there was no final design to certify)."""
-    if not cert:
+    if cert is None:
         if converged is False:
             return ["No interval certificate: the exchange did not converge, so there is no final design to certify."]
         return ["No interval certificate was computed (workspace.box_search.certify_seconds: 0)."]
-    if not cert.get("computed"):
-        return [f"No interval certificate: {cert.get('why', 'not computed')}."]
-    status = cert.get("status", {})
+    if not cert.computed:
+        return [f"No interval certificate: {cert.why or 'not computed'}."]
+    status = cert.status or {}
     names = {"objective": "max |entry| <= the objective (1 + rtol)", "regularity": "regularity of dq/dx"}
     proved = [names.get(k, k.replace("_", " ")) for k, v in status.items() if v == "proved"]
     other = [f"{names.get(k, k.replace('_', ' '))} {v}" for k, v in status.items() if v != "proved"]
-    bound = cert.get("bound")
-    if bound is not None and cert.get("map_bound") is not None:  # the map's cells cover the box: tighter, rigorous
-        bound = min(bound, cert["map_bound"])
+    bound = cert.bound
+    if bound is not None and cert.map_bound is not None:  # the map's cells cover the box: tighter, rigorous
+        bound = min(bound, cert.map_bound)
     one = (
         "**Certified over the whole box**"
-        if cert.get("proved")
+        if cert.proved
         else "**Not certified over the whole box**" + (f" ({', '.join(other)})" if other else "")
     )
     one += (f": proved {', '.join(proved)}" if proved else "") + (
         f"; rigorous bound of max |entry| {bound:.6g}" if bound is not None else "; no finite bound of max |entry|"
     )
-    out = [one + ".", "", "Interval certificate: " + " ".join(cert.get("lines", []))]
-    m = cert.get("region_map")
+    out = [one + ".", "", "Interval certificate: " + " ".join(cert.lines or [])]
+    m = cert.region_map
     if m:
         bounds = [v for row in m["certified"] for v in row if v is not None]
         reached = [v for row in m["reached"] for v in row if v is not None]

@@ -18,8 +18,8 @@ from .plots import FONT, _figure, _save
 
 def region_map_of(result: Result):
     """The certificate's region map of ``result`` (its workspace box), or None."""
-    section = (result.workspace_box.certificate if result.workspace_box is not None else None) or {}
-    return section.get("region_map") if section.get("computed") else None
+    section = result.workspace_box.certificate if result.workspace_box is not None else None
+    return section.region_map if section is not None and section.computed else None
 
 
 def _grid(rows) -> np.ndarray:

@@ -3,7 +3,7 @@
 (what the interval certificate proved over the box, certify/section.py certificate_record).
 
 Built from the plain sections those modules compute (:func:`box_search_record`,
-:func:`certificate_summary`), so that ``to_dict`` gives result.json's layout key for key;
+:func:`certificate_detail`, :func:`certificate_summary`), so that ``to_dict`` gives result.json's layout key for key;
 read through attributes (``result.certificate.constraints.singularity.margin``).
 """
 
@@ -90,11 +90,79 @@ class BoxCertificate(Record):
 
 
 @dataclass(repr=False)
+class CertifiedBox(Record):
+    """The box the certificate's branch and bound covered (x, y, z in the file's length unit,
+    phi, psi, theta in rad)."""
+
+    lo: List[float]
+    hi: List[float]
+    coordinates: List[str]
+
+
+@dataclass(repr=False)
+class UndecidedBoxes(Record):
+    """The boxes neither proved nor disproved within the budget."""
+
+    count: int
+    volume_fraction: float  # of the box's volume, over its non-degenerate coordinates
+    listed: List[dict]  # the worst ones (lo, hi, widths, bound, undecided), certify/verdicts.py listed_boxes
+
+
+@dataclass(repr=False)
+class MonotoneFaces(Record):
+    """Faces enclosed by the monotonicity test (certify/monotone.py) and the boxes holding one."""
+
+    boxes: int
+    faces: int
+
+
+@dataclass(repr=False)
+class CertificateDetail(Record):
+    """``result.workspace_box.certificate``: the interval certificate's full record
+    (certify/verdicts.py Certificate.to_dict and certify/section.py certificate_section), of
+    which ``result.certificate`` (:class:`BoxCertificate`) is the summary.  Not computed
+    (``computed`` False): only ``why``.  Per property in ``status`` and ``counterexamples``:
+    objective, regularity, strokes, joint_cones, leg_clearance, interference."""
+
+    problem: Optional[str] = None
+    box: Optional[CertifiedBox] = None
+    target: Optional[float] = None  # the objective the final design reached on its pose set; None: an analysis
+    rtol: Optional[float] = None
+    bound: Optional[float] = None  # rigorous upper bound of max |entry| over the box; None: not finite
+    reached: Optional[float] = None  # max |entry| reached at a pose of the box (a lower bound of the maximum)
+    reached_pose: Optional[List[float]] = None  # x, y, z, phi, psi, theta (rad)
+    status: Optional[Dict[str, str]] = None  # property -> proved | disproved | undecided
+    proved: Optional[bool] = None  # every property proved
+    counterexamples: Optional[Dict[str, dict]] = None  # property -> pose (rad), pose_file_units, detail
+    undecided_boxes: Optional[UndecidedBoxes] = None
+    boxes_processed: Optional[int] = None
+    monotone: Optional[MonotoneFaces] = None
+    seconds: Optional[float] = None
+    boxes_per_second: Optional[float] = None
+    budget_exhausted: Optional[bool] = None
+    volume_shares: Optional[Dict[str, dict]] = None  # property -> proved / disproved / undecided shares, sampled
+    region_map: Optional[dict] = None  # certify/region_map.py RegionMap.to_dict: bounds per (x, y) cell
+    computed: bool = False
+    engine: Optional[str] = None  # "in-process" or the Dask cluster's description
+    not_certified: Optional[List[str]] = None  # constraints of the problem the certificate does not cover
+    pose_units: Optional[str] = None
+    lines: Optional[List[str]] = None  # report.md's sentences
+    map_bound: Optional[float] = None  # the certified map's largest cell bound, where its cells cover the box
+    why: Optional[str] = _omit_none()  # not computed: why (what the certificate cannot treat)
+
+    def to_dict(self) -> dict:
+        """result.json's layout: every key of a computed certificate (null where None), or
+        ``computed`` and ``why``."""
+        if not self.computed:
+            return {"computed": False, "why": self.why}
+        return super().to_dict()
+
+
+@dataclass(repr=False)
 class BoxSearchRecord(Record):
     """``result.workspace_box``: the box, the exchange's rounds (``converged`` None for an
     analysis: no design solved), the box search at the last design and the certificate's full
-    record (``certificate``: a mapping, certify/verdicts.py Certificate.to_dict and
-    certify/section.py; None where none was computed)."""
+    record (``certificate``, :class:`CertificateDetail`; None where none was asked for)."""
 
     lo: List[float]
     hi: List[float]
@@ -109,7 +177,7 @@ class BoxSearchRecord(Record):
     worst_slack: Optional[Dict[str, float]] = _omit_none()  # an analysis: per constraint kind
     violations_found: Optional[List[dict]] = _omit_none()  # an analysis: the violating poses found
     rounds: List[dict] = field(default_factory=list)  # design/box_exchange.py BoxRound.to_dict
-    certificate: Optional[dict] = None
+    certificate: Optional[CertificateDetail] = None
 
 
 def _build(cls, plain: dict):
@@ -122,7 +190,20 @@ def _build(cls, plain: dict):
 
 def box_search_record(plain: dict) -> BoxSearchRecord:
     """The typed ``workspace_box`` of a plain section (design/box_exchange.py _summary)."""
-    return _build(BoxSearchRecord, dict(plain))
+    d = dict(plain)
+    if d.get("certificate") is not None:
+        d["certificate"] = certificate_detail(d["certificate"])
+    return _build(BoxSearchRecord, d)
+
+
+def certificate_detail(plain: dict) -> CertificateDetail:
+    """The typed ``workspace_box.certificate`` of certify/section.py certificate_section's
+    mapping (or of its result.json form)."""
+    d = dict(plain)
+    for key, cls in (("box", CertifiedBox), ("undecided_boxes", UndecidedBoxes), ("monotone", MonotoneFaces)):
+        if d.get(key) is not None:
+            d[key] = _build(cls, d[key])
+    return _build(CertificateDetail, d)
 
 
 def certificate_summary(plain: dict) -> BoxCertificate:

@@ -20,6 +20,7 @@ from casadi_pm.design.exchange import constraint_margins
 from casadi_pm.design.objectives import objective_entries
 from casadi_pm.design.optimize import optimize_design
 from casadi_pm.numeric.analysis import Analyzer
+from casadi_pm.results.box_types import CertificateDetail
 from casadi_pm.spec.schema import PlatformPose
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -153,15 +154,15 @@ def test_the_optimum_over_a_box_is_certified_against_a_dense_analysis():
 
     result = optimize(box_problem(), plots=False, quiet=True)
     cert = result.workspace_box.certificate
-    assert cert["computed"] and cert["proved"], cert["status"]
-    assert set(cert["status"]) == {"objective", "regularity", "strokes", "joint_cones", "leg_clearance", "interference"}
-    assert cert["not_certified"] == []
+    assert isinstance(cert, CertificateDetail) and cert.computed and cert.proved, cert.status
+    assert set(cert.status) == {"objective", "regularity", "strokes", "joint_cones", "leg_clearance", "interference"}
+    assert cert.not_certified == []
     design = [result.design.final[n] for n in box_problem().design_names]
     axes = [np.linspace(lo, hi, 7) for lo, hi in RANGE.values()]
     points = np.array(np.meshgrid(*axes, indexing="ij")).reshape(3, -1).T
     ent, _ = analysed_maxima(box_problem(), design, points)
-    assert ent.max() <= cert["bound"]
-    assert cert["bound"] <= result.objective.final * (1 + 1e-3) * (1 + 1e-12)
+    assert ent.max() <= cert.bound
+    assert cert.bound <= result.objective.final * (1 + 1e-3) * (1 + 1e-12)
 
 
 def test_result_json_certificate_record_and_the_certified_objective(tmp_path):

@@ -13,7 +13,13 @@ import pytest
 from casadi_pm import api
 from casadi_pm.design.pose_map import PoseMap
 from casadi_pm.design.sobol import Sobol
-from casadi_pm.results.box_types import BoxCertificate, BoxSearchRecord, ConstraintVerdict
+from casadi_pm.results.box_types import (
+    BoxCertificate,
+    BoxSearchRecord,
+    CertificateDetail,
+    ConstraintVerdict,
+    certificate_detail,
+)
 from casadi_pm.results.types import to_plain
 from support import numpy_max_entry, zyx_rotation
 
@@ -60,6 +66,10 @@ def test_certificate_and_workspace_box_are_typed_records_with_the_same_json(opti
         assert key in written["certificate"]
     assert list(written["workspace_box"])[:5] == ["lo", "hi", "samples_per_round", "rtol", "converged"]
     assert list(written["workspace_box"])[-2:] == ["rounds", "certificate"]
+    detail = box.certificate  # the full record: typed too, and read back from result.json equal
+    assert isinstance(detail, CertificateDetail) and detail.computed and detail.monotone.faces >= 0
+    assert detail.box.lo == box.lo and detail.undecided_boxes.count == cert.boxes_undecided
+    assert certificate_detail(written["workspace_box"]["certificate"]) == detail
 
 
 def test_the_headline_bound_is_the_map_s_tighter_bound_and_sound(optimum):
@@ -69,10 +79,10 @@ def test_the_headline_bound_is_the_map_s_tighter_bound_and_sound(optimum):
     result, _ = optimum
     problem = api.load_problem(BOX)
     section = result.workspace_box.certificate
-    cells = [v for row in section["region_map"]["certified"] for v in row]
+    cells = [v for row in section.region_map["certified"] for v in row]
     assert None not in cells
     bound = result.certificate.objective_bound
-    assert bound == max(cells) < section["bound"]
+    assert bound == max(cells) < section.bound
     assert result.objective.final == bound and "map" in result.certificate.objective_bound_from
     design = [result.design.final[n] for n in problem.design_names]
     b, c = _numpy_joints(problem, design)
@@ -116,7 +126,7 @@ def test_a_disproved_certificate_reports_shares_worst_violations_and_file_units(
     b, c = _numpy_joints(problem, problem.design_initial)
     lo, hi = np.array(problem.workspace_box.lo), np.array(problem.workspace_box.hi)
     xs = lo + (hi - lo) * Sobol(6, seed=0).random(strokes.sampled.samples)
-    cx_rad = result.workspace_box.certificate["counterexamples"]["strokes"]["pose"]
+    cx_rad = result.workspace_box.certificate.counterexamples["strokes"]["pose"]
     stroke = np.array(problem.constraints.stroke)
     excess = np.array(
         [

@@ -78,7 +78,7 @@ def test_the_figure_draws_the_two_grids_of_the_result(monkeypatch):
         "box_search": {"samples": 128, "map_cells": 3, "map_rtol": 0.002, "map_seconds": 20},
     }
     result = api.analyze(api.load_problem(data), plots=False)
-    m = result.workspace_box.certificate["region_map"]
+    m = result.workspace_box.certificate.region_map
     fig = region_figure(result, "t")
     meshes = [ax.collections[0].get_array() for ax in fig.axes if ax.get_title()]  # the panels, not colour bars
     np.testing.assert_allclose(np.ma.filled(meshes[0], np.nan).ravel(), _grid(m["reached"]).ravel())

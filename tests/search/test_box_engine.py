@@ -63,9 +63,9 @@ def test_an_analysis_of_a_box_on_a_scheduler_certifies_the_same_bound(engine):
     here = api.analyze(problem, plots=False)
     there = api.analyze(problem, plots=False, scheduler=engine.client.scheduler.address)
     ch, ct = here.workspace_box.certificate, there.workspace_box.certificate
-    assert ch["engine"] == "in-process" and ct["engine"].startswith("Dask scheduler")
-    assert ct["status"] == ch["status"]
-    assert ct["bound"] == pytest.approx(ch["bound"], rel=1e-3)
+    assert ch.engine == "in-process" and ct.engine.startswith("Dask scheduler")
+    assert ct.status == ch.status
+    assert ct.bound == pytest.approx(ch.bound, rel=1e-3)
     assert there.workspace_box.largest_found == pytest.approx(here.workspace_box.largest_found, rel=1e-12)
 
 
@@ -75,7 +75,7 @@ def test_a_search_on_a_box_runs_its_exchange_on_the_search_cluster(engine, tmp_p
     box = result.workspace_box
     assert "its local searches and certificate on Dask scheduler" in result.search.final, result.search.final
     assert box.converged, box.stop_reason
-    assert box.certificate["engine"].startswith("Dask scheduler"), box.certificate
+    assert box.certificate.engine.startswith("Dask scheduler"), box.certificate
     assert result.certificate.objective_bound >= box.largest_found * (1 - 1e-9), result.certificate
 
 
