@@ -68,7 +68,7 @@ def check_writable(folder) -> Path:
 
 def _figure_pool(outdir, plots):
     """Figure workers started now (they import matplotlib while the run works) when the
-    run will draw figures; a no-op context otherwise (:mod:`.results.figure_pool`)."""
+    run will draw figures; a no-op context otherwise (:mod:`.output.figure_pool`)."""
     if outdir is None or not plots:
         return contextlib.nullcontext(None)
     from .output.figure_pool import FigurePool
@@ -94,7 +94,7 @@ def write_outputs(
     in together, so ``outdir`` never holds a mix of two runs; other files there are kept,
     and one of the same name casadi_pm did not write is refused (OutputError) unless
     ``force``.  The PNGs are drawn in the worker processes of ``pool`` (a
-    :class:`~.results.figure_pool.FigurePool`; one is made here if None)."""
+    :class:`~.output.figure_pool.FigurePool`; one is made here if None)."""
     if not plots:
         with output_set(outdir, force=force, option=FORCE_OPTION) as staging:
             return _write_output_files(result, problem, staging, None, view)

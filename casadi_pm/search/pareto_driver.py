@@ -1,5 +1,5 @@
 """A Pareto front end to end: its options checked, the points run (:mod:`.pareto_run`),
-dominated points, the knee and non-convex stretches marked (:mod:`..results.pareto_report`),
+dominated points, the knee and non-convex stretches marked (:mod:`..output.pareto_report`),
 and the run's main Result: the knee's point re-solved in this process from the knee's own
 design and configurations (an epsilon-constraint solve started at its optimum: a few
 iterations), built like any optimisation's Result from the file's initial design's analysis,
