@@ -263,7 +263,7 @@ def test_an_only_ours_folder_is_replaced_whole(tmp_path):
     assert run_into(tmp_path, out, "--no-plots") == 0
     assert set(snapshot(out)) == {"result.json", "poses.npz", "report.md", MANIFEST}  # no stale PNG beside the new json
     manifest = json.loads((out / MANIFEST).read_text())
-    assert manifest["complete"] and manifest["kinds"]["results"] == ["report.md", "result.json"]
+    assert manifest["complete"] and manifest["kinds"]["results"] == ["poses.npz", "report.md", "result.json"]
     assert not leftovers(tmp_path)
 
 

@@ -123,7 +123,8 @@ def test_search_files_are_part_of_the_set(tmp_path, tiny):
     assert "Global design search" in (out / "search.md").read_text()
     (out / "notes.txt").write_text("keep")  # a user's file: the set is moved file by file
     casadi_pm.analyze(tiny, outdir=out, plots=False)
-    assert sorted(p.name for p in out.iterdir()) == sorted([MANIFEST, "notes.txt", "report.md", "result.json"])
+    names = [MANIFEST, "notes.txt", "poses.npz", "report.md", "result.json"]
+    assert sorted(p.name for p in out.iterdir()) == sorted(names)
     assert "search" not in json.loads((out / "result.json").read_text())
 
 
