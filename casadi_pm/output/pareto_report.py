@@ -75,8 +75,10 @@ def render_markdown(pf: ParetoFront, problem) -> str:
         f"- {len(pf.points)} points ({pf.points_asked} asked), engine {pf.engine}, {pf.workers} worker(s), "
         f"{pf.wall_s:.1f} s",
         f"- main result (result.json objective.final, design.final, report.md): {pf.main}",
-        "- both objectives recomputed in NumPy at every pose of each point's final design; *feasible*: the "
-        "report's independent re-checks (strokes, joint limits, interference rule, cones, clearance)",
+        "- both objectives recomputed in NumPy at every pose of each point's final design; *feasible*: every "
+        "constraint of the problem by the report's independent re-checks at every pose ("
+        + ", ".join(checked_constraints(problem))
+        + "); when not, the constraint farthest beyond its limit (relative) is named",
     ]
     if pf.incomplete:
         lines.append(f"- **incomplete**: {pf.incomplete}")
@@ -108,7 +110,9 @@ def render_markdown(pf: ParetoFront, problem) -> str:
         + (f" (point {pf.knee})" if pf.knee is not None else " (none: fewer than 3 usable points)")
     )
     lines += [f"- {NBI_NOTE}", ""]
-    head = ["point", "role", "eps", k1, k2, "status", "iter", "KKT", "viol", "from", "feasible", "marks"] + names
+    extra = load_columns(pf, problem)
+    head = ["point", "role", "eps", k1, k2, "status", "iter", "KKT", "viol", "from", "feasible", "marks"]
+    head += [title for title, _ in extra] + names
     lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for p in pf.points:
         o = p.objectives or {}
@@ -126,16 +130,56 @@ def render_markdown(pf: ParetoFront, problem) -> str:
             _num(p.kkt_stationarity, ".1e"),
             _num(p.max_violation, ".1e"),
             p.warm_start,
-            "-" if p.violations is None else ("yes" if not p.violations else f"no ({len(p.violations)})"),
+            _feasible(p),
             ", ".join(marks),
-        ] + [_num((p.design or {}).get(n), ".6g") for n in names]
+        ]
+        row += [_num(getattr(p, attr), ".5g") for _, attr in extra]
+        row += [_num((p.design or {}).get(n), ".6g") for n in names]
         lines.append("| " + " | ".join(row) + " |")
     for p in pf.points:
         if p.error:
             lines.append(f"\npoint {p.index}: {p.error}")
+        if p.worst_violation:
+            lines.append(f"\npoint {p.index}: {len(p.violations or [])} violation(s); worst: {p.worst_violation}")
         for v in (p.violations or [])[:5]:
             lines.append(f"\npoint {p.index} violates: {v}")
     return "\n".join(lines) + "\n"
+
+
+def checked_constraints(problem) -> list:
+    """The constraints of ``problem`` a point's feasibility covers (pareto.md's wording)."""
+    c = problem.constraints
+    out = ["strokes" if c.stroke else None, "joint limits" if c.joint_limits else None]
+    out += ["interference rule" if c.interference else None, "joint cones" if c.joint_cones else None]
+    out += ["leg clearance" if c.leg_clearance else None]
+    out += [
+        f"max_deflection {c.max_deflection:g} {problem.units.length}" if c.max_deflection is not None else None,
+        f"max_leg_force {c.max_leg_force:g} N" if c.max_leg_force is not None else None,
+        f"min_frequency {c.min_frequency:g} Hz" if c.min_frequency is not None else None,
+    ]
+    found = [x for x in out if x]
+    return found or ["the problem has no constraints beyond closure"]
+
+
+def load_columns(pf: ParetoFront, problem) -> list:
+    """(column title, ParetoPoint attribute) of the load numbers the problem defines."""
+    u = problem.units.length
+    cols = [
+        ("f1 [Hz]", "first_frequency_hz"),
+        ("worst static leg force [N]", "worst_leg_force"),
+        ("worst dynamic leg force [N]", "worst_dynamic_leg_force"),
+        (f"worst deflection [{u}]", "worst_deflection"),
+    ]
+    return [(t, a) for t, a in cols if any(getattr(p, a, None) is not None for p in pf.points)]
+
+
+def _feasible(p) -> str:
+    if p.violations is None:
+        return "-"
+    if not p.violations:
+        return "yes"
+    kind = (p.worst_violation or "").split(":", 1)[0]
+    return f"no ({len(p.violations)}; worst {kind})"
 
 
 def _num(v, fmt=".7g") -> str:

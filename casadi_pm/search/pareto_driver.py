@@ -53,10 +53,35 @@ def check_pareto(problem, kinds, points) -> tuple:
 
 
 def objective_units(problem, kinds) -> list:
-    """What each kind's values are, with its unit where the file's units give it (search.png's label)."""
-    from .aggregate import objective_label
+    """What each kind's value is, with its unit (pareto.md's and pareto.png's axis labels):
+    :func:`front_label` of each kind."""
+    return [front_label(problem, k) for k in kinds]
 
-    return [objective_label(front.with_kind(problem, k)).removeprefix("objective: ") for k in kinds]
+
+def front_label(problem, kind: str) -> str:
+    """What the front's value of ``kind`` is: the max over every pose of which entries, with the unit."""
+    from ..design.scaling import ANGLE, MixedDimension, dimensions
+
+    o, u = problem.objective, problem.units
+    rows = ",".join(r for r in o.rows)
+    if kind == "force":
+        return "max |F_i| driving force of the actuators under the load [the load's force unit]"
+    if kind == "dynamic_force":
+        return "max |f_i| dynamic leg force along the trajectory [N]"
+    if kind == "compliance":
+        rot = " (rotations x characteristic length)" if set(o.rows) - {"X", "Y", "Z"} else ""
+        return f"max |deflection ({rows})| of P under the payload{rot} [{u.length}]"
+    try:
+        dims = {dimensions(problem)[n] for n in problem.actuators}
+    except (MixedDimension, KeyError):
+        dims = set()
+    unit = ""
+    if dims == {ANGLE}:
+        unit = f" [{u.length}/{u.angle}]"
+    elif dims and ANGLE not in dims:
+        unit = f" [{u.length}/{u.length}]"
+    rot = " (orientation rows x characteristic length)" if set(o.rows) - {"X", "Y", "Z"} else ""
+    return f"max |d({rows})/dq_i| over rows and actuators{rot}{unit}"
 
 
 def run_pareto(problem, kinds, points, workers=None, scheduler=None, max_iter=None, progress=None):

@@ -31,6 +31,7 @@ import numpy as np
 from ..design import pareto as front
 from ..errors import PMError
 from ..results.types import Record
+from .pareto_checks import point_checks, worst_violation
 from .tasks import OK_STATUSES, _where, analyzer_for
 
 ANCHOR_1, ANCHOR_2, INTERIOR = "anchor 1", "anchor 2", "eps"
@@ -52,9 +53,15 @@ class ParetoPoint(Record):
     max_violation: Optional[float] = None  # largest constraint violation of the NLP's last iterate
     design: Optional[Dict[str, float]] = None
     objectives: Optional[Dict[str, float]] = None  # kind -> max over every pose (NaN-free, or None)
-    # the independent re-checks of results/diagnostics.py at the final design (strokes, joint limits,
-    # the interference rule, cones, clearance): their messages, empty when feasible
+    # every constraint re-checked at the final design by the report's independent checks
+    # (search/pareto_checks.py: strokes, joint limits, the interference rule, cones, clearance,
+    # max_deflection, max_leg_force static and dynamic, min_frequency): their messages, empty when feasible
     violations: Optional[List[str]] = None
+    worst_violation: Optional[str] = None  # the one farthest beyond its limit (relative), named
+    first_frequency_hz: Optional[float] = None  # min over the poses (stiffness and payload given)
+    worst_leg_force: Optional[float] = None  # N, largest |static leg force| over poses and legs
+    worst_dynamic_leg_force: Optional[float] = None  # N, along a timed trajectory
+    worst_deflection: Optional[float] = None  # the file's length unit, largest |dX|, |dY|, |dZ| of P
     bound_met: Optional[bool] = None  # objective 2 <= eps (1e-6 relative) for an interior point
     dominated: bool = False
     knee: bool = False
@@ -130,7 +137,13 @@ def solve_point(problem, kinds, job: Job, start_design=None, start_tracked=None,
         if outcome.final_poses is not None:
             values = front.front_values(prob, analyzer.kin, outcome.final_poses, outcome.design, kinds)
             rec.objectives = dict(zip(kinds, values))
-            rec.violations = [v.message for v in design_violations(prob, analyzer.kin, outcome.final_poses, sol.design)]
+            checks = point_checks(prob, analyzer.kin, outcome.final_poses, sol.design)
+            rec.violations = [v.message for v in checks.violations]
+            rec.worst_violation = worst_violation(checks.violations)
+            rec.first_frequency_hz, rec.worst_leg_force = checks.first_frequency_hz, checks.worst_leg_force
+            rec.worst_dynamic_leg_force, rec.worst_deflection = checks.worst_dynamic_leg_force, checks.worst_deflection
+            if checks.notes:
+                rec.error = "; ".join(checks.notes)
             tracked = _tracked(prob, outcome.final_poses)
             if job.eps is not None:
                 rec.bound_met = bool(values[1] <= job.eps * (1 + 1e-6) + 1e-12)
@@ -144,21 +157,6 @@ def solve_point(problem, kinds, job: Job, start_design=None, start_tracked=None,
         tracked = None
     rec.wall_s = time.perf_counter() - t0
     return rec, tracked, (outcome if keep else None)
-
-
-def design_violations(problem, kin, poses, design) -> list:
-    """The constraints ``design`` violates at the analysed ``poses``, by the report's own
-    independent checks (:func:`casadi_pm.results.diagnostics.design_violations`)."""
-    from ..results import build
-    from ..results import diagnostics as _diagnostics
-    from ..results.constraints import constraint_records
-
-    p = np.asarray(design, float)
-    cons = constraint_records(problem, kin, [("initial", poses, p)])
-    records = build.pose_designs(problem, kin, poses, p)
-    cones = cons.joint_cones.initial if cons.joint_cones is not None else None
-    clear = cons.leg_clearance.initial if cons.leg_clearance is not None else None
-    return _diagnostics.design_violations(problem, records, cons.interference.initial, cones, clear)
 
 
 def chained(problem, kinds, job: Job, previous: Optional[PointRun] = None, max_iter=None) -> PointRun:
