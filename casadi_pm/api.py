@@ -491,8 +491,10 @@ def pareto(
     progress: Optional[Callable[[str], None]] = None,
     force: bool = False,
     view: bool = True,
+    method: str = "epsilon",
 ) -> Result:
-    """A two-objective Pareto front by the epsilon-constraint method (:mod:`casadi_pm.design.pareto`,
+    """A two-objective Pareto front by the epsilon-constraint method or normal boundary
+    intersection (:mod:`casadi_pm.design.pareto`, :mod:`casadi_pm.design.nbi`,
     :mod:`casadi_pm.search.pareto_run`).  Every option is checked before any solve (ProblemError).
 
     Args:
@@ -508,22 +510,25 @@ def pareto(
         progress: a callable given one line per finished point.
         force: replace files of the same name in ``outdir`` that casadi_pm did not write.
         view: with ``plots``, also view.html and the plotly.min.js it loads (written beside it).
+        method: "epsilon" (eps evenly in objective 2) or "nbi" (normal boundary intersection,
+            :mod:`casadi_pm.design.nbi`: the points evenly along the anchors' utopia line).
 
     Returns:
         The Result of the knee's design (re-solved from the knee's own design; anchor 1 when
         there is no knee), ``result.pareto`` (a ``ParetoFront``) holding every point.
     """
-    from .search.pareto_driver import check_pareto, run_pareto
+    from .search.pareto_driver import check_method, check_pareto, run_pareto
 
     problem = _problem(problem)
     kinds, points = check_pareto(problem, kinds, points)
+    method = check_method(method)
     max_iter = _int_option(max_iter, "max_iter")
     if scheduler is None and workers is not None and (_int_option(workers, "workers") or 0) < 1:
         raise ProblemError("workers", f"expected a positive integer, found {workers!r:.60}")
     if outdir is not None:
         check_outdir(outdir, problem, force=force, plots=plots, pareto=True, view=view)
     with progress_quiet():  # the front's progress is its point lines
-        result = run_pareto(problem, kinds, points, workers, scheduler, max_iter, progress)
+        result = run_pareto(problem, kinds, points, workers, scheduler, max_iter, progress, method)
     if outdir is not None:
         write_outputs(result, problem, Path(outdir), plots=plots, force=force, view=view)
     warn_result(result)

@@ -202,6 +202,14 @@ def _parser():
         "pareto.md, pareto.png, result.json's pareto section; the main result is the knee's design",
     )
     ap.add_argument(
+        "--pareto-method",
+        choices=("epsilon", "nbi"),
+        default=None,
+        help="--pareto: how the interior points are placed: epsilon (default: eps evenly in KIND2) or nbi "
+        "(normal boundary intersection: evenly along the anchors' utopia line, for fronts that bend sharply "
+        "or are not convex)",
+    )
+    ap.add_argument(
         "--points",
         type=_non_negative_int,
         default=None,
@@ -241,7 +249,7 @@ def run(args, out=None) -> int:
     )
     mjcf = getattr(args, "export_mjcf", None)
     urdf = getattr(args, "export_urdf", None)
-    if getattr(args, "pareto", None) is not None or getattr(args, "points", None) is not None:
+    if any(getattr(args, k, None) is not None for k in ("pareto", "points", "pareto_method")):
         return run_pareto(args, problem, outdir, out)
     if mjcf is not None:  # before any work: exit 2 / 4 now, not after the solve
         from ..exports.mjcf import is_ours
@@ -381,7 +389,8 @@ def run_pareto(args, problem, outdir, out) -> int:
     from ..search.pareto_driver import summary_lines
 
     if args.pareto is None:
-        raise ProblemError("--points", "only with --pareto KIND1,KIND2 (the number of points of a Pareto front)")
+        flag = "--points" if args.points is not None else "--pareto-method"
+        raise ProblemError(flag, "only with --pareto KIND1,KIND2 (how a Pareto front is computed)")
     for key, flag in PARETO_EXCLUDES.items():
         if getattr(args, key, None) not in (None, False):
             raise ProblemError("--pareto", f"cannot be combined with {flag}; run them separately")
@@ -397,6 +406,7 @@ def run_pareto(args, problem, outdir, out) -> int:
         view=not args.no_view,
         progress=None if args.quiet else progress_printer(),
         force=args.force,
+        method=args.pareto_method or "epsilon",
     )
     pf = result.pareto
     assert isinstance(pf, ParetoFront), "a Pareto result"
@@ -451,7 +461,9 @@ def main(argv=None) -> int:
 
 
 # keys of a ProblemError that name a command-line option (or its API argument), not the file
-OPTION_KEYS = frozenset({"workers", "scheduler", "pareto", "points", "starts", "seed", "max_iter", "outdir"})
+OPTION_KEYS = frozenset(
+    {"workers", "scheduler", "pareto", "pareto-method", "points", "starts", "seed", "max_iter", "outdir"}
+)
 
 
 def run_guarded(prog, run_fn, args, input_kind, report_with) -> int:

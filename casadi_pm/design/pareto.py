@@ -26,6 +26,7 @@ import numpy as np
 
 from ..errors import ProblemError
 from ..spec.schema import ObjectiveBound
+from . import nbi
 from .objectives import ENTRY_KINDS, STATE_KINDS, objective_entries, pose_states
 
 MAX_POINTS = 200  # points of a front: more is a mistake (each is a solve)
@@ -64,28 +65,34 @@ def with_kind(problem, kind: str):
     return dataclasses.replace(problem, objective=objective, constraints=cons)
 
 
-def bounded(problem, kind: str, eps: float):
-    """``problem`` with the epsilon constraint max |entries of ``kind``| <= ``eps`` at every pose."""
-    bound = ObjectiveBound(dataclasses.replace(problem.objective, kind=kind), float(eps))
+def bounded(problem, kind: str, eps: float, slope: float = 0.0):
+    """``problem`` with the epsilon constraint max |entries of ``kind``| <= ``eps`` at every pose
+    (``slope``: <= eps + slope t, t objective 1's epigraph variable: normal boundary intersection,
+    :mod:`.nbi`)."""
+    bound = ObjectiveBound(dataclasses.replace(problem.objective, kind=kind), float(eps), float(slope))
     return dataclasses.replace(problem, constraints=dataclasses.replace(problem.constraints, objective_bound=bound))
 
 
 def without_bound_value(constraints):
-    """``constraints`` with a bound's eps dropped: what the shared pose block is keyed by."""
+    """``constraints`` with a bound's eps dropped: what the shared pose block is keyed by (an
+    NBI bound's slope enters the rows: it stays)."""
     if constraints.objective_bound is None:
         return constraints
     return dataclasses.replace(constraints, objective_bound=dataclasses.replace(constraints.objective_bound, bound=0.0))
 
 
-def bound_rows(problem, jac, state=None):
-    """(rows e2_j, lower bounds -eps, upper bounds eps) of the bound, or an empty row set;
-    ``state``: the pose's :func:`.objectives.pose_state` (the compliance kind needs it)."""
+def bound_rows(problem, jac, state=None, t=None):
+    """(rows, lower bounds, upper bounds) of the bound, or an empty row set: -eps <= e2_j <= eps,
+    or with an NBI slope c the rows c t -+ e2_j >= -a (:func:`.nbi.bound_rows`; ``t`` the
+    epigraph variable); ``state``: the pose's :func:`.objectives.pose_state` (the compliance kind
+    needs it)."""
     bound = problem.constraints.objective_bound
     if bound is None:
         return ca.SX(0, 1), [], []
     rows = objective_entries(jac, bound.objective, problem.load, state)
-    n = rows.numel()
-    return rows, [-bound.bound] * n, [bound.bound] * n
+    if bound.slope != 0.0 and t is None:
+        raise ValueError("an NBI bound's rows need the epigraph variable t")
+    return nbi.bound_rows(rows, t, bound.bound, bound.slope)
 
 
 def set_bound_limits(problem, block, lbg, ubg) -> None:
@@ -95,9 +102,10 @@ def set_bound_limits(problem, block, lbg, ubg) -> None:
     rows = block.bound_rows
     if bound is None or rows.stop == rows.start:
         return
+    upper = np.inf if bound.slope != 0.0 else bound.bound  # NBI: c t -+ e2_j >= -a
     for k in range(len(lbg) // block.ng):
         lbg[k * block.ng + rows.start : k * block.ng + rows.stop] = -bound.bound
-        ubg[k * block.ng + rows.start : k * block.ng + rows.stop] = bound.bound
+        ubg[k * block.ng + rows.start : k * block.ng + rows.stop] = upper
 
 
 def pose_values(problem, kin, confs, design, objective) -> np.ndarray:
@@ -117,10 +125,14 @@ def pose_values(problem, kin, confs, design, objective) -> np.ndarray:
 
 
 def bound_margins(problem, kin, confs, design) -> np.ndarray:
-    """Relative slack (eps - max|e2|) / eps per pose (the exchange solve's margins)."""
+    """Relative slack (eps - max|e2|) / eps per pose (the exchange solve's margins); with an NBI
+    slope eps is a + c t, t objective 1's max over ``confs`` at ``design``."""
     bound = problem.constraints.objective_bound
     values = pose_values(problem, kin, confs, design, bound.objective)
-    return (bound.bound - values) / max(abs(bound.bound), 1e-300)
+    limit = bound.bound
+    if bound.slope != 0.0:
+        limit += bound.slope * float(np.max(pose_values(problem, kin, confs, design, problem.objective)))
+    return (limit - values) / max(abs(limit), 1e-300)
 
 
 def front_values(problem, kin, poses, design, kinds: Sequence[str]) -> List[float]:

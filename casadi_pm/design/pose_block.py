@@ -11,6 +11,7 @@ poses.  The block's constraints ``g_k(p, z_k, t, target_k)`` are
     joint cone limits, one row per joint (see :mod:`.joint_cones`)
     leg-body clearance, one row per body pair (see :mod:`.clearance`)
     -eps <= e2_j(J_k) <= eps                       a Pareto point's bound (see :mod:`.pareto`)
+    (or |e2_j| <= a + c t, normal boundary intersection: :mod:`.nbi`)
 The NLP (:mod:`.nlp`) maps these Functions over the poses; because t enters linearly
 (only in the epigraph rows), the Lagrangian's Hessian has no t row or column, and its
 p-z_k and z_k-z_k blocks come from one pose at a time: the whole NLP's derivatives are
@@ -159,7 +160,7 @@ class PoseBlock:
             lb += [0.0] * (robust_eq.numel() + robust_ineq.numel())
             ub += [0.0] * robust_eq.numel() + [np.inf] * robust_ineq.numel()
         # a Pareto point's epsilon constraint, -eps <= e2_j <= eps (design/pareto.py): last
-        bound, bound_lb, bound_ub = bound_rows(problem, jac, state)
+        bound, bound_lb, bound_ub = bound_rows(problem, jac, state, t)
         start = sum(part.numel() for part in parts)
         self.bound_rows = slice(start, start + bound.numel())
         if bound.numel():

@@ -312,7 +312,12 @@ class Scaling:
             ),
             leg_clearance=c.leg_clearance and self._clearance(c.leg_clearance),
             objective_bound=c.objective_bound
-            and replace(c.objective_bound, bound=c.objective_bound.bound / self.bound_factor),
+            and replace(
+                c.objective_bound,
+                bound=c.objective_bound.bound / self.bound_factor,
+                # e2 <= a + c t  ->  e2' <= a / bf + c (of / bf) t'
+                slope=c.objective_bound.slope * self.objective_factor / self.bound_factor,
+            ),
             max_deflection=c.max_deflection
             and shifted(c.max_deflection, self.deflection_decades - self.length_decades),
             max_leg_force=c.max_leg_force and shifted(c.max_leg_force, -self.force_decades),

@@ -14,9 +14,16 @@ import numpy as np
 from ..design import pareto as front
 from ..results.types import Record
 
+EPSILON_NOTE = (
+    "the interior points are epsilon-constraint solves (eps evenly in objective 2); where the front bends "
+    "sharply or is not convex, --pareto-method nbi spreads them evenly along the anchors' utopia line instead"
+)
 NBI_NOTE = (
-    "normal boundary intersection was not done: the points are epsilon-constraint solves only, "
-    "so a non-convex stretch is found but not refined"
+    "normal boundary intersection: point k's foot is F* + Phi beta_k on the utopia line (b1 from 1 at anchor 1 "
+    "to 0 at anchor 2, evenly), t its distance along the quasi-normal n = -Phi e (t < 0: the front lies beyond "
+    "the utopia line, away from the utopia point, as on a non-convex stretch); *off normal*: "
+    "|Phi beta + t n - (F - F*)| / D2, 0 on the quasi-normal, > 0 where the bound on objective 2 is slack (the "
+    "equality relaxed to <=, so the point is at least as good as the one on the normal)"
 )
 
 
@@ -70,8 +77,7 @@ def render_markdown(pf: ParetoFront, problem) -> str:
         "",
         f"- objective 1 (minimised): **{k1}**, {u1}",
         f"- objective 2 (bounded): **{k2}**, {u2}",
-        f"- method: {pf.method}; eps evenly between the anchors' objective 2; each point warm-started "
-        "from its neighbour along the front (column *from*)",
+        f"- method: {pf.method}; each point warm-started from its neighbour along the front (column *from*)",
         f"- {len(pf.points)} points ({pf.points_asked} asked), engine {pf.engine}, {pf.workers} worker(s), "
         f"{pf.wall_s:.1f} s",
         f"- main result (result.json objective.final, design.final, report.md): {pf.main}",
@@ -109,9 +115,12 @@ def render_markdown(pf: ParetoFront, problem) -> str:
         "the front costs more of one objective per unit of the other gained"
         + (f" (point {pf.knee})" if pf.knee is not None else " (none: fewer than 3 usable points)")
     )
-    lines += [f"- {NBI_NOTE}", ""]
+    is_nbi = any(p.beta is not None for p in pf.points)
+    lines += [f"- {NBI_NOTE if is_nbi else EPSILON_NOTE}", ""]
     extra = load_columns(pf, problem)
-    head = ["point", "role", "eps", k1, k2, "status", "iter", "KKT", "viol", "from", "feasible", "marks"]
+    head = ["point", "role", f"bound on {k2}", k1, k2, "status", "iter", "KKT", "viol", "from", "feasible", "marks"]
+    if is_nbi:
+        head += ["b1", "t", "off normal"]
     head += [title for title, _ in extra] + names
     lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for p in pf.points:
@@ -122,7 +131,7 @@ def render_markdown(pf: ParetoFront, problem) -> str:
         row = [
             str(p.index),
             p.role,
-            "-" if p.eps is None else f"{p.eps:.6g}",
+            _bound(p, k1),
             _num(o.get(k1)),
             _num(o.get(k2)),
             p.status or "failed",
@@ -133,6 +142,8 @@ def render_markdown(pf: ParetoFront, problem) -> str:
             _feasible(p),
             ", ".join(marks),
         ]
+        if is_nbi:
+            row += [_num(p.beta, ".4g"), _num(p.nbi_t, ".4g"), _num(p.normal_residual, ".1e")]
         row += [_num(getattr(p, attr), ".5g") for _, attr in extra]
         row += [_num((p.design or {}).get(n), ".6g") for n in names]
         lines.append("| " + " | ".join(row) + " |")
@@ -173,6 +184,12 @@ def load_columns(pf: ParetoFront, problem) -> list:
     return [(t, a) for t, a in cols if any(getattr(p, a, None) is not None for p in pf.points)]
 
 
+def _bound(p, k1) -> str:
+    if p.eps is None:
+        return "-"
+    return f"{p.eps:.6g}" if not p.slope else f"{p.eps:.6g} + {p.slope:.6g} x {k1}"
+
+
 def _feasible(p) -> str:
     if p.violations is None:
         return "-"
@@ -202,7 +219,8 @@ def plot_pareto(path, pf: ParetoFront, title: str) -> None:
     dom = np.array([p.dominated for p in pf.points], bool)
     keep = ok & ~dom
     if keep.any():
-        ax.plot(v[keep, 0], v[keep, 1], "o-", color="C0", ms=5, label="front (epsilon constraint)")
+        how = "normal boundary intersection" if any(p.beta is not None for p in pf.points) else "epsilon constraint"
+        ax.plot(v[keep, 0], v[keep, 1], "o-", color="C0", ms=5, label=f"front ({how})")
     if (ok & dom).any():
         ax.plot(v[ok & dom, 0], v[ok & dom, 1], "o", color="C0", alpha=0.25, ms=5, label="dominated")
     for i in (0, len(pf.points) - 1):

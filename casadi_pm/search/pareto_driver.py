@@ -19,8 +19,15 @@ from ..design import pareto as front
 from ..errors import ProblemError
 from ..output.pareto_report import ParetoFront, mark, plot_pareto, render_markdown
 from ..results import build
-from .pareto_run import ANCHOR_1, ANCHOR_2, INTERIOR, Job, point_problem, run_front, solve_point
+from .pareto_run import ANCHOR_1, ANCHOR_2, INTERIOR, METHODS, Job, point_problem, run_front, solve_point
 from .tasks import analyzer_for
+
+
+def check_method(method) -> str:
+    """``method``: one of :data:`.pareto_run.METHODS` (ProblemError naming --pareto-method)."""
+    if method not in METHODS:
+        raise ProblemError("pareto-method", f"expected one of {', '.join(METHODS)}, found {str(method)[:40]!r}")
+    return method
 
 
 def check_pareto(problem, kinds, points) -> tuple:
@@ -84,10 +91,18 @@ def front_label(problem, kind: str) -> str:
     return f"max |d({rows})/dq_i| over rows and actuators{rot}{unit}"
 
 
-def run_pareto(problem, kinds, points, workers=None, scheduler=None, max_iter=None, progress=None):
+METHOD_TEXT = {
+    "epsilon": "epsilon constraint: min objective 1 s.t. max |objective-2 entries| <= eps at every pose",
+    "nbi": "normal boundary intersection (Das & Dennis 1998): max t s.t. Phi beta + t n = F(x) - F*, "
+    "F* the utopia point, Phi the shifted pay-off matrix of the anchors, n = -Phi e the quasi-normal; as "
+    "min objective 1 s.t. max |objective-2 entries| <= a + c objective 1 at every pose (design/nbi.py)",
+}
+
+
+def run_pareto(problem, kinds, points, workers=None, scheduler=None, max_iter=None, progress=None, method="epsilon"):
     """The Result of the front's main point with ``result.pareto`` set (module docstring)."""
     t0 = time.perf_counter()
-    run = run_front(problem, kinds, points, workers, scheduler, max_iter, progress)
+    run = run_front(problem, kinds, points, workers, scheduler, max_iter, progress, method)
     knee, bumps = mark(run.points, kinds)
     notes = list(run.notes)
     if kinds[0] == kinds[1]:
@@ -117,6 +132,7 @@ def run_pareto(problem, kinds, points, workers=None, scheduler=None, max_iter=No
         workers=run.workers,
         wall_s=run.wall_s,
         non_convex=bumps,
+        method=METHOD_TEXT[method],
         notes=notes,
         incomplete=run.incomplete,
     )
@@ -143,7 +159,7 @@ def _main_result(problem, kinds, run, chosen, t0):
         return build.analysis_result(base, analyzer, initial, p0)
     point = run.points[chosen]
     role = point.role if point.role in (ANCHOR_1, ANCHOR_2) else INTERIOR
-    job = Job(point.index, role, point.eps)
+    job = Job(point.index, role, point.eps, point.slope, point.beta)
     rec, _, outcome = solve_point(
         problem, kinds, job, list(point.design.values()), run.tracked[chosen], keep=True, max_iter=None
     )

@@ -7,7 +7,9 @@ of a stalled or lost scheduler).
 Points are numbered along the front from anchor 1 (objective 1 alone: its least value, the
 largest objective 2, eps_max) to anchor 2 (objective 2 alone, eps_min); point k (1 <= k <=
 n - 2) minimises objective 1 subject to max |objective-2 entries| <= eps_k, the eps_k evenly
-from eps_max down to eps_min.  Locally the interior points run from anchor 1 down, each
+from eps_max down to eps_min (``method="nbi"``: <= a_k + c objective 1, normal boundary
+intersection's point of b1 = 1 - k / (n - 1) on the anchors' utopia line, :mod:`casadi_pm.design.nbi`).
+Locally the interior points run from anchor 1 down, each
 from the previous converged point's design and configurations; on W > 1 workers they are
 cut into W contiguous chunks, those in the upper half of the front started from anchor 1
 and run downward, the others from anchor 2 and run upward (so a chunk's first point is
@@ -28,13 +30,15 @@ from typing import Callable, Dict, List, Optional
 
 import numpy as np
 
+from ..design import nbi
 from ..design import pareto as front
 from ..errors import PMError
 from ..results.types import Record
 from .pareto_checks import point_checks, worst_violation
 from .tasks import OK_STATUSES, _where, analyzer_for
 
-ANCHOR_1, ANCHOR_2, INTERIOR = "anchor 1", "anchor 2", "eps"
+ANCHOR_1, ANCHOR_2, INTERIOR, NBI = "anchor 1", "anchor 2", "eps", "nbi"
+METHODS = ("epsilon", "nbi")  # --pareto-method
 
 
 @dataclass(repr=False)
@@ -43,9 +47,15 @@ class ParetoPoint(Record):
     in NumPy at every pose of the final design."""
 
     index: int  # 0: anchor 1 ... n - 1: anchor 2
-    role: str  # "anchor 1" | "anchor 2" | "eps"
-    eps: Optional[float]  # the bound on objective 2 (None for the anchors)
+    role: str  # "anchor 1" | "anchor 2" | "eps" | "nbi"
+    # the bound on objective 2 (None for the anchors); NBI: max |e2| <= eps + slope * objective 1
+    eps: Optional[float]
     warm_start: str  # where it started: "initial design" or "point k"
+    slope: float = 0.0  # NBI: D2 / D1 (design/nbi.py); 0 for the epsilon constraint
+    beta: Optional[float] = None  # NBI: b1 of the point's foot F* + Phi (b1, 1 - b1) on the utopia line
+    nbi_t: Optional[float] = None  # NBI: t along the quasi-normal at the solution (max t solved)
+    # NBI: |Phi beta + t n - (F - F*)| / D2 at the solution (0: on the quasi-normal; > 0: the bound is slack)
+    normal_residual: Optional[float] = None
     status: Optional[str] = None
     success: bool = False  # IPOPT succeeded and the final design was re-analysed at every pose
     iterations: Optional[int] = None
@@ -76,6 +86,9 @@ class Job:
     index: int
     role: str
     eps: Optional[float]
+    slope: float = 0.0
+    beta: Optional[float] = None
+    utopia: Optional[tuple] = None  # NBI: (F*, (D1, D2)) of design/nbi.Utopia
 
 
 @dataclass
@@ -108,7 +121,7 @@ def point_problem(problem, kinds, job: Job, design=None):
     out = front.with_kind(problem, kind)
     if design is not None:
         out = out.with_design(_clipped(problem, design))
-    return out if job.eps is None else front.bounded(out, kinds[1], job.eps)
+    return out if job.eps is None else front.bounded(out, kinds[1], job.eps, job.slope)
 
 
 def solve_point(problem, kinds, job: Job, start_design=None, start_tracked=None, max_iter=None, keep=False):
@@ -117,6 +130,7 @@ def solve_point(problem, kinds, job: Job, start_design=None, start_tracked=None,
 
     t0 = time.perf_counter()
     rec = ParetoPoint(job.index, job.role, job.eps, "initial design" if start_design is None else "", worker=_where())
+    rec.slope, rec.beta = job.slope, job.beta
     outcome = None
     try:
         base = front.with_kind(problem, kinds[0])
@@ -146,7 +160,12 @@ def solve_point(problem, kinds, job: Job, start_design=None, start_tracked=None,
                 rec.error = "; ".join(checks.notes)
             tracked = _tracked(prob, outcome.final_poses)
             if job.eps is not None:
-                rec.bound_met = bool(values[1] <= job.eps * (1 + 1e-6) + 1e-12)
+                limit = job.eps + job.slope * values[0]
+                rec.bound_met = bool(values[1] <= limit + 1e-6 * abs(limit) + 1e-12)
+            if job.utopia is not None and job.beta is not None:
+                u = nbi.Utopia(*job.utopia)
+                rec.nbi_t = nbi.t_of(u, job.beta, values[0])
+                rec.normal_residual = nbi.normal_residual(u, job.beta, values)
         else:
             rec.error = f"the final design could not be analysed: {outcome.final_error}"
         rec.success = bool(sol.success and sol.status in OK_STATUSES and outcome.final_poses is not None)
@@ -188,6 +207,15 @@ def interior_jobs(eps: List[float]) -> List[Job]:
     return [Job(k + 1, INTERIOR, e) for k, e in enumerate(eps)]
 
 
+def nbi_jobs(u: nbi.Utopia, n_points: int) -> List[Job]:
+    """The interior points of normal boundary intersection (design/nbi.py), b1 from 1 to 0."""
+    out = []
+    for k, b1 in enumerate(nbi.betas(n_points)):
+        a, c = nbi.line_bound(u, b1)
+        out.append(Job(k + 1, NBI, a, c, b1, (u.f_star, u.span)))
+    return out
+
+
 def chunks(jobs: List[Job], n: int, n_points: int) -> List[tuple]:
     """(jobs in run order, which anchor starts it: 0 or n_points - 1) for ``n`` contiguous chunks."""
     parts = [list(c) for c in np.array_split(np.arange(len(jobs)), max(1, min(n, len(jobs)))) if len(c)]
@@ -203,10 +231,18 @@ def chunks(jobs: List[Job], n: int, n_points: int) -> List[tuple]:
 
 
 def run_front(
-    problem, kinds, n_points, workers=None, scheduler=None, max_iter=None, say: Optional[Callable] = None
+    problem,
+    kinds,
+    n_points,
+    workers=None,
+    scheduler=None,
+    max_iter=None,
+    say: Optional[Callable] = None,
+    method: str = "epsilon",
 ) -> FrontRun:
     """Every point of the front (module docstring); ``say`` gets a line per finished point
-    (None: at most one a minute on stderr)."""
+    (None: at most one a minute on stderr); ``method``: "epsilon" or "nbi" (the interior points'
+    subproblems, :mod:`casadi_pm.design.nbi`)."""
     from .engine import capped_workers
 
     say = say or _throttled()
@@ -215,8 +251,8 @@ def run_front(
     workers = capped_workers(workers, scheduler, notes, say, "pareto")
     dask = scheduler is not None or (workers is not None and int(workers) > 1)
     if not dask:
-        return _run_local(problem, kinds, n_points, max_iter, say, t0, notes)
-    return _run_dask(problem, kinds, n_points, workers, scheduler, max_iter, say, t0, notes)
+        return _run_local(problem, kinds, n_points, max_iter, say, t0, notes, method)
+    return _run_dask(problem, kinds, n_points, workers, scheduler, max_iter, say, t0, notes, method)
 
 
 def _throttled() -> Callable[[str], None]:
@@ -238,7 +274,7 @@ def _throttled() -> Callable[[str], None]:
 
 
 def _line(rec: ParetoPoint, kinds, n_points, t0) -> str:
-    what = rec.role if rec.eps is None else f"eps {rec.eps:.6g}"
+    what = rec.role if rec.eps is None else (f"eps {rec.eps:.6g}" if rec.beta is None else f"nbi b1 {rec.beta:.4g}")
     if rec.objectives:
         vals = ", ".join(f"{k} {rec.objectives[k]:.6g}" for k in kinds)
     else:
@@ -249,16 +285,15 @@ def _line(rec: ParetoPoint, kinds, n_points, t0) -> str:
     )
 
 
-def _run_local(problem, kinds, n_points, max_iter, say, t0, notes) -> FrontRun:
+def _run_local(problem, kinds, n_points, max_iter, say, t0, notes, method) -> FrontRun:
     n_points = 1 if kinds[0] == kinds[1] else n_points
     runs: Dict[int, PointRun] = {}
     for job in _end_jobs(n_points):
         runs[job.index] = chained(problem, kinds, job, None, max_iter)
         say(_line(runs[job.index].point, kinds, n_points, t0))
     if n_points > 2:
-        eps = _interior(runs, kinds, n_points, notes)
         previous = runs[0]
-        for job in interior_jobs(eps):
+        for job in _interior(runs, kinds, n_points, notes, method):
             previous = runs[job.index] = chained(problem, kinds, job, previous, max_iter)
             say(_line(previous.point, kinds, n_points, t0))
     return _front(runs, "in-process (no Dask)", 1, t0, notes, None)
@@ -268,14 +303,27 @@ def _end_jobs(n_points) -> List[Job]:
     return [Job(0, ANCHOR_1, None)] + ([Job(n_points - 1, ANCHOR_2, None)] if n_points > 1 else [])
 
 
-def _interior(runs, kinds, n_points, notes) -> List[float]:
-    """The interior points' eps from the anchors' objective 2; none when an anchor failed."""
+def _interior(runs, kinds, n_points, notes, method="epsilon") -> List[Job]:
+    """The interior points' jobs from the anchors' objectives (epsilon: eps evenly in objective 2;
+    nbi: b1 evenly along the utopia line); none when an anchor failed or, for NBI, when the
+    anchors do not trade (said in the notes)."""
     a1, a2 = runs[0].point, runs[n_points - 1].point
     if not (a1.success and a2.success and a1.objectives and a2.objectives):
         notes.append("an anchor failed: the interior points were not solved (no range for eps)")
         return []
+    if method == "nbi":
+        u = nbi.utopia(
+            (a1.objectives[kinds[0]], a1.objectives[kinds[1]]), (a2.objectives[kinds[0]], a2.objectives[kinds[1]])
+        )
+        if nbi.degenerate(u):
+            notes.append(
+                f"normal boundary intersection: the anchors do not trade (spans D1 {u.span[0]:.3g}, D2 "
+                f"{u.span[1]:.3g}): no utopia line, the interior points were not solved"
+            )
+            return []
+        return nbi_jobs(u, n_points)
     high, low = a1.objectives[kinds[1]], a2.objectives[kinds[1]]
-    return front.epsilons(min(low, high), max(low, high), n_points)
+    return interior_jobs(front.epsilons(min(low, high), max(low, high), n_points))
 
 
 def _front(runs, engine, workers, t0, notes, incomplete) -> FrontRun:
@@ -291,7 +339,7 @@ def _front(runs, engine, workers, t0, notes, incomplete) -> FrontRun:
     )
 
 
-def _run_dask(problem, kinds, n_points, workers, scheduler, max_iter, say, t0, notes) -> FrontRun:
+def _run_dask(problem, kinds, n_points, workers, scheduler, max_iter, say, t0, notes, method) -> FrontRun:
     from .engine import _dask_tracebacks_dropped, _result, _Watch, close_cluster, start_cluster
 
     n_points = 1 if kinds[0] == kinds[1] else n_points
@@ -311,9 +359,9 @@ def _run_dask(problem, kinds, n_points, workers, scheduler, max_iter, say, t0, n
         with _dask_tracebacks_dropped():
             futs = [submit(job, None) for job in _end_jobs(n_points)]
             incomplete = _collect(futs, runs, kinds, n_points, t0, say, watch, _result)
-            eps = _interior(runs, kinds, n_points, notes) if incomplete is None and n_points > 2 else []
+            jobs = _interior(runs, kinds, n_points, notes, method) if incomplete is None and n_points > 2 else []
             futs = []
-            for chunk, anchor in chunks(interior_jobs(eps), n_workers, n_points):
+            for chunk, anchor in chunks(jobs, n_workers, n_points):
                 previous = runs[anchor]
                 for job in chunk:  # a chain of tasks: each point's argument is the future of the one before
                     previous = submit(job, previous)

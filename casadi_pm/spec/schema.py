@@ -285,6 +285,9 @@ class ObjectiveBound:
 
     objective: Objective
     bound: float
+    # normal boundary intersection (design/nbi.py): max |e_j| <= bound + slope * t, t the
+    # minimised objective's epigraph variable; 0: the epsilon constraint
+    slope: float = 0.0
 
 
 @dataclass(frozen=True)

@@ -130,7 +130,7 @@ def test_cli_writes_the_front(tmp_path):
     assert sec["kinds"] == ["force", "precision"] and len(sec["points"]) == 3
     assert all(set(p["objectives"]) == {"force", "precision"} and p["design"] for p in sec["points"])
     md = (out / "pareto.md").read_text()
-    assert "| point | role | eps | force | precision |" in md and "normal boundary intersection was not done" in md
+    assert "| point | role | bound on precision | force | precision |" in md and "epsilon-constraint solves" in md
 
 
 @pytest.mark.parametrize(
