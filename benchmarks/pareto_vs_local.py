@@ -13,7 +13,7 @@ front's wall over the local solve's; the table gives the median of the rounds an
 round's figures, the points converged, the IPOPT iterations summed over the points, and
 the front's own wall (result.json pareto.wall_s: from the cluster's start to the last point).
 
-    .venv/bin/python benchmarks/pareto_vs_local.py [--rounds 3] [--points 20]   (prints the table)
+    .venv/bin/python benchmarks/pareto_vs_local.py [--rounds 3] [--points 20] [--methods epsilon,nbi]
 """
 
 from __future__ import annotations
@@ -54,13 +54,18 @@ def _figures(run) -> dict:
     }
 
 
-def rows(rounds: int = 3, points: int = 20):
+def rows(rounds: int = 3, points: int = 20, methods=("epsilon",)):
     load0, started = os.getloadavg()[0], time.strftime("%Y-%m-%d %H:%M %Z")
     front = ("--pareto", "precision,force", "--points", str(points), "--workers", "2")
-    kinds = [
-        ("one local solve: pm-optimize (objective precision)", ()),
-        (f"Pareto front: --pareto precision,force --points {points} --workers 2", front),
-    ]
+    kinds = [("one local solve: pm-optimize (objective precision)", ())]
+    for m in methods:  # the same front by each --pareto-method
+        extra = "" if m == "epsilon" else f" --pareto-method {m}"
+        kinds.append(
+            (
+                f"Pareto front: --pareto precision,force --points {points} --workers 2{extra}",
+                front + (("--pareto-method", m) if m != "epsilon" else ()),
+            )
+        )
     walls = {label: [] for label, _ in kinds}
     last = {}
     with tempfile.TemporaryDirectory(prefix="casadi_pm_pareto_bench_") as tmp_name:
@@ -69,7 +74,8 @@ def rows(rounds: int = 3, points: int = 20):
         problem.write_text(LOADED)
         cache = tmp / "cache"
         compile_bytecode(ROOT)
-        run_cli(ROOT, problem, tmp / "warm", cache, front)  # compiles what the cache lacks (every block)
+        for m, (_, extra) in enumerate(kinds[1:]):  # compiles what the cache lacks (every block; NBI's rows differ)
+            run_cli(ROOT, problem, tmp / f"warm_{m}", cache, extra)
         for r in range(rounds):
             for k, (label, extra) in enumerate(kinds):
                 run = run_cli(ROOT, problem, tmp / f"out_{r}_{k}", cache, extra)
@@ -106,8 +112,9 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--points", type=int, default=20)
+    ap.add_argument("--methods", default="epsilon", help="comma-separated --pareto-method values: epsilon,nbi")
     args = ap.parse_args(argv)
-    print(markdown(*rows(args.rounds, args.points)))
+    print(markdown(*rows(args.rounds, args.points, tuple(m.strip() for m in args.methods.split(",")))))
 
 
 if __name__ == "__main__":
