@@ -517,11 +517,12 @@ def pareto(
         The Result of the knee's design (re-solved from the knee's own design; anchor 1 when
         there is no knee), ``result.pareto`` (a ``ParetoFront``) holding every point.
     """
-    from .search.pareto_driver import check_method, check_pareto, run_pareto
+    from .search.pareto_driver import check_method, check_pareto, check_three, run_pareto
 
     problem = _problem(problem)
     kinds, points = check_pareto(problem, kinds, points)
     method = check_method(method)
+    check_three(kinds, method)
     max_iter = _int_option(max_iter, "max_iter")
     if scheduler is None and workers is not None and (_int_option(workers, "workers") or 0) < 1:
         raise ProblemError("workers", f"expected a positive integer, found {workers!r:.60}")

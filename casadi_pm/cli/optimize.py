@@ -196,9 +196,9 @@ def _parser():
     )
     ap.add_argument(
         "--pareto",
-        metavar="KIND1,KIND2",
+        metavar="KIND1,KIND2[,KIND3]",
         default=None,
-        help="a Pareto front of two objective kinds (e.g. precision,force) by the epsilon-constraint method: "
+        help="a Pareto front of two objective kinds (e.g. precision,force; three with --pareto-method nbi): "
         "pareto.md, pareto.png, result.json's pareto section; the main result is the knee's design",
     )
     ap.add_argument(

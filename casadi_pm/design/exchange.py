@@ -131,8 +131,7 @@ def constraint_margins(problem, analyzer, poses, design) -> dict:
     frames = [kin.pose(c.theta, c.q, design) for c in confs]
     rot, base, plat = (np.array([np.asarray(f[i], float) for f in frames]) for i in (1, 3, 4))
     q = np.array([c.q for c in confs], float) if problem.platform_poses else None
-    bound = problem.constraints.objective_bound
-    if bound is not None:  # a Pareto point's epsilon constraint (design/pareto.py)
+    if problem.constraints.objective_bounds:  # a Pareto point's epsilon constraint (design/pareto.py)
         from .pareto import bound_margins
 
         out["objective_bound"] = bound_margins(problem, kin, confs, design)

@@ -36,31 +36,46 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Utopia:
-    """The utopia point F* and the shifted pay-off matrix's spans D1, D2 (module docstring)."""
+    """The utopia point F* and the shifted pay-off matrix Phi, Phi_ij = f_i(x_j*) - f_i* (for
+    two objectives [[0, D1], [D2, 0]], module docstring); any number of objectives."""
 
-    f_star: Tuple[float, float]
-    span: Tuple[float, float]  # D1 = f1(x2*) - f1*, D2 = f2(x1*) - f2*
+    f_star: Tuple[float, ...]
+    phi: Tuple[Tuple[float, ...], ...]
 
     @property
-    def phi(self) -> np.ndarray:
-        return np.array([[0.0, self.span[0]], [self.span[1], 0.0]])
+    def matrix(self) -> np.ndarray:
+        return np.array(self.phi, float)
+
+    @property
+    def span(self) -> Tuple[float, ...]:
+        """Two objectives: (D1, D2)."""
+        m = self.matrix
+        return (float(m[0, 1]), float(m[1, 0]))
 
     @property
     def normal(self) -> np.ndarray:
         """The quasi-normal -Phi e (towards the utopia point)."""
-        return -self.phi @ np.ones(2)
+        return -self.matrix @ np.ones(len(self.f_star))
 
 
-def utopia(anchor1: Tuple[float, float], anchor2: Tuple[float, float]) -> Utopia:
-    """From the anchors' (f1, f2): anchor 1 minimises f1, anchor 2 f2."""
-    f1s, f2s = float(anchor1[0]), float(anchor2[1])
-    return Utopia((f1s, f2s), (float(anchor2[0]) - f1s, float(anchor1[1]) - f2s))
+def utopia(*anchors) -> Utopia:
+    """From the anchors' objective values: anchor j (a sequence of every objective's value)
+    minimises objective j."""
+    f = np.array(anchors, float).T  # f[i, j] = f_i(x_j*)
+    f_star = np.diag(f).copy()
+    phi = f - f_star[:, None]
+    return Utopia(tuple(float(v) for v in f_star), tuple(tuple(float(v) for v in row) for row in phi))
+
+
+def two(d1: float, d2: float, f_star=(0.0, 0.0)) -> Utopia:
+    """The two-objective Utopia of spans D1, D2 (tests and hand checks)."""
+    return Utopia(tuple(f_star), ((0.0, float(d1)), (float(d2), 0.0)))
 
 
 def degenerate(u: Utopia, rtol: float = 1e-9) -> bool:
-    """True when the anchors do not trade (a span of 0 or less, relative to the objective): no
-    utopia line to walk."""
-    return any(d <= rtol * max(abs(f), 1e-300) for d, f in zip(u.span, u.f_star))
+    """True when the anchors do not trade: a component of the quasi-normal not below 0 (relative
+    to the objective), so there is no utopia plane to walk and no t along it."""
+    return any(-n <= rtol * max(abs(f), 1e-300) for n, f in zip(u.normal, u.f_star))
 
 
 def betas(n_points: int) -> List[float]:
@@ -68,29 +83,68 @@ def betas(n_points: int) -> List[float]:
     return [float(b) for b in np.linspace(1.0, 0.0, n_points)[1:-1]]
 
 
-def reference(u: Utopia, beta1: float) -> np.ndarray:
-    """F* + Phi beta: the point's foot on the utopia line."""
-    return np.asarray(u.f_star) + u.phi @ np.array([beta1, 1.0 - beta1])
+def simplex(n_points: int) -> Tuple[int, List[Tuple[float, float, float]]]:
+    """Three objectives: (m, the betas of the simplex lattice of m divisions), m the largest with
+    (m + 1)(m + 2) / 2 <= ``n_points`` (at least 1).  Ordered as a snake through the lattice
+    (each point next to the one before): rows of b3 = 0, 1/m, ..., 1, alternately from b1 = 1 - b3
+    down and up, so index 0 is anchor 1 (1, 0, 0), index m anchor 2 (0, 1, 0), the last anchor 3."""
+    m = 1
+    while (m + 2) * (m + 3) // 2 <= n_points:
+        m += 1
+    out = []
+    for k3 in range(m + 1):
+        row = [(i / m, (m - k3 - i) / m, k3 / m) for i in range(m - k3, -1, -1)]
+        out += row if k3 % 2 == 0 else row[::-1]
+    return m, out
+
+
+def anchor_indices(beta_list) -> List[int]:
+    """Where each objective's anchor (a unit beta) is in ``beta_list``."""
+    k = len(beta_list[0])
+    return [next(i for i, b in enumerate(beta_list) if b[j] == 1.0) for j in range(k)]
+
+
+def _vector(beta1) -> np.ndarray:
+    """A beta given as b1 alone (two objectives) or as the whole vector."""
+    if np.ndim(beta1) == 0:
+        return np.array([float(beta1), 1.0 - float(beta1)])
+    return np.asarray(beta1, float)
+
+
+def reference(u: Utopia, beta1) -> np.ndarray:
+    """F* + Phi beta: the point's foot on the utopia plane (``beta1``: b1 or the whole beta)."""
+    return np.asarray(u.f_star) + u.matrix @ _vector(beta1)
+
+
+def line_bounds(u: Utopia, beta) -> List[Tuple[float, float]]:
+    """(a_k, c_k) of objectives 2.. : max |e_kj| <= a_k + c_k s, from the rows of
+    Phi beta + t n = F - F* with t = (s - r_1) / n_1 (r = F* + Phi beta): c_k = n_k / n_1,
+    a_k = r_k - c_k r_1."""
+    r, n = reference(u, beta), u.normal
+    return [(float(r[k] - n[k] / n[0] * r[0]), float(n[k] / n[0])) for k in range(1, len(r))]
 
 
 def line_bound(u: Utopia, beta1: float) -> Tuple[float, float]:
-    """(a, c): the point's bound max |e_2j| <= a + c s on objective 2 (module docstring)."""
-    (f1s, f2s), (d1, d2) = u.f_star, u.span
-    c = d2 / d1
-    return f2s + d2 * (2.0 * beta1 - 1.0) - c * f1s, c
+    """Two objectives: (a, c), the point's bound max |e_2j| <= a + c s on objective 2."""
+    return line_bounds(u, beta1)[0]
 
 
-def t_of(u: Utopia, beta1: float, f1: float) -> float:
-    """NBI's t of a point whose objective 1 is ``f1`` (the first row, solved for t)."""
-    return (1.0 - beta1) - (f1 - u.f_star[0]) / u.span[0]
+def t_of(u: Utopia, beta1, s: float) -> float:
+    """NBI's t of a point whose epigraph variable is ``s`` (the first row, solved for t); at an
+    optimum s = f1 unless the other rows hold s up (then f1 < s: the point is better in f1 than
+    the quasi-normal's, see :func:`normal_residual`)."""
+    return float((s - reference(u, beta1)[0]) / u.normal[0])
 
 
-def normal_residual(u: Utopia, beta1: float, values) -> float:
-    """|Phi beta + t n - (F - F*)| / D2 at the point's objectives ``values``: 0 on the quasi-normal
-    (the first row holds by t's definition, so this is the second's slack relative to its span)."""
-    t = t_of(u, beta1, float(values[0]))
+def normal_residual(u: Utopia, beta1, values, s=None) -> float:
+    """max over the objectives of |(F* + Phi beta + t n)_k - f_k| / |n_k| at the point's
+    objectives ``values``, t from the epigraph value ``s`` (None: f1): 0 on the quasi-normal,
+    > 0 where a row is slack (every row is kept as <=: the point is then at least as good in
+    every objective as the quasi-normal's point F* + Phi beta + t n)."""
+    v = np.asarray(values, float)
+    t = t_of(u, beta1, float(v[0] if s is None else s))
     goal = reference(u, beta1) + t * u.normal
-    return float(abs(goal[1] - float(values[1])) / u.span[1])
+    return float(np.max(np.abs(goal - v) / np.abs(u.normal)))
 
 
 def bound_rows(entries, s, bound: float, slope: float):

@@ -5,7 +5,7 @@ A point of the front minimises objective 1 (the problem's ``objective``, kind k1
 to ``max_j |e2_j| <= eps`` over every pose, e2 the entries of objective 2 (kind k2) that
 :func:`.objectives.objective_entries` gives for the same platform Jacobian: the usual
 epigraph NLP (:mod:`.pose_block`) plus one row set ``-eps <= e2_j(J_k) <= eps`` per pose.
-The bound travels as ``problem.constraints.objective_bound`` (an
+The bound travels in ``problem.constraints.objective_bounds`` (an
 :class:`~casadi_pm.spec.schema.ObjectiveBound`), so every path that reads the problem sees
 it: the pose block's rows (eps is a bound of those rows, not part of the expression, so the
 compiled block serves every eps), the NLP's bounds (:func:`set_bound_limits`), the
@@ -34,16 +34,16 @@ DOMINANCE_RTOL = 1e-6  # a point is dominated when another is better in both by 
 
 
 def check_kinds(kinds) -> tuple:
-    """``kinds``: two objective kinds of :data:`ENTRY_KINDS`, as a list or one comma-separated
-    string ("precision,force"); refused with the option's name otherwise."""
+    """``kinds``: two (or three) objective kinds of :data:`ENTRY_KINDS`, as a list or one
+    comma-separated string ("precision,force"); refused with the option's name otherwise."""
     if isinstance(kinds, str):
         kinds = [k.strip() for k in kinds.split(",") if k.strip()]
     if not isinstance(kinds, (list, tuple)) or not all(isinstance(k, str) for k in kinds):
         raise ProblemError("pareto", f"expected two objective kinds, e.g. 'precision,force', found {kinds!r:.60}")
-    if len(kinds) != 2:
+    if len(kinds) not in (2, 3):
         raise ProblemError(
             "pareto",
-            f"expected two objective kinds separated by a comma (e.g. precision,force), found {len(kinds)}: "
+            f"expected two or three objective kinds separated by commas (e.g. precision,force), found {len(kinds)}: "
             f"{','.join(kinds)[:60]!r}",
         )
     for k in kinds:
@@ -61,51 +61,62 @@ def check_points(points) -> int:
 def with_kind(problem, kind: str):
     """``problem`` minimising objective ``kind`` (its rows and characteristic length kept), no bound."""
     objective = dataclasses.replace(problem.objective, kind=kind)
-    cons = dataclasses.replace(problem.constraints, objective_bound=None)
+    cons = dataclasses.replace(problem.constraints, objective_bounds=())
     return dataclasses.replace(problem, objective=objective, constraints=cons)
 
 
 def bounded(problem, kind: str, eps: float, slope: float = 0.0):
     """``problem`` with the epsilon constraint max |entries of ``kind``| <= ``eps`` at every pose
     (``slope``: <= eps + slope t, t objective 1's epigraph variable: normal boundary intersection,
-    :mod:`.nbi`)."""
+    :mod:`.nbi`), after the bounds it has (a three-objective point has two)."""
     bound = ObjectiveBound(dataclasses.replace(problem.objective, kind=kind), float(eps), float(slope))
-    return dataclasses.replace(problem, constraints=dataclasses.replace(problem.constraints, objective_bound=bound))
+    cons = problem.constraints
+    return dataclasses.replace(
+        problem, constraints=dataclasses.replace(cons, objective_bounds=cons.objective_bounds + (bound,))
+    )
 
 
 def without_bound_value(constraints):
-    """``constraints`` with a bound's eps dropped: what the shared pose block is keyed by (an
+    """``constraints`` with the bounds' eps dropped: what the shared pose block is keyed by (an
     NBI bound's slope enters the rows: it stays)."""
-    if constraints.objective_bound is None:
+    if not constraints.objective_bounds:
         return constraints
-    return dataclasses.replace(constraints, objective_bound=dataclasses.replace(constraints.objective_bound, bound=0.0))
+    bounds = tuple(dataclasses.replace(b, bound=0.0) for b in constraints.objective_bounds)
+    return dataclasses.replace(constraints, objective_bounds=bounds)
 
 
 def bound_rows(problem, jac, state=None, t=None):
-    """(rows, lower bounds, upper bounds) of the bound, or an empty row set: -eps <= e2_j <= eps,
-    or with an NBI slope c the rows c t -+ e2_j >= -a (:func:`.nbi.bound_rows`; ``t`` the
-    epigraph variable); ``state``: the pose's :func:`.objectives.pose_state` (the compliance kind
-    needs it)."""
-    bound = problem.constraints.objective_bound
-    if bound is None:
+    """(rows, lower bounds, upper bounds) of the bounds, one set after the other, or an empty row
+    set: -eps <= e2_j <= eps, or with an NBI slope c the rows c t -+ e2_j >= -a
+    (:func:`.nbi.bound_rows`; ``t`` the epigraph variable); ``state``: the pose's
+    :func:`.objectives.pose_state` (the compliance kind needs it)."""
+    parts, lb, ub = [], [], []
+    for bound in problem.constraints.objective_bounds:
+        rows = objective_entries(jac, bound.objective, problem.load, state)
+        if bound.slope != 0.0 and t is None:
+            raise ValueError("an NBI bound's rows need the epigraph variable t")
+        r, rl, ru = nbi.bound_rows(rows, t, bound.bound, bound.slope)
+        parts.append(r)
+        lb += rl
+        ub += ru
+    if not parts:
         return ca.SX(0, 1), [], []
-    rows = objective_entries(jac, bound.objective, problem.load, state)
-    if bound.slope != 0.0 and t is None:
-        raise ValueError("an NBI bound's rows need the epigraph variable t")
-    return nbi.bound_rows(rows, t, bound.bound, bound.slope)
+    return ca.vertcat(*parts), lb, ub
 
 
 def set_bound_limits(problem, block, lbg, ubg) -> None:
-    """The bound rows of every pose in the stacked ``lbg``, ``ubg`` set to -+eps of ``problem``
-    (the block may have been built for another eps: :func:`.pose_block.shared_block`)."""
-    bound = problem.constraints.objective_bound
-    rows = block.bound_rows
-    if bound is None or rows.stop == rows.start:
+    """The bound rows of every pose in the stacked ``lbg``, ``ubg`` set to the bounds of
+    ``problem`` (the block may have been built for other eps: :func:`.pose_block.shared_block`)."""
+    bounds = problem.constraints.objective_bounds
+    if not bounds or block.bound_rows.stop == block.bound_rows.start:
         return
-    upper = np.inf if bound.slope != 0.0 else bound.bound  # NBI: c t -+ e2_j >= -a
-    for k in range(len(lbg) // block.ng):
-        lbg[k * block.ng + rows.start : k * block.ng + rows.stop] = -bound.bound
-        ubg[k * block.ng + rows.start : k * block.ng + rows.stop] = upper
+    start = block.bound_rows.start
+    for bound, size in zip(bounds, block.bound_sizes):
+        upper = np.inf if bound.slope != 0.0 else bound.bound  # NBI: c t -+ e2_j >= -a
+        for k in range(len(lbg) // block.ng):
+            lbg[k * block.ng + start : k * block.ng + start + size] = -bound.bound
+            ubg[k * block.ng + start : k * block.ng + start + size] = upper
+        start += size
 
 
 def pose_values(problem, kin, confs, design, objective) -> np.ndarray:
@@ -125,14 +136,20 @@ def pose_values(problem, kin, confs, design, objective) -> np.ndarray:
 
 
 def bound_margins(problem, kin, confs, design) -> np.ndarray:
-    """Relative slack (eps - max|e2|) / eps per pose (the exchange solve's margins); with an NBI
-    slope eps is a + c t, t objective 1's max over ``confs`` at ``design``."""
-    bound = problem.constraints.objective_bound
-    values = pose_values(problem, kin, confs, design, bound.objective)
-    limit = bound.bound
-    if bound.slope != 0.0:
-        limit += bound.slope * float(np.max(pose_values(problem, kin, confs, design, problem.objective)))
-    return (limit - values) / max(abs(limit), 1e-300)
+    """Relative slack (eps - max|e2|) / eps per pose, the least over the bounds (the exchange
+    solve's margins); with an NBI slope eps is a + c t, t objective 1's max over ``confs`` at
+    ``design``."""
+    out = np.full(len(confs), np.inf)
+    t = None
+    for bound in problem.constraints.objective_bounds:
+        values = pose_values(problem, kin, confs, design, bound.objective)
+        limit = bound.bound
+        if bound.slope != 0.0:
+            if t is None:
+                t = float(np.max(pose_values(problem, kin, confs, design, problem.objective)))
+            limit += bound.slope * t
+        out = np.minimum(out, (limit - values) / max(abs(limit), 1e-300))
+    return out
 
 
 def front_values(problem, kin, poses, design, kinds: Sequence[str]) -> List[float]:
@@ -156,7 +173,7 @@ def dominated(values: np.ndarray) -> np.ndarray:
     v = np.asarray(values, float)
     ok = np.all(np.isfinite(v), axis=1)
     out = np.zeros(len(v), bool)
-    scale = np.maximum(np.nanmax(np.abs(v[ok]), axis=0), 1e-300) if ok.any() else np.ones(2)
+    scale = np.maximum(np.nanmax(np.abs(v[ok]), axis=0), 1e-300) if ok.any() else np.ones(v.shape[1])
     for i in np.where(ok)[0]:
         other = v[ok]
         no_worse = np.all(other <= v[i] + DOMINANCE_RTOL * scale, axis=1)

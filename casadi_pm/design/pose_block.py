@@ -163,6 +163,11 @@ class PoseBlock:
         bound, bound_lb, bound_ub = bound_rows(problem, jac, state, t)
         start = sum(part.numel() for part in parts)
         self.bound_rows = slice(start, start + bound.numel())
+        # the rows of each bound, in order (NBI's twice its entries): pareto.set_bound_limits
+        self.bound_sizes = [
+            (2 if b.slope != 0.0 else 1) * objective_entries(jac, b.objective, problem.load, state).numel()
+            for b in problem.constraints.objective_bounds
+        ]
         if bound.numel():
             parts.append(bound)
             lb += bound_lb

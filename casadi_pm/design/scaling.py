@@ -210,9 +210,9 @@ class Scaling:
     force_decades: int
     exponents: Dict[str, int]
     objective_factor: float  # t of the problem = t of the dimensionless NLP x this
-    # a Pareto point's bound (constraints.objective_bound): its entries in the problem's units
-    # = those of the dimensionless NLP x this
-    bound_factor: float = 1.0
+    # a Pareto point's bounds (constraints.objective_bounds): their entries in the problem's units
+    # = those of the dimensionless NLP x these (one per bound)
+    bound_factors: Tuple[float, ...] = ()
     # deflections (stiffness:, payload:) are multiplied by 10**deflection_decades / L, so that the
     # compliance objective's entries are near 1 (see _loads)
     deflection_decades: int = 0
@@ -311,12 +311,14 @@ class Scaling:
                 replace(j, lower=down(j.lower, ex[j.name]), upper=down(j.upper, ex[j.name])) for j in c.joint_limits
             ),
             leg_clearance=c.leg_clearance and self._clearance(c.leg_clearance),
-            objective_bound=c.objective_bound
-            and replace(
-                c.objective_bound,
-                bound=c.objective_bound.bound / self.bound_factor,
-                # e2 <= a + c t  ->  e2' <= a / bf + c (of / bf) t'
-                slope=c.objective_bound.slope * self.objective_factor / self.bound_factor,
+            objective_bounds=tuple(
+                replace(
+                    b,
+                    bound=b.bound / bf,
+                    # e2 <= a + c t  ->  e2' <= a / bf + c (of / bf) t'
+                    slope=b.slope * self.objective_factor / bf,
+                )
+                for b, bf in zip(c.objective_bounds, self.bound_factors)
             ),
             max_deflection=c.max_deflection
             and shifted(c.max_deflection, self.deflection_decades - self.length_decades),
@@ -447,9 +449,8 @@ def reduction(problem, kin, first_configuration, length=None) -> Optional[Scalin
     k_length = decades(raw)
     L, k_force = 10.0**k_length, 0
     kind = problem.objective.kind
-    bound = problem.constraints.objective_bound
-    bound_kind = bound.objective.kind if bound is not None else None
-    if "force" in (kind, bound_kind):
+    bound_kinds = [b.objective.kind for b in problem.constraints.objective_bounds]
+    if "force" in (kind, *bound_kinds):
         size = max(np.linalg.norm(problem.load.force), np.linalg.norm(problem.load.moment) / L)
         k_force = decades(float(size)) if size > 0 else 0
     k_deflection = 0
@@ -477,7 +478,8 @@ def reduction(problem, kin, first_configuration, length=None) -> Optional[Scalin
         # a dynamic leg force J_t^T W - J^T load: scaled as a driving force (W as the load, _wrench)
         return L ** (LENGTH - e_q) * (10.0**k_force if of_kind in ("force", "dynamic_force") else 1.0)
 
-    scaling = Scaling(k_length, k_force, exponents, factor(kind), factor(bound_kind), k_deflection)
+    bound_factors = tuple(factor(k) for k in bound_kinds)
+    scaling = Scaling(k_length, k_force, exponents, factor(kind), bound_factors, k_deflection)
     if kind == "robust":  # t = bound / (largest weight): the weight's unit may not be L's
         objective_factor = L * _robust_weight_scale(scaling.apply(problem)) / _robust_weight_scale(problem)
         scaling = replace(scaling, objective_factor=objective_factor)

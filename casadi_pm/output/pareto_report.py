@@ -29,7 +29,7 @@ NBI_NOTE = (
 
 @dataclass(repr=False)
 class ParetoFront(Record):
-    kinds: List[str]  # [objective 1 (minimised), objective 2 (bounded by eps)]
+    kinds: List[str]  # [objective 1 (minimised), objective 2 (bounded by eps)(, objective 3 (bounded))]
     units: List[str]  # what each objective's values are, with its unit where known
     points_asked: int
     points: list  # ParetoPoint records, anchor 1 first
@@ -45,20 +45,23 @@ class ParetoFront(Record):
 
 
 def values_of(points, kinds) -> np.ndarray:
-    """(n, 2) objectives of the points, NaN where a point has none."""
-    out = np.full((len(points), 2), np.nan)
+    """(n, len(kinds)) objectives of the points, NaN where a point has none."""
+    out = np.full((len(points), len(kinds)), np.nan)
     for i, p in enumerate(points):
         if p.objectives and p.success:
-            out[i] = [p.objectives[kinds[0]], p.objectives[kinds[1]]]
+            out[i] = [p.objectives[k] for k in kinds]
     return out
 
 
 def mark(points, kinds) -> tuple:
-    """Set each point's ``dominated``, ``knee`` and ``non_convex``; (knee index or None, non-convex indices)."""
+    """Set each point's ``dominated``, ``knee`` and ``non_convex``; (knee index or None, non-convex
+    indices).  Three objectives: dominance only (the knee and the chords are a two-objective front's)."""
     v = values_of(points, kinds)
     usable = np.all(np.isfinite(v), axis=1)
     for p, d in zip(points, front.dominated(v)):
         p.dominated = bool(d)
+    if len(kinds) == 3:
+        return None, []
     k = front.knee(v, usable) if len(points) >= 3 else -1
     bumps = front.non_convex(v, usable & ~np.array([p.dominated for p in points]))
     for i in bumps:
@@ -69,14 +72,15 @@ def mark(points, kinds) -> tuple:
 
 
 def render_markdown(pf: ParetoFront, problem) -> str:
-    k1, k2 = pf.kinds
-    u1, u2 = pf.units
+    k1, k2 = pf.kinds[:2]
+    three = len(pf.kinds) == 3
     names = list(problem.design_names)
-    lines = [
-        f"# Pareto front: {problem.name}",
-        "",
-        f"- objective 1 (minimised): **{k1}**, {u1}",
-        f"- objective 2 (bounded): **{k2}**, {u2}",
+    lines = [f"# Pareto front: {problem.name}", ""]
+    lines += [
+        f"- objective {i + 1} ({'minimised' if i == 0 else 'bounded'}): **{k}**, {u}"
+        for i, (k, u) in enumerate(zip(pf.kinds, pf.units))
+    ]
+    lines += [
         f"- method: {pf.method}; each point warm-started from its neighbour along the front (column *from*)",
         f"- {len(pf.points)} points ({pf.points_asked} asked), engine {pf.engine}, {pf.workers} worker(s), "
         f"{pf.wall_s:.1f} s",
@@ -96,10 +100,12 @@ def render_markdown(pf: ParetoFront, problem) -> str:
         )
     dom = [p.index for p in pf.points if p.dominated]
     lines.append(
-        "- dominated (another point at least as good in both, better in one): "
+        "- dominated (another point at least as good in every objective, better in one): "
         + (", ".join(map(str, dom)) if dom else "none")
     )
-    if pf.non_convex:
+    if three:
+        pass
+    elif pf.non_convex:
         lines.append(
             "- **non-convex**: point(s) "
             + ", ".join(map(str, pf.non_convex))
@@ -109,18 +115,23 @@ def render_markdown(pf: ParetoFront, problem) -> str:
         )
     else:
         lines.append("- convex: no point lies above the chord of its neighbours (normalised objectives)")
-    lines.append(
-        "- knee: the point farthest from the straight line through the two anchors, with both objectives "
-        "normalised by the anchors' values: where the front bends most, so that moving away from it along "
-        "the front costs more of one objective per unit of the other gained"
-        + (f" (point {pf.knee})" if pf.knee is not None else " (none: fewer than 3 usable points)")
+    lines += (
+        []
+        if three
+        else [
+            "- knee: the point farthest from the straight line through the two anchors, with both objectives "
+            "normalised by the anchors' values: where the front bends most, so that moving away from it along "
+            "the front costs more of one objective per unit of the other gained"
+            + (f" (point {pf.knee})" if pf.knee is not None else " (none: fewer than 3 usable points)")
+        ]
     )
     is_nbi = any(p.beta is not None for p in pf.points)
     lines += [f"- {NBI_NOTE if is_nbi else EPSILON_NOTE}", ""]
     extra = load_columns(pf, problem)
-    head = ["point", "role", f"bound on {k2}", k1, k2, "status", "iter", "KKT", "viol", "from", "feasible", "marks"]
+    head = ["point", "role", f"bound on {k2}"] + ([f"bound on {pf.kinds[2]}"] if three else []) + list(pf.kinds)
+    head += ["status", "iter", "KKT", "viol", "from", "feasible", "marks"]
     if is_nbi:
-        head += ["b1", "t", "off normal"]
+        head += ["beta", "t", "off normal"]
     head += [title for title, _ in extra] + names
     lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for p in pf.points:
@@ -131,9 +142,9 @@ def render_markdown(pf: ParetoFront, problem) -> str:
         row = [
             str(p.index),
             p.role,
-            _bound(p, k1),
-            _num(o.get(k1)),
-            _num(o.get(k2)),
+            _bound(p.eps, p.slope, k1),
+            *([_bound(p.eps_3, p.slope_3, k1)] if three else []),
+            *(_num(o.get(k)) for k in pf.kinds),
             p.status or "failed",
             "-" if p.iterations is None else str(p.iterations),
             _num(p.kkt_stationarity, ".1e"),
@@ -143,7 +154,8 @@ def render_markdown(pf: ParetoFront, problem) -> str:
             ", ".join(marks),
         ]
         if is_nbi:
-            row += [_num(p.beta, ".4g"), _num(p.nbi_t, ".4g"), _num(p.normal_residual, ".1e")]
+            beta = "-" if p.beta is None else "(" + ", ".join(f"{b:.3g}" for b in p.beta) + ")"
+            row += [beta, _num(p.nbi_t, ".4g"), _num(p.normal_residual, ".1e")]
         row += [_num(getattr(p, attr), ".5g") for _, attr in extra]
         row += [_num((p.design or {}).get(n), ".6g") for n in names]
         lines.append("| " + " | ".join(row) + " |")
@@ -184,10 +196,10 @@ def load_columns(pf: ParetoFront, problem) -> list:
     return [(t, a) for t, a in cols if any(getattr(p, a, None) is not None for p in pf.points)]
 
 
-def _bound(p, k1) -> str:
-    if p.eps is None:
+def _bound(eps, slope, k1) -> str:
+    if eps is None:
         return "-"
-    return f"{p.eps:.6g}" if not p.slope else f"{p.eps:.6g} + {p.slope:.6g} x {k1}"
+    return f"{eps:.6g}" if not slope else f"{eps:.6g} + {slope:.6g} x {k1}"
 
 
 def _feasible(p) -> str:
@@ -215,6 +227,10 @@ def plot_pareto(path, pf: ParetoFront, title: str) -> None:
     FigureCanvasAgg(fig)
     ax = fig.subplots()
     v = values_of(pf.points, pf.kinds)
+    if len(pf.kinds) == 3:
+        _scatter_three(fig, ax, v, pf, title)
+        save_png(fig, path, dpi=110)
+        return
     ok = np.all(np.isfinite(v), axis=1)
     dom = np.array([p.dominated for p in pf.points], bool)
     keep = ok & ~dom
@@ -234,10 +250,44 @@ def plot_pareto(path, pf: ParetoFront, title: str) -> None:
     failed = [p.index for p in pf.points if not p.success]
     if failed:
         ax.plot([], [], " ", label=f"failed: points {', '.join(map(str, failed))}")
-    ax.set_xlabel(f"objective 1: {pf.units[0]}")
-    ax.set_ylabel(f"objective 2: {pf.units[1]}")
+    ax.set_xlabel(_wrapped(f"objective 1: {pf.units[0]}"), fontsize=8)
+    ax.set_ylabel(_wrapped(f"objective 2: {pf.units[1]}"), fontsize=8)
     ax.set_title(title, fontsize=10)
     ax.grid(True, lw=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
     save_png(fig, path, dpi=110)
+
+
+def _scatter_three(fig, ax, v, pf: ParetoFront, title: str) -> None:
+    """Three objectives: objective 2 against objective 1, coloured by objective 3; anchors boxed,
+    dominated points faded, failed points named in the legend."""
+    ok = np.all(np.isfinite(v), axis=1)
+    dom = np.array([p.dominated for p in pf.points], bool)
+    keep = ok & ~dom
+    art = None
+    if keep.any():
+        art = ax.scatter(v[keep, 0], v[keep, 1], c=v[keep, 2], cmap="viridis", s=36, label="front (NBI, simplex)")
+    if (ok & dom).any():
+        ax.scatter(v[ok & dom, 0], v[ok & dom, 1], c="C0", alpha=0.25, s=30, label="dominated")
+    anchors = [i for i, p in enumerate(pf.points) if p.role.startswith("anchor") and ok[i]]
+    if anchors:
+        ax.plot(v[anchors, 0], v[anchors, 1], "s", color="C2", ms=10, mfc="none", label="anchors")
+    failed = [p.index for p in pf.points if not p.success]
+    if failed:
+        ax.plot([], [], " ", label=f"failed: points {', '.join(map(str, failed))}")
+    if art is not None:
+        fig.colorbar(art, ax=ax).set_label(_wrapped(f"objective 3: {pf.units[2]}"), fontsize=8)
+    ax.set_xlabel(_wrapped(f"objective 1: {pf.units[0]}"), fontsize=8)
+    ax.set_ylabel(_wrapped(f"objective 2: {pf.units[1]}"), fontsize=8)
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, lw=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+
+
+def _wrapped(label: str, width: int = 55) -> str:
+    """An axis label on lines of at most ``width`` characters (the honest labels are long)."""
+    import textwrap
+
+    return "\n".join(textwrap.wrap(label, width))

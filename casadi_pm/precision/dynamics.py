@@ -220,8 +220,8 @@ def uses_dynamic_forces(problem) -> bool:
     """Whether the design NLP bounds (or minimises) the dynamic leg forces: a timed trajectory
     with a payload and ``constraints.max_leg_force`` (which then bounds the static and the
     dynamic forces at every sample) or ``objective: {kind: dynamic_force}``."""
-    bound = getattr(problem.constraints, "objective_bound", None)  # a Pareto point's epsilon (design/pareto.py)
-    bounded = bound is not None and bound.objective.kind == "dynamic_force"
+    bounds = getattr(problem.constraints, "objective_bounds", ())  # a Pareto point's epsilons (design/pareto.py)
+    bounded = any(b.objective.kind == "dynamic_force" for b in bounds)
     return (
         problem.trajectory_times is not None
         and problem.payload is not None

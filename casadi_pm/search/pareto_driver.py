@@ -19,7 +19,7 @@ from ..design import pareto as front
 from ..errors import ProblemError
 from ..output.pareto_report import ParetoFront, mark, plot_pareto, render_markdown
 from ..results import build
-from .pareto_run import ANCHOR_1, ANCHOR_2, INTERIOR, METHODS, Job, point_problem, run_front, solve_point
+from .pareto_run import ANCHORS, INTERIOR, METHODS, Job, point_problem, run_front, solve_point
 from .tasks import analyzer_for
 
 
@@ -28,6 +28,20 @@ def check_method(method) -> str:
     if method not in METHODS:
         raise ProblemError("pareto-method", f"expected one of {', '.join(METHODS)}, found {str(method)[:40]!r}")
     return method
+
+
+def check_three(kinds, method) -> None:
+    """Three objectives only by normal boundary intersection (its simplex of beta), all different."""
+    if len(kinds) != 3:
+        return
+    if method != "nbi":
+        raise ProblemError(
+            "pareto",
+            f"{','.join(kinds)}: three objectives are computed by normal boundary intersection only (the simplex "
+            "of beta; an epsilon grid would hold infeasible corners): add --pareto-method nbi",
+        )
+    if len(set(kinds)) != 3:
+        raise ProblemError("pareto", f"{','.join(kinds)}: three objectives must be three different kinds")
 
 
 def check_pareto(problem, kinds, points) -> tuple:
@@ -105,8 +119,14 @@ def run_pareto(problem, kinds, points, workers=None, scheduler=None, max_iter=No
     run = run_front(problem, kinds, points, workers, scheduler, max_iter, progress, method)
     knee, bumps = mark(run.points, kinds)
     notes = list(run.notes)
-    if kinds[0] == kinds[1]:
+    if len(set(kinds)) == 1:
         notes.append(f"both objectives are {kinds[0]}: the front is one point, its optimum")
+    if len(kinds) == 3:
+        notes.append(
+            f"three objectives: {len(run.points)} points, the simplex lattice of beta with at most {points} points "
+            "(anchors at its corners); no knee and no non-convexity marks (those are drawn against the anchors' "
+            "line of a two-objective front)"
+        )
     if knee is not None and _beyond_line(run.points, kinds, knee):
         notes.append(
             f"the knee (point {knee}) lies on the far side of the anchors' line from the ideal point (the front is "
@@ -119,7 +139,13 @@ def run_pareto(problem, kinds, points, workers=None, scheduler=None, max_iter=No
     elif knee is not None:
         main = f"the knee, point {knee}, re-solved in this process from its own design (iterations in solver)"
     else:
-        why = "two equal kinds" if kinds[0] == kinds[1] else "no knee (no interior point off the anchors' line)"
+        why = (
+            "two equal kinds"
+            if len(set(kinds)) == 1
+            else (
+                "three objectives: no knee" if len(kinds) == 3 else "no knee (no interior point off the anchors' line)"
+            )
+        )
         main = f"anchor 1, point 0 ({why}), re-solved in this process from its own design"
     pf = ParetoFront(
         kinds=list(kinds),
@@ -158,8 +184,8 @@ def _main_result(problem, kinds, run, chosen, t0):
     if chosen is None:
         return build.analysis_result(base, analyzer, initial, p0)
     point = run.points[chosen]
-    role = point.role if point.role in (ANCHOR_1, ANCHOR_2) else INTERIOR
-    job = Job(point.index, role, point.eps, point.slope, point.beta)
+    role = point.role if point.role in ANCHORS else INTERIOR
+    job = Job(point.index, role, point.eps, point.slope, point.beta, None, point.eps_3, point.slope_3)
     rec, _, outcome = solve_point(
         problem, kinds, job, list(point.design.values()), run.tracked[chosen], keep=True, max_iter=None
     )
@@ -173,16 +199,16 @@ def _main_result(problem, kinds, run, chosen, t0):
 
 
 def summary_lines(pf: ParetoFront) -> list:
-    k1, k2 = pf.kinds
     ok = sum(p.success for p in pf.points)
     lines = [
-        f"pareto front {k1} / {k2}: {len(pf.points)} points ({ok} converged), {pf.engine}, {pf.wall_s:.1f} s",
+        f"pareto front {' / '.join(pf.kinds)}: {len(pf.points)} points ({ok} converged), {pf.engine}, "
+        f"{pf.wall_s:.1f} s",
         f"main result: {pf.main}",
     ]
     for p in pf.points:
         o = p.objectives or {}
         marks = [m for m, on in (("knee", p.knee), ("dominated", p.dominated), ("non-convex", p.non_convex)) if on]
-        vals = f"{k1} {o[k1]:.6g}, {k2} {o[k2]:.6g}" if o else (p.error or "no values")
+        vals = ", ".join(f"{k} {o[k]:.6g}" for k in pf.kinds) if o else (p.error or "no values")
         lines.append(
             f"  point {p.index} ({p.role}): {p.status or 'failed'}, {vals}"
             + (f" [{', '.join(marks)}]" if marks else "")
@@ -200,5 +226,5 @@ def write_pareto_files(result, problem, outdir: Path, pool) -> list:
     write_atomic(outdir / "pareto.md", render_markdown(pf, problem))
     if pool is None:
         return []
-    pool.draw(plot_pareto, outdir / "pareto.png", pf, f"{problem.name}: Pareto front {pf.kinds[0]} / {pf.kinds[1]}")
+    pool.draw(plot_pareto, outdir / "pareto.png", pf, f"{problem.name}: Pareto front {' / '.join(pf.kinds)}")
     return ["pareto.png"]

@@ -37,7 +37,8 @@ from ..results.types import Record
 from .pareto_checks import point_checks, worst_violation
 from .tasks import OK_STATUSES, _where, analyzer_for
 
-ANCHOR_1, ANCHOR_2, INTERIOR, NBI = "anchor 1", "anchor 2", "eps", "nbi"
+ANCHOR_1, ANCHOR_2, ANCHOR_3, INTERIOR, NBI = "anchor 1", "anchor 2", "anchor 3", "eps", "nbi"
+ANCHORS = (ANCHOR_1, ANCHOR_2, ANCHOR_3)  # anchor k minimises kind k alone
 METHODS = ("epsilon", "nbi")  # --pareto-method
 
 
@@ -52,9 +53,12 @@ class ParetoPoint(Record):
     eps: Optional[float]
     warm_start: str  # where it started: "initial design" or "point k"
     slope: float = 0.0  # NBI: D2 / D1 (design/nbi.py); 0 for the epsilon constraint
-    beta: Optional[float] = None  # NBI: b1 of the point's foot F* + Phi (b1, 1 - b1) on the utopia line
+    beta: Optional[List[float]] = None  # NBI: beta of the point's foot F* + Phi beta on the utopia line (plane)
+    # three objectives: the bound on objective 3, max |e3| <= eps_3 + slope_3 * objective 1
+    eps_3: Optional[float] = None
+    slope_3: float = 0.0
     nbi_t: Optional[float] = None  # NBI: t along the quasi-normal at the solution (max t solved)
-    # NBI: |Phi beta + t n - (F - F*)| / D2 at the solution (0: on the quasi-normal; > 0: the bound is slack)
+    # NBI: max_k |Phi beta + t n - (F - F*)|_k / |n_k| at the solution (0: on the quasi-normal; > 0: a bound is slack)
     normal_residual: Optional[float] = None
     status: Optional[str] = None
     success: bool = False  # IPOPT succeeded and the final design was re-analysed at every pose
@@ -87,8 +91,10 @@ class Job:
     role: str
     eps: Optional[float]
     slope: float = 0.0
-    beta: Optional[float] = None
-    utopia: Optional[tuple] = None  # NBI: (F*, (D1, D2)) of design/nbi.Utopia
+    beta: Optional[tuple] = None
+    utopia: Optional[tuple] = None  # NBI: (F*, Phi) of design/nbi.Utopia
+    eps_3: Optional[float] = None  # three objectives: the bound on objective 3 (with slope_3)
+    slope_3: float = 0.0
 
 
 @dataclass
@@ -117,11 +123,14 @@ def _clipped(problem, design) -> dict:
 def point_problem(problem, kinds, job: Job, design=None):
     """The problem a job solves: objective 1 (anchor 2: objective 2) minimised, an interior
     point's bound on objective 2, from ``design`` (None: the file's initial design)."""
-    kind = kinds[1] if job.role == ANCHOR_2 else kinds[0]
+    kind = kinds[ANCHORS.index(job.role)] if job.role in ANCHORS else kinds[0]
     out = front.with_kind(problem, kind)
     if design is not None:
         out = out.with_design(_clipped(problem, design))
-    return out if job.eps is None else front.bounded(out, kinds[1], job.eps, job.slope)
+    if job.eps is None:
+        return out
+    out = front.bounded(out, kinds[1], job.eps, job.slope)
+    return out if job.eps_3 is None else front.bounded(out, kinds[2], job.eps_3, job.slope_3)
 
 
 def solve_point(problem, kinds, job: Job, start_design=None, start_tracked=None, max_iter=None, keep=False):
@@ -130,7 +139,8 @@ def solve_point(problem, kinds, job: Job, start_design=None, start_tracked=None,
 
     t0 = time.perf_counter()
     rec = ParetoPoint(job.index, job.role, job.eps, "initial design" if start_design is None else "", worker=_where())
-    rec.slope, rec.beta = job.slope, job.beta
+    rec.slope, rec.beta = job.slope, None if job.beta is None else [float(b) for b in job.beta]
+    rec.eps_3, rec.slope_3 = job.eps_3, job.slope_3
     outcome = None
     try:
         base = front.with_kind(problem, kinds[0])
@@ -159,13 +169,18 @@ def solve_point(problem, kinds, job: Job, start_design=None, start_tracked=None,
             if checks.notes:
                 rec.error = "; ".join(checks.notes)
             tracked = _tracked(prob, outcome.final_poses)
+            # an NBI bound moves with the NLP's epigraph value s (>= objective 1; = it unless the
+            # bounds hold s up), so it is checked at s; an epsilon bound has no slope
+            s = max(float(sol.t), values[0]) if job.slope or job.slope_3 else values[0]
             if job.eps is not None:
-                limit = job.eps + job.slope * values[0]
-                rec.bound_met = bool(values[1] <= limit + 1e-6 * abs(limit) + 1e-12)
+                limits = [(1, job.eps + job.slope * s)]
+                if job.eps_3 is not None:
+                    limits.append((2, job.eps_3 + job.slope_3 * s))
+                rec.bound_met = all(values[k] <= lim + 1e-6 * abs(lim) + 1e-12 for k, lim in limits)
             if job.utopia is not None and job.beta is not None:
                 u = nbi.Utopia(*job.utopia)
-                rec.nbi_t = nbi.t_of(u, job.beta, values[0])
-                rec.normal_residual = nbi.normal_residual(u, job.beta, values)
+                rec.nbi_t = nbi.t_of(u, job.beta, s)
+                rec.normal_residual = nbi.normal_residual(u, job.beta, values, s)
         else:
             rec.error = f"the final design could not be analysed: {outcome.final_error}"
         rec.success = bool(sol.success and sol.status in OK_STATUSES and outcome.final_poses is not None)
@@ -208,12 +223,31 @@ def interior_jobs(eps: List[float]) -> List[Job]:
 
 
 def nbi_jobs(u: nbi.Utopia, n_points: int) -> List[Job]:
-    """The interior points of normal boundary intersection (design/nbi.py), b1 from 1 to 0."""
+    """The interior points of normal boundary intersection (design/nbi.py): two objectives b1
+    from 1 to 0, three the simplex lattice's points that are not anchors, in its snake order."""
+    lattice: List[tuple]
+    if len(u.f_star) == 2:
+        lattice = [(b1, 1.0 - b1) for b1 in [1.0, *nbi.betas(n_points), 0.0]]
+    else:
+        lattice = nbi.simplex(n_points)[1]
+    anchors = set(nbi.anchor_indices(lattice))
     out = []
-    for k, b1 in enumerate(nbi.betas(n_points)):
-        a, c = nbi.line_bound(u, b1)
-        out.append(Job(k + 1, NBI, a, c, b1, (u.f_star, u.span)))
+    for k, beta in enumerate(lattice):
+        if k in anchors:
+            continue
+        bounds = nbi.line_bounds(u, beta)
+        job = Job(k, NBI, bounds[0][0], bounds[0][1], tuple(beta), (u.f_star, u.phi))
+        if len(bounds) > 1:
+            job.eps_3, job.slope_3 = bounds[1]
+        out.append(job)
     return out
+
+
+def front_size(kinds, n_points: int) -> int:
+    """How many points the front has: one for equal kinds, the simplex lattice's for three."""
+    if len(set(kinds)) == 1:
+        return 1
+    return len(nbi.simplex(n_points)[1]) if len(kinds) == 3 else n_points
 
 
 def chunks(jobs: List[Job], n: int, n_points: int) -> List[tuple]:
@@ -274,7 +308,8 @@ def _throttled() -> Callable[[str], None]:
 
 
 def _line(rec: ParetoPoint, kinds, n_points, t0) -> str:
-    what = rec.role if rec.eps is None else (f"eps {rec.eps:.6g}" if rec.beta is None else f"nbi b1 {rec.beta:.4g}")
+    beta = "" if rec.beta is None else ", ".join(f"{b:.3g}" for b in rec.beta)
+    what = rec.role if rec.eps is None else (f"eps {rec.eps:.6g}" if rec.beta is None else f"nbi beta ({beta})")
     if rec.objectives:
         vals = ", ".join(f"{k} {rec.objectives[k]:.6g}" for k in kinds)
     else:
@@ -286,9 +321,9 @@ def _line(rec: ParetoPoint, kinds, n_points, t0) -> str:
 
 
 def _run_local(problem, kinds, n_points, max_iter, say, t0, notes, method) -> FrontRun:
-    n_points = 1 if kinds[0] == kinds[1] else n_points
+    n_points = front_size(kinds, n_points)
     runs: Dict[int, PointRun] = {}
-    for job in _end_jobs(n_points):
+    for job in _end_jobs(kinds, n_points):
         runs[job.index] = chained(problem, kinds, job, None, max_iter)
         say(_line(runs[job.index].point, kinds, n_points, t0))
     if n_points > 2:
@@ -299,26 +334,31 @@ def _run_local(problem, kinds, n_points, max_iter, say, t0, notes, method) -> Fr
     return _front(runs, "in-process (no Dask)", 1, t0, notes, None)
 
 
-def _end_jobs(n_points) -> List[Job]:
-    return [Job(0, ANCHOR_1, None)] + ([Job(n_points - 1, ANCHOR_2, None)] if n_points > 1 else [])
+def _end_jobs(kinds, n_points) -> List[Job]:
+    """The anchors: two at the ends; three at the simplex lattice's corners (:func:`.nbi.simplex`)."""
+    if n_points == 1:
+        return [Job(0, ANCHOR_1, None)]
+    if len(kinds) == 3:
+        return [Job(i, role, None) for i, role in zip(nbi.anchor_indices(nbi.simplex(n_points)[1]), ANCHORS)]
+    return [Job(0, ANCHOR_1, None), Job(n_points - 1, ANCHOR_2, None)]
 
 
 def _interior(runs, kinds, n_points, notes, method="epsilon") -> List[Job]:
     """The interior points' jobs from the anchors' objectives (epsilon: eps evenly in objective 2;
     nbi: b1 evenly along the utopia line); none when an anchor failed or, for NBI, when the
     anchors do not trade (said in the notes)."""
-    a1, a2 = runs[0].point, runs[n_points - 1].point
-    if not (a1.success and a2.success and a1.objectives and a2.objectives):
+    ends = [runs[j.index].point for j in _end_jobs(kinds, n_points)]
+    if not all(a.success and a.objectives for a in ends):
         notes.append("an anchor failed: the interior points were not solved (no range for eps)")
         return []
+    a1, a2 = ends[0], ends[-1]
     if method == "nbi":
-        u = nbi.utopia(
-            (a1.objectives[kinds[0]], a1.objectives[kinds[1]]), (a2.objectives[kinds[0]], a2.objectives[kinds[1]])
-        )
+        u = nbi.utopia(*([a.objectives[k] for k in kinds] for a in ends))
         if nbi.degenerate(u):
             notes.append(
-                f"normal boundary intersection: the anchors do not trade (spans D1 {u.span[0]:.3g}, D2 "
-                f"{u.span[1]:.3g}): no utopia line, the interior points were not solved"
+                "normal boundary intersection: the anchors do not trade (quasi-normal "
+                + ", ".join(f"{v:.3g}" for v in u.normal)
+                + ": a component not below 0): no utopia line, the interior points were not solved"
             )
             return []
         return nbi_jobs(u, n_points)
@@ -342,7 +382,7 @@ def _front(runs, engine, workers, t0, notes, incomplete) -> FrontRun:
 def _run_dask(problem, kinds, n_points, workers, scheduler, max_iter, say, t0, notes, method) -> FrontRun:
     from .engine import _dask_tracebacks_dropped, _result, _Watch, close_cluster, start_cluster
 
-    n_points = 1 if kinds[0] == kinds[1] else n_points
+    n_points = front_size(kinds, n_points)
     runs: Dict[int, PointRun] = {}
     cluster = client = None
     incomplete = None
@@ -357,7 +397,7 @@ def _run_dask(problem, kinds, n_points, workers, scheduler, max_iter, say, t0, n
             return client.submit(chained, problem, kinds, job, previous, max_iter, pure=False, retries=3)
 
         with _dask_tracebacks_dropped():
-            futs = [submit(job, None) for job in _end_jobs(n_points)]
+            futs = [submit(job, None) for job in _end_jobs(kinds, n_points)]
             incomplete = _collect(futs, runs, kinds, n_points, t0, say, watch, _result)
             jobs = _interior(runs, kinds, n_points, notes, method) if incomplete is None and n_points > 2 else []
             futs = []

@@ -297,7 +297,8 @@ class Constraints:
     joint_limits: Tuple[JointLimit, ...] = ()
     joint_cones: Tuple[JointCone, ...] = ()
     leg_clearance: Optional[LegClearance] = None
-    objective_bound: Optional[ObjectiveBound] = None  # a Pareto point's epsilon constraint
+    # a Pareto point's epsilon constraints, one per bounded objective (design/pareto.py; 2 for 3 objectives)
+    objective_bounds: Tuple[ObjectiveBound, ...] = ()
     # precision under load (precision/stiffness.py): |translation of P under the payload and load|
     # per axis at every pose (file length unit), |static leg force| at every pose (N)
     max_deflection: Optional[float] = None

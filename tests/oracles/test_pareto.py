@@ -136,7 +136,7 @@ def test_cli_writes_the_front(tmp_path):
 @pytest.mark.parametrize(
     "argv, says",
     [
-        (["--pareto", "precision"], "expected two objective kinds"),
+        (["--pareto", "precision"], "expected two or three objective kinds"),
         (["--pareto", "precision,stiffness"], "unknown objective kind 'stiffness'"),
         (["--pareto", "precision,force", "--points", "1"], "expected an integer from 2 to 200"),
         (["--pareto", "precision,force", "--points", "100000"], "expected an integer from 2 to 200"),

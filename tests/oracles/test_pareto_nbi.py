@@ -41,7 +41,7 @@ def test_nbi_points_are_on_the_epsilon_front_and_on_their_normals(problem, front
     a1 = (pts[0].objectives["precision"], pts[0].objectives["force"])
     a2 = (pts[-1].objectives["precision"], pts[-1].objectives["force"])
     u = nbi.utopia(a1, a2)
-    assert [p.beta for p in pts[1:-1]] == pytest.approx([0.75, 0.5, 0.25])
+    assert [p.beta[0] for p in pts[1:-1]] == pytest.approx([0.75, 0.5, 0.25])
     for p in pts:
         assert p.violations == [] and p.max_violation < 1e-8 and p.kkt_stationarity < 1e-6  # a KKT point
     for p in pts[1:-1]:
@@ -76,9 +76,9 @@ def test_cli_nbi_writes_its_columns(tmp_path):
     argv = [str(SMALL), "--pareto", "precision,force", "--points", "3", "--pareto-method", "nbi"]
     assert cli.main(argv + ["-o", str(out), "--quiet", "--no-plots"]) == 0
     sec = json.loads((out / "result.json").read_text())["pareto"]
-    assert sec["method"].startswith("normal boundary intersection") and sec["points"][1]["beta"] == 0.5
+    assert sec["method"].startswith("normal boundary intersection") and sec["points"][1]["beta"] == [0.5, 0.5]
     md = (out / "pareto.md").read_text()
-    assert "| b1 | t | off normal |" in md and " + " in md.split("| 1 | nbi |")[1].split("|")[0]
+    assert "| beta | t | off normal |" in md and " + " in md.split("| 1 | nbi |")[1].split("|")[0]
 
 
 @pytest.mark.parametrize(

@@ -83,9 +83,31 @@ def test_the_front_is_non_convex_a_weighted_sum_finds_only_its_ends():
 def test_a_dominated_equality_point_is_found_off_the_normal_as_reported():
     """The second row kept as <= (module docstring): a bound looser than the front is slack,
     the point better than the equality's, and normal_residual says how far off the line."""
-    u = nbi.Utopia((0.0, 0.0), (1.0, 1.0))
+    u = nbi.two(1.0, 1.0)
     # b1 = 0.5, f1 = 0.5: t = 0, the foot (0.5, 0.5) itself; f2 = 0.25 is below the line's 0.5 (slack)
     assert nbi.normal_residual(u, 0.5, (0.5, 0.5)) == pytest.approx(0.0)
     assert nbi.normal_residual(u, 0.5, (0.5, 0.25)) == pytest.approx(0.25)
     assert nbi.degenerate(nbi.utopia((1.0, 2.0), (1.0, 1.0)))
     assert not nbi.degenerate(u) and nbi.betas(5) == pytest.approx([0.75, 0.5, 0.25])
+
+
+def test_the_simplex_lattice_is_a_snake_with_the_anchors_at_its_ends_and_corner():
+    m, lattice = nbi.simplex(12)  # 10 points of 3 divisions (15 would need 4)
+    assert m == 3 and len(lattice) == 10 and len(set(lattice)) == 10
+    assert all(sum(b) == pytest.approx(1) and min(b) >= 0 for b in lattice)
+    assert nbi.anchor_indices(lattice) == [0, 3, 9]
+    steps = [np.abs(np.subtract(a, b)).max() for a, b in zip(lattice, lattice[1:])]
+    assert max(steps) == pytest.approx(1 / 3)  # each point a lattice neighbour of the one before
+
+
+def test_three_objective_bounds_put_the_point_on_its_normal():
+    """Hand-made anchors (1, 4, 3), (3, 0, 5), (2, 6, 1): F* = (1, 0, 1); a point F on the line
+    F* + Phi beta + t n meets every bound a_k + c_k f1 with equality."""
+    u = nbi.utopia((1, 4, 3), (3, 0, 5), (2, 6, 1))
+    assert u.f_star == (1, 0, 1) and np.allclose(u.matrix, [[0, 2, 1], [4, 0, 6], [2, 4, 0]])
+    beta, t = np.array([0.2, 0.5, 0.3]), 0.4
+    f = nbi.reference(u, beta) + t * u.normal
+    assert nbi.t_of(u, beta, f[0]) == pytest.approx(t)
+    for (a, c), fk in zip(nbi.line_bounds(u, beta), f[1:]):
+        assert a + c * f[0] == pytest.approx(fk)
+    assert nbi.normal_residual(u, beta, f) == pytest.approx(0, abs=1e-12)
