@@ -12,6 +12,7 @@ poses.  The block's constraints ``g_k(p, z_k, t, target_k)`` are
     leg-body clearance, one row per body pair (see :mod:`.clearance`)
     a family's revolute joint ranges, one row per joint (see :mod:`.joint_angles`)
     -eps <= e2_j(J_k) <= eps                       a Pareto point's bound (see :mod:`.pareto`)
+    (or |e2_j| <= a + c t, normal boundary intersection: :mod:`.nbi`)
 The NLP (:mod:`.nlp`) maps these Functions over the poses; because t enters linearly
 (only in the epigraph rows), the Lagrangian's Hessian has no t row or column, and its
 p-z_k and z_k-z_k blocks come from one pose at a time: the whole NLP's derivatives are
@@ -162,9 +163,14 @@ class PoseBlock:
             lb += [0.0] * (robust_eq.numel() + robust_ineq.numel())
             ub += [0.0] * robust_eq.numel() + [np.inf] * robust_ineq.numel()
         # a Pareto point's epsilon constraint, -eps <= e2_j <= eps (design/pareto.py): last
-        bound, bound_lb, bound_ub = bound_rows(problem, jac, state)
+        bound, bound_lb, bound_ub = bound_rows(problem, jac, state, t)
         start = sum(part.numel() for part in parts)
         self.bound_rows = slice(start, start + bound.numel())
+        # the rows of each bound, in order (NBI's twice its entries): pareto.set_bound_limits
+        self.bound_sizes = [
+            (2 if b.slope != 0.0 else 1) * objective_entries(jac, b.objective, problem.load, state).numel()
+            for b in problem.constraints.objective_bounds
+        ]
         if bound.numel():
             parts.append(bound)
             lb += bound_lb

@@ -7,7 +7,9 @@ of a stalled or lost scheduler).
 Points are numbered along the front from anchor 1 (objective 1 alone: its least value, the
 largest objective 2, eps_max) to anchor 2 (objective 2 alone, eps_min); point k (1 <= k <=
 n - 2) minimises objective 1 subject to max |objective-2 entries| <= eps_k, the eps_k evenly
-from eps_max down to eps_min.  Locally the interior points run from anchor 1 down, each
+from eps_max down to eps_min (``method="nbi"``: <= a_k + c objective 1, normal boundary
+intersection's point of b1 = 1 - k / (n - 1) on the anchors' utopia line, :mod:`casadi_pm.design.nbi`).
+Locally the interior points run from anchor 1 down, each
 from the previous converged point's design and configurations; on W > 1 workers they are
 cut into W contiguous chunks, those in the upper half of the front started from anchor 1
 and run downward, the others from anchor 2 and run upward (so a chunk's first point is
@@ -28,12 +30,16 @@ from typing import Callable, Dict, List, Optional
 
 import numpy as np
 
+from ..design import nbi
 from ..design import pareto as front
 from ..errors import PMError
 from ..results.types import Record
+from .pareto_checks import point_checks, worst_violation
 from .tasks import OK_STATUSES, _where, analyzer_for
 
-ANCHOR_1, ANCHOR_2, INTERIOR = "anchor 1", "anchor 2", "eps"
+ANCHOR_1, ANCHOR_2, ANCHOR_3, INTERIOR, NBI = "anchor 1", "anchor 2", "anchor 3", "eps", "nbi"
+ANCHORS = (ANCHOR_1, ANCHOR_2, ANCHOR_3)  # anchor k minimises kind k alone
+METHODS = ("epsilon", "nbi")  # --pareto-method
 
 
 @dataclass(repr=False)
@@ -42,9 +48,18 @@ class ParetoPoint(Record):
     in NumPy at every pose of the final design."""
 
     index: int  # 0: anchor 1 ... n - 1: anchor 2
-    role: str  # "anchor 1" | "anchor 2" | "eps"
-    eps: Optional[float]  # the bound on objective 2 (None for the anchors)
+    role: str  # "anchor 1" | "anchor 2" | "eps" | "nbi"
+    # the bound on objective 2 (None for the anchors); NBI: max |e2| <= eps + slope * objective 1
+    eps: Optional[float]
     warm_start: str  # where it started: "initial design" or "point k"
+    slope: float = 0.0  # NBI: D2 / D1 (design/nbi.py); 0 for the epsilon constraint
+    beta: Optional[List[float]] = None  # NBI: beta of the point's foot F* + Phi beta on the utopia line (plane)
+    # three objectives: the bound on objective 3, max |e3| <= eps_3 + slope_3 * objective 1
+    eps_3: Optional[float] = None
+    slope_3: float = 0.0
+    nbi_t: Optional[float] = None  # NBI: t along the quasi-normal at the solution (max t solved)
+    # NBI: max_k |Phi beta + t n - (F - F*)|_k / |n_k| at the solution (0: on the quasi-normal; > 0: a bound is slack)
+    normal_residual: Optional[float] = None
     status: Optional[str] = None
     success: bool = False  # IPOPT succeeded and the final design was re-analysed at every pose
     iterations: Optional[int] = None
@@ -52,9 +67,15 @@ class ParetoPoint(Record):
     max_violation: Optional[float] = None  # largest constraint violation of the NLP's last iterate
     design: Optional[Dict[str, float]] = None
     objectives: Optional[Dict[str, float]] = None  # kind -> max over every pose (NaN-free, or None)
-    # the independent re-checks of results/diagnostics.py at the final design (strokes, joint limits,
-    # the interference rule, cones, clearance): their messages, empty when feasible
+    # every constraint re-checked at the final design by the report's independent checks
+    # (search/pareto_checks.py: strokes, joint limits, the interference rule, cones, clearance,
+    # max_deflection, max_leg_force static and dynamic, min_frequency): their messages, empty when feasible
     violations: Optional[List[str]] = None
+    worst_violation: Optional[str] = None  # the one farthest beyond its limit (relative), named
+    first_frequency_hz: Optional[float] = None  # min over the poses (stiffness and payload given)
+    worst_leg_force: Optional[float] = None  # N, largest |static leg force| over poses and legs
+    worst_dynamic_leg_force: Optional[float] = None  # N, along a timed trajectory
+    worst_deflection: Optional[float] = None  # the file's length unit, largest |dX|, |dY|, |dZ| of P
     bound_met: Optional[bool] = None  # objective 2 <= eps (1e-6 relative) for an interior point
     dominated: bool = False
     knee: bool = False
@@ -69,6 +90,11 @@ class Job:
     index: int
     role: str
     eps: Optional[float]
+    slope: float = 0.0
+    beta: Optional[tuple] = None
+    utopia: Optional[tuple] = None  # NBI: (F*, Phi) of design/nbi.Utopia
+    eps_3: Optional[float] = None  # three objectives: the bound on objective 3 (with slope_3)
+    slope_3: float = 0.0
 
 
 @dataclass
@@ -97,11 +123,14 @@ def _clipped(problem, design) -> dict:
 def point_problem(problem, kinds, job: Job, design=None):
     """The problem a job solves: objective 1 (anchor 2: objective 2) minimised, an interior
     point's bound on objective 2, from ``design`` (None: the file's initial design)."""
-    kind = kinds[1] if job.role == ANCHOR_2 else kinds[0]
+    kind = kinds[ANCHORS.index(job.role)] if job.role in ANCHORS else kinds[0]
     out = front.with_kind(problem, kind)
     if design is not None:
         out = out.with_design(_clipped(problem, design))
-    return out if job.eps is None else front.bounded(out, kinds[1], job.eps)
+    if job.eps is None:
+        return out
+    out = front.bounded(out, kinds[1], job.eps, job.slope)
+    return out if job.eps_3 is None else front.bounded(out, kinds[2], job.eps_3, job.slope_3)
 
 
 def solve_point(problem, kinds, job: Job, start_design=None, start_tracked=None, max_iter=None, keep=False):
@@ -110,6 +139,8 @@ def solve_point(problem, kinds, job: Job, start_design=None, start_tracked=None,
 
     t0 = time.perf_counter()
     rec = ParetoPoint(job.index, job.role, job.eps, "initial design" if start_design is None else "", worker=_where())
+    rec.slope, rec.beta = job.slope, None if job.beta is None else [float(b) for b in job.beta]
+    rec.eps_3, rec.slope_3 = job.eps_3, job.slope_3
     outcome = None
     try:
         base = front.with_kind(problem, kinds[0])
@@ -130,10 +161,26 @@ def solve_point(problem, kinds, job: Job, start_design=None, start_tracked=None,
         if outcome.final_poses is not None:
             values = front.front_values(prob, analyzer.kin, outcome.final_poses, outcome.design, kinds)
             rec.objectives = dict(zip(kinds, values))
-            rec.violations = [v.message for v in design_violations(prob, analyzer.kin, outcome.final_poses, sol.design)]
+            checks = point_checks(prob, analyzer.kin, outcome.final_poses, sol.design)
+            rec.violations = [v.message for v in checks.violations]
+            rec.worst_violation = worst_violation(checks.violations)
+            rec.first_frequency_hz, rec.worst_leg_force = checks.first_frequency_hz, checks.worst_leg_force
+            rec.worst_dynamic_leg_force, rec.worst_deflection = checks.worst_dynamic_leg_force, checks.worst_deflection
+            if checks.notes:
+                rec.error = "; ".join(checks.notes)
             tracked = _tracked(prob, outcome.final_poses)
+            # an NBI bound moves with the NLP's epigraph value s (>= objective 1; = it unless the
+            # bounds hold s up), so it is checked at s; an epsilon bound has no slope
+            s = max(float(sol.t), values[0]) if job.slope or job.slope_3 else values[0]
             if job.eps is not None:
-                rec.bound_met = bool(values[1] <= job.eps * (1 + 1e-6) + 1e-12)
+                limits = [(1, job.eps + job.slope * s)]
+                if job.eps_3 is not None:
+                    limits.append((2, job.eps_3 + job.slope_3 * s))
+                rec.bound_met = all(values[k] <= lim + 1e-6 * abs(lim) + 1e-12 for k, lim in limits)
+            if job.utopia is not None and job.beta is not None:
+                u = nbi.Utopia(*job.utopia)
+                rec.nbi_t = nbi.t_of(u, job.beta, s)
+                rec.normal_residual = nbi.normal_residual(u, job.beta, values, s)
         else:
             rec.error = f"the final design could not be analysed: {outcome.final_error}"
         rec.success = bool(sol.success and sol.status in OK_STATUSES and outcome.final_poses is not None)
@@ -144,21 +191,6 @@ def solve_point(problem, kinds, job: Job, start_design=None, start_tracked=None,
         tracked = None
     rec.wall_s = time.perf_counter() - t0
     return rec, tracked, (outcome if keep else None)
-
-
-def design_violations(problem, kin, poses, design) -> list:
-    """The constraints ``design`` violates at the analysed ``poses``, by the report's own
-    independent checks (:func:`casadi_pm.results.diagnostics.design_violations`)."""
-    from ..results import build
-    from ..results import diagnostics as _diagnostics
-    from ..results.constraints import constraint_records
-
-    p = np.asarray(design, float)
-    cons = constraint_records(problem, kin, [("initial", poses, p)])
-    records = build.pose_designs(problem, kin, poses, p)
-    cones = cons.joint_cones.initial if cons.joint_cones is not None else None
-    clear = cons.leg_clearance.initial if cons.leg_clearance is not None else None
-    return _diagnostics.design_violations(problem, records, cons.interference.initial, cones, clear)
 
 
 def chained(problem, kinds, job: Job, previous: Optional[PointRun] = None, max_iter=None) -> PointRun:
@@ -190,6 +222,34 @@ def interior_jobs(eps: List[float]) -> List[Job]:
     return [Job(k + 1, INTERIOR, e) for k, e in enumerate(eps)]
 
 
+def nbi_jobs(u: nbi.Utopia, n_points: int) -> List[Job]:
+    """The interior points of normal boundary intersection (design/nbi.py): two objectives b1
+    from 1 to 0, three the simplex lattice's points that are not anchors, in its snake order."""
+    lattice: List[tuple]
+    if len(u.f_star) == 2:
+        lattice = [(b1, 1.0 - b1) for b1 in [1.0, *nbi.betas(n_points), 0.0]]
+    else:
+        lattice = nbi.simplex(n_points)[1]
+    anchors = set(nbi.anchor_indices(lattice))
+    out = []
+    for k, beta in enumerate(lattice):
+        if k in anchors:
+            continue
+        bounds = nbi.line_bounds(u, beta)
+        job = Job(k, NBI, bounds[0][0], bounds[0][1], tuple(beta), (u.f_star, u.phi))
+        if len(bounds) > 1:
+            job.eps_3, job.slope_3 = bounds[1]
+        out.append(job)
+    return out
+
+
+def front_size(kinds, n_points: int) -> int:
+    """How many points the front has: one for equal kinds, the simplex lattice's for three."""
+    if len(set(kinds)) == 1:
+        return 1
+    return len(nbi.simplex(n_points)[1]) if len(kinds) == 3 else n_points
+
+
 def chunks(jobs: List[Job], n: int, n_points: int) -> List[tuple]:
     """(jobs in run order, which anchor starts it: 0 or n_points - 1) for ``n`` contiguous chunks."""
     parts = [list(c) for c in np.array_split(np.arange(len(jobs)), max(1, min(n, len(jobs)))) if len(c)]
@@ -205,10 +265,18 @@ def chunks(jobs: List[Job], n: int, n_points: int) -> List[tuple]:
 
 
 def run_front(
-    problem, kinds, n_points, workers=None, scheduler=None, max_iter=None, say: Optional[Callable] = None
+    problem,
+    kinds,
+    n_points,
+    workers=None,
+    scheduler=None,
+    max_iter=None,
+    say: Optional[Callable] = None,
+    method: str = "epsilon",
 ) -> FrontRun:
     """Every point of the front (module docstring); ``say`` gets a line per finished point
-    (None: at most one a minute on stderr)."""
+    (None: at most one a minute on stderr); ``method``: "epsilon" or "nbi" (the interior points'
+    subproblems, :mod:`casadi_pm.design.nbi`)."""
     from .engine import capped_workers
 
     say = say or _throttled()
@@ -217,8 +285,8 @@ def run_front(
     workers = capped_workers(workers, scheduler, notes, say, "pareto")
     dask = scheduler is not None or (workers is not None and int(workers) > 1)
     if not dask:
-        return _run_local(problem, kinds, n_points, max_iter, say, t0, notes)
-    return _run_dask(problem, kinds, n_points, workers, scheduler, max_iter, say, t0, notes)
+        return _run_local(problem, kinds, n_points, max_iter, say, t0, notes, method)
+    return _run_dask(problem, kinds, n_points, workers, scheduler, max_iter, say, t0, notes, method)
 
 
 def _throttled() -> Callable[[str], None]:
@@ -240,7 +308,8 @@ def _throttled() -> Callable[[str], None]:
 
 
 def _line(rec: ParetoPoint, kinds, n_points, t0) -> str:
-    what = rec.role if rec.eps is None else f"eps {rec.eps:.6g}"
+    beta = "" if rec.beta is None else ", ".join(f"{b:.3g}" for b in rec.beta)
+    what = rec.role if rec.eps is None else (f"eps {rec.eps:.6g}" if rec.beta is None else f"nbi beta ({beta})")
     if rec.objectives:
         vals = ", ".join(f"{k} {rec.objectives[k]:.6g}" for k in kinds)
     else:
@@ -251,33 +320,50 @@ def _line(rec: ParetoPoint, kinds, n_points, t0) -> str:
     )
 
 
-def _run_local(problem, kinds, n_points, max_iter, say, t0, notes) -> FrontRun:
-    n_points = 1 if kinds[0] == kinds[1] else n_points
+def _run_local(problem, kinds, n_points, max_iter, say, t0, notes, method) -> FrontRun:
+    n_points = front_size(kinds, n_points)
     runs: Dict[int, PointRun] = {}
-    for job in _end_jobs(n_points):
+    for job in _end_jobs(kinds, n_points):
         runs[job.index] = chained(problem, kinds, job, None, max_iter)
         say(_line(runs[job.index].point, kinds, n_points, t0))
     if n_points > 2:
-        eps = _interior(runs, kinds, n_points, notes)
         previous = runs[0]
-        for job in interior_jobs(eps):
+        for job in _interior(runs, kinds, n_points, notes, method):
             previous = runs[job.index] = chained(problem, kinds, job, previous, max_iter)
             say(_line(previous.point, kinds, n_points, t0))
     return _front(runs, "in-process (no Dask)", 1, t0, notes, None)
 
 
-def _end_jobs(n_points) -> List[Job]:
-    return [Job(0, ANCHOR_1, None)] + ([Job(n_points - 1, ANCHOR_2, None)] if n_points > 1 else [])
+def _end_jobs(kinds, n_points) -> List[Job]:
+    """The anchors: two at the ends; three at the simplex lattice's corners (:func:`.nbi.simplex`)."""
+    if n_points == 1:
+        return [Job(0, ANCHOR_1, None)]
+    if len(kinds) == 3:
+        return [Job(i, role, None) for i, role in zip(nbi.anchor_indices(nbi.simplex(n_points)[1]), ANCHORS)]
+    return [Job(0, ANCHOR_1, None), Job(n_points - 1, ANCHOR_2, None)]
 
 
-def _interior(runs, kinds, n_points, notes) -> List[float]:
-    """The interior points' eps from the anchors' objective 2; none when an anchor failed."""
-    a1, a2 = runs[0].point, runs[n_points - 1].point
-    if not (a1.success and a2.success and a1.objectives and a2.objectives):
+def _interior(runs, kinds, n_points, notes, method="epsilon") -> List[Job]:
+    """The interior points' jobs from the anchors' objectives (epsilon: eps evenly in objective 2;
+    nbi: b1 evenly along the utopia line); none when an anchor failed or, for NBI, when the
+    anchors do not trade (said in the notes)."""
+    ends = [runs[j.index].point for j in _end_jobs(kinds, n_points)]
+    if not all(a.success and a.objectives for a in ends):
         notes.append("an anchor failed: the interior points were not solved (no range for eps)")
         return []
+    a1, a2 = ends[0], ends[-1]
+    if method == "nbi":
+        u = nbi.utopia(*([a.objectives[k] for k in kinds] for a in ends))
+        if nbi.degenerate(u):
+            notes.append(
+                "normal boundary intersection: the anchors do not trade (quasi-normal "
+                + ", ".join(f"{v:.3g}" for v in u.normal)
+                + ": a component not below 0): no utopia line, the interior points were not solved"
+            )
+            return []
+        return nbi_jobs(u, n_points)
     high, low = a1.objectives[kinds[1]], a2.objectives[kinds[1]]
-    return front.epsilons(min(low, high), max(low, high), n_points)
+    return interior_jobs(front.epsilons(min(low, high), max(low, high), n_points))
 
 
 def _front(runs, engine, workers, t0, notes, incomplete) -> FrontRun:
@@ -293,10 +379,10 @@ def _front(runs, engine, workers, t0, notes, incomplete) -> FrontRun:
     )
 
 
-def _run_dask(problem, kinds, n_points, workers, scheduler, max_iter, say, t0, notes) -> FrontRun:
+def _run_dask(problem, kinds, n_points, workers, scheduler, max_iter, say, t0, notes, method) -> FrontRun:
     from .engine import _dask_tracebacks_dropped, _result, _Watch, close_cluster, start_cluster
 
-    n_points = 1 if kinds[0] == kinds[1] else n_points
+    n_points = front_size(kinds, n_points)
     runs: Dict[int, PointRun] = {}
     cluster = client = None
     incomplete = None
@@ -311,11 +397,11 @@ def _run_dask(problem, kinds, n_points, workers, scheduler, max_iter, say, t0, n
             return client.submit(chained, problem, kinds, job, previous, max_iter, pure=False, retries=3)
 
         with _dask_tracebacks_dropped():
-            futs = [submit(job, None) for job in _end_jobs(n_points)]
+            futs = [submit(job, None) for job in _end_jobs(kinds, n_points)]
             incomplete = _collect(futs, runs, kinds, n_points, t0, say, watch, _result)
-            eps = _interior(runs, kinds, n_points, notes) if incomplete is None and n_points > 2 else []
+            jobs = _interior(runs, kinds, n_points, notes, method) if incomplete is None and n_points > 2 else []
             futs = []
-            for chunk, anchor in chunks(interior_jobs(eps), n_workers, n_points):
+            for chunk, anchor in chunks(jobs, n_workers, n_points):
                 previous = runs[anchor]
                 for job in chunk:  # a chain of tasks: each point's argument is the future of the one before
                     previous = submit(job, previous)

@@ -306,6 +306,9 @@ class ObjectiveBound:
 
     objective: Objective
     bound: float
+    # normal boundary intersection (design/nbi.py): max |e_j| <= bound + slope * t, t the
+    # minimised objective's epigraph variable; 0: the epsilon constraint
+    slope: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -316,7 +319,8 @@ class Constraints:
     joint_cones: Tuple[JointCone, ...] = ()
     leg_clearance: Optional[LegClearance] = None
     joint_angles: Tuple[JointAngleLimit, ...] = ()  # a family's revolute ranges (spec/family_joints.py)
-    objective_bound: Optional[ObjectiveBound] = None  # a Pareto point's epsilon constraint
+    # a Pareto point's epsilon constraints, one per bounded objective (design/pareto.py; 2 for 3 objectives)
+    objective_bounds: Tuple[ObjectiveBound, ...] = ()
     # precision under load (precision/stiffness.py): |translation of P under the payload and load|
     # per axis at every pose (file length unit), |static leg force| at every pose (N)
     max_deflection: Optional[float] = None

@@ -130,13 +130,13 @@ def test_cli_writes_the_front(tmp_path):
     assert sec["kinds"] == ["force", "precision"] and len(sec["points"]) == 3
     assert all(set(p["objectives"]) == {"force", "precision"} and p["design"] for p in sec["points"])
     md = (out / "pareto.md").read_text()
-    assert "| point | role | eps | force | precision |" in md and "normal boundary intersection was not done" in md
+    assert "| point | role | bound on precision | force | precision |" in md and "epsilon-constraint solves" in md
 
 
 @pytest.mark.parametrize(
     "argv, says",
     [
-        (["--pareto", "precision"], "expected two objective kinds"),
+        (["--pareto", "precision"], "expected two or three objective kinds"),
         (["--pareto", "precision,stiffness"], "unknown objective kind 'stiffness'"),
         (["--pareto", "precision,force", "--points", "1"], "expected an integer from 2 to 200"),
         (["--pareto", "precision,force", "--points", "100000"], "expected an integer from 2 to 200"),
