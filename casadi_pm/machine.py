@@ -28,7 +28,7 @@ from typing import Any, Mapping, Optional, Sequence, Union
 import numpy as np
 
 from .errors import AssemblyError, ProblemError
-from .model.frontends import initial_guess
+from .model.frontends import initial_configuration
 from .model.rotations import angular_velocity_map, rotation_from_euler
 from .numeric.analysis import Analyzer
 from .numeric.kinematics import Configuration
@@ -144,7 +144,9 @@ class Machine:
             from .spec import workspace
 
             try:
-                pose = workspace.poses([pose], len(self.problem.actuators), self.problem.model, self.problem.units)[0]
+                pose = workspace.poses(
+                    [pose], len(self.problem.actuators), self.problem.model, self.problem.units, self.problem.family
+                )[0]
             except ProblemError as exc:  # the argument, not the file's poses[0], is what was malformed
                 path = "pose" + exc.path[len("poses[0]") :] if exc.path.startswith("poses[0]") else exc.path
                 raise ProblemError(path, exc.message) from None
@@ -210,8 +212,8 @@ class Machine:
     def ik_state(self, pose: Any) -> PlatformState:
         """:meth:`ik` at ``pose`` with the whole configuration (passive joints, condition): a PlatformState."""
         point, rot = self.target(pose)
-        theta0 = initial_guess(self.problem, point, rot)
-        conf = self.analyzer.kin.solve_ik(point, rot, self.design, theta0, np.zeros(len(self.problem.actuators)))
+        theta0, q0 = initial_configuration(self.problem, point, rot, self.design)
+        conf = self.analyzer.kin.solve_ik(point, rot, self.design, theta0, q0)
         return self.state(conf)
 
     def jacobian(self, state: Any, kind: str = "euler") -> np.ndarray:

@@ -14,7 +14,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ProblemError
-from . import dh_loops, hexapod
+from . import dh_loops, hexapod, rus_ik
 from .kinematic_model import KinematicModel
 
 
@@ -39,15 +39,31 @@ def build_model(problem, with_errors: bool = False) -> KinematicModel:
 
 
 def initial_guess(problem, point, rotation) -> np.ndarray:
-    """Unknowns placing the platform near (point, rotation), to start inverse kinematics."""
+    """Unknowns placing the platform near (point, rotation), to start inverse kinematics
+    (a hexapod's: its pose; see :func:`initial_configuration` for every front end)."""
     guess = FRONT_ENDS[problem.mechanism.kind].initial_guess
     if guess is None:  # the spec refuses platform poses for such front ends; say so if the API got here
         raise ProblemError(
             "poses",
             f"platform poses need a front end that can place the platform "
-            f"(model: hexapod), not {problem.mechanism.kind}",
+            f"(model: hexapod or rus_hexapod), not {problem.family or problem.mechanism.kind}",
         )
     return guess(problem, point, rotation)
+
+
+# families whose template knows its closed-form inverse kinematics: (problem, point, rotation,
+# design) -> (theta, q), the start of inverse kinematics at a platform pose
+FAMILY_CONFIGURATIONS: dict = {"rus_hexapod": rus_ik.initial_configuration}
+
+
+def initial_configuration(problem, point, rotation, design) -> tuple:
+    """(theta, q) near the configuration placing the platform at (point, rotation) at
+    ``design``, to start inverse kinematics: a family's closed form where it has one
+    (:data:`FAMILY_CONFIGURATIONS`), else the front end's guess with q = 0."""
+    family = FAMILY_CONFIGURATIONS.get(problem.family)
+    if family is not None:
+        return family(problem, point, rotation, design)
+    return initial_guess(problem, point, rotation), np.zeros(len(problem.actuators))
 
 
 def check_closure_rank(model, design_values, samples=3, seed=12345, source=None) -> KinematicModel:

@@ -51,7 +51,7 @@ import numpy as np
 
 from ..errors import AssemblyError, SingularPoseError
 from ..model import ModelFunctions, build_model
-from ..model.frontends import initial_guess
+from ..model.frontends import initial_configuration, initial_guess
 from ..model.rotations import rotation_from_euler
 from ..progress import Progress
 from ..spec.schema import PlatformPose
@@ -354,13 +354,12 @@ class Analyzer:
 
     def _analyze_platform_poses(self, p, tracked, record=False):
         out = []
-        na = self.model.n_actuators
         poses = self.problem.poses
         rots = [rotation_from_euler(pose.euler, self.model.euler) for pose in poses]
         if tracked is not None:
             starts = [(np.asarray(th, float), np.asarray(q, float)) for th, q in tracked]
         else:
-            starts = [(initial_guess(self.problem, pose.point, rot), np.zeros(na)) for pose, rot in zip(poses, rots)]
+            starts = [initial_configuration(self.problem, pose.point, rot, p) for pose, rot in zip(poses, rots)]
         with Progress("analysis (inverse kinematics)", len(poses), "pose") as prog:
             # every pose in one batch; a pose it does not answer (or a singular one) goes the per-pose way
             batch = self.kin.solve_ik_batch(

@@ -35,10 +35,11 @@ Loops: leg 1 out to the platform, then leg k (k = 2..6) back to the base: five l
 six equations for the 30 passive joints (5 a leg: 2 at the universal joint, 3 at the
 spherical one).  ``platform.dof`` is not set: the platform has all six degrees of freedom.
 
-What the hexapod front end offers and the template does not: platform poses and a
-``workspace`` (a DH problem is analysed at actuator values: write the crank angles, e.g.
-from the inverse kinematics of the poses you want at the initial design); ``hexapod.signs``
-and ``offsets`` (the crank angle is read from the horizontal).  Joint cones: the legs are
+Poses: crank angles (``poses[].q``) or platform poses and a ``workspace`` like a
+hexapod's, each solved by inverse kinematics from the closed form of
+:mod:`casadi_pm.model.rus_ik` (the home configuration's branch).  What the hexapod front
+end offers and the template does not: ``hexapod.signs`` and ``offsets`` (the crank angle is
+read from the horizontal).  Joint cones: the legs are
 the rods (base joint centre C_k, platform joint centre P_k), so ``constraints.joint_cones.
 platform`` (the spherical joints, their axis turning with the platform) applies as for a
 hexapod; ``joint_cones.base`` is refused: the universal joint turns with the crank, and a

@@ -31,7 +31,17 @@ def _euler(x, path, unit: Units) -> tuple:
     return euler_angles(angles(vector(x, path, 3), path), path, unit)
 
 
-def poses(node, n_act, model, unit: Units = RADIAN_METRES) -> tuple:
+# the families whose template gives platform poses an initial configuration (model/rus_ik.py)
+PLATFORM_POSE_FAMILIES = ("rus_hexapod",)
+
+
+def _places_platform(model, family) -> bool:
+    """Whether platform poses can be solved: the hexapod front end, or a family of
+    :data:`PLATFORM_POSE_FAMILIES`."""
+    return model == "hexapod" or family in PLATFORM_POSE_FAMILIES
+
+
+def poses(node, n_act, model, unit: Units = RADIAN_METRES, family: str = "") -> tuple:
     """``poses:`` either actuator values ``{q: [...]}`` or platform poses ``{point, euler}``."""
     if node == [] or node is None:
         return ()
@@ -56,21 +66,22 @@ def poses(node, n_act, model, unit: Units = RADIAN_METRES) -> tuple:
             raise ProblemError(
                 path, "all poses must be of one kind: actuator values (q) or platform poses (point, euler)"
             )
-    if isinstance(out[0], PlatformPose) and model != "hexapod":
+    if isinstance(out[0], PlatformPose) and not _places_platform(model, family):
         raise ProblemError(
             "poses",
-            "platform poses (solved by inverse kinematics) need model: hexapod; for DH loops give actuator values q",
+            "platform poses (solved by inverse kinematics) need model: hexapod or rus_hexapod; "
+            "for DH loops give actuator values q",
         )
     return tuple(out)
 
 
-def workspace(node, model, unit: Units = RADIAN_METRES) -> tuple:
+def workspace(node, model, unit: Units = RADIAN_METRES, family: str = "") -> tuple:
     """Platform poses of a workspace: a grid of points times a list of orientations, a
     trajectory through waypoints (pose = point + Euler angles, linearly interpolated), or a
     continuous box (its starting pose set: :func:`box_start_poses`)."""
     mapping(node, "workspace", (), ("grid", "euler", "orientations", "trajectory", "box", "box_search"))
-    if model != "hexapod":
-        raise ProblemError("workspace", "a workspace of platform poses needs model: hexapod")
+    if not _places_platform(model, family):
+        raise ProblemError("workspace", "a workspace of platform poses needs model: hexapod or rus_hexapod")
     kinds = [k for k in ("grid", "trajectory", "box") if k in node]
     if len(kinds) != 1:
         raise ProblemError("workspace", f"give exactly one of grid, trajectory or box, found {kinds or 'none'}")

@@ -255,7 +255,7 @@ sections:
     arm_angles: "The three arms' angles about the vertical (rad; default 0, 2pi/3, 4pi/3)."
     actuators: "The three crank angles' names (default `q_1, q_2, q_3`)."
   rus_hexapod:
-    _: "`model: rus_hexapod`: a 6-RUS rotary hexapod (motor, crank, rod with a universal joint at the crank and a spherical one at the platform), written by the template as five DH loops, 30 passive joints; the actuators are the crank angles (in the file's angle unit, radians inside), the platform has six degrees of freedom."
+    _: "`model: rus_hexapod`: a 6-RUS rotary hexapod (motor, crank, rod with a universal joint at the crank and a spherical one at the platform), written by the template as five DH loops, 30 passive joints; the actuators are the crank angles (in the file's angle unit, radians inside), the platform has six degrees of freedom.  Its poses are crank angles (`poses[].q`) or platform poses (`poses[].point/euler`, a `workspace`), each solved by inverse kinematics from the closed-form crank-rod solution on the home configuration's branch (casadi_pm/model/rus_ik.py)."
     base_radius: "Distance from the base centre to each motor (length)."
     platform_radius: "Distance from the platform centre to each spherical joint (length)."
     crank: "Crank length, motor axis to the universal joint (length)."
