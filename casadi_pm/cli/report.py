@@ -67,10 +67,11 @@ def describe_enumeration(en: dict, n_modes: int) -> str:
 
 
 def print_analysis(result: Result, out=None) -> None:
-    from ..output.active_report import actuator_unit
+    from ..output.active_report import actuator_display
     from ..output.report_text import design_value
 
     out = out or sys.stdout
+    scale, q_unit = actuator_display(result)  # rotary actuators of a degree file in degrees
 
     def w(s=""):
         print(s, file=out)
@@ -92,7 +93,7 @@ def print_analysis(result: Result, out=None) -> None:
             w(f"pose {k + 1}: singular, not analysed: {info.error}")
             continue
         en = info.enumeration
-        w(f"pose {k + 1}: q = {_fmt(pose.q)}" + (f" {actuator_unit(result)}" if actuator_unit(result) else ""))
+        w(f"pose {k + 1}: q = {_fmt(np.asarray(pose.q, float) * scale)}" + (f" {q_unit}" if q_unit else ""))
         w(f"  {describe_enumeration(en, len(info.modes))}; selected mode {info.selected_mode}")
         for i, m in enumerate(info.modes):
             mark = "*" if i == info.selected_mode else " "

@@ -3,6 +3,8 @@ and whether it is active (or violated) at a design."""
 
 from __future__ import annotations
 
+import math
+
 from ..results.types import Result
 from ..results.units import with_unit
 
@@ -12,6 +14,15 @@ ACTIVE_RTOL = 1e-6  # an interference distance within this of d_min (relative, a
 def actuator_unit(result: Result) -> str:
     """The actuators' unit; the length unit when not recorded (a result of an older build)."""
     return result.actuator_units if result.actuator_units is not None else result.units
+
+
+def actuator_display(result: Result) -> tuple:
+    """(factor, unit) to show actuator values as the file writes them: rotary actuators of a
+    degree file in degrees (the Result holds radians), anything else as it is."""
+    unit = actuator_unit(result)
+    if unit == "rad" and result.angle_units == "deg":
+        return 180.0 / math.pi, "deg"
+    return 1.0, unit
 
 
 def _grouped(records, unit) -> str:

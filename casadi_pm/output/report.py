@@ -18,7 +18,7 @@ import numpy as np
 
 from ..results.types import PoseDesign, PoseFailure, Result, SingularPose
 from ..results.units import with_unit
-from .active_report import active_summary, actuator_unit
+from .active_report import active_summary, actuator_display, actuator_unit
 from .box_report import box_paragraph
 from .dynamics_report import report_lines as dynamics_lines
 from .load_report import report_lines as load_lines
@@ -210,13 +210,13 @@ def _q_text(values) -> str:
     return "(" + ", ".join(f"{float(v):.6g}" for v in values) + ")"
 
 
-def _pose_line(k, pose, optimized, unit="", length="") -> str:
+def _pose_line(k, pose, optimized, unit="", length="", scale=1.0) -> str:
     """One pose: its actuator values (``q``: the pose's own when it gives them, else those the
     inverse kinematics reached; after an optimisation the final design's, the initial ones
     beside them when they differ), its modes and objective."""
     ini = pose.initial
     u = f" {unit}" if unit else ""
-    q = _q_text(pose.q) + u
+    q = _q_text(np.asarray(pose.q, float) * scale) + u
     if isinstance(ini, SingularPose):
         return f"Pose {k}: singular, not analysed: q = {q} reached by inverse kinematics; {ini.error}"
     mi = ini.selected
@@ -230,8 +230,8 @@ def _pose_line(k, pose, optimized, unit="", length="") -> str:
         err = pose.final.error if isinstance(pose.final, PoseFailure) else "not analysed"
         return f"Pose {k}: q (initial design) = {q}; final analysis failed: {err}"
     mf = pose.final.selected
-    q_final = np.array([float(v) for v in mf.actuators.values()])
-    q_initial = np.asarray(pose.q, float).ravel()
+    q_final = np.array([float(v) for v in mf.actuators.values()]) * scale
+    q_initial = np.asarray(pose.q, float).ravel() * scale
     if q_final.shape == q_initial.shape and np.allclose(q_final, q_initial, rtol=1e-12, atol=0):
         q = f"q = {_q_text(q_initial)}{u} (both designs)"
     else:
@@ -368,6 +368,7 @@ def render(result: Result, plots=()) -> str:
     lines += precision_lines(result)  # the error budget of tolerances: (output/precision_report.py)
     lines += load_lines(result)  # stiffness and payload (results/loads.py)
     lines += dynamics_lines(result)  # a timed trajectory (results/dynamics.py)
+    scale, q_unit = actuator_display(result)  # rotary actuators of a degree file in degrees
     if result.constraints is not None:
         inter = result.constraints.interference
         if inter.d_min is None:  # the rule's tables without a d_min only say where it would apply
@@ -380,12 +381,12 @@ def render(result: Result, plots=()) -> str:
         if result.constraints.stroke:
             lines += [
                 "Stroke limits: "
-                + ", ".join(f"[{lo:g}, {hi:g}]" for lo, hi in result.constraints.stroke)
-                + (f" ({actuator_unit(result)})." if actuator_unit(result) else "."),
+                + ", ".join(f"[{lo * scale:.6g}, {hi * scale:.6g}]" for lo, hi in result.constraints.stroke)
+                + (f" ({q_unit})." if q_unit else "."),
                 "",
             ]
     for k, pose in enumerate(result.poses[:SHOWN_POSES]):
-        lines.append(_pose_line(k + 1, pose, result.optimized, actuator_unit(result), result.units))
+        lines.append(_pose_line(k + 1, pose, result.optimized, q_unit, result.units, scale))
     if len(result.poses) > SHOWN_POSES:
         lines.append(f"... and {len(result.poses) - SHOWN_POSES} more poses in result.json.")
     lines.append("")

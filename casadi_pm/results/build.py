@@ -22,7 +22,7 @@ from .diagnostics import design_violations, last_iterate_at_limits, last_iterate
 from .dynamics import dynamics_section
 from .loads import loads_section
 from .precision import apply_robust_objective, precision_section
-from .units import actuator_unit, design_units
+from .units import actuator_unit, design_units, value_units
 
 __all__ = [
     "analysis_result",
@@ -52,7 +52,7 @@ def mode_record(problem, kin, conf, p, pose=None) -> T.Mode:
         actuators={n: float(v) for n, v in zip(m.actuator_names, conf.q)},
         platform_point=point,
         orientation=rot,
-        euler=T.EulerAngles(m.euler, float(eul[0]), float(eul[1]), float(eul[2])),
+        euler=T.EulerAngles(m.euler, float(eul[0]), float(eul[1]), float(eul[2]), _euler_unit(problem)),
         jacobian=jac,
         objective=float(np.max(np.abs(entries))),
         driving_forces=kin.driving_forces(jac, problem.load.force, problem.load.moment),
@@ -124,7 +124,9 @@ def singular_record(problem, kin, pa, p) -> T.SingularPose:
     return T.SingularPose(
         error=info.message,
         point=info.point,
-        euler=T.EulerAngles(m.euler, *(float(v) for v in info.euler)),
+        euler=T.EulerAngles(
+            m.euler, float(info.euler[0]), float(info.euler[1]), float(info.euler[2]), _euler_unit(problem)
+        ),
         condition=info.condition,
         sigma_min=info.sigma_min,
         actuators=actuators,
@@ -150,17 +152,27 @@ def _orient_accuracy(result) -> None:
                 w.euler = rec.selected.euler
 
 
+def _euler_unit(problem) -> Optional[str]:
+    """What an Euler angle record writes its angles in: "deg" in a degree file, None (radians) otherwise."""
+    return "deg" if problem.units.degrees else None
+
+
 def _units(problem) -> dict:
-    """The Result's unit fields from the problem's ``units:`` (spec/units.py)."""
+    """The Result's unit fields from the problem's ``units:`` (spec/units.py): result.json's
+    angles follow the file's angle unit (results/written_units.py), its lengths its length unit."""
     u = problem.units
+    written = (
+        "in result.json Euler angles, rotary actuators and revolute joints are in deg (value_units); "
+        "Jacobians and the objective are per rad"
+        if u.degrees
+        else "Euler angles and joint values in result.json are in rad"
+    )
     return {
         "units": u.length,
         "angle_units": u.angle,
-        # angle_units is the unit of the design values and layout angles as the file writes them;
-        # the platform's Euler angles and joint values in result.json stay radians (the trial read
-        # angle_units: deg over Euler angles of 0.01745)
-        "units_note": u.describe() + "; Euler angles and joint values in result.json are in rad",
+        "units_note": u.describe() + "; " + written,
         "actuator_units": actuator_unit(problem),
+        "value_units": value_units(problem),
     }
 
 

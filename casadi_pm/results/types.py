@@ -9,6 +9,7 @@ the JSON unless the layout has always carried them.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Dict, List, Optional, Union
 
@@ -26,10 +27,22 @@ NO_NLP = "none: analysis only, no NLP was solved"
 
 @dataclass(repr=False)
 class EulerAngles(Record):
+    """The platform's Euler angles (``convention``: ``zyx`` or ``zxz``): phi, psi, theta in
+    radians; ``unit`` "deg" (a degree file) writes them in degrees in result.json, with
+    ``unit: deg`` beside them (None: radians, the key left out)."""
+
     convention: str
     phi: float
     psi: float
     theta: float
+    unit: Optional[str] = _omit_none()
+
+    def to_dict(self) -> dict:
+        out = super().to_dict()
+        if self.unit == "deg":
+            for k in ("phi", "psi", "theta"):
+                out[k] = math.degrees(out[k]) if isinstance(out[k], float) else out[k]
+        return out
 
 
 @dataclass(repr=False)
@@ -433,10 +446,14 @@ class Result(Record):
         certificate: what the interval certificate proved over the box
             (:class:`~casadi_pm.results.box_types.BoxCertificate`).
         units: the length unit of the problem file (``units.length``), for every label.
-        angle_units: the unit the file writes angles in (design values use it; Euler angles
-            and joint values are radians whatever it says).
+        angle_units: the unit the file writes angles in: design values, and in result.json
+            the Euler angles, rotary actuators and revolute joints (``value_units``).
         units_note: the units as the report says them.
-        actuator_units: the actuators' unit (absent when they differ).
+        actuator_units: the actuators' unit in the kinematics, the Jacobians' and the
+            objective's "per" (mm, rad; absent when they differ).
+        value_units: the unit result.json writes each actuator and joint in, and what stays
+            per radian (:func:`casadi_pm.results.units.value_units`); the attributes of
+            this Result are radians whatever it says.
         schema_version: result.json's layout.
 
     Properties: ``optimized`` (a solve ran), ``converged`` (IPOPT succeeded and the final
@@ -467,15 +484,21 @@ class Result(Record):
     # casadi_pm/certify/section.py certificate_record); with ``certified`` true, objective.final is its bound
     certificate: Optional[BoxCertificate] = _omit_none()
     units: str = "m"  # the length unit of the problem file (``units.length``), for every label
-    angle_units: str = "rad"  # the unit the FILE writes angles in (``units.angle``): design values use it;
-    # the Euler angles and joint values in result.json are radians whatever it says
+    angle_units: str = "rad"  # the unit the FILE writes angles in (``units.angle``): design values use it,
+    # and result.json's Euler angles, rotary actuators and revolute joints (value_units)
     units_note: str = ""  # "lengths in mm (units.length), angles in deg (units.angle)" for the report
     actuator_units: Optional[str] = _omit_none()  # the actuators' unit (mm, rad); absent when they differ
+    # per actuator and joint, the unit result.json writes it in (results/units.py value_units)
+    value_units: Optional[Dict[str, object]] = _omit_none()
     schema_version: int = SCHEMA_VERSION
 
     def to_dict(self) -> dict:
-        """The result.json layout (``schema_version`` first), JSON-ready."""
+        """The result.json layout (``schema_version`` first), JSON-ready; the actuators and
+        joints ``value_units`` writes in degrees converted (results/written_units.py)."""
+        from .written_units import write_angles
+
         out = super().to_dict()
+        out = write_angles(out, self.value_units or {})
         return {"schema_version": out.pop("schema_version"), **out}
 
     def __repr__(self) -> str:

@@ -124,3 +124,29 @@ def actuator_unit(problem) -> Optional[str]:
 def with_unit(value_text: str, unit: Optional[str]) -> str:
     """``60 mm``, ``32.5 deg``; a pure number or an unknown unit: the value alone."""
     return f"{value_text} {unit}" if unit else value_text
+
+
+PER_RADIAN = (
+    "the Jacobians and the objective (per radian of a rotary actuator; orientation rows in rad), "
+    "the orientation rows of error bounds and budgets, and the loads' rotations"
+)
+
+
+def value_units(problem) -> dict:
+    """The ``value_units`` section of result.json: the unit each actuator and each passive
+    joint is written in there (an angle in the file's angle unit, a length in its length
+    unit), the Euler angles' unit, and what stays per radian (:data:`PER_RADIAN`).
+
+    An actuator or a joint is a length where the mechanism reads it as one: a hexapod's
+    actuators and its platform position (x, y, z), a DH name in an ``s`` field; every other
+    one is a revolute joint's angle."""
+    length, angle = problem.units.length, problem.units.angle
+    mech = problem.mechanism
+    if isinstance(mech, DHLoops):
+        in_s = {n for m in mech.matrices.values() for n in m.s.names}
+        acts = {a: length if a in in_s else angle for a in mech.actuators}
+        joints = {j: length if j in in_s else angle for j in mech.joints}
+    else:  # a hexapod: leg lengths, the platform's position then its three angles
+        acts = dict.fromkeys(mech.actuators, length)
+        joints = {j: length if i < 3 else angle for i, j in enumerate(mech.joints)}
+    return {"euler": angle, "actuators": acts, "joints": joints, "per_radian": PER_RADIAN}

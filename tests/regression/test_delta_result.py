@@ -10,13 +10,16 @@ import numpy as np
 import yaml
 from delta_oracle import sphere_centres, three_spheres
 
+from casadi_pm.results.written_units import angles_in_radians
+
 ROOT = Path(__file__).resolve().parents[2]
 RESULT = ROOT / "results" / "delta" / "result.json"
 PROBLEM = ROOT / "problems" / "delta.yaml"
 
 
 def test_committed_result_recomputed():
-    result, spec = json.loads(RESULT.read_text()), yaml.safe_load(PROBLEM.read_text())
+    # radians whatever the file was written in (result.json follows the problem file's angle unit)
+    result, spec = angles_in_radians(json.loads(RESULT.read_text())), yaml.safe_load(PROBLEM.read_text())
     final, fixed = result["design"]["final"], spec["delta"]
 
     def lower(q):

@@ -10,6 +10,8 @@ import numpy as np
 import yaml
 from planar_3rpr_oracle import numpy_direct_kinematics, numpy_pose
 
+from casadi_pm.results.written_units import angles_in_radians
+
 ROOT = Path(__file__).resolve().parents[2]
 RESULT = ROOT / "results" / "planar_3rpr" / "result.json"
 PROBLEM = ROOT / "problems" / "planar_3rpr.yaml"
@@ -25,7 +27,8 @@ def geometry(design, twist):
 
 
 def test_committed_result_recomputed():
-    result, spec = json.loads(RESULT.read_text()), yaml.safe_load(PROBLEM.read_text())
+    # radians whatever the file was written in (result.json follows the problem file's angle unit)
+    result, spec = angles_in_radians(json.loads(RESULT.read_text())), yaml.safe_load(PROBLEM.read_text())
     base, plat = geometry(result["design"]["final"], spec["parameters"]["twist"])
     length, h = result["objective"]["characteristic_length"], 1e-6
     worst = 0.0

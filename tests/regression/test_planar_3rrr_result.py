@@ -11,6 +11,8 @@ import numpy as np
 import yaml
 from planar_3rrr_oracle import direct_kinematics, inverse_kinematics, pose
 
+from casadi_pm.results.written_units import angles_in_radians
+
 ROOT = Path(__file__).resolve().parents[2]
 RESULT = ROOT / "results" / "planar_3rrr" / "result.json"
 PROBLEM = ROOT / "problems" / "planar_3rrr.yaml"
@@ -18,7 +20,8 @@ ANGLES = np.radians([90, 210, 330])  # the problem's base and platform points, a
 
 
 def test_committed_result_recomputed():
-    result, spec = json.loads(RESULT.read_text()), yaml.safe_load(PROBLEM.read_text())
+    # radians whatever the file was written in (result.json follows the problem file's angle unit)
+    result, spec = angles_in_radians(json.loads(RESULT.read_text())), yaml.safe_load(PROBLEM.read_text())
     final = result["design"]["final"]
     assert spec["planar_3rrr"]["base"][1] == ["250*cos(7*pi/6)", "250*sin(7*pi/6)"]
     base = 250 * np.column_stack([np.cos(ANGLES), np.sin(ANGLES)])
@@ -28,7 +31,7 @@ def test_committed_result_recomputed():
     worst, h = 0.0, 1e-6
     for rec, written in zip(result["poses"], spec["poses"]):
         q = np.asarray(rec["q"], float)
-        assert np.allclose(q, np.radians(written["q"]), atol=1e-12)  # result.json holds radians
+        assert np.allclose(q, np.radians(written["q"]), atol=1e-12)  # radians, as read back
         start = rec["initial"]["modes"][rec["initial"]["selected_mode"]]
         assert abs(start["euler"]["phi"]) < 0.2  # the working mode at the start, not the one turned by -85 deg
         mode = rec["final"]["modes"][rec["final"]["selected_mode"]]

@@ -12,13 +12,16 @@ import numpy as np
 import yaml
 from prs3_oracle import forward_kinematics, geometry, inverse_kinematics, leg_equations
 
+from casadi_pm.results.written_units import angles_in_radians
+
 ROOT = Path(__file__).resolve().parents[2]
 RESULT = ROOT / "results" / "prs3" / "result.json"
 PROBLEM = ROOT / "problems" / "prs3.yaml"
 
 
 def test_committed_result_recomputed():
-    result, spec = json.loads(RESULT.read_text()), yaml.safe_load(PROBLEM.read_text())
+    # radians whatever the file was written in (result.json follows the problem file's angle unit)
+    result, spec = angles_in_radians(json.loads(RESULT.read_text())), yaml.safe_load(PROBLEM.read_text())
     final, section = result["design"]["final"], spec["prs3"]
     length = spec["objective"]["characteristic_length"]
     geo = geometry(

@@ -12,13 +12,16 @@ import numpy as np
 import yaml
 from rus_hexapod_oracle import fk, geometry, ik, residual
 
+from casadi_pm.results.written_units import angles_in_radians
+
 ROOT = Path(__file__).resolve().parents[2]
 RESULT = ROOT / "results" / "rus_hexapod" / "result.json"
 PROBLEM = ROOT / "problems" / "rus_hexapod.yaml"
 
 
 def test_committed_result_recomputed():
-    result, spec = json.loads(RESULT.read_text()), yaml.safe_load(PROBLEM.read_text())
+    # radians whatever the file was written in (result.json follows the problem file's angle unit)
+    result, spec = angles_in_radians(json.loads(RESULT.read_text())), yaml.safe_load(PROBLEM.read_text())
     final, section = result["design"]["final"], spec["rus_hexapod"]
     assert spec["units"]["angle"] == "deg"
     geo = geometry(
@@ -33,7 +36,7 @@ def test_committed_result_recomputed():
     worst, h = 0.0, 1e-6
     for pose, written in zip(result["poses"], spec["poses"]):
         q = np.asarray(pose["q"], float)
-        assert np.allclose(q, np.radians(written["q"]), atol=1e-12)  # result.json holds radians
+        assert np.allclose(q, np.radians(written["q"]), atol=1e-12)  # radians, as read back
         mode = pose["final"]["modes"][pose["final"]["selected_mode"]]
         t, r = np.asarray(mode["platform_point"]), np.asarray(mode["orientation"])
         assert t[2] > 0 and np.max(np.abs(residual(geo, q, t, r))) < 1e-8

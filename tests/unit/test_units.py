@@ -107,9 +107,17 @@ def test_length_unit_labels_report_and_result():
     plain = result.to_dict()
     assert plain["units"] == "mm" and plain["angle_units"] == "deg"
     assert (
-        "Units: lengths in mm (units.length), angles in deg (units.angle); Euler angles and joint values in "
-        "result.json are in rad." in report.render(result)
+        "Units: lengths in mm (units.length), angles in deg (units.angle); in result.json Euler angles, rotary "
+        "actuators and revolute joints are in deg (value_units); Jacobians and the objective are per rad."
+        in report.render(result)
     )
+    # a hexapod: its actuators and its platform position are lengths, its three pose angles degrees
+    assert plain["value_units"]["actuators"] == dict.fromkeys(problem.actuators, "mm")
+    assert list(plain["value_units"]["joints"].values()) == ["mm"] * 3 + ["deg"] * 3
+    theta = result.poses[0].initial.selected.joints
+    written = plain["poses"][0]["initial"]["modes"][0]["joints"]
+    for i, name in enumerate(problem.joints):
+        assert written[name] == pytest.approx(theta[name] * (180 / np.pi if i >= 3 else 1.0), rel=1e-12, abs=1e-12)
     default = problem_from_dict(semi_regular_hexapod(poses=[{"point": [0, 0, 1.1]}], units={"length": "mm"}))
     assert default.units.describe() == "lengths in mm (units.length), angles in rad (the default)"
 
