@@ -200,6 +200,9 @@ class DesignNLP:
         lbx += [d.lower for d in self.problem.design]
         ubx += [d.upper for d in self.problem.design]
         limits = {j.name: (j.lower, j.upper) for j in self.problem.constraints.joint_limits}
+        for name, sign in self.problem.working_mode:  # an elbow keeps its sign: sin e >= 0 on [0, pi], <= 0 on [-pi, 0]
+            lo, hi = limits.get(name, (-np.inf, np.inf))
+            limits[name] = (max(lo, 0.0 if sign > 0 else -np.pi), min(hi, np.pi if sign > 0 else 0.0))
         names = self.functions.model.unknown_names
         stroke = self.problem.constraints.stroke or [(-np.inf, np.inf)] * self.na
         for pose in self.problem.poses:
@@ -222,8 +225,12 @@ class DesignNLP:
         parts = [np.asarray(design, float)]
         ents = []
         poses = self.problem.poses if len(self.problem.poses) == len(configurations) else [None] * len(configurations)
+        names = list(self.functions.model.unknown_names)
+        elbows = [names.index(j) for j, _ in self.problem.working_mode]
         for conf, (jac, dth), pose in zip(configurations, sensitivities, poses):
-            parts += [np.asarray(conf.theta, float), np.asarray(conf.q, float), dth.ravel(order="F")]
+            theta = np.array(conf.theta, float)
+            theta[elbows] = np.angle(np.exp(1j * theta[elbows]))  # in (-pi, pi]: where _bounds keeps their signs
+            parts += [theta, np.asarray(conf.q, float), dth.ravel(order="F")]
             if self.block.robust:  # the adjoint and the slacks at the exact bound (design/robust.py)
                 extra, bound = self.block.robust.start(design, conf)
                 parts.append(extra)

@@ -120,7 +120,10 @@ class PoseBlock:
             robust_eq, robust_ineq, entries = self.robust.rows(th, q, p, z[n + na + n * na :])
         parts = [fn.closure(th, q, p)]
         if problem.platform_poses:  # the platform must stay at the workspace pose: 3 + 3 equations
-            parts.append(pose_residual(point, rot, target[:3], ca.reshape(target[3:12], 3, 3)))
+            held = pose_residual(point, rot, target[:3], ca.reshape(target[3:12], 3, 3))
+            # a planar platform (platform.dof X, Y, phi: planar_3rrr) stays in its plane by its
+            # closure: its pose is X, Y and the Gibbs vector's z (tan of half the turn about z)
+            parts.append(held[[0, 1, 5]] if set(problem.platform.dof or ()) == {"X", "Y", "phi"} else held)
         parts.append(ca.vec(ca.mtimes(f_th, dk) + f_q))
         self.n_eq = sum(part.numel() for part in parts)
         epi, epi_lb, epi_ub = Epigraph.rows(entries, t)

@@ -14,7 +14,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ProblemError
-from . import dh_loops, hexapod, rus_ik
+from . import dh_loops, hexapod, planar_3rrr_ik, rus_ik
 from .kinematic_model import KinematicModel
 
 
@@ -46,14 +46,17 @@ def initial_guess(problem, point, rotation) -> np.ndarray:
         raise ProblemError(
             "poses",
             f"platform poses need a front end that can place the platform "
-            f"(model: hexapod or rus_hexapod), not {problem.family or problem.mechanism.kind}",
+            f"(model: hexapod, rus_hexapod or planar_3rrr), not {problem.family or problem.mechanism.kind}",
         )
     return guess(problem, point, rotation)
 
 
 # families whose template knows its closed-form inverse kinematics: (problem, point, rotation,
 # design) -> (theta, q), the start of inverse kinematics at a platform pose
-FAMILY_CONFIGURATIONS: dict = {"rus_hexapod": rus_ik.initial_configuration}
+FAMILY_CONFIGURATIONS: dict = {
+    "rus_hexapod": rus_ik.initial_configuration,
+    "planar_3rrr": planar_3rrr_ik.initial_configuration,
+}
 
 
 def initial_configuration(problem, point, rotation, design) -> tuple:

@@ -56,20 +56,33 @@ def _decompose(rot) -> tuple:
     return math.atan2(rot[1, 2], rot[0, 2]), s2, math.atan2(-rot[2, 1], rot[2, 0])
 
 
+def numeric_env(problem, design) -> dict:
+    """name -> value: the design, the parameters, and every joint and actuator zero."""
+    mech = problem.mechanism
+    env = {n: float(v) for n, v in zip(problem.design_names, np.asarray(design, float))}
+    resolve_all(problem.parameters, env)
+    env.update(dict.fromkeys((*mech.joints, *mech.actuators), 0.0))
+    return env
+
+
+def numeric_matrices(problem, design) -> dict:
+    """Every DH matrix of the problem (4x4 NumPy) at ``design``, its joints and actuators zero:
+    a matrix whose ``theta`` is a joint is then Rot_z(joint) times it."""
+    mech = problem.mechanism
+    env = numeric_env(problem, design)
+    return {
+        name: _dh(*(getattr(mat, f).value(env) for f in ("theta", "s", "a", "alpha")))
+        for name, mat in mech.matrices.items()
+    }
+
+
 class RUSGeometry:
     """The template's DH matrices at one design (joint values zero), and what the inverse
     kinematics reads from them."""
 
     def __init__(self, problem, design):
-        mech = problem.mechanism
-        env = {n: float(v) for n, v in zip(problem.design_names, np.asarray(design, float))}
-        resolve_all(problem.parameters, env)
-        env.update(dict.fromkeys((*mech.joints, *mech.actuators), 0.0))
-        self.m = {
-            name: _dh(*(getattr(mat, f).value(env) for f in ("theta", "s", "a", "alpha")))
-            for name, mat in mech.matrices.items()
-        }
-        self.joints = mech.joints
+        self.m = numeric_matrices(problem, design)
+        self.joints = problem.mechanism.joints
         self.platform_point = np.asarray(problem.platform.point, float)
 
     def motor_frame(self, k) -> np.ndarray:

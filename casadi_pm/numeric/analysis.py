@@ -55,6 +55,7 @@ from ..model.frontends import initial_configuration, initial_guess
 from ..model.rotations import rotation_from_euler
 from ..progress import Progress
 from ..spec.schema import PlatformPose
+from . import working_mode
 from .delta_modes import level_modes
 from .distance_legs import DistanceLegs
 from .homotopy import solve_distance_fk
@@ -189,6 +190,7 @@ class Analyzer:
         try:
             if tracked is not None:
                 conf = self.kin.solve_fk(q, p, tracked[k])
+                working_mode.check(self.problem, self.model, conf, k + 1, "the optimiser's configuration")
                 return PoseAnalysis(q, [conf], 0, {"method": "tracked from the optimiser's solution"})
             modes, stats = self.enumerate_modes(q, p, seed=a.seed + k)
             if k == 0:
@@ -203,6 +205,7 @@ class Analyzer:
             else:
                 prev = out[-1].configuration
                 conf = self.kin.continuation(q, p, prev.theta, prev.q, steps=20)
+                working_mode.check(self.problem, self.model, conf, k + 1, f"by continuation in q from pose {k}")
                 sel = self._index_of(modes, conf, p)
         except SingularPoseError as exc:  # name the pose; the user gave q here, so q names it too
             raise SingularPoseError(f"pose {k + 1}: {exc}", condition=exc.condition, sigma_min=exc.sigma_min) from None
@@ -384,6 +387,7 @@ class Analyzer:
         how = {"method": "inverse kinematics", "target_point": pose.point}
         try:
             conf = solved or self.kin.solve_ik(pose.point, rot, p, theta0, q0)
+            working_mode.check(self.problem, self.model, conf, k + 1, "by inverse kinematics")
         except SingularPoseError as exc:
             info = self._singular_info(k, pose, exc, (pose.point, rot, p, theta0, q0), reached=record)
             if not record:
@@ -425,9 +429,13 @@ class Analyzer:
 
     def first_selection(self, modes, p) -> int:
         """The first pose's mode among ``modes``: nearest ``assembly.platform_point`` if given,
-        else the best-conditioned (smallest condition number of dF/dtheta); for a Delta only
-        among the modes with the platform level (numeric/delta_modes.py)."""
-        candidates = list(range(len(modes)))
+        else the best-conditioned (smallest condition number of dF/dtheta); only among the
+        modes of a named working mode (planar_3rrr.elbows, numeric/working_mode.py: an
+        AssemblyError if none is); for a Delta only among the modes with the platform level
+        (numeric/delta_modes.py)."""
+        candidates = working_mode.candidates(self.problem, self.model, modes)  # planar_3rrr.elbows
+        if not candidates:
+            working_mode.refuse_none(self.problem, self.model, modes, modes[0].q)
         if getattr(self.problem, "family", "") == "delta":  # never a crossed parallelogram (numeric/delta_modes.py)
             candidates = level_modes(self.kin, modes, p, modes[0].q)
         target = self.problem.assembly.platform_point

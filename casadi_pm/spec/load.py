@@ -357,6 +357,7 @@ def problem_from_dict(data, source=None, default_name="problem") -> Problem:
         description=description,
         source=source,
         family=family if family in TEMPLATES else "",
+        working_mode=tuple((str(j), int(v)) for j, v in data.get(planar_3rrr.WORKING_MODE_KEY) or ()),
     )
     loads.check(problem)
     workspace.check_box_objective(problem)

@@ -22,6 +22,17 @@ undone: q_k is the absolute angle), ``{theta: e_k, a: distal}``, ``{theta: p_k +
 Two planar loops, leg 1 out and leg k (k = 2, 3) back (:func:`.dh_template.reverse_chain`),
 3 equations each: 6 equations for the 6 passive joints (e_k, p_k).
 
+Working mode (``elbows``, optional): each leg's elbow sign, ``+`` or ``-``, the sign of the
+cross product (crank x distal link) = sin e_k, e_k the elbow joint (the angle from the crank
+to the distal link, counter-clockwise): the 3-RRR's 8 working modes.  ``+`` bends the elbow
+right of the line A_k -> B_k (the distal link turned counter-clockwise from the crank), ``-``
+left.  Given, the first pose's mode is chosen among those with these signs
+(``assembly.platform_point`` then picks among them). Each later pose's mode, and the
+optimiser's final design, must keep them: a change is an assembly error naming the pose
+(numeric/working_mode.py), not a silent switch.  The design NLP keeps them too: each pose's
+e_k is bounded to [0, pi] (``+``) or [-pi, 0] (``-``), wrapped at the start.  Left out, the
+mode is chosen by point or condition alone, as before.
+
 Units: lengths in the file's unit; the crank angles q_k of ``poses[].q`` and
 ``constraints.stroke`` in the file's angle unit (radians, or degrees with ``units: {angle:
 deg}``, turned into radians here: inside and in result.json they are radians).
@@ -29,7 +40,8 @@ deg}``, turned into radians here: inside and in result.json they are radians).
 
 from __future__ import annotations
 
-from .checks import mapping
+from ..errors import ProblemError
+from .checks import mapping, show
 from .dh_template import (
     actuator_names,
     degree_file,
@@ -42,6 +54,21 @@ from .dh_template import (
 from .planar_3rpr import _points
 
 REQUIRED = ("planar_3rrr",)
+WORKING_MODE_KEY = "working mode"  # not an identifier: a problem file's own key can never be it
+SIGNS = {"+": 1, "-": -1}
+
+
+def elbow_signs(node) -> list:
+    """``planar_3rrr.elbows``: three of ``+`` / ``-`` -> [+1 or -1, ...]."""
+    if not isinstance(node, list) or len(node) != 3 or any(not isinstance(x, str) or x not in SIGNS for x in node):
+        raise ProblemError(
+            "planar_3rrr.elbows",
+            f"expected three elbow signs, each + or - (the sign of crank x distal link, leg by leg), "
+            f"found {show(node)}",
+        )
+    return [SIGNS[x] for x in node]
+
+
 DOF = ["X", "Y", "phi"]
 DEFAULT_ACTUATORS = ["q_1", "q_2", "q_3"]
 SUFFIXES = ("ax", "ay", "A", "E", "B", "P")
@@ -61,7 +88,9 @@ def leg_chain(k: int, a: tuple, b: tuple, proximal: str, distal: str, act: str) 
 
 def expand(data: dict) -> dict:
     """The DH-loop problem of a ``model: planar_3rrr`` mapping (the other sections copied)."""
-    node = mapping(data["planar_3rrr"], "planar_3rrr", ("base", "platform", "proximal", "distal"), ("actuators",))
+    node = mapping(
+        data["planar_3rrr"], "planar_3rrr", ("base", "platform", "proximal", "distal"), ("actuators", "elbows")
+    )
     base = _points(node["base"], "planar_3rrr.base")
     plat = _points(node["platform"], "planar_3rrr.platform")
     proximal = value(node["proximal"], "planar_3rrr.proximal")
@@ -88,4 +117,16 @@ def expand(data: dict) -> dict:
     out = dh_problem(
         data, "planar_3rrr", joints=joints, actuators=acts, matrices=matrices, loops=loops, platform=platform, legs=legs
     )
+    given = data.get("poses")
+    poses = given if isinstance(given, list) else []
+    if "elbows" not in node and (
+        data.get("workspace") is not None or any(isinstance(p, dict) and "point" in p for p in poses)
+    ):
+        raise ProblemError(
+            "planar_3rrr.elbows",
+            "platform poses (a workspace) of a 3-RRR need its working mode: give elbows, e.g. [-, -, -] "
+            "(each leg's elbow sign picks its crank angle among the two the pose allows)",
+        )
+    if "elbows" in node:  # read by spec/load.py into Problem.working_mode (a key no file may write itself)
+        out[WORKING_MODE_KEY] = [[f"e_{k + 1}", s] for k, s in enumerate(elbow_signs(node["elbows"]))]
     return poses_in_radians(out) if degree_file(data) else out

@@ -431,6 +431,8 @@ class Problem:
         trajectory_times: the time of each pose of a timed trajectory.
         family: the family template the file used (``model: delta``, ``prs3``, ...; the
             mechanism is then its DH loops), "" for a file written as dh_loops or hexapod.
+        working_mode: (joint, sign) pairs: the sign of sin(joint) every pose's mode keeps
+            (``planar_3rrr.elbows``; numeric/working_mode.py); empty: no working mode named.
     """
 
     name: str
@@ -458,6 +460,7 @@ class Problem:
     # the family template the file used (model: delta, prs3, ...; its mechanism is then DH
     # loops), "" for a file written as dh_loops or hexapod
     family: str = ""
+    working_mode: Tuple[Tuple[str, int], ...] = ()  # (joint, sign of sin(joint)) a family's elbows keep
 
     def __repr__(self) -> str:
         kind = "platform pose" if self.poses and self.platform_poses else "actuator pose"

@@ -31,8 +31,9 @@ def _euler(x, path, unit: Units) -> tuple:
     return euler_angles(angles(vector(x, path, 3), path), path, unit)
 
 
-# the families whose template gives platform poses an initial configuration (model/rus_ik.py)
-PLATFORM_POSE_FAMILIES = ("rus_hexapod",)
+# the families whose template gives platform poses an initial configuration (model/rus_ik.py,
+# model/planar_3rrr_ik.py)
+PLATFORM_POSE_FAMILIES = ("rus_hexapod", "planar_3rrr")
 
 
 def _places_platform(model, family) -> bool:
@@ -69,7 +70,7 @@ def poses(node, n_act, model, unit: Units = RADIAN_METRES, family: str = "") -> 
     if isinstance(out[0], PlatformPose) and not _places_platform(model, family):
         raise ProblemError(
             "poses",
-            "platform poses (solved by inverse kinematics) need model: hexapod or rus_hexapod; "
+            "platform poses (solved by inverse kinematics) need model: hexapod, rus_hexapod or planar_3rrr; "
             "for DH loops give actuator values q",
         )
     return tuple(out)
@@ -81,7 +82,9 @@ def workspace(node, model, unit: Units = RADIAN_METRES, family: str = "") -> tup
     continuous box (its starting pose set: :func:`box_start_poses`)."""
     mapping(node, "workspace", (), ("grid", "euler", "orientations", "trajectory", "box", "box_search"))
     if not _places_platform(model, family):
-        raise ProblemError("workspace", "a workspace of platform poses needs model: hexapod or rus_hexapod")
+        raise ProblemError(
+            "workspace", "a workspace of platform poses needs model: hexapod, rus_hexapod or planar_3rrr"
+        )
     kinds = [k for k in ("grid", "trajectory", "box") if k in node]
     if len(kinds) != 1:
         raise ProblemError("workspace", f"give exactly one of grid, trajectory or box, found {kinds or 'none'}")

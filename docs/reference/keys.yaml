@@ -50,8 +50,8 @@ sections:
     rus_hexapod: "`model: rus_hexapod`: the template's lengths, joint-pair half-angles and crank direction."
     prs3: "`model: prs3`: the template's lengths, rail angle and leg angles."
     planar_3rrr: "`model: planar_3rrr`: the template's base and platform points and link lengths."
-    poses: "The poses, a list of `{q: [...]}` (actuator values, direct kinematics) or, for a hexapod, `{point, euler}` (platform poses, inverse kinematics); may be empty when `workspace` gives the poses."
-    workspace: "Hexapod: a grid, trajectory or continuous box of platform poses (added to `poses`)."
+    poses: "The poses, a list of `{q: [...]}` (actuator values, direct kinematics) or, for a hexapod, `rus_hexapod` or `planar_3rrr`, `{point, euler}` (platform poses, inverse kinematics); may be empty when `workspace` gives the poses."
+    workspace: "Hexapod, `rus_hexapod` and `planar_3rrr` (with `planar_3rrr.elbows`): a grid, trajectory or continuous box of platform poses (added to `poses`)."
     assembly: The assembly-mode rule and its multi-start search.
     load: "A force and moment on the platform at P: the driving forces by virtual work, the `force` objective."
     objective: What the design minimises (the largest absolute entry over every pose).
@@ -279,6 +279,7 @@ sections:
     proximal: "Proximal link length, motor to elbow (length)."
     distal: "Distal link length, elbow to platform joint (length)."
     actuators: "The three crank angles' names (default `q_1, q_2, q_3`)."
+    elbows: "The working mode: each leg's elbow sign, `+` or `-` (`[+, -, +]`): the sign of crank x distal link (`+`: the elbow right of the line from the motor to the platform joint).  The first crank-angle pose's mode is chosen among those with these signs.  Platform poses (a workspace, which need it) take their crank angles on these branches.  The design NLP keeps the signs (each elbow angle bounded to [0, pi] or [-pi, 0]), and a pose whose mode changed is an assembly error naming the pose."
   loops[i]:
     _: "A loop written as a mapping, for a lower-mobility closure."
     matrices: "The loop's matrix names, as in a bare-list loop."
