@@ -388,6 +388,7 @@ class Analyzer:
         try:
             conf = solved or self.kin.solve_ik(pose.point, rot, p, theta0, q0)
             working_mode.check(self.problem, self.model, conf, k + 1, "by inverse kinematics")
+            working_mode.check_rus(self.problem, self.kin, conf, p, k + 1, "by inverse kinematics")
         except SingularPoseError as exc:
             info = self._singular_info(k, pose, exc, (pose.point, rot, p, theta0, q0), reached=record)
             if not record:

@@ -59,6 +59,22 @@ def refuse_none(problem, model, modes, q) -> None:
     )
 
 
+def check_rus(problem, kin, conf, p, pose: int, how: str) -> None:
+    """AssemblyError when a 6-RUS configuration at a platform pose left the home
+    configuration's branch (model/rus_ik.py: elbow sign +1 on every leg)."""
+    if problem.family != "rus_hexapod":
+        return
+    from ..model.rus_ik import HOME_ELBOW, RUSGeometry, elbow_signs
+
+    plat = kin.pose(conf.theta, conf.q, p)[4]
+    got = [int(v) for v in elbow_signs(RUSGeometry(problem, p), conf.q, plat)]
+    if got != [HOME_ELBOW] * len(got):
+        raise AssemblyError(
+            f"pose {pose}: the working mode changed: the 6-RUS elbow signs are {text(got)} ({how}) where the home "
+            f"configuration's are {text([HOME_ELBOW] * len(got))} (a crank folded under its rod)"
+        )
+
+
 def check(problem, model, conf, pose: int, how: str) -> None:
     """AssemblyError when ``conf`` (pose ``pose``, 1-based, reached by ``how``) left the named working mode."""
     if not problem.working_mode:

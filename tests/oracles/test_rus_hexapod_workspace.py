@@ -17,6 +17,7 @@ from casadi_pm.errors import AssemblyError, ProblemError
 from casadi_pm.model import build_model
 from casadi_pm.model.frontends import initial_configuration
 from casadi_pm.model.rus_ik import RUSGeometry, elbow_signs
+from casadi_pm.numeric.analysis import Analyzer
 
 SECTION = {  # mm and deg, the shipped problem's layout with the cranks turned out by 10 deg
     "base_radius": "base_radius",
@@ -147,3 +148,24 @@ def test_platform_poses_still_need_a_family_that_places_the_platform():
     }
     with pytest.raises(ProblemError, match="need model: hexapod, rus_hexapod or planar_3rrr"):
         casadi_pm.load_problem(data)
+
+
+def test_a_configuration_off_the_home_branch_is_refused():
+    """The analysis checks each platform pose's elbow signs: a tracked configuration on the
+    other branch (the oracle's second root, its joints from the closed form) is an assembly
+    error naming the pose, not a silent change of working mode."""
+    poses = random_poses(2, seed=5)
+    problem = casadi_pm.load_problem(problem_data(poses))
+    geo = RUSGeometry(problem, problem.design_initial)
+    tracked = []
+    for pose in problem.poses:
+        rot = euler_zyx(*pose.euler)
+        tracked.append(geo.configuration(pose.point, rot, elbows=(1,) * 6))
+    other = problem.poses[1]
+    tracked[1] = geo.configuration(other.point, euler_zyx(*other.euler), elbows=(1, 1, -1, 1, 1, 1))
+    analyzer = Analyzer(problem)
+    with pytest.raises(AssemblyError, match=r"pose 2: the working mode changed: the 6-RUS elbow signs are \(\+, \+, -"):
+        analyzer.analyze_design(problem.design_initial, tracked=tracked)
+    q2 = tracked[1][1]
+    roots = ik(oracle_geometry(), other.point, euler_zyx(*other.euler))
+    assert abs(np.angle(np.exp(1j * (q2[2] - roots[2, 1])))) < 1e-10  # leg 3 on the oracle's other root
