@@ -35,7 +35,8 @@ mode is chosen by point or condition alone, as before.
 
 Units: lengths in the file's unit; the crank angles q_k of ``poses[].q`` and
 ``constraints.stroke`` in the file's angle unit (radians, or degrees with ``units: {angle:
-deg}``, turned into radians here: inside and in result.json they are radians).
+deg}``, turned into radians here: inside they are radians; result.json writes them in the
+file's unit, results/written_units.py).
 """
 
 from __future__ import annotations

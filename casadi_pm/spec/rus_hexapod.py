@@ -26,9 +26,9 @@ machine, far from the parametrisation's own singularity at 0).
 Units: lengths in the file's unit.  The angle keys (``base_half_angle``,
 ``platform_half_angle``, ``crank_beta``) and the crank angles of ``poses[].q`` and
 ``constraints.stroke`` are in the file's angle unit: with ``units: {angle: deg}`` they are
-degrees, turned into radians here (inside, and in result.json, the crank angles are
-radians, as every DH joint value is).  In a degree file an angle key may not be a
-design variable or a parameter (the report would label it rad: the DH fields it enters are
+degrees, turned into radians here (inside the crank angles are radians, as every DH
+joint value is; result.json writes them in the file's unit, results/written_units.py).
+In a degree file an angle key may not be a design variable or a parameter (the report would label it rad: the DH fields it enters are
 radians); write the file in radians to optimise an angle.
 
 Loops: leg 1 out to the platform, then leg k (k = 2..6) back to the base: five loops of

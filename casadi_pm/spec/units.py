@@ -7,8 +7,8 @@ The length unit is a label: casadi_pm computes in the file's own numbers (the de
 is scale-free, so a problem in mm and the same in m give the same design, scaled) and
 every table, figure axis, the 3D view and result.json say it.  The angle unit is applied
 when the file is read: angles written in degrees are turned into radians there, so the
-model, the solvers and result.json hold radians (the report shows Euler angles in
-degrees, as it always has).  Where ``angle: deg`` applies is listed in
+model and the solvers hold radians; result.json writes them back in the file's angle unit
+(results/written_units.py) and the report shows degrees.  Where ``angle: deg`` applies is listed in
 :data:`DEGREE_FIELDS`; the DH loops' ``theta`` and ``alpha`` fields stay in radians
 (their expressions are written with ``pi``), so a DH problem refuses ``angle: deg`` (the
 ``rus_hexapod``, ``prs3`` and ``planar_3rrr`` templates convert their own angles, spec/dh_template.py).

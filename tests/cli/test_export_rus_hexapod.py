@@ -35,4 +35,4 @@ def test_exports_refuse_the_cranks(tmp_path, capsys, flag, target, name):
         "can be exported"
     )
     assert not model.exists()
-    assert "Pose 1: q = (0.0200713, -0.0617847" in (out / "report.md").read_text()
+    assert "Pose 1: q = (1.15, -3.54, -2.51, 1.09, 5.94, 4.63) deg" in (out / "report.md").read_text()  # as written
