@@ -28,8 +28,9 @@ Units: lengths in the file's unit.  The angle keys (``base_half_angle``,
 ``constraints.stroke`` are in the file's angle unit: with ``units: {angle: deg}`` they are
 degrees, turned into radians here (inside the crank angles are radians, as every DH
 joint value is; result.json writes them in the file's unit, results/written_units.py).
-In a degree file an angle key may not be a design variable or a parameter (the report would label it rad: the DH fields it enters are
-radians); write the file in radians to optimise an angle.
+In a degree file an angle key may not be a design variable or a parameter (the report
+would label it rad: the DH fields it enters are radians); write the file in radians to
+optimise an angle.
 
 Loops: leg 1 out to the platform, then leg k (k = 2..6) back to the base: five loops of
 six equations for the 30 passive joints (5 a leg: 2 at the universal joint, 3 at the
