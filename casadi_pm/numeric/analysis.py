@@ -55,11 +55,11 @@ import numpy as np
 
 from ..errors import AssemblyError, SingularPoseError
 from ..model import ModelFunctions, build_model
-from ..model.frontends import initial_guess
+from ..model.frontends import initial_configuration, initial_guess
 from ..model.rotations import rotation_from_euler
 from ..progress import Progress
 from ..spec.schema import PlatformPose
-from . import planar_modes
+from . import planar_modes, working_mode
 from .delta_modes import hanging_modes, level_modes
 from .distance_legs import DistanceLegs
 from .homotopy import solve_distance_fk
@@ -200,6 +200,7 @@ class Analyzer:
         try:
             if tracked is not None:
                 conf = self.kin.solve_fk(q, p, tracked[k])
+                working_mode.check(self.problem, self.model, conf, k + 1, "the optimiser's configuration")
                 return PoseAnalysis(q, [conf], 0, {"method": "tracked from the optimiser's solution"})
             modes, stats = self.enumerate_modes(q, p, seed=a.seed + k)
             if k == 0:
@@ -223,6 +224,7 @@ class Analyzer:
                         f"kinematics (q from {np.round(prev.q, 6).tolist()} to {np.round(q, 6).tolist()}, "
                         f"angles in rad, lengths in the file's unit): {exc}"
                     ) from None
+                working_mode.check(self.problem, self.model, conf, k + 1, f"by continuation in q from pose {k}")
                 sel = self._index_of(modes, conf, p)
         except SingularPoseError as exc:  # name the pose; the user gave q here, so q names it too
             raise SingularPoseError(f"pose {k + 1}: {exc}", condition=exc.condition, sigma_min=exc.sigma_min) from None
@@ -420,13 +422,12 @@ class Analyzer:
 
     def _analyze_platform_poses(self, p, tracked, record=False):
         out = []
-        na = self.model.n_actuators
         poses = self.problem.poses
         rots = [rotation_from_euler(pose.euler, self.model.euler) for pose in poses]
         if tracked is not None:
             starts = [(np.asarray(th, float), np.asarray(q, float)) for th, q in tracked]
         else:
-            starts = [(initial_guess(self.problem, pose.point, rot), np.zeros(na)) for pose, rot in zip(poses, rots)]
+            starts = [initial_configuration(self.problem, pose.point, rot, p) for pose, rot in zip(poses, rots)]
         with Progress("analysis (inverse kinematics)", len(poses), "pose") as prog:
             # every pose in one batch; a pose it does not answer (or a singular one) goes the per-pose way
             batch = self.kin.solve_ik_batch(
@@ -451,6 +452,8 @@ class Analyzer:
         how = {"method": "inverse kinematics", "target_point": pose.point}
         try:
             conf = solved or self.kin.solve_ik(pose.point, rot, p, theta0, q0)
+            working_mode.check(self.problem, self.model, conf, k + 1, "by inverse kinematics")
+            working_mode.check_rus(self.problem, self.kin, conf, p, k + 1, "by inverse kinematics")
         except SingularPoseError as exc:
             info = self._singular_info(k, pose, exc, (pose.point, rot, p, theta0, q0), reached=record)
             if not record:
@@ -492,10 +495,13 @@ class Analyzer:
 
     def first_selection(self, modes, p) -> int:
         """The first pose's mode among ``modes``: nearest ``assembly.platform_point`` if given,
-        else the best-conditioned (smallest condition number of dF/dtheta); for a Delta only
-        among the modes with the platform level, and without a point among those hanging
-        below the base (numeric/delta_modes.py)."""
-        candidates = list(range(len(modes)))
+        else the best-conditioned (smallest condition number of dF/dtheta); only among the
+        modes of a named working mode (planar_3rrr.elbows, numeric/working_mode.py: an
+        AssemblyError if none is); for a Delta only among the modes with the platform level,
+        and without a point among those hanging below the base (numeric/delta_modes.py)."""
+        candidates = working_mode.candidates(self.problem, self.model, modes)  # planar_3rrr.elbows
+        if not candidates:
+            working_mode.refuse_none(self.problem, self.model, modes, modes[0].q)
         target = self.problem.assembly.platform_point
         if getattr(self.problem, "family", "") == "delta":  # never a crossed parallelogram (numeric/delta_modes.py)
             candidates = level_modes(self.kin, modes, p, modes[0].q)

@@ -26,19 +26,21 @@ machine, far from the parametrisation's own singularity at 0).
 Units: lengths in the file's unit.  The angle keys (``base_half_angle``,
 ``platform_half_angle``, ``crank_beta``) and the crank angles of ``poses[].q`` and
 ``constraints.stroke`` are in the file's angle unit: with ``units: {angle: deg}`` they are
-degrees, turned into radians here (inside, and in result.json, the crank angles are
-radians, as every DH joint value is).  In a degree file an angle key may not be a
-design variable or a parameter (the report would label it rad: the DH fields it enters are
-radians); write the file in radians to optimise an angle.
+degrees, turned into radians here (inside the crank angles are radians, as every DH
+joint value is; result.json writes them in the file's unit, results/written_units.py).
+In a degree file an angle key may not be a design variable or a parameter (the report
+would label it rad: the DH fields it enters are radians); write the file in radians to
+optimise an angle.
 
 Loops: leg 1 out to the platform, then leg k (k = 2..6) back to the base: five loops of
 six equations for the 30 passive joints (5 a leg: 2 at the universal joint, 3 at the
 spherical one).  ``platform.dof`` is not set: the platform has all six degrees of freedom.
 
-What the hexapod front end offers and the template does not: platform poses and a
-``workspace`` (a DH problem is analysed at actuator values: write the crank angles, e.g.
-from the inverse kinematics of the poses you want at the initial design); ``hexapod.signs``
-and ``offsets`` (the crank angle is read from the horizontal).  Joint cones: the legs are
+Poses: crank angles (``poses[].q``) or platform poses and a ``workspace`` like a
+hexapod's, each solved by inverse kinematics from the closed form of
+:mod:`casadi_pm.model.rus_ik` (the home configuration's branch).  What the hexapod front
+end offers and the template does not: ``hexapod.signs`` and ``offsets`` (the crank angle is
+read from the horizontal).  Joint cones: the legs are
 the rods (base joint centre C_k, platform joint centre P_k), so ``constraints.joint_cones.
 platform`` (the spherical joints, their axis turning with the platform) applies as for a
 hexapod; ``joint_cones.base`` is refused: the universal joint turns with the crank, and a

@@ -50,8 +50,8 @@ sections:
     rus_hexapod: "`model: rus_hexapod`: the template's lengths, joint-pair half-angles and crank direction."
     prs3: "`model: prs3`: the template's lengths, rail angle and leg angles."
     planar_3rrr: "`model: planar_3rrr`: the template's base and platform points and link lengths."
-    poses: "The poses, a list of `{q: [...]}` (actuator values, direct kinematics) or, for a hexapod, `{point, euler}` (platform poses, inverse kinematics); may be empty when `workspace` gives the poses."
-    workspace: "Hexapod: a grid, trajectory or continuous box of platform poses (added to `poses`)."
+    poses: "The poses, a list of `{q: [...]}` (actuator values, direct kinematics) or, for a hexapod, `rus_hexapod` or `planar_3rrr`, `{point, euler}` (platform poses, inverse kinematics); may be empty when `workspace` gives the poses."
+    workspace: "Hexapod, `rus_hexapod` and `planar_3rrr` (with `planar_3rrr.elbows`): a grid, trajectory or continuous box of platform poses (added to `poses`)."
     assembly: The assembly-mode rule and its multi-start search.
     load: "A force and moment on the platform at P: the driving forces by virtual work, the `force` objective."
     objective: What the design minimises (the largest absolute entry over every pose).
@@ -268,7 +268,7 @@ sections:
     arm_angles: "The three arms' angles about the vertical (rad; default 0, 2pi/3, 4pi/3)."
     actuators: "The three crank angles' names (default `q_1, q_2, q_3`)."
   rus_hexapod:
-    _: "`model: rus_hexapod`: a 6-RUS rotary hexapod (motor, crank, rod with a universal joint at the crank and a spherical one at the platform), written by the template as five DH loops, 30 passive joints; the actuators are the crank angles (in the file's angle unit, radians inside), the platform has six degrees of freedom."
+    _: "`model: rus_hexapod`: a 6-RUS rotary hexapod (motor, crank, rod with a universal joint at the crank and a spherical one at the platform), written by the template as five DH loops, 30 passive joints; the actuators are the crank angles (in the file's angle unit, radians inside), the platform has six degrees of freedom.  Its poses are crank angles (`poses[].q`) or platform poses (`poses[].point/euler`, a `workspace`), each solved by inverse kinematics from the closed-form crank-rod solution on the home configuration's branch (casadi_pm/model/rus_ik.py)."
     base_radius: "Distance from the base centre to each motor (length)."
     platform_radius: "Distance from the platform centre to each spherical joint (length)."
     crank: "Crank length, motor axis to the universal joint (length)."
@@ -292,6 +292,7 @@ sections:
     proximal: "Proximal link length, motor to elbow (length)."
     distal: "Distal link length, elbow to platform joint (length)."
     actuators: "The three crank angles' names (default `q_1, q_2, q_3`)."
+    elbows: "The working mode: each leg's elbow sign, `+` or `-` (`[+, -, +]`): the sign of crank x distal link (`+`: the elbow right of the line from the motor to the platform joint).  The first crank-angle pose's mode is chosen among those with these signs.  Platform poses (a workspace, which need it) take their crank angles on these branches.  The design NLP keeps the signs (each elbow angle bounded to [0, pi] or [-pi, 0]), and a pose whose mode changed is an assembly error naming the pose."
   loops[i]:
     _: "A loop written as a mapping, for a lower-mobility closure."
     matrices: "The loop's matrix names, as in a bare-list loop."

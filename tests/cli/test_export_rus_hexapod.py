@@ -35,4 +35,4 @@ def test_the_cranks_are_exported_as_hinges_and_the_loops_as_welds(tmp_path, caps
         assert crank.get("type") == "hinge" and abs(float(crank.get("ref")) - math.radians(q)) < 1e-12
     assert len(root.findall("equality/weld")) == 5
     assert [a.get("joint") for a in root.findall("actuator/position")] == [f"q_{k}" for k in range(1, 7)]
-    assert "Pose 1: q = (0.0200713, -0.0617847" in (out / "report.md").read_text()
+    assert "Pose 1: q = (1.15, -3.54, -2.51, 1.09, 5.94, 4.63) deg" in (out / "report.md").read_text()  # as written

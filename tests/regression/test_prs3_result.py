@@ -12,6 +12,7 @@ import yaml
 from prs3_oracle import forward_kinematics, geometry, inverse_kinematics, leg_equations
 
 from casadi_pm import read_result
+from casadi_pm.results.written_units import angles_in_radians
 
 ROOT = Path(__file__).resolve().parents[2]
 RESULT = ROOT / "results" / "prs3" / "result.json"
@@ -19,7 +20,8 @@ PROBLEM = ROOT / "problems" / "prs3.yaml"
 
 
 def test_committed_result_recomputed():
-    result, spec = read_result(RESULT), yaml.safe_load(PROBLEM.read_text())
+    # radians whatever the file was written in (result.json follows the problem file's angle unit)
+    result, spec = angles_in_radians(read_result(RESULT)), yaml.safe_load(PROBLEM.read_text())
     final, section = result["design"]["final"], spec["prs3"]
     length = spec["objective"]["characteristic_length"]
     geo = geometry(
