@@ -3,7 +3,6 @@ same 6-RUS workspace written in degrees and in radians, analysed, gives the same
 inside, and the degree file's result.json has every Euler angle, crank angle, revolute joint
 and stroke bound equal to the radian file's times 180/pi; angles_in_radians reads it back."""
 
-import json
 import math
 
 import numpy as np
@@ -39,7 +38,7 @@ def written(tmp_path_factory):
     for tag, degrees in (("deg", True), ("rad", False)):
         folder = tmp_path_factory.mktemp(tag)
         casadi_pm.analyze(casadi_pm.load_problem(problem(degrees)), outdir=folder, plots=False, view=False)
-        out[tag] = json.loads((folder / "result.json").read_text())
+        out[tag] = casadi_pm.read_result(folder)  # result.json with poses.npz put back
     return out
 
 
