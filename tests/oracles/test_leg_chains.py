@@ -5,7 +5,6 @@ independent NumPy oracles, at every pose of the committed results' final designs
 every chain starts at the leg's fixed joint (motor, rail foot, base pivot) and ends at the
 platform joint the oracle's own forward kinematics places."""
 
-import json
 import math
 from pathlib import Path
 
@@ -20,6 +19,7 @@ from rus_hexapod_oracle import crank_tips, fk, geometry
 
 import casadi_pm
 from casadi_pm.model.chains import leg_chains
+from casadi_pm.results.written_units import angles_in_radians
 from casadi_pm.spec.expr import parse
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -29,7 +29,8 @@ TOL = 1e-9  # relative to the machine's size: the oracles' Newton stops at 1e-12
 def _chains_at_optimum(family):
     """(problem file dict, final design, [(q, mode dict, leg polylines, extra polylines)])."""
     problem = casadi_pm.load_problem(ROOT / "problems" / f"{family}.yaml")
-    result = json.loads((ROOT / "results" / family / "result.json").read_text())
+    # poses.npz put back, angles in radians whatever the file was written in
+    result = angles_in_radians(casadi_pm.read_result(ROOT / "results" / family))
     chains, mech = leg_chains(problem), problem.mechanism
     design = result["design"]["final"]
     p = problem.design_vector(design)

@@ -22,7 +22,6 @@ rounding, and a wrong joint axis, sign, ref or closure misses it by orders of ma
 ``mujoco`` is an optional extra: marked ``needs_mujoco`` (tests/extras.py).
 """
 
-import json
 import types
 from pathlib import Path
 
@@ -33,6 +32,7 @@ import casadi_pm
 from casadi_pm.exports.mjcf import mjcf_text
 from casadi_pm.exports.mjcf_loops import loops_mjcf_tree
 from casadi_pm.exports.urdf_loops import check_loops
+from casadi_pm.results.written_units import angles_in_radians
 from extras import optional_module
 
 mujoco = optional_module("mujoco")
@@ -59,7 +59,8 @@ def _mode(rec):
 @pytest.mark.parametrize("family", FAMILIES)
 def test_mujoco_settles_at_our_forward_kinematics(tmp_path, family):
     problem = casadi_pm.load_problem(ROOT / "problems" / f"{family}.yaml")
-    result = json.loads((ROOT / "results" / family / "result.json").read_text())
+    # poses.npz put back, angles in radians whatever the file was written in
+    result = angles_in_radians(casadi_pm.read_result(ROOT / "results" / family))
     modes = [_mode(pose["final"]) for pose in result["poses"]]
     p = problem.design_vector(result["design"]["final"])
     path = tmp_path / f"{family}.xml"
