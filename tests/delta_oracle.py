@@ -34,3 +34,22 @@ def three_spheres(centres, radius):
     h = np.sqrt(h2)
     pts = [c1 + x * ex + y * ey + s * h * ez for s in (-1.0, 1.0)]
     return sorted(pts, key=lambda p: p[2])
+
+
+def inverse(t, base_radius, platform_radius, crank, rod, gamma=GAMMA):
+    """Both crank angles of each arm placing the platform centre at ``t`` (3 x 2; NaN where
+    the rods cannot reach): |E_k(q) - (t + platform_radius u_k)| = rod with
+    E_k = B_k + crank (cos q u_k - sin q z), i.e. A cos q + B sin q = C, solved by the
+    half-angle tangent s = tan(q / 2): (C + A) s^2 - 2 B s + (C - A) = 0."""
+    out = np.full((3, 2), np.nan)
+    for k, g in enumerate(gamma):
+        u = np.array([np.cos(g), np.sin(g), 0.0])
+        d = np.asarray(t, float) + platform_radius * u - base_radius * u
+        a, b = 2 * crank * (d @ u), -2 * crank * d[2]
+        c = crank**2 + d @ d - rod**2
+        disc = b * b - c * c + a * a
+        if disc < 0:
+            continue
+        roots = [(b + s * np.sqrt(disc)) / (c + a) for s in (1.0, -1.0)]
+        out[k] = [2 * np.arctan(s) for s in roots]
+    return out

@@ -26,7 +26,7 @@ import casadi as ca
 import numpy as np
 
 from ..memo import Memo
-from ..model.functions import pose_residual
+from ..model.functions import task_residual
 from ..precision.dynamics import dynamics_model
 from ..precision.leg_masses import split_motion
 from ..precision.stiffness import load_rows
@@ -120,7 +120,9 @@ class PoseBlock:
             robust_eq, robust_ineq, entries = self.robust.rows(th, q, p, z[n + na + n * na :])
         parts = [fn.closure(th, q, p)]
         if problem.platform_poses:  # the platform must stay at the workspace pose: 3 + 3 equations
-            parts.append(pose_residual(point, rot, target[:3], ca.reshape(target[3:12], 3, 3)))
+            # (a lower-mobility mechanism: one per task coordinate of platform.dof)
+            target_rot = ca.reshape(target[3:12], 3, 3)
+            parts.append(task_residual(point, rot, eul, target[:3], target_rot, m.task_dof, m.euler))
         parts.append(ca.vec(ca.mtimes(f_th, dk) + f_q))
         self.n_eq = sum(part.numel() for part in parts)
         epi, epi_lb, epi_ub = Epigraph.rows(entries, t)

@@ -14,7 +14,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ProblemError
-from . import dh_loops, hexapod, rus_ik
+from . import delta_ik, dh_loops, hexapod, rus_ik
 from .kinematic_model import KinematicModel
 
 
@@ -35,7 +35,9 @@ def build_model(problem, with_errors: bool = False) -> KinematicModel:
     (:mod:`.geometric_errors`; the deviations are zero on the drawing)."""
     model = FRONT_ENDS[problem.mechanism.kind].build(problem, with_errors=with_errors)
     n_e = model.p.numel() - len(problem.design)
-    return check_closure_rank(model, list(problem.design_initial) + [0.0] * n_e, source=problem.source)
+    model = check_closure_rank(model, list(problem.design_initial) + [0.0] * n_e, source=problem.source)
+    dof = problem.platform.dof
+    return replace(model, task_dof=tuple(dof)) if dof is not None and len(dof) < 6 else model
 
 
 def initial_guess(problem, point, rotation) -> np.ndarray:
@@ -46,14 +48,15 @@ def initial_guess(problem, point, rotation) -> np.ndarray:
         raise ProblemError(
             "poses",
             f"platform poses need a front end that can place the platform "
-            f"(model: hexapod or rus_hexapod), not {problem.family or problem.mechanism.kind}",
+            f"(model: hexapod or a family of {', '.join(FAMILY_CONFIGURATIONS)}), not "
+            f"{problem.family or problem.mechanism.kind}",
         )
     return guess(problem, point, rotation)
 
 
 # families whose template knows its closed-form inverse kinematics: (problem, point, rotation,
 # design) -> (theta, q), the start of inverse kinematics at a platform pose
-FAMILY_CONFIGURATIONS: dict = {"rus_hexapod": rus_ik.initial_configuration}
+FAMILY_CONFIGURATIONS: dict = {"rus_hexapod": rus_ik.initial_configuration, "delta": delta_ik.initial_configuration}
 
 
 def initial_configuration(problem, point, rotation, design) -> tuple:

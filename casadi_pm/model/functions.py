@@ -19,6 +19,7 @@ from functools import cached_property
 import casadi as ca
 
 from ..memo import code_digest
+from ..spec.schema import OUTPUT_ROWS
 from . import block_solve
 from .kinematic_model import KinematicModel, loop_residual
 from .rotations import euler_angles
@@ -166,7 +167,10 @@ class ModelFunctions:
         m = self.model
         z = ca.vertcat(m.theta, m.q)
         target_p, target_r = ca.SX.sym("point", 3), ca.SX.sym("rotation", 3, 3)
-        g = ca.vertcat(m.closure, pose_residual(m.platform_point, m.platform_rotation, target_p, target_r))
+        pose = task_residual(
+            m.platform_point, m.platform_rotation, self._euler, target_p, target_r, m.task_dof, m.euler
+        )
+        g = ca.vertcat(m.closure, pose)
         return ca.Function(
             "inverse_kinematics_newton",
             [z, m.p, target_p, target_r],
@@ -196,3 +200,19 @@ def _flattened(fn: ca.Function, max_instructions=None) -> ca.Function:
 def pose_residual(point, rotation, target_point, target_rotation):
     """Six equations holding the platform at a pose: P = P*, and R*^T R = I (Gibbs vector)."""
     return loop_residual(ca.horzcat(point - target_point, ca.mtimes(target_rotation.T, rotation)))
+
+
+def task_residual(point, rotation, euler, target_point, target_rotation, dof=None, convention="zyx"):
+    """The equations holding the platform at a pose: with ``dof`` (the task coordinates of a
+    lower-mobility mechanism, ``platform.dof``), one per coordinate, X - X*, ..., phi - phi*
+    (the Euler angles of the target rotation in ``convention``; the other coordinates are
+    unknowns of the inverse kinematics, set by the mechanism); without it, or with all six,
+    the six of :func:`pose_residual`."""
+    if dof is None or len(dof) == len(OUTPUT_ROWS):
+        return pose_residual(point, rotation, target_point, target_rotation)
+    target_euler = euler_angles(target_rotation, convention)
+    rows = []
+    for r in dof:
+        i = OUTPUT_ROWS.index(r)
+        rows.append(point[i] - target_point[i] if i < 3 else euler[i - 3] - target_euler[i - 3])
+    return ca.vertcat(*rows)

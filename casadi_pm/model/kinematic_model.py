@@ -43,6 +43,9 @@ class KinematicModel:
     # check may drop it as redundant (a loop written as a bare list); None: all rows kept
     closure_labels: Optional[Tuple[str, ...]] = None
     droppable: Optional[Tuple[bool, ...]] = None
+    # the task coordinates a platform pose prescribes (``platform.dof``, of OUTPUT_ROWS) when
+    # the mechanism has fewer than six; None: all six (the pose equations P = P*, R = R*)
+    task_dof: Optional[Tuple[str, ...]] = None
 
     @property
     def n_unknowns(self) -> int:

@@ -387,8 +387,11 @@ class Kinematics:
             confs = self._check_batch(z[:n, idx], z[n:, idx], pp[:, idx], steps[idx])
             pose_pts, pose_rots = self._pose_batch(z[:n, idx], z[n:, idx], pp[:, idx])
             for j, i in enumerate(idx):
-                off_rot = np.max(np.abs(pose_rots[j] - rots[:, 3 * i : 3 * i + 3]))
-                err = max(np.max(np.abs(pose_pts[j] - pts[:, i])), off_rot)
+                if self.model.task_dof is None:
+                    off_rot = np.max(np.abs(pose_rots[j] - rots[:, 3 * i : 3 * i + 3]))
+                    err = max(np.max(np.abs(pose_pts[j] - pts[:, i])), off_rot)
+                else:  # a lower-mobility platform: its task coordinates, the pose rows of G
+                    err = float(np.max(np.abs(g[n:, i])))
                 c = confs[j]
                 if c.residual <= 1e-9 and c.loop_error <= 1e-8 and err <= 1e-8 and c.condition < self.max_condition:
                     out[i] = c
@@ -449,7 +452,10 @@ class Kinematics:
             z, g, gz = cand, gc.ravel(), gzc
         theta, q = z[:n], z[n:]
         pt, rot = self.pose(theta, q, p)[:2]
-        pose_err = max(np.max(np.abs(pt - point)), np.max(np.abs(rot - rotation)))
+        if self.model.task_dof is None:
+            pose_err = max(np.max(np.abs(pt - point)), np.max(np.abs(rot - rotation)))
+        else:  # a lower-mobility platform: its task coordinates (the pose rows of G) hold the pose
+            pose_err = float(np.max(np.abs(np.asarray(fun(z, p, point, rotation)[0]).ravel()[n:])))
         conf = self.check(theta, q, p, iterations=it)
         if conf.residual > 1e-9 or conf.loop_error > 1e-8 or pose_err > 1e-8:
             raise AssemblyError(

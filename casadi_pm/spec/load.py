@@ -309,12 +309,12 @@ def problem_from_dict(data, source=None, default_name="problem") -> Problem:
     else:
         platform = _platform(data["platform"], ("frame",))
         mech = dh_loops.mechanism(data, owners, joints, actuators)
-    poses = workspace.poses(data["poses"], len(actuators), model, unit, family)
+    poses = workspace.poses(data["poses"], len(actuators), model, unit, family, platform.dof)
     box, times = None, None
     if data.get("workspace") is not None:
         if poses:
             raise ProblemError("workspace", "a workspace (platform poses) cannot be combined with poses")
-        poses = workspace.workspace(data["workspace"], model, unit, family)
+        poses = workspace.workspace(data["workspace"], model, unit, family, platform.dof)
         if isinstance(data["workspace"], dict) and "box" in data["workspace"]:
             box = workspace.workspace_box(data["workspace"], unit)
         if isinstance(data["workspace"], dict) and "trajectory" in data["workspace"]:

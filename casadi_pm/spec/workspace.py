@@ -11,11 +11,12 @@ import numpy as np
 from ..errors import ProblemError
 from .checks import mapping, number, show, type_name, vector
 from .magnitudes import angles, lengths
-from .schema import ActuatorPose, PlatformPose, WorkspaceBox
+from .schema import OUTPUT_ROWS, ActuatorPose, PlatformPose, WorkspaceBox
 from .units import RADIAN_METRES, Units, euler_angles, refuse_pi_in_degrees
 
 MAX_BOX_SAMPLES = 65_536  # Sobol samples per round of a box search: batched, ~1 ms per 1000 poses
 MAX_CERTIFY_BOXES = 10_000_000  # boxes of a certificate's branch and bound (~200 bytes each when open)
+ANGLE_ROWS = OUTPUT_ROWS[3:]  # phi, psi, theta: the Euler angles of a pose, in order
 MAX_POSES = 20_000  # the NLP assembled from pose blocks solves 10,000 poses in minutes (benchmarks)
 
 
@@ -31,8 +32,38 @@ def _euler(x, path, unit: Units) -> tuple:
     return euler_angles(angles(vector(x, path, 3), path), path, unit)
 
 
-# the families whose template gives platform poses an initial configuration (model/rus_ik.py)
-PLATFORM_POSE_FAMILIES = ("rus_hexapod",)
+# the families whose template gives platform poses an initial configuration (model/rus_ik.py,
+# model/delta_ik.py); a lower-mobility one prescribes only its platform.dof coordinates
+PLATFORM_POSE_FAMILIES = ("rus_hexapod", "delta")
+TASK_AXES = ("X", "Y", "Z")  # the position rows of OUTPUT_ROWS; the angles follow them
+
+
+def fixed_coordinate(point, euler, dof) -> tuple | None:
+    """The first coordinate a pose (point, euler) sets to other than 0 that ``dof`` (a
+    lower-mobility platform's task coordinates) leaves to the mechanism: ("point", i) or
+    ("euler", i); None if there is none (or the platform has all six)."""
+    if dof is None or len(dof) == 6:
+        return None
+    for kind, values, names in (("point", point, TASK_AXES), ("euler", euler, ANGLE_ROWS)):
+        for i, (v, name) in enumerate(zip(values, names)):
+            if name not in dof and float(v) != 0.0:
+                return kind, i
+    return None
+
+
+def refuse_fixed(point, euler, dof, family, point_path, euler_path) -> None:
+    """ProblemError at the key that prescribes a coordinate the mechanism sets itself."""
+    hit = fixed_coordinate(point, euler, dof)
+    if hit is None:
+        return
+    kind, i = hit
+    name = (TASK_AXES if kind == "point" else ANGLE_ROWS)[i]
+    path = point_path(i) if kind == "point" else euler_path(i)
+    raise ProblemError(
+        path,
+        f"{name} is not a task coordinate of the {family or 'mechanism'}'s platform (platform.dof: "
+        f"{', '.join(dof)}): the mechanism sets it, a pose cannot prescribe it; give 0 there",
+    )
 
 
 def _places_platform(model, family) -> bool:
@@ -41,8 +72,9 @@ def _places_platform(model, family) -> bool:
     return model == "hexapod" or family in PLATFORM_POSE_FAMILIES
 
 
-def poses(node, n_act, model, unit: Units = RADIAN_METRES, family: str = "") -> tuple:
-    """``poses:`` either actuator values ``{q: [...]}`` or platform poses ``{point, euler}``."""
+def poses(node, n_act, model, unit: Units = RADIAN_METRES, family: str = "", dof=None) -> tuple:
+    """``poses:`` either actuator values ``{q: [...]}`` or platform poses ``{point, euler}``
+    (of a lower-mobility platform, ``dof``: only its task coordinates, the others 0)."""
     if node == [] or node is None:
         return ()
     if not isinstance(node, list):
@@ -69,31 +101,73 @@ def poses(node, n_act, model, unit: Units = RADIAN_METRES, family: str = "") -> 
     if isinstance(out[0], PlatformPose) and not _places_platform(model, family):
         raise ProblemError(
             "poses",
-            "platform poses (solved by inverse kinematics) need model: hexapod or rus_hexapod; "
-            "for DH loops give actuator values q",
+            f"platform poses (solved by inverse kinematics) need model: hexapod or a family of "
+            f"{', '.join(PLATFORM_POSE_FAMILIES)}; for DH loops give actuator values q",
         )
+    for i, pose in enumerate(out):
+        if isinstance(pose, PlatformPose):
+            refuse_fixed(
+                pose.point,
+                pose.euler,
+                dof,
+                family,
+                lambda j, i=i: f"poses[{i}].point[{j}]",
+                lambda j, i=i: f"poses[{i}].euler[{j}]",
+            )
     return tuple(out)
 
 
-def workspace(node, model, unit: Units = RADIAN_METRES, family: str = "") -> tuple:
+def workspace(node, model, unit: Units = RADIAN_METRES, family: str = "", dof=None) -> tuple:
     """Platform poses of a workspace: a grid of points times a list of orientations, a
     trajectory through waypoints (pose = point + Euler angles, linearly interpolated), or a
     continuous box (its starting pose set: :func:`box_start_poses`)."""
     mapping(node, "workspace", (), ("grid", "euler", "orientations", "trajectory", "box", "box_search"))
     if not _places_platform(model, family):
-        raise ProblemError("workspace", "a workspace of platform poses needs model: hexapod or rus_hexapod")
+        raise ProblemError(
+            "workspace",
+            f"a workspace of platform poses needs model: hexapod or a family of {', '.join(PLATFORM_POSE_FAMILIES)}",
+        )
     kinds = [k for k in ("grid", "trajectory", "box") if k in node]
     if len(kinds) != 1:
         raise ProblemError("workspace", f"give exactly one of grid, trajectory or box, found {kinds or 'none'}")
     if "box_search" in node and "box" not in node:
         raise ProblemError("workspace.box_search", "box_search sets how a box workspace is searched; give box")
+    lower = dof is not None and len(dof) < 6
+    if "box" in node and lower:
+        raise ProblemError(
+            "workspace.box",
+            f"a box workspace is searched over all six coordinates; the {family}'s platform moves "
+            f"{', '.join(dof)} only: give a grid or a trajectory",
+        )
     if "box" in node:
         if "euler" in node or "orientations" in node:
             raise ProblemError("workspace", "a box sets its orientations by phi, psi, theta ranges; drop euler")
         return box_start_poses(workspace_box(node, unit))
     if "trajectory" in node:
-        return _trajectory(node["trajectory"], unit)
-    return _grid(node, unit)
+        out = _trajectory(node["trajectory"], unit)
+        if lower:  # the waypoints' coordinates; the samples lie between them
+            tr = node["trajectory"]
+            for i, (pt, eu) in enumerate(zip(tr["points"], tr.get("euler", [[0, 0, 0]] * len(tr["points"])))):
+                refuse_fixed(
+                    _point(pt, ""),
+                    _euler(eu, "", unit),
+                    dof,
+                    family,
+                    lambda j, i=i: f"workspace.trajectory.points[{i}][{j}]",
+                    lambda j, i=i: f"workspace.trajectory.euler[{i}][{j}]",
+                )
+        return out
+    out = _grid(node, unit)
+    if lower:  # the grid's ranges, then each orientation
+        grid, zero = node["grid"], (0.0, 0.0, 0.0)
+        for end in (0, 1):
+            corner = tuple(float(grid[k][end]) for k in "xyz")
+            refuse_fixed(corner, zero, dof, family, lambda j: f"workspace.grid.{'xyz'[j]}", str)
+        ors = node["orientations"] if "orientations" in node else [node.get("euler", [0, 0, 0])]
+        for i, eu in enumerate(ors):
+            where = f"workspace.orientations[{i}]" if "orientations" in node else "workspace.euler"
+            refuse_fixed(zero, _euler(eu, where, unit), dof, family, str, lambda j, w=where: f"{w}[{j}]")
+    return out
 
 
 def _trajectory(node, unit) -> tuple:

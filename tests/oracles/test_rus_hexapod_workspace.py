@@ -145,5 +145,5 @@ def test_platform_poses_still_need_a_family_that_places_the_platform():
         "prs3": {"base_radius": 0.2, "platform_radius": 0.1, "rod": 0.3},
         "poses": [{"point": [0, 0, 0.3]}],
     }
-    with pytest.raises(ProblemError, match="need model: hexapod or rus_hexapod"):
+    with pytest.raises(ProblemError, match="need model: hexapod or a family of"):
         casadi_pm.load_problem(data)
