@@ -14,7 +14,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ProblemError
-from . import delta_ik, dh_loops, hexapod, rus_ik
+from . import delta_ik, dh_loops, hexapod, planar_3rpr_ik, rus_ik
 from .kinematic_model import KinematicModel
 
 
@@ -56,7 +56,11 @@ def initial_guess(problem, point, rotation) -> np.ndarray:
 
 # families whose template knows its closed-form inverse kinematics: (problem, point, rotation,
 # design) -> (theta, q), the start of inverse kinematics at a platform pose
-FAMILY_CONFIGURATIONS: dict = {"rus_hexapod": rus_ik.initial_configuration, "delta": delta_ik.initial_configuration}
+FAMILY_CONFIGURATIONS: dict = {
+    "rus_hexapod": rus_ik.initial_configuration,
+    "delta": delta_ik.initial_configuration,
+    "planar_3rpr": planar_3rpr_ik.initial_configuration,
+}
 
 
 def initial_configuration(problem, point, rotation, design) -> tuple:
