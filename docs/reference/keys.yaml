@@ -50,8 +50,8 @@ sections:
     rus_hexapod: "`model: rus_hexapod`: the template's lengths, joint-pair half-angles and crank direction."
     prs3: "`model: prs3`: the template's lengths, rail angle and leg angles."
     planar_3rrr: "`model: planar_3rrr`: the template's base and platform points and link lengths."
-    poses: "The poses, a list of `{q: [...]}` (actuator values, direct kinematics) or, for a hexapod, `{point, euler}` (platform poses, inverse kinematics); may be empty when `workspace` gives the poses."
-    workspace: "Hexapod: a grid, trajectory or continuous box of platform poses (added to `poses`)."
+    poses: "The poses, a list of `{q: [...]}` (actuator values, direct kinematics) or, for a hexapod and the `rus_hexapod`, `delta`, `planar_3rpr` and `planar_3rrr` templates, `{point, euler}` (platform poses, inverse kinematics; a lower-mobility mechanism's pose prescribes only its `platform.dof` coordinates, the others must be 0); may be empty when `workspace` gives the poses."
+    workspace: "Hexapod (and the `rus_hexapod`, `delta`, `planar_3rpr`, `planar_3rrr` templates): a grid, trajectory or continuous box of platform poses (added to `poses`); a lower-mobility template takes a grid or trajectory of its `platform.dof` coordinates, not a box."
     assembly: The assembly-mode rule and its multi-start search.
     load: "A force and moment on the platform at P: the driving forces by virtual work, the `force` objective."
     objective: What the design minimises (the largest absolute entry over every pose).
@@ -241,12 +241,12 @@ sections:
     gravity: "In m/s^2, base frame (default `[0, 0, -9.81]`)."
     leg_mass: "kg, one value or one per leg: each leg a point mass at the midpoint of its joint centres (hexapods): its weight in the static leg forces and deflections, its inertia in the dynamics of a timed trajectory and in the natural frequencies (m/4 at the platform joint)."
   planar_3rpr:
-    _: "`model: planar_3rpr`: a planar 3-RPR, written by the template as two planar DH loops; `platform.dof` is `[X, Y, phi]`."
+    _: "`model: planar_3rpr`: a planar 3-RPR, written by the template as two planar DH loops; `platform.dof` is `[X, Y, phi]`.  Poses: leg lengths (`poses[].q`) or platform poses and a `workspace` of (x, y, phi), the leg lengths |A_k B_k| directly (casadi_pm/model/planar_3rpr_ik.py)."
     base: "The three base points A_k `[x, y]` in the base frame (numbers or design expressions)."
     platform: "The three platform points B_k `[x, y]` in the platform frame."
     actuators: "The three leg lengths' names (default `rho_1, rho_2, rho_3`)."
   delta:
-    _: "`model: delta`: a rotary Delta, R-R-Pa-R arms written as DH loops, each parallelogram a planar four-bar loop; `platform.dof` is `[X, Y, Z]`."
+    _: "`model: delta`: a rotary Delta, R-R-Pa-R arms written as DH loops, each parallelogram a planar four-bar loop; `platform.dof` is `[X, Y, Z]`.  Poses: crank angles (`poses[].q`) or platform points and a `workspace` (the orientation stays 0, fixed by the parallelograms), each solved by inverse kinematics from the closed form a cos q + b sin q = c per arm on the working mode's branch (casadi_pm/model/delta_ik.py)."
     base_radius: "Distance from the base centre to each crank axis (length)."
     platform_radius: "Distance from the platform centre to each platform hinge (length)."
     crank: "Crank length (length)."
@@ -273,7 +273,7 @@ sections:
     arm_angles: "The three legs' angles about the vertical (default 0, 120, 240 deg), in the file's angle unit."
     actuators: "The three slider travels' names (default `q_1, q_2, q_3`)."
   planar_3rrr:
-    _: "`model: planar_3rrr`: a planar 3-RRR (actuated base revolute, elbow, platform revolute), written by the template as two planar DH loops; the actuators are the crank angles from the base's x axis (in the file's angle unit, radians inside); `platform.dof` is `[X, Y, phi]`."
+    _: "`model: planar_3rrr`: a planar 3-RRR (actuated base revolute, elbow, platform revolute), written by the template as two planar DH loops; the actuators are the crank angles from the base's x axis (in the file's angle unit, radians inside); `platform.dof` is `[X, Y, phi]`.  Poses: crank angles (`poses[].q`) or platform poses and a `workspace` of (x, y, phi), each elbow by circle intersection on the working mode's branch, left of A_k -> B_k (casadi_pm/model/planar_3rrr_ik.py)."
     base: "The three base points A_k `[x, y]` (the motors) in the base frame."
     platform: "The three platform points B_k `[x, y]` in the platform frame."
     proximal: "Proximal link length, motor to elbow (length)."
