@@ -61,6 +61,7 @@ RUNS = {
     ],
     "rus_hexapod": ["pm-optimize", "problems/rus_hexapod.yaml", "--no-plots", *QUIET],
     "rus_hexapod_workspace": ["pm-optimize", "problems/rus_hexapod_workspace.yaml", "--no-plots", *QUIET],
+    "delta_workspace": ["pm-optimize", "problems/delta_workspace.yaml", "--no-plots", *QUIET],
     "prs3": ["pm-optimize", "problems/prs3.yaml", "--no-plots", *QUIET],
     "planar_3rrr": ["pm-optimize", "problems/planar_3rrr.yaml", "--no-plots", *QUIET],
     "hexapod_calibration": [
