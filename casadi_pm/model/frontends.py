@@ -14,7 +14,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ProblemError
-from . import delta_ik, dh_loops, hexapod, planar_3rpr_ik, planar_3rrr_ik, rus_ik
+from . import delta_ik, dh_loops, hexapod, planar_3rpr_ik, planar_3rrr_ik, prs3_ik, rus_ik
 from .kinematic_model import KinematicModel
 
 
@@ -61,6 +61,7 @@ FAMILY_CONFIGURATIONS: dict = {
     "delta": delta_ik.initial_configuration,
     "planar_3rpr": planar_3rpr_ik.initial_configuration,
     "planar_3rrr": planar_3rrr_ik.initial_configuration,
+    "prs3": prs3_ik.initial_configuration,
 }
 
 

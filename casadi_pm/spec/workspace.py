@@ -33,9 +33,9 @@ def _euler(x, path, unit: Units) -> tuple:
 
 
 # the families whose template gives platform poses an initial configuration (model/rus_ik.py,
-# model/delta_ik.py, model/planar_3rpr_ik.py, model/planar_3rrr_ik.py); a lower-mobility one
+# model/delta_ik.py, planar_3rpr_ik.py, planar_3rrr_ik.py, prs3_ik.py); a lower-mobility one
 # prescribes only its platform.dof coordinates
-PLATFORM_POSE_FAMILIES = ("rus_hexapod", "delta", "planar_3rpr", "planar_3rrr")
+PLATFORM_POSE_FAMILIES = ("rus_hexapod", "delta", "planar_3rpr", "planar_3rrr", "prs3")
 TASK_AXES = ("X", "Y", "Z")  # the position rows of OUTPUT_ROWS; the angles follow them
 
 

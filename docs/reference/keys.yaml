@@ -50,8 +50,8 @@ sections:
     rus_hexapod: "`model: rus_hexapod`: the template's lengths, joint-pair half-angles and crank direction."
     prs3: "`model: prs3`: the template's lengths, rail angle and leg angles."
     planar_3rrr: "`model: planar_3rrr`: the template's base and platform points and link lengths."
-    poses: "The poses, a list of `{q: [...]}` (actuator values, direct kinematics) or, for a hexapod and the `rus_hexapod`, `delta`, `planar_3rpr` and `planar_3rrr` templates, `{point, euler}` (platform poses, inverse kinematics; a lower-mobility mechanism's pose prescribes only its `platform.dof` coordinates, the others must be 0); may be empty when `workspace` gives the poses."
-    workspace: "Hexapod (and the `rus_hexapod`, `delta`, `planar_3rpr`, `planar_3rrr` templates): a grid, trajectory or continuous box of platform poses (added to `poses`); a lower-mobility template takes a grid or trajectory of its `platform.dof` coordinates, not a box."
+    poses: "The poses, a list of `{q: [...]}` (actuator values, direct kinematics) or, for a hexapod and the `rus_hexapod`, `delta`, `planar_3rpr`, `planar_3rrr` and `prs3` templates, `{point, euler}` (platform poses, inverse kinematics; a lower-mobility mechanism's pose prescribes only its `platform.dof` coordinates, the others must be 0); may be empty when `workspace` gives the poses."
+    workspace: "Hexapod (and the `rus_hexapod`, `delta`, `planar_3rpr`, `planar_3rrr`, `prs3` templates): a grid, trajectory or continuous box of platform poses (added to `poses`); a lower-mobility template takes a grid or trajectory of its `platform.dof` coordinates, not a box."
     assembly: The assembly-mode rule and its multi-start search.
     load: "A force and moment on the platform at P: the driving forces by virtual work, the `force` objective."
     objective: What the design minimises (the largest absolute entry over every pose).
@@ -265,7 +265,7 @@ sections:
     crank_beta: "The cranks' zero direction from the tangent of the base circle, turned outwards (default 0: along the tangent, the two of a pair pointing apart), in the file's angle unit."
     actuators: "The six crank angles' names (default `q_1` .. `q_6`)."
   prs3:
-    _: "`model: prs3`: a 3-PRS (a slider on each of three rails, a revolute joint about the rail's tangent, a rod to a spherical joint on the platform), written by the template as two DH loops, 12 passive joints; the actuators are the sliders' travels; `platform.dof` is `[Z, psi, theta]`."
+    _: "`model: prs3`: a 3-PRS (a slider on each of three rails, a revolute joint about the rail's tangent, a rod to a spherical joint on the platform), written by the template as two DH loops, 12 passive joints; the actuators are the sliders' travels; `platform.dof` is `[Z, psi, theta]`.  Poses: slider travels (`poses[].q`) or platform poses and a `workspace` of (z, psi, theta) (x, y and phi 0: they are the parasitic motion, solved), the slider from the rod-length sphere on its rail, below the spherical joint (casadi_pm/model/prs3_ik.py)."
     base_radius: "Distance from the base centre to each rail's foot (length)."
     platform_radius: "Distance from the platform centre to each spherical joint (length)."
     rod: "Rod length, slider revolute to spherical joint (length)."

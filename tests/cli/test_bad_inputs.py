@@ -37,7 +37,7 @@ CASES = {
     "duplicate_name": "actuators: 't1' is already declared in joints; every name must be declared once",
     "hexapod_legs_and_layout": "hexapod: give exactly one of legs (six explicit legs) or layout (semi_regular)",
     "workspace_needs_hexapod": "workspace: a workspace of platform poses needs model: hexapod or a family of "
-    "rus_hexapod, delta",
+    "rus_hexapod, delta, planar_3rpr, planar_3rrr, prs3",
     "hexapod_offsets_length": "hexapod.offsets: expected a list of 6 numbers, found list [0.01, 0.02, 0.0]",
     "joint_cone_angle": "constraints.joint_cones.base.max_angle_deg: expected a cone half-angle in (0, 180) degrees, "
     "found 200",

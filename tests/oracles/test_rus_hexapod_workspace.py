@@ -6,6 +6,7 @@ every DH loop, inverse kinematics reaches the pose from it, and a small workspac
 solve converges with the final design's crank angles again the oracle's."""
 
 import math
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -139,11 +140,11 @@ def test_a_small_workspace_design_converges_with_the_oracles_crank_angles():
         assert np.allclose(list(pa.final.selected.actuators.values()), expected, atol=1e-8)
 
 
-def test_platform_poses_still_need_a_family_that_places_the_platform():
-    data = {
-        "model": "prs3",
-        "prs3": {"base_radius": 0.2, "platform_radius": 0.1, "rod": 0.3},
-        "poses": [{"point": [0, 0, 0.3]}],
-    }
-    with pytest.raises(ProblemError, match="need model: hexapod or a family of"):
+def test_platform_poses_still_need_a_front_end_that_places_the_platform():
+    """A raw DH-loop problem (tests/tiny_valid.yaml) has no closed form to start from."""
+    import yaml
+
+    data = yaml.safe_load((Path(__file__).parents[1] / "tiny_valid.yaml").read_text())
+    data["poses"] = [{"point": [0, 0, 0.3]}]
+    with pytest.raises(ProblemError, match="need model: hexapod or a family of rus_hexapod, delta"):
         casadi_pm.load_problem(data)
