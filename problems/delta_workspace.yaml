@@ -16,7 +16,11 @@
 # analysed in (the elbows outside the rods).
 #
 # Design: the base radius and the rod length, as in delta.yaml.  Objective: the largest
-# |dX/dq_k|, |dY/dq_k|, |dZ/dq_k| (m/rad) over the poses.
+# |dX/dq_k|, |dY/dq_k|, |dZ/dq_k| (m/rad) over the poses.  Both end on their upper bounds.
+# The rod's (0.6 m) stands for a reach margin the objective does not see: with the bound at
+# 0.7 m the optimum (rod 0.6436 m) put the top corners (x or y -80 mm, z -420 mm) on an arm's
+# serial singularity, crank and rod aligned (the two crank angles of that arm one double
+# root), where dX/dq vanishes and the corner is only just reachable.
 name: delta_workspace
 model: delta
 description: >-
@@ -25,7 +29,7 @@ description: >-
 
 design:
   base_radius: {initial: 0.2, lower: 0.1,  upper: 0.3}   # m: motor axes from the base centre
-  rod:         {initial: 0.5, lower: 0.35, upper: 0.7}   # m: length of the parallelograms' rods
+  rod:         {initial: 0.5, lower: 0.35, upper: 0.6}   # m: length of the parallelograms' rods
 
 delta:
   base_radius: base_radius
