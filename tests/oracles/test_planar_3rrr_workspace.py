@@ -40,6 +40,7 @@ def problem_data(poses=(), workspace=None, **extra):
             "platform": [[f"60*cos({a})", f"60*sin({a})"] for a in ("pi/2", "7*pi/6", "11*pi/6")],
             "proximal": "proximal",
             "distal": "distal",
+            "elbows": ["-", "-", "-"],  # the working mode, named (required with platform poses): left of A_k -> B_k
         },
         "poses": list(poses),
         "objective": {"kind": "precision", "rows": ["X", "Y", "phi"], "characteristic_length": 60},
@@ -90,7 +91,9 @@ def test_the_analysis_reaches_each_pose_with_the_oracles_crank_angles():
 
 def test_the_other_branch_is_the_oracles_other_elbow():
     problem = casadi_pm.load_problem(problem_data([{"point": [20, 10, 0]}]))
-    _, q = RRRGeometry(problem, problem.design_initial).configuration(problem.poses[0].point, np.eye(3), elbow=-1)
+    _, q = RRRGeometry(problem, problem.design_initial).configuration(
+        problem.poses[0].point, np.eye(3), elbows=(-1, -1, -1)
+    )
     expected = inverse_kinematics(BASE, PLATFORM, 170, 150, (20, 10, 0), (1, 1, 1))
     assert np.max(np.abs(wrapped(q - expected))) < 1e-10
 
