@@ -65,6 +65,8 @@ RUNS = {
     "delta_workspace": ["pm-optimize", "problems/delta_workspace.yaml", "--no-plots", *QUIET],
     "prs3": ["pm-optimize", "problems/prs3.yaml", "--no-plots", *QUIET],
     "planar_3rrr": ["pm-optimize", "problems/planar_3rrr.yaml", "--no-plots", *QUIET],
+    "planar_3rpr": ["pm-optimize", "problems/planar_3rpr.yaml", "--no-plots", *QUIET],
+    "delta": ["pm-optimize", "problems/delta.yaml", "--no-plots", *QUIET],
     "hexapod_calibration": [
         "pm-calibrate",
         "problems/hexapod_calibration.yaml",
