@@ -5,12 +5,14 @@ two half-angle roots and its three spheres meet at the point with the platform l
 the objective is the largest |d(X, Y, Z)/dq| by central differences of that intersection."""
 
 import itertools
-import json
 from pathlib import Path
 
 import numpy as np
 import yaml
 from delta_oracle import inverse, sphere_centres, three_spheres
+
+from casadi_pm import read_result
+from casadi_pm.results.written_units import angles_in_radians
 
 ROOT = Path(__file__).resolve().parents[2]
 RESULT = ROOT / "results" / "delta_workspace" / "result.json"
@@ -18,7 +20,7 @@ PROBLEM = ROOT / "problems" / "delta_workspace.yaml"
 
 
 def test_committed_result_recomputed():
-    result, spec = json.loads(RESULT.read_text()), yaml.safe_load(PROBLEM.read_text())
+    result, spec = angles_in_radians(read_result(RESULT)), yaml.safe_load(PROBLEM.read_text())
     final, fixed = result["design"]["final"], spec["delta"]
     assert result["solver"]["status"] == "Solve_Succeeded"
 

@@ -5,7 +5,6 @@ angles are the oracle's closed-form inverse kinematics on the home configuration
 the selected mode holds the platform at the pose, and the objective is the largest
 |d(X, Y, Z)/dq| by central differences of the oracle's forward kinematics."""
 
-import json
 import math
 from pathlib import Path
 
@@ -22,7 +21,7 @@ PROBLEM = ROOT / "problems" / "rus_hexapod_workspace.yaml"
 
 
 def test_committed_result_recomputed():
-    result = angles_in_radians(json.loads(RESULT.read_text()))
+    result = angles_in_radians(casadi_pm.read_result(RESULT))
     spec, problem = yaml.safe_load(PROBLEM.read_text()), casadi_pm.load_problem(PROBLEM)
     final, section = result["design"]["final"], spec["rus_hexapod"]
     geo = geometry(
