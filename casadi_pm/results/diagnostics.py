@@ -236,7 +236,12 @@ def last_iterate_violations(problem, kin, sol) -> list:
         point, _, _, base, plat = kin.pose(theta, q, design)
         target = getattr(problem.poses[k], "point", None)
         if target is not None:
-            off = float(np.max(np.abs(point - np.asarray(target, float))))
+            # only the coordinates the pose prescribes: a lower-mobility platform's others
+            # (a 3-PRS's parasitic X, Y) are the mechanism's, not a violation (trial 13)
+            dof = problem.platform.dof
+            axes = [i for i, n in enumerate(("X", "Y", "Z")) if dof is None or len(dof) == 6 or n in dof]
+            gap = (point - np.asarray(target, float))[axes] if axes else np.zeros(1)
+            off = float(np.max(np.abs(gap)))
             if off > LAST_ITERATE_TOL:
                 out.append(
                     T.Violation(

@@ -117,3 +117,26 @@ def test_a_small_workspace_design_converges_with_the_oracles_travels():
         full = forward_kinematics(geo, q, [0, 0, pose.point[2], 0, pose.euler[1], pose.euler[2]])
         assert abs(full[2] - pose.point[2]) < 1e-8 and np.allclose(full[4:], pose.euler[1:], atol=1e-10)
         assert np.allclose(inverse_kinematics(geo, full), q, atol=1e-8)
+
+
+def test_the_last_iterate_check_leaves_the_parasitic_motion_alone():
+    """results/diagnostics.py's re-check of a failed solve's last iterate compares only the
+    coordinates a pose prescribes (platform.dof): at a closed configuration of tilted poses
+    the parasitic X, Y the mechanism sets (up to 0.34 mm at 8 deg here) is no violation.  A
+    new user's infeasible 3-PRS listed 24 such false ones (trial 13)."""
+    from types import SimpleNamespace
+
+    from casadi_pm.numeric.analysis import Analyzer
+    from casadi_pm.results.diagnostics import last_iterate_violations
+
+    specs = random_poses(4, seed=12)
+    problem = casadi_pm.load_problem(problem_data([as_pose(*s) for s in specs]))
+    analysed = casadi_pm.analyze(problem, plots=False, view=False)
+    model = build_model(problem)
+    thetas = [np.array([pa.initial.selected.joints[n] for n in model.unknown_names]) for pa in analysed.poses]
+    qs = [np.array(list(pa.initial.selected.actuators.values())) for pa in analysed.poses]
+    drift = max(max(abs(pa.initial.selected.platform_point[i]) for i in (0, 1)) for pa in analysed.poses)
+    assert drift > 1e-3  # the poses do move the platform sideways: the check has something to leave alone
+    sol = SimpleNamespace(design=np.asarray(problem.design_initial, float), thetas=thetas, qs=qs)
+    found = last_iterate_violations(problem, Analyzer(problem).kin, sol)
+    assert [v for v in found if v.kind == "pose"] == [], found
