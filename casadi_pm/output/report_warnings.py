@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from ..results.types import Result, SingularPose
+from ..results.types import PoseDesign, Result, SingularPose
 from .report_text import _num, design_value, euler_text, point_text
 
 SHOWN_VIOLATIONS = 12
@@ -74,7 +74,28 @@ RESULT_WARNING_KINDS = (
     "infeasible_start",
     "final_violations",
     "singular_poses",
+    "serial_singularity",
 )
+
+# cond(dX/dq) beyond this at a pose of the final design: the Jacobian has lost rank there (a
+# column ~ 0, an arm stretched, a rod square to its rail), not merely mixed units of its rows
+# (1e2-1e4 on the shipped problems); trial 13's Delta and 3-PRS optima sat at 2e11 and 4.5e10
+SERIAL_CONDITION = 1e8
+
+
+def _serial_singular(result) -> list:
+    """(pose, cond(dX/dq)) of the poses where the design's selected mode (the final one after
+    an optimisation) has a rank-deficient platform Jacobian."""
+    out = []
+    for k, pose in enumerate(result.poses, start=1):
+        rec = pose.final if result.optimized and pose.final is not None else pose.initial
+        if not isinstance(rec, PoseDesign):
+            continue
+        sv = np.linalg.svd(np.asarray(rec.selected.jacobian, float), compute_uv=False)
+        cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
+        if not cond <= SERIAL_CONDITION:
+            out.append((k, cond))
+    return out
 
 
 def flagged(result: Result) -> list:
@@ -215,6 +236,19 @@ def flagged(result: Result) -> list:
                 f"  - ... and {len(singular) - SHOWN_VIOLATIONS} more in result.json (diagnostics.singular_poses)"
             )
         add("singular_poses", *lines)
+    serial = _serial_singular(result)
+    if serial:
+        which = "final" if result.optimized else "analysed"
+        shown = ", ".join(f"pose {k} (cond(dX/dq) {c:.3g})" for k, c in serial[:SHOWN_VIOLATIONS])
+        more = f" and {len(serial) - SHOWN_VIOLATIONS} more" if len(serial) > SHOWN_VIOLATIONS else ""
+        add(
+            "serial_singularity",
+            f"- **The {which} design is at a serial singularity** at {shown}{more}: the platform Jacobian "
+            "dX/dq has lost rank there (an actuator no longer moves the platform in some direction: an arm "
+            "stretched or folded, a rod square to its rail), so the platform is at the edge of its reach. The "
+            "precision objective max |dX/dq| rewards such a pose; the design may not reach it once rounded. Keep "
+            "a margin from it with constraints.joint_limits on the passive joints or narrower design bounds.",
+        )
     return out
 
 
