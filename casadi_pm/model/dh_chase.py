@@ -119,7 +119,8 @@ def crank_angle(frame, crank, rod, joint, elbow, what) -> float:
     if rho == 0 or abs(c) > rho:
         raise AssemblyError(
             f"{what}: the rod ({rod:.6g}) cannot reach its platform joint at {np.array2string(joint, precision=6)} "
-            f"from its crank ({crank:.6g}) at {np.array2string(frame[:3, 3], precision=6)}: the pose is beyond "
-            f"this design's reach"
+            f"from its crank ({crank:.6g}) at {np.array2string(frame[:3, 3], precision=6)}: the joint is "
+            + ("too far from the motor" if c > 0 else "too close to the motor")
+            + " for this design's crank and rod (the pose is out of its reach)"
         )
     return math.remainder(math.atan2(b, a) - elbow * math.acos(c / rho), 2 * math.pi)

@@ -51,7 +51,7 @@ sections:
     prs3: "`model: prs3`: the template's lengths, rail angle and leg angles."
     planar_3rrr: "`model: planar_3rrr`: the template's base and platform points and link lengths."
     poses: "The poses, a list of `{q: [...]}` (actuator values, direct kinematics) or, for a hexapod and the `rus_hexapod`, `delta`, `planar_3rpr`, `planar_3rrr` and `prs3` templates, `{point, euler}` (platform poses, inverse kinematics; a lower-mobility mechanism's pose prescribes only its `platform.dof` coordinates, the others must be 0); may be empty when `workspace` gives the poses."
-    workspace: "Hexapod (and the `rus_hexapod`, `delta`, `planar_3rpr`, `planar_3rrr`, `prs3` templates): a grid, trajectory or continuous box of platform poses (added to `poses`); a lower-mobility template takes a grid or trajectory of its `platform.dof` coordinates, not a box."
+    workspace: "Hexapod (and the `rus_hexapod`, `delta`, `planar_3rpr`, `planar_3rrr`, `prs3` templates): a grid, trajectory or continuous box of platform poses (instead of `poses`: a file gives one or the other); a lower-mobility template takes a grid or trajectory of its `platform.dof` coordinates, not a box."
     assembly: The assembly-mode rule and its multi-start search.
     load: "A force and moment on the platform at P: the driving forces by virtual work, the `force` objective."
     objective: What the design minimises (the largest absolute entry over every pose).
