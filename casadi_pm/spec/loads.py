@@ -45,7 +45,7 @@ from typing import Optional
 from ..errors import ProblemError
 from . import magnitudes
 from .checks import found, mapping, number, show, vector
-from .schema import STANDARD_GRAVITY, LegBodies, Payload, Stiffness
+from .load_schema import STANDARD_GRAVITY, LegBodies, Payload, Stiffness
 from .units import LENGTH_UNITS, Units
 
 # the largest magnitude of a mass, stiffness, E, area, inertia or acceleration as written: beyond
