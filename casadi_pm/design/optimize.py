@@ -89,6 +89,14 @@ def _continued(problem, analyzer, initial_poses, steps, direct, quiet, max_iter,
         if carried:
             done[-1]["design"] = _clipped(problem, out.design)  # a design meeting this lower bound
             start, poses = start.with_design(done[-1]["design"]), out.final_poses
+        else:
+            # a relaxed bound already out of reach: the higher ones and the file's are not tried
+            # (a new user's 2000 Hz from a 67 Hz start solved two more failing steps and the
+            # file's bound, 200 iterations each, 11.5 min in all); this step is the last solve
+            done[-1]["stopped_here"] = True
+            outcome = out
+            outcome.continuation = done
+            return outcome
     outcome = _solve(start, analyzer, poses, quiet, max_iter, stop_when)
     if not outcome.solution.success:
         # the last solve, at the file's bound, is what the results report (its status, its last

@@ -314,7 +314,12 @@ def _continuation_paragraph(steps) -> list:
     text = (
         f"The start is below constraints.min_frequency: solved first with the bound relaxed to the start's "
         f"first frequency and raised in steps, each warm-started from the last converged one ({'; '.join(parts)}); "
-        "the solver line above is the last solve, at the file's bound."
+        + (
+            f"the step at {steps[-1]['min_frequency']:.6g} Hz did not converge, so the higher bounds and the "
+            "file's were not tried: the solver line above is that step's solve."
+            if steps[-1].get("stopped_here")
+            else "the solver line above is the last solve, at the file's bound."
+        )
     )
     reached = [r for r in steps if r.get("design")]
     if reached and not steps[-1]["carried_on"]:
