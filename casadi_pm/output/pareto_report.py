@@ -85,7 +85,8 @@ def render_markdown(pf: ParetoFront, problem) -> str:
         f"- {len(pf.points)} points ({pf.points_asked} asked), engine {pf.engine}, {pf.workers} worker(s), "
         f"{pf.wall_s:.1f} s",
         f"- main result (result.json objective.final, design.final, report.md): {pf.main}",
-        "- both objectives recomputed in NumPy at every pose of each point's final design; *feasible*: every "
+        f"- {'all three' if len(pf.kinds) == 3 else 'both'} objectives recomputed in NumPy at every pose of each "
+        "point's final design; *feasible*: every "
         "constraint of the problem by the report's independent re-checks at every pose ("
         + ", ".join(checked_constraints(problem))
         + "); when not, the constraint farthest beyond its limit (relative) is named",
@@ -125,7 +126,9 @@ def render_markdown(pf: ParetoFront, problem) -> str:
             + (f" (point {pf.knee})" if pf.knee is not None else " (none: fewer than 3 usable points)")
         ]
     )
-    is_nbi = any(p.beta is not None for p in pf.points)
+    # by the method, not by the points: with a failed anchor no point has a beta (trial 12 read the
+    # epsilon note under an NBI front)
+    is_nbi = pf.method.startswith("normal boundary") or any(p.beta is not None for p in pf.points)
     lines += [f"- {NBI_NOTE if is_nbi else EPSILON_NOTE}", ""]
     extra = load_columns(pf, problem)
     head = ["point", "role", f"bound on {k2}"] + ([f"bound on {pf.kinds[2]}"] if three else []) + list(pf.kinds)

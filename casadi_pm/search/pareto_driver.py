@@ -86,7 +86,7 @@ def front_label(problem, kind: str) -> str:
     o, u = problem.objective, problem.units
     rows = ",".join(r for r in o.rows)
     if kind == "force":
-        return "max |F_i| driving force of the actuators under the load [the load's force unit]"
+        return "max |F_i| driving force of the actuators under the load [N]"
     if kind == "dynamic_force":
         return "max |f_i| dynamic leg force along the trajectory [N]"
     if kind == "compliance":
@@ -109,7 +109,8 @@ METHOD_TEXT = {
     "epsilon": "epsilon constraint: min objective 1 s.t. max |objective-2 entries| <= eps at every pose",
     "nbi": "normal boundary intersection (Das & Dennis 1998): max t s.t. Phi beta + t n = F(x) - F*, "
     "F* the utopia point, Phi the shifted pay-off matrix of the anchors, n = -Phi e the quasi-normal; as "
-    "min objective 1 s.t. max |objective-2 entries| <= a + c objective 1 at every pose (design/nbi.py)",
+    "min objective 1 s.t. max |objective-2 entries| <= a + c objective 1 at every pose (with three objectives "
+    "objective 3 bounded likewise, design/nbi.py)",
 }
 
 

@@ -349,7 +349,11 @@ def _interior(runs, kinds, n_points, notes, method="epsilon") -> List[Job]:
     anchors do not trade (said in the notes)."""
     ends = [runs[j.index].point for j in _end_jobs(kinds, n_points)]
     if not all(a.success and a.objectives for a in ends):
-        notes.append("an anchor failed: the interior points were not solved (no range for eps)")
+        notes.append(
+            "an anchor failed: the interior points were not solved ("
+            + ("no utopia line to spread them on" if method == "nbi" else "no range for eps")
+            + ")"
+        )
         return []
     a1, a2 = ends[0], ends[-1]
     if method == "nbi":

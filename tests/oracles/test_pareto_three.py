@@ -77,6 +77,10 @@ def test_cli_writes_a_three_objective_front(tmp_path):
     md = (out / "pareto.md").read_text()
     assert "| point | role | bound on force | bound on compliance | precision | force | compliance |" in md
     assert "three objectives: 3 points" in md and (out / "pareto.png").is_file()
+    # its text is the three-objective NBI's, not the two-objective epsilon method's (trial 12)
+    assert "all three objectives recomputed" in md and "- normal boundary intersection: point k" in md
+    assert "the interior points are epsilon-constraint solves" not in md
+    assert "objective 3 bounded likewise" in md and "[N]" in md
 
 
 @pytest.mark.parametrize(
