@@ -238,22 +238,13 @@ def _disc_geom(parent: ET.Element, name: str, disc: D.Disc, **attrs) -> None:
 # ----------------------------------------------------------------------------- the XML tree
 
 
-def mjcf_tree(name: str, pose: Pose, stroke=None, body: Optional[D.LegBody] = None, source: str = "") -> ET.Element:
-    """The ``<mujoco>`` element of the model (layout in the module docstring; inertia, gains
-    and solver settings in :mod:`.mjcf_dynamics`)."""
-    legs = pose.legs
-    size = float(np.mean([leg.length for leg in legs]))
-    body = body or D.leg_body(None, size)
-    r = body.largest_radius
+def model_head(name: str, head: str, about: str, site_radius: float) -> ET.Element:
+    """The ``<mujoco>`` element of every export up to its worldbody: the two comments (what it
+    is, what it is made of), the compiler, the solver options (gravity and contacts off) and
+    the defaults (geoms, sites of ``site_radius``, the loop equalities' softness)."""
     root = ET.Element("mujoco", model=name)
-    root.append(ET.Comment(f"{MARK[4:]}{source or name}; keyframe '{KEYFRAME}' is that pose "))
-    root.append(
-        ET.Comment(
-            f" leg bodies: {body.source}; masses: solid bodies of density {D.DENSITY:g} per cubic length unit "
-            "(the problem has no inertia data); servo gains scaled to them (casadi_pm/exports/mjcf_dynamics.py); "
-            "gravity is off "
-        )
-    )
+    root.append(ET.Comment(head))
+    root.append(ET.Comment(about))
     ET.SubElement(root, "compiler", angle="radian", autolimits="true")
     option = ET.SubElement(
         root,
@@ -268,10 +259,28 @@ def mjcf_tree(name: str, pose: Pose, stroke=None, body: Optional[D.LegBody] = No
     ET.SubElement(option, "flag", contact="disable")
     default = ET.SubElement(root, "default")
     ET.SubElement(default, "geom", contype="0", conaffinity="0", density=_num(D.DENSITY), rgba="0.6 0.6 0.7 1")
-    ET.SubElement(default, "site", size=_num(r), rgba="0.9 0.3 0.2 1")
+    ET.SubElement(default, "site", size=_num(site_radius), rgba="0.9 0.3 0.2 1")
     loop = _vec([D.LOOP_TIMECONST, 1.0])
     imp = _vec([D.LOOP_IMPEDANCE, D.LOOP_IMPEDANCE, 0.001, 0.5, 2])
     ET.SubElement(default, "equality", solref=loop, solimp=imp)
+    return root
+
+
+def mjcf_tree(name: str, pose: Pose, stroke=None, body: Optional[D.LegBody] = None, source: str = "") -> ET.Element:
+    """The ``<mujoco>`` element of the model (layout in the module docstring; inertia, gains
+    and solver settings in :mod:`.mjcf_dynamics`)."""
+    legs = pose.legs
+    size = float(np.mean([leg.length for leg in legs]))
+    body = body or D.leg_body(None, size)
+    r = body.largest_radius
+    root = model_head(
+        name,
+        f"{MARK[4:]}{source or name}; keyframe '{KEYFRAME}' is that pose ",
+        f" leg bodies: {body.source}; masses: solid bodies of density {D.DENSITY:g} per cubic length unit "
+        "(the problem has no inertia data); servo gains scaled to them (casadi_pm/exports/mjcf_dynamics.py); "
+        "gravity is off ",
+        r,
+    )
     world = ET.SubElement(root, "worldbody")
 
     platform_disc = D.fitted_disc([leg.platform_local for leg in legs], r)

@@ -51,7 +51,7 @@ import numpy as np
 
 from ..errors import ProblemError
 from . import mjcf_dynamics as D
-from .mjcf import KEYFRAME, MARK, _num, _vec, analysed_mode, mjcf_text, quaternion, write_model_file
+from .mjcf import KEYFRAME, MARK, _num, _vec, analysed_mode, mjcf_text, model_head, quaternion, write_model_file
 from .urdf_loops import LoopTree, _rx, _rz, _tx, _tz, check_loops
 
 
@@ -66,12 +66,7 @@ def _dh(th, s, a, al):
 def loops_mjcf_tree(problem, tree: LoopTree, mode, p, source: str) -> ET.Element:
     """The ``<mujoco>`` element of ``mode`` (a configuration of ``problem`` at design ``p``)."""
     mech = problem.mechanism
-    theta = np.array([mode.joints[n] for n in mech.joints], float)
-    q = np.array([mode.actuators[n] for n in mech.actuators], float)
-    f, df = tree.function(theta, q, np.asarray(p, float))
-    f, df = np.asarray(f).ravel(), np.asarray(df)
-    moving = tree.joints_of(df)
-    value = dict(zip(tree.names, np.concatenate([theta, q])))
+    f, moving, value = tree.at(mode, p)
     fields = {m: f[4 * i : 4 * i + 4] for i, m in enumerate(tree.order)}
     find = tree.find
 
@@ -104,34 +99,14 @@ def loops_mjcf_tree(problem, tree: LoopTree, mode, p, source: str) -> ET.Element
     size = max(float(np.max([np.linalg.norm(t[:3, 3]) for t in world.values()])), 1e-12)
     radius = D.DEFAULT_RADIUS_FRACTION * size
 
-    root = ET.Element("mujoco", model=problem.name)
-    head = f"{MARK[4:]}{source}; keyframe '{KEYFRAME}' is that pose; a joint's value is its DH variable "
-    root.append(ET.Comment(head))
-    root.append(
-        ET.Comment(
-            " closed loops: one body per DH frame, reached from the base along the loops, each loop closed by a "
-            f"weld at the analysed relative pose; masses: solid bodies of density {D.DENSITY:g} per cubic length "
-            "unit (the problem has no inertia data); layout: casadi_pm/exports/mjcf_loops.py; gravity is off "
-        )
+    root = model_head(
+        problem.name,
+        f"{MARK[4:]}{source}; keyframe '{KEYFRAME}' is that pose; a joint's value is its DH variable ",
+        " closed loops: one body per DH frame, reached from the base along the loops, each loop closed by a "
+        f"weld at the analysed relative pose; masses: solid bodies of density {D.DENSITY:g} per cubic length "
+        "unit (the problem has no inertia data); layout: casadi_pm/exports/mjcf_loops.py; gravity is off ",
+        radius,
     )
-    ET.SubElement(root, "compiler", angle="radian", autolimits="true")
-    option = ET.SubElement(
-        root,
-        "option",
-        gravity="0 0 0",
-        timestep=_num(D.TIMESTEP),
-        integrator=D.INTEGRATOR,
-        solver="Newton",
-        iterations=str(D.SOLVER_ITERATIONS),
-        tolerance=_num(D.SOLVER_TOLERANCE),
-    )
-    ET.SubElement(option, "flag", contact="disable")
-    default = ET.SubElement(root, "default")
-    ET.SubElement(default, "geom", contype="0", conaffinity="0", density=_num(D.DENSITY), rgba="0.6 0.6 0.7 1")
-    ET.SubElement(default, "site", size=_num(radius), rgba="0.9 0.3 0.2 1")
-    loop = _vec([D.LOOP_TIMECONST, 1.0])
-    imp = _vec([D.LOOP_IMPEDANCE, D.LOOP_IMPEDANCE, 0.001, 0.5, 2])
-    ET.SubElement(default, "equality", solref=loop, solimp=imp)
     worldbody = ET.SubElement(root, "worldbody")
     ET.SubElement(worldbody, "site", name="base_origin", pos="0 0 0")
 

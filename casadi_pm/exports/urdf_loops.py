@@ -43,6 +43,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ProblemError
+from ..model.chains import union_find
 from ..spec.expr import resolve_all
 from ..spec.units import LENGTH_UNITS
 from .urdf_elements import MARK, NS, _joint, _link
@@ -58,22 +59,6 @@ def by_loops(problem) -> bool:
     )
 
 
-def _union_find():
-    parent: Dict = {}
-
-    def find(x):
-        parent.setdefault(x, x)
-        while parent[x] != x:
-            parent[x] = parent[parent[x]]
-            x = parent[x]
-        return x
-
-    def union(a, b):
-        parent[find(a)] = find(b)
-
-    return find, union
-
-
 class LoopTree:
     """The frames, the tree and the loop closures of a DH-loop mechanism (module docstring),
     with the affine structure of each matrix's ``theta`` and ``s`` (built once: CasADi
@@ -83,7 +68,7 @@ class LoopTree:
         mech = problem.mechanism
         self.target = target  # the export named in the refusals
         self.problem, self.mech = problem, mech
-        find, union = _union_find()
+        find, union = union_find()
         for loop in mech.loops:
             for i, m in enumerate(loop):
                 union(("before", m), ("after", loop[i - 1]))  # i = 0: the loop's closure
@@ -153,6 +138,16 @@ class LoopTree:
         # the fields and their derivatives in the joint variables (constant: checked above)
         self.function = ca.Function("urdf_dh_fields", [theta, q, p], [values, jac], ["theta", "q", "p"], ["f", "df"])
 
+    def at(self, mode, p) -> tuple:
+        """(the matrices' DH fields, the moving fields per matrix, {variable: value}) of ``mode``
+        (a configuration) at design ``p``: what the URDF and MJCF writers start from."""
+        mech = self.problem.mechanism
+        theta = np.array([mode.joints[n] for n in mech.joints], float)
+        q = np.array([mode.actuators[n] for n in mech.actuators], float)
+        f, df = self.function(theta, q, np.asarray(p, float))
+        f, df = np.asarray(f).ravel(), np.asarray(df)
+        return f, self.joints_of(df), dict(zip(self.names, np.concatenate([theta, q])))
+
     def joints_of(self, f_jac):
         """Per matrix: [(field, variable name, coefficient)] of its moving fields; refused
         where a field holds two variables or a coefficient other than +-1."""
@@ -218,12 +213,7 @@ def loops_tree(problem, tree: LoopTree, mode, p, source: str) -> ET.Element:
     """The ``<robot>`` element of ``mode`` (a configuration of ``problem`` at design ``p``)."""
     scale = LENGTH_UNITS[problem.units.length]
     mech = problem.mechanism
-    theta = np.array([mode.joints[n] for n in mech.joints], float)
-    q = np.array([mode.actuators[n] for n in mech.actuators], float)
-    f, df = tree.function(theta, q, np.asarray(p, float))
-    f, df = np.asarray(f).ravel(), np.asarray(df)
-    moving = tree.joints_of(df)
-    value = dict(zip(tree.names, np.concatenate([theta, q])))
+    f, moving, value = tree.at(mode, p)
     prismatic_vars = {v for own in moving.values() for (fld, v, _) in own if fld == "s"}
     stroke = problem.constraints.stroke
     limits = {}

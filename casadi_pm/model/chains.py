@@ -83,6 +83,24 @@ class LegChains:
 _MAPS: Memo = Memo("leg_chain_map", 8, "the mapped chain Function per pose count (a run asks for one or two)")
 
 
+def union_find():
+    """(find, union) of a fresh disjoint-set forest (path halving): the classes of DH frames
+    that are one frame (the URDF and MJCF loop trees use it too)."""
+    parent: Dict = {}
+
+    def find(x):
+        parent.setdefault(x, x)
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    def union(a, b):
+        parent[find(a)] = find(b)
+
+    return find, union
+
+
 def leg_chains(problem) -> LegChains:
     """The :class:`LegChains` of ``problem`` (module docstring), built once per mechanism."""
     mech = problem.mechanism
@@ -126,21 +144,13 @@ def _dh_chains(problem) -> LegChains:
         compact[name], fields_of[name] = dh.dh_compact(*fields), fields
 
     # the frame graph: classes of ("before", m) / ("after", m), the base among them
-    parent: Dict = {}
-
-    def find(x):
-        parent.setdefault(x, x)
-        while parent[x] != x:
-            parent[x] = parent[parent[x]]
-            x = parent[x]
-        return x
-
+    find, union = union_find()
     for loop in mech.loops:
         for i, m in enumerate(loop):
-            parent[find(("before", m))] = find(("after", loop[i - 1]))
+            union(("before", m), ("after", loop[i - 1]))
     starts = {mech.platform_frame.loop} | {fp.loop for leg in mech.legs for fp in (leg.base, leg.platform)}
     for li in sorted(starts):
-        parent[find(("before", mech.loops[li][0]))] = find("base")
+        union(("before", mech.loops[li][0]), "base")
     edges: Dict = {}  # frame class -> [(matrix, forward, the class at its other end)]
     for name in mech.matrices:
         b, a = find(("before", name)), find(("after", name))
